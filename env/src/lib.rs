@@ -1,0 +1,9 @@
+//! `gvln-env`: the VLN task on top of `gvln-sim` — episodes and instructions, VLN-CE metrics, the
+//! grounded output protocol, the low-level executor, GEAR rewards, the data engine and the
+//! closed-loop evaluator.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod metrics;
+
+pub use error::{EnvError, Result};

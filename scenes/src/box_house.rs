@@ -1,0 +1,204 @@
+//! The peer benchmark "box house" format (`shared/peers/box_house.json`): axis-aligned boxes plus
+//! the robot spec, camera poses and drive schedule the pybullet and MuJoCo scripts use.
+
+use serde::Deserialize;
+
+use crate::error::{Result, SceneError};
+use crate::scene::{category, Material, Object, Part, Pattern, Rect, Scene, Shape};
+
+/// The whole peer file.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BoxHouse {
+    /// Scene name.
+    pub name: String,
+    /// Generator seed of the peer script.
+    pub seed: u64,
+    /// Footprint size (x, y), metres, with the origin at the outer south-west corner.
+    pub footprint: [f32; 2],
+    /// Wall height, metres.
+    pub wall_height: f32,
+    /// Camera settings shared by the peers.
+    pub camera: BoxHouseCamera,
+    /// Robot and drive schedule.
+    pub robot: BoxHouseRobot,
+    /// The boxes (floor, ceiling, walls, furniture).
+    pub boxes: Vec<BoxHouseBox>,
+    /// Eye poses the render benchmarks cycle through.
+    pub camera_poses: Vec<BoxHouseCameraPose>,
+}
+
+/// Camera settings of the peer benchmarks.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BoxHouseCamera {
+    /// Eye height, metres.
+    pub height: f32,
+    /// Horizontal field of view, degrees (file format; converted at the boundary).
+    pub hfov_deg: f32,
+    /// Near plane, metres.
+    pub near: f32,
+    /// Far plane, metres.
+    pub far: f32,
+}
+
+/// The peers' robot and drive schedule.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BoxHouseRobot {
+    /// Cylinder radius, metres.
+    pub radius: f32,
+    /// Cylinder height, metres.
+    pub height: f32,
+    /// Start pose.
+    pub start: BoxHouseStart,
+    /// Physics step, seconds.
+    pub dt: f64,
+    /// Forward speed, m/s.
+    pub v: f32,
+    /// The yaw rate switches every this many seconds.
+    pub yaw_rate_period_s: f64,
+    /// Yaw rates cycled through, rad/s.
+    pub yaw_rates: Vec<f32>,
+}
+
+/// Start pose of the robot.
+#[derive(Clone, Copy, Debug, Deserialize)]
+pub struct BoxHouseStart {
+    /// x, metres.
+    pub x: f32,
+    /// y, metres.
+    pub y: f32,
+    /// Heading, radians.
+    pub yaw: f32,
+}
+
+/// One axis-aligned box.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BoxHouseBox {
+    /// Box id in the file.
+    pub id: u32,
+    /// `floor`, `ceiling`, `wall` or `furniture`.
+    pub kind: String,
+    /// Centre, metres.
+    pub center: [f32; 3],
+    /// Half extents, metres.
+    pub half_extents: [f32; 3],
+    /// Colour, linear floats in [0, 1].
+    pub rgb: [f32; 3],
+}
+
+/// A camera eye pose.
+#[derive(Clone, Copy, Debug, Deserialize)]
+pub struct BoxHouseCameraPose {
+    /// x, metres.
+    pub x: f32,
+    /// y, metres.
+    pub y: f32,
+    /// Eye height, metres.
+    pub z: f32,
+    /// Heading in degrees (file format; use [`BoxHouseCameraPose::yaw_rad`]).
+    pub yaw_deg: f32,
+}
+
+impl BoxHouseCameraPose {
+    /// Heading in radians.
+    pub fn yaw_rad(&self) -> f32 {
+        self.yaw_deg.to_radians()
+    }
+}
+
+impl BoxHouse {
+    /// Whether a JSON text is in this format (it has a top-level `boxes` array).
+    pub fn looks_like(text: &str) -> bool {
+        serde_json::from_str::<serde_json::Value>(text)
+            .ok()
+            .and_then(|v| v.get("boxes").map(|b| b.is_array()))
+            .unwrap_or(false)
+    }
+
+    /// Parse the peer file; errors name the field.
+    pub fn from_json(text: &str) -> Result<BoxHouse> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let bh: BoxHouse = serde_path_to_error::deserialize(de).map_err(|e| SceneError::Parse {
+            path: e.path().to_string(),
+            message: e.inner().to_string(),
+        })?;
+        Ok(bh)
+    }
+
+    /// Read the peer file from disk.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<BoxHouse> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_json(&text)
+    }
+
+    /// The boxes as a [`Scene`]: one object per box, instance id = box id + 1, categories from
+    /// `kind` (furniture boxes become category "box"). No rooms: the file has none.
+    pub fn to_scene(&self) -> Scene {
+        let bounds = Rect::new([0.0, 0.0], self.footprint);
+        let mut scene = Scene::empty(self.name.clone(), bounds, self.wall_height);
+        scene.seed = Some(self.seed);
+        for b in &self.boxes {
+            let rgb = b.rgb.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let (cat, pattern, collides) = match b.kind.as_str() {
+                "floor" => (category::FLOOR, Pattern::Planks, false),
+                "ceiling" => (category::CEILING, Pattern::Plain, false),
+                "wall" => (category::WALL, Pattern::Paint, true),
+                _ => ("box", Pattern::Plain, true),
+            };
+            scene.objects.push(Object {
+                id: (b.id + 1) as u16,
+                category: cat.to_string(),
+                room: None,
+                position_m: b.center,
+                yaw_rad: 0.0,
+                collides,
+                parts: vec![Part {
+                    shape: Shape::Box {
+                        half_extents_m: b.half_extents,
+                    },
+                    center_m: b.center,
+                    yaw_rad: 0.0,
+                    material: Material::new(rgb, pattern),
+                }],
+            });
+        }
+        scene
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn peer_file() -> Option<String> {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/peers/box_house.json");
+        std::fs::read_to_string(p).ok()
+    }
+
+    #[test]
+    fn peer_box_house_loads_as_a_valid_scene() {
+        let Some(text) = peer_file() else { return };
+        assert!(BoxHouse::looks_like(&text));
+        let bh = BoxHouse::from_json(&text).unwrap();
+        let scene = bh.to_scene();
+        scene.validate().unwrap();
+        assert_eq!(scene.objects.len(), 56);
+        assert_eq!(scene.objects.iter().filter(|o| o.category == "wall").count(), 14);
+        assert_eq!(bh.camera_poses.len(), 50);
+    }
+
+    #[test]
+    fn malformed_box_is_named() {
+        let text = r#"{"name":"x","seed":1,"footprint":[1,1],"wall_height":2.6,
+            "camera":{"height":1.25,"hfov_deg":90,"near":0.05,"far":20},
+            "robot":{"radius":0.18,"height":1.2,"start":{"x":0,"y":0,"yaw":0},"dt":0.0166,
+                     "v":0.5,"yaw_rate_period_s":2,"yaw_rates":[1]},
+            "boxes":[{"id":0,"kind":"floor","center":[0,0],"half_extents":[1,1,1],"rgb":[0,0,0]}],
+            "camera_poses":[]}"#;
+        let err = BoxHouse::from_json(text).unwrap_err().to_string();
+        assert!(err.contains("boxes[0].center"), "{err}");
+    }
+}

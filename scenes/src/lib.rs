@@ -1,0 +1,25 @@
+//! `gvln-scenes`: procedural houses as plain data.
+//!
+//! A [`Scene`] holds rooms, doors and objects (structure included) made of primitive [`Part`]s
+//! posed in the world frame (Z up, metres, radians; DESIGN §2). It has no physics and no
+//! rendering: `gvln-sim` builds both from it. [`TriMesh`] triangulates a scene for renderers and
+//! exporters; [`BoxHouse`] reads the peer benchmarks' scene format.
+#![warn(missing_docs)]
+
+pub mod box_house;
+pub mod error;
+pub mod mesh;
+pub mod scene;
+
+pub use box_house::BoxHouse;
+pub use error::{Result, SceneError};
+pub use mesh::TriMesh;
+pub use scene::{
+    category, Door, InstanceId, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, WallAxis,
+    SCENE_FORMAT_TAG, SCENE_FORMAT_VERSION,
+};
+
+/// Everything a consumer usually needs.
+pub mod prelude {
+    pub use crate::{Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, SceneError, Shape, TriMesh};
+}

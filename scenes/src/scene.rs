@@ -1,0 +1,610 @@
+//! [`Scene`]: a house as plain, serialisable data.
+//!
+//! Frames and units follow DESIGN §2: world right-handed, **Z up**, metres, radians. Every solid
+//! thing in a scene, structure included (floor, ceiling, walls), is an [`Object`] made of
+//! primitive [`Part`]s whose poses are given **in the world frame**, so a consumer (physics,
+//! renderer, navigation grid, exporters) never has to compose transforms. Each object carries an
+//! instance id, which is what the renderer writes into its instance buffer.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SceneError};
+
+/// The scene file format version this build reads and writes.
+pub const SCENE_FORMAT_VERSION: u32 = 1;
+
+/// The `format` tag of a scene file.
+pub const SCENE_FORMAT_TAG: &str = "gvln-scene";
+
+/// Instance id of an object. `0` is reserved for "nothing" (background, sky) in instance buffers.
+pub type InstanceId = u16;
+
+/// Reserved categories for the structure of a house. Furniture uses free nouns ("sofa").
+pub mod category {
+    /// Walkable floor slabs: the navigation grid's support surfaces.
+    pub const FLOOR: &str = "floor";
+    /// Ceiling slabs.
+    pub const CEILING: &str = "ceiling";
+    /// Walls, including the lintels above door openings.
+    pub const WALL: &str = "wall";
+    /// Window panes set into walls (a wall feature).
+    pub const WINDOW: &str = "window";
+    /// Structure categories; everything else is furniture or a wall feature.
+    pub const STRUCTURE: [&str; 3] = [FLOOR, CEILING, WALL];
+}
+
+/// A whole house (or any scene of primitives).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Always [`SCENE_FORMAT_TAG`].
+    pub format: String,
+    /// Always [`SCENE_FORMAT_VERSION`] for files this build writes.
+    pub version: u32,
+    /// Human-readable name (`house-42`, `box_house`).
+    pub name: String,
+    /// The generator seed, when the scene was generated.
+    pub seed: Option<u64>,
+    /// Axis-aligned outer bounds of the house footprint in the XY plane, metres.
+    pub bounds_m: Rect,
+    /// Height of walls (floor top to ceiling bottom), metres.
+    pub wall_height_m: f32,
+    /// Rooms (may be empty for scenes imported without room annotations).
+    pub rooms: Vec<Room>,
+    /// Door openings between rooms (or to the outside).
+    pub doors: Vec<Door>,
+    /// Every solid thing, structure included, each with a unique instance id.
+    pub objects: Vec<Object>,
+}
+
+/// An axis-aligned rectangle in the XY plane, metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rect {
+    /// Minimum corner (x, y).
+    pub min_m: [f32; 2],
+    /// Maximum corner (x, y).
+    pub max_m: [f32; 2],
+}
+
+impl Rect {
+    /// A rectangle from its corners.
+    pub fn new(min_m: [f32; 2], max_m: [f32; 2]) -> Self {
+        Rect { min_m, max_m }
+    }
+    /// Width along x, metres.
+    pub fn width_m(&self) -> f32 {
+        self.max_m[0] - self.min_m[0]
+    }
+    /// Depth along y, metres.
+    pub fn depth_m(&self) -> f32 {
+        self.max_m[1] - self.min_m[1]
+    }
+    /// Area, square metres.
+    pub fn area_m2(&self) -> f32 {
+        self.width_m() * self.depth_m()
+    }
+    /// Centre point.
+    pub fn center_m(&self) -> [f32; 2] {
+        [
+            0.5 * (self.min_m[0] + self.max_m[0]),
+            0.5 * (self.min_m[1] + self.max_m[1]),
+        ]
+    }
+    /// Whether `p` lies inside or on the boundary.
+    pub fn contains(&self, p: [f32; 2]) -> bool {
+        p[0] >= self.min_m[0] && p[0] <= self.max_m[0] && p[1] >= self.min_m[1] && p[1] <= self.max_m[1]
+    }
+}
+
+/// The kind of a room, used for furnishing, adjacency rules and instruction text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomKind {
+    /// Living room.
+    LivingRoom,
+    /// Kitchen.
+    Kitchen,
+    /// Dining room.
+    DiningRoom,
+    /// Bedroom.
+    Bedroom,
+    /// Bathroom.
+    Bathroom,
+    /// Office / study.
+    Office,
+    /// Hallway / corridor.
+    Hallway,
+    /// Laundry room.
+    Laundry,
+    /// A room of unknown purpose (imported scenes).
+    Other,
+}
+
+impl RoomKind {
+    /// Every kind, in a fixed order.
+    pub const ALL: [RoomKind; 9] = [
+        RoomKind::LivingRoom,
+        RoomKind::Kitchen,
+        RoomKind::DiningRoom,
+        RoomKind::Bedroom,
+        RoomKind::Bathroom,
+        RoomKind::Office,
+        RoomKind::Hallway,
+        RoomKind::Laundry,
+        RoomKind::Other,
+    ];
+
+    /// The noun used in text ("living room").
+    pub fn noun(self) -> &'static str {
+        match self {
+            RoomKind::LivingRoom => "living room",
+            RoomKind::Kitchen => "kitchen",
+            RoomKind::DiningRoom => "dining room",
+            RoomKind::Bedroom => "bedroom",
+            RoomKind::Bathroom => "bathroom",
+            RoomKind::Office => "office",
+            RoomKind::Hallway => "hallway",
+            RoomKind::Laundry => "laundry room",
+            RoomKind::Other => "room",
+        }
+    }
+}
+
+/// A room: a union of axis-aligned rectangles (interior floor area, inside the walls' centre lines).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Room {
+    /// Room id, unique in the scene (the index into [`Scene::rooms`] for generated houses).
+    pub id: u32,
+    /// What the room is.
+    pub kind: RoomKind,
+    /// Display name, unique in the scene ("bedroom 2").
+    pub name: String,
+    /// Rectangles whose union is the room's floor area, measured to the walls' centre lines.
+    pub rects: Vec<Rect>,
+}
+
+impl Room {
+    /// Whether the XY point lies in the room.
+    pub fn contains(&self, p: [f32; 2]) -> bool {
+        self.rects.iter().any(|r| r.contains(p))
+    }
+    /// Floor area, square metres (the rectangles do not overlap).
+    pub fn area_m2(&self) -> f32 {
+        self.rects.iter().map(Rect::area_m2).sum()
+    }
+}
+
+/// Orientation of the wall a door sits in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallAxis {
+    /// The wall runs along world x (it separates rooms north and south of it).
+    X,
+    /// The wall runs along world y (it separates rooms east and west of it).
+    Y,
+}
+
+/// A door opening (a gap in a wall, or an open-plan connection with no wall at all).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Door {
+    /// Door id, unique in the scene.
+    pub id: u32,
+    /// The two rooms it connects; `None` for the outside.
+    pub rooms: [Option<u32>; 2],
+    /// Centre of the opening on the wall's centre line, metres.
+    pub center_m: [f32; 2],
+    /// Clear width of the opening, metres.
+    pub width_m: f32,
+    /// Orientation of the wall the opening is in.
+    pub axis: WallAxis,
+    /// An open-plan connection: the wall between the rooms is left out over this span.
+    pub open_plan: bool,
+}
+
+/// A solid thing with an instance id: a piece of structure, furniture or a wall feature.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Instance id, unique in the scene, never 0.
+    pub id: InstanceId,
+    /// Category noun ("sofa", "dining table", or a structure category of [`category`]).
+    pub category: String,
+    /// The room it stands in, if any.
+    pub room: Option<u32>,
+    /// Reference position in the world (for furniture: centre of its footprint on the floor).
+    pub position_m: [f32; 3],
+    /// Heading of the object's front (+x of its own frame) about +Z from world +X, radians.
+    pub yaw_rad: f32,
+    /// Whether the agent collides with it (false for rugs, paintings, windows, ceilings).
+    pub collides: bool,
+    /// The primitives it is made of, posed in the world frame.
+    pub parts: Vec<Part>,
+}
+
+/// One primitive of an object, posed in the world frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Part {
+    /// Shape and size.
+    pub shape: Shape,
+    /// Centre of the shape in the world, metres.
+    pub center_m: [f32; 3],
+    /// Rotation about world +Z, radians (parts are always upright).
+    pub yaw_rad: f32,
+    /// Surface appearance.
+    pub material: Material,
+}
+
+/// A primitive shape, centred on its part's `center_m`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// A box with the given half extents along its own x, y, z (z is world up), metres.
+    Box {
+        /// Half extents, metres, all > 0.
+        half_extents_m: [f32; 3],
+    },
+    /// An upright cylinder (axis = world +Z).
+    Cylinder {
+        /// Radius, metres, > 0.
+        radius_m: f32,
+        /// Half height, metres, > 0.
+        half_height_m: f32,
+    },
+}
+
+impl Shape {
+    /// Half height along world Z, metres.
+    pub fn half_height_m(&self) -> f32 {
+        match *self {
+            Shape::Box { half_extents_m } => half_extents_m[2],
+            Shape::Cylinder { half_height_m, .. } => half_height_m,
+        }
+    }
+}
+
+/// A procedural surface pattern, evaluated by the renderer in world or object space.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Pattern {
+    /// Flat colour.
+    Plain,
+    /// Wooden floor planks.
+    Planks,
+    /// Square tiles with grout lines.
+    Tiles,
+    /// Painted plaster with faint roller noise.
+    Paint,
+    /// Woven fabric.
+    Fabric,
+    /// Generic value noise (stone, carpet).
+    Noise,
+    /// Glass / mirror: flat and bright.
+    Glass,
+}
+
+/// Appearance of a part.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Base colour, sRGB 8-bit.
+    pub rgb: [u8; 3],
+    /// Procedural pattern.
+    pub pattern: Pattern,
+}
+
+impl Material {
+    /// A material from colour and pattern.
+    pub const fn new(rgb: [u8; 3], pattern: Pattern) -> Self {
+        Material { rgb, pattern }
+    }
+}
+
+impl Scene {
+    /// An empty scene with the given name and bounds (used by generators and importers).
+    pub fn empty(name: impl Into<String>, bounds_m: Rect, wall_height_m: f32) -> Self {
+        Scene {
+            format: SCENE_FORMAT_TAG.to_string(),
+            version: SCENE_FORMAT_VERSION,
+            name: name.into(),
+            seed: None,
+            bounds_m,
+            wall_height_m,
+            rooms: Vec::new(),
+            doors: Vec::new(),
+            objects: Vec::new(),
+        }
+    }
+
+    /// The object with this instance id.
+    pub fn object(&self, id: InstanceId) -> Option<&Object> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+
+    /// The room with this id.
+    pub fn room(&self, id: u32) -> Option<&Room> {
+        self.rooms.iter().find(|r| r.id == id)
+    }
+
+    /// The room containing the XY point, if any.
+    pub fn room_at(&self, p: [f32; 2]) -> Option<&Room> {
+        self.rooms.iter().find(|r| r.contains(p))
+    }
+
+    /// A table from instance id to object index: `lookup[id] = index + 1`, 0 = no object.
+    pub fn instance_lookup(&self) -> Vec<u32> {
+        let max = self.objects.iter().map(|o| o.id).max().unwrap_or(0) as usize;
+        let mut lut = vec![0u32; max + 1];
+        for (i, o) in self.objects.iter().enumerate() {
+            lut[o.id as usize] = i as u32 + 1;
+        }
+        lut
+    }
+
+    /// Serialise to pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a Scene always serialises")
+    }
+
+    /// Parse and validate a scene file. Errors name the offending field.
+    pub fn from_json(text: &str) -> Result<Scene> {
+        // Check the version first so an old or future file says so instead of failing on a field.
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(text) {
+            if let Some(found) = v.get("version").and_then(|x| x.as_u64()) {
+                if found != SCENE_FORMAT_VERSION as u64 {
+                    return Err(SceneError::Version {
+                        found: found as u32,
+                        expected: SCENE_FORMAT_VERSION,
+                    });
+                }
+            }
+        }
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| SceneError::Parse {
+            path: e.path().to_string(),
+            message: e.inner().to_string(),
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Load a scene file from disk: our format, or the peer "box house" format (detected by its
+    /// `boxes` key).
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        if crate::box_house::BoxHouse::looks_like(&text) {
+            return Ok(crate::box_house::BoxHouse::from_json(&text)?.to_scene());
+        }
+        Scene::from_json(&text)
+    }
+
+    /// Write the scene as JSON.
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        let path = path.as_ref();
+        std::fs::write(path, self.to_json()).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// Check every invariant consumers rely on; the error names the first offending field.
+    pub fn validate(&self) -> Result<()> {
+        if self.format != SCENE_FORMAT_TAG {
+            return Err(SceneError::invalid(
+                "format",
+                format!("must be \"{SCENE_FORMAT_TAG}\", found \"{}\"", self.format),
+            ));
+        }
+        if self.version != SCENE_FORMAT_VERSION {
+            return Err(SceneError::Version {
+                found: self.version,
+                expected: SCENE_FORMAT_VERSION,
+            });
+        }
+        check_rect("bounds_m", &self.bounds_m)?;
+        check_pos("wall_height_m", self.wall_height_m)?;
+        let mut room_ids = std::collections::HashSet::new();
+        for (i, r) in self.rooms.iter().enumerate() {
+            if !room_ids.insert(r.id) {
+                return Err(SceneError::invalid(
+                    format!("rooms[{i}].id"),
+                    format!("duplicate room id {}", r.id),
+                ));
+            }
+            if r.rects.is_empty() {
+                return Err(SceneError::invalid(format!("rooms[{i}].rects"), "must not be empty"));
+            }
+            for (j, rect) in r.rects.iter().enumerate() {
+                check_rect(&format!("rooms[{i}].rects[{j}]"), rect)?;
+            }
+        }
+        let check_room = |field: String, id: Option<u32>| -> Result<()> {
+            match id {
+                Some(id) if !room_ids.contains(&id) => {
+                    Err(SceneError::invalid(field, format!("refers to unknown room {id}")))
+                }
+                _ => Ok(()),
+            }
+        };
+        for (i, d) in self.doors.iter().enumerate() {
+            for (k, r) in d.rooms.iter().enumerate() {
+                check_room(format!("doors[{i}].rooms[{k}]"), *r)?;
+            }
+            check_finite2(&format!("doors[{i}].center_m"), d.center_m)?;
+            check_pos(&format!("doors[{i}].width_m"), d.width_m)?;
+        }
+        let mut ids = std::collections::HashSet::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            if o.id == 0 {
+                return Err(SceneError::invalid(
+                    format!("objects[{i}].id"),
+                    "0 is reserved for background",
+                ));
+            }
+            if !ids.insert(o.id) {
+                return Err(SceneError::invalid(
+                    format!("objects[{i}].id"),
+                    format!("duplicate instance id {}", o.id),
+                ));
+            }
+            if o.category.trim().is_empty() {
+                return Err(SceneError::invalid(
+                    format!("objects[{i}].category"),
+                    "must not be empty",
+                ));
+            }
+            check_room(format!("objects[{i}].room"), o.room)?;
+            check_finite3(&format!("objects[{i}].position_m"), o.position_m)?;
+            check_finite(&format!("objects[{i}].yaw_rad"), o.yaw_rad)?;
+            if o.parts.is_empty() {
+                return Err(SceneError::invalid(format!("objects[{i}].parts"), "must not be empty"));
+            }
+            for (j, p) in o.parts.iter().enumerate() {
+                let f = format!("objects[{i}].parts[{j}]");
+                check_finite3(&format!("{f}.center_m"), p.center_m)?;
+                check_finite(&format!("{f}.yaw_rad"), p.yaw_rad)?;
+                match p.shape {
+                    Shape::Box { half_extents_m } => {
+                        for (k, h) in half_extents_m.iter().enumerate() {
+                            check_pos(&format!("{f}.shape.half_extents_m[{k}]"), *h)?;
+                        }
+                    }
+                    Shape::Cylinder {
+                        radius_m,
+                        half_height_m,
+                    } => {
+                        check_pos(&format!("{f}.shape.radius_m"), radius_m)?;
+                        check_pos(&format!("{f}.shape.half_height_m"), half_height_m)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_finite(field: &str, v: f32) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneError::invalid(field, format!("must be finite, found {v}")))
+    }
+}
+
+fn check_pos(field: &str, v: f32) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::invalid(field, format!("must be finite and > 0, found {v}")))
+    }
+}
+
+fn check_finite2(field: &str, v: [f32; 2]) -> Result<()> {
+    v.iter()
+        .enumerate()
+        .try_for_each(|(k, x)| check_finite(&format!("{field}[{k}]"), *x))
+}
+
+fn check_finite3(field: &str, v: [f32; 3]) -> Result<()> {
+    v.iter()
+        .enumerate()
+        .try_for_each(|(k, x)| check_finite(&format!("{field}[{k}]"), *x))
+}
+
+fn check_rect(field: &str, r: &Rect) -> Result<()> {
+    check_finite2(&format!("{field}.min_m"), r.min_m)?;
+    check_finite2(&format!("{field}.max_m"), r.max_m)?;
+    if r.max_m[0] <= r.min_m[0] || r.max_m[1] <= r.min_m[1] {
+        return Err(SceneError::invalid(field, "max_m must exceed min_m on both axes"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Scene {
+        let mut s = Scene::empty("t", Rect::new([0.0, 0.0], [4.0, 3.0]), 2.6);
+        s.rooms.push(Room {
+            id: 0,
+            kind: RoomKind::Kitchen,
+            name: "kitchen".into(),
+            rects: vec![Rect::new([0.0, 0.0], [4.0, 3.0])],
+        });
+        s.objects.push(Object {
+            id: 1,
+            category: "floor".into(),
+            room: Some(0),
+            position_m: [2.0, 1.5, 0.0],
+            yaw_rad: 0.0,
+            collides: false,
+            parts: vec![Part {
+                shape: Shape::Box {
+                    half_extents_m: [2.0, 1.5, 0.025],
+                },
+                center_m: [2.0, 1.5, -0.025],
+                yaw_rad: 0.0,
+                material: Material::new([150, 100, 60], Pattern::Planks),
+            }],
+        });
+        s
+    }
+
+    #[test]
+    fn json_round_trip_is_identity() {
+        let s = tiny();
+        let back = Scene::from_json(&s.to_json()).unwrap();
+        assert_eq!(s, back);
+    }
+
+    #[test]
+    fn bad_field_is_named() {
+        let text = tiny()
+            .to_json()
+            .replace("\"half_extents_m\": [\n", "\"half_extents_m\": [\n -1.0,\n");
+        let err = Scene::from_json(&text).unwrap_err().to_string();
+        assert!(err.contains("objects[0].parts[0].shape"), "{err}");
+        let mut s = tiny();
+        s.objects[0].parts[0].shape = Shape::Box {
+            half_extents_m: [2.0, -1.0, 0.1],
+        };
+        let err = Scene::from_json(&s.to_json()).unwrap_err().to_string();
+        assert!(err.contains("objects[0].parts[0].shape.half_extents_m[1]"), "{err}");
+    }
+
+    #[test]
+    fn truncated_file_is_an_error_not_a_panic() {
+        let text = tiny().to_json();
+        for cut in [0, 1, text.len() / 3, text.len() / 2, text.len() - 2] {
+            assert!(Scene::from_json(&text[..cut]).is_err());
+        }
+    }
+
+    #[test]
+    fn wrong_version_is_reported_as_such() {
+        let text = tiny().to_json().replace("\"version\": 1", "\"version\": 7");
+        match Scene::from_json(&text) {
+            Err(SceneError::Version { found: 7, expected: 1 }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_room_reference_is_rejected() {
+        let mut s = tiny();
+        s.objects[0].room = Some(9);
+        let err = Scene::from_json(&s.to_json()).unwrap_err().to_string();
+        assert!(
+            err.contains("objects[0].room") && err.contains("unknown room 9"),
+            "{err}"
+        );
+    }
+}
