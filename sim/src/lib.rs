@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod frames;
+pub mod math;
 pub mod nav;
 pub mod physics;
 pub mod render;

@@ -1,0 +1,2 @@
+//! Benchmark placeholder (filled in by its issue).
+fn main() {}
