@@ -12,5 +12,6 @@ pub mod render;
 pub mod robot;
 pub mod sensor;
 pub mod viz;
+pub mod world;
 
 pub use error::{Result, SimError};

@@ -1,1 +1,8 @@
-//! (filled in by its issue)
+//! Collision: the scene's static rapier colliders and the agent's shape-cast queries.
+
+mod physics_world;
+
+pub use physics_world::{AgentHit, PhysicsWorld};
+
+#[cfg(test)]
+pub(crate) mod test_support;
