@@ -1,0 +1,429 @@
+//! [`Renderer`]: the software RGB-D-semantic rasterizer.
+//!
+//! Pipeline per frame (single-threaded; parallelism is across environments):
+//! 1. cull whole objects by their world bounding box against the view frustum;
+//! 2. per triangle: back-face cull with the world plane, transform to the optical frame, reject
+//!    triangles outside one frustum plane, clip against `z = near` (never dropped), project;
+//! 3. rasterize into a **visibility buffer** (1/z and triangle id per pixel only). 1/z comes from the
+//!    triangle's exact plane equation, which is affine in pixel coordinates, so depth is
+//!    perspective-correct by construction. Edge functions use a canonical orientation per edge so
+//!    that triangles sharing an edge tile it without gaps or double hits;
+//! 4. resolve: one pass over the pixels writes depth (z, metres), instance id and the shaded colour
+//!    of the visible fragment only (world position = camera + z * ray; flat light per triangle,
+//!    procedural pattern in world coordinates).
+
+use gvln_scenes::{InstanceId, Pattern, Scene, TriMesh};
+
+use crate::error::{Result, SimError};
+use crate::math::{Mat3, Pose, Vec3};
+use crate::render::camera_spec::CameraSpec;
+use crate::render::render_scratch::{RenderScratch, NO_TRIANGLE};
+use crate::render::rgbd_target::RgbdTarget;
+use crate::render::shading::{self, BACKGROUND_RGB};
+
+/// Geometry of one triangle in the world frame.
+#[derive(Clone, Copy, Debug)]
+struct TriGeom {
+    v: [Vec3; 3],
+    /// Unit outward normal.
+    n: Vec3,
+    /// Plane offset: `n · p = d` on the triangle.
+    d: f32,
+}
+
+/// Appearance of one triangle.
+#[derive(Clone, Copy, Debug)]
+struct TriShade {
+    /// Base colour in linear RGB times the flat light factor.
+    lit_rgb: [f32; 3],
+    /// World directions of the pattern's surface coordinates.
+    tex_u: Vec3,
+    tex_v: Vec3,
+    pattern: Pattern,
+    instance: InstanceId,
+}
+
+/// A group of triangles culled together by its bounding box.
+#[derive(Clone, Debug)]
+struct ObjectBounds {
+    center: Vec3,
+    half: Vec3,
+    tris: std::ops::Range<u32>,
+}
+
+/// Immutable scene geometry prepared for rasterization; `Send + Sync`, share it between threads.
+#[derive(Clone, Debug)]
+pub struct Renderer {
+    geom: Vec<TriGeom>,
+    shade: Vec<TriShade>,
+    objects: Vec<ObjectBounds>,
+    lin_to_srgb: Vec<u8>,
+}
+
+/// Camera-space triangle vertex after projection: pixel coordinates (camera band).
+#[derive(Clone, Copy, Debug)]
+struct Screen {
+    x: f32,
+    y: f32,
+}
+
+impl Renderer {
+    /// Triangulate a scene ([`TriMesh::from_scene`]) and prepare it.
+    pub fn new(scene: &Scene) -> Renderer {
+        Renderer::from_mesh(TriMesh::from_scene(scene))
+    }
+
+    /// Prepare an already triangulated mesh (world frame, outward CCW winding). Degenerate
+    /// triangles are dropped.
+    pub fn from_mesh(mesh: TriMesh) -> Renderer {
+        let mut geom = Vec::with_capacity(mesh.len());
+        let mut shade = Vec::with_capacity(mesh.len());
+        let mut objects = Vec::new();
+        let lin: Vec<[f32; 3]> = mesh
+            .materials
+            .iter()
+            .map(|m| m.rgb.map(shading::srgb_to_linear))
+            .collect();
+        let mut push_group = |range: std::ops::Range<u32>, geom: &mut Vec<TriGeom>, shade: &mut Vec<TriShade>| {
+            let start = geom.len() as u32;
+            let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+            for t in range {
+                let t = t as usize;
+                let v = mesh.triangles[t].map(|i| Vec3::from(mesh.positions_m[i as usize]));
+                let c = (v[1] - v[0]).cross(v[2] - v[0]);
+                let len = c.length();
+                if len.is_nan() || len <= 1e-12 {
+                    continue;
+                }
+                let n = c / len;
+                // plane offset from the centroid: the best f32 estimate for all three vertices
+                let d = n.dot((v[0] + v[1] + v[2]) / 3.0);
+                geom.push(TriGeom { v, n, d });
+                for p in v {
+                    lo = lo.min(p);
+                    hi = hi.max(p);
+                }
+                let m = mesh.triangle_material[t] as usize;
+                let light = shading::light_factor(n.to_array());
+                let (tex_u, tex_v) = if n.z.abs() > 0.7 {
+                    (Vec3::X, Vec3::Y)
+                } else {
+                    (Vec3::new(-n.y, n.x, 0.0).normalize(), Vec3::Z)
+                };
+                shade.push(TriShade {
+                    lit_rgb: lin[m].map(|c| c * light),
+                    tex_u,
+                    tex_v,
+                    pattern: mesh.materials[m].pattern,
+                    instance: mesh.triangle_instance[t],
+                });
+            }
+            let end = geom.len() as u32;
+            if end > start {
+                objects.push(ObjectBounds {
+                    center: 0.5 * (lo + hi),
+                    half: 0.5 * (hi - lo),
+                    tris: start..end,
+                });
+            }
+        };
+        let mut covered = 0u32;
+        let ranges = mesh.object_triangles.clone();
+        for r in ranges {
+            // triangles outside any object range (hand-built meshes) form their own groups below
+            covered = covered.max(r.end);
+            push_group(r, &mut geom, &mut shade);
+        }
+        if (covered as usize) < mesh.len() {
+            push_group(covered..mesh.len() as u32, &mut geom, &mut shade);
+        }
+        Renderer {
+            geom,
+            shade,
+            objects,
+            lin_to_srgb: shading::linear_to_srgb_lut(),
+        }
+    }
+
+    /// Number of (non-degenerate) triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.geom.len()
+    }
+
+    /// Render one camera into `target` (its column band starting at the target's x offset).
+    ///
+    /// `world_from_camera` maps the camera OPTICAL frame (x right, y down, z forward) to the world
+    /// (Z up). Every pixel of the band gets sRGB colour, depth (z-distance in metres; `0.0` where
+    /// nothing is hit closer than `far_m`) and instance id (`0` = background). Errors if the camera
+    /// spec is invalid, the pose is not finite, or the camera does not fit the target.
+    pub fn render(
+        &self,
+        camera: &CameraSpec,
+        world_from_camera: &Pose,
+        target: &mut RgbdTarget,
+        scratch: &mut RenderScratch,
+    ) -> Result<()> {
+        camera.validate()?;
+        if !world_from_camera.is_finite() {
+            return Err(SimError::config("world_from_camera", "must be finite"));
+        }
+        target.check_fits(camera.width_px, camera.height_px)?;
+        let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+        scratch.reset(w * h, 1.0 / camera.far_m);
+        let rot = Mat3::from_quat(world_from_camera.rotation.normalize());
+        let frame = Frame::new(camera, rot, world_from_camera.translation);
+        for obj in &self.objects {
+            if frame.box_outside(obj.center, obj.half) {
+                continue;
+            }
+            for t in obj.tris.clone() {
+                self.raster_triangle(&frame, t, scratch);
+            }
+        }
+        self.resolve(&frame, target, scratch);
+        Ok(())
+    }
+
+    fn raster_triangle(&self, f: &Frame, t: u32, scratch: &mut RenderScratch) {
+        let g = &self.geom[t as usize];
+        // camera-space plane: n_c · p = d_c; the camera (origin) is on the front side iff d_c < 0
+        let d_c = g.d - g.n.dot(f.eye);
+        if d_c >= 0.0 {
+            return;
+        }
+        let p = g.v.map(|v| f.to_camera(v));
+        if f.triangle_outside(&p) {
+            return;
+        }
+        let n_c = f.rot_t * g.n;
+        let inv_d = 1.0 / d_c;
+        // 1/z = (n_c · ray) / d_c with ray = ((x - cx)/fx, (y - cy)/fy, 1), affine in pixel (x, y)
+        let pa = n_c.x * inv_d / f.fx;
+        let pb = n_c.y * inv_d / f.fy;
+        let pc = (n_c.z - n_c.x * f.cx / f.fx - n_c.y * f.cy / f.fy) * inv_d;
+        let plane = [pa, pb, pc];
+        let inside = p.map(|q| q.z >= f.near);
+        match inside.iter().filter(|&&b| b).count() {
+            3 => {
+                let s = p.map(|q| f.project(q));
+                raster_screen(f, [s[0], s[1], s[2]], plane, t, scratch);
+            }
+            0 => {}
+            _ => {
+                // Sutherland-Hodgman against z = near; intersections computed from the inside
+                // vertex so triangles sharing a clipped edge get bit-identical points.
+                let mut poly = [Screen { x: 0.0, y: 0.0 }; 4];
+                let mut k = 0;
+                for i in 0..3 {
+                    let j = (i + 1) % 3;
+                    if inside[i] {
+                        poly[k] = f.project(p[i]);
+                        k += 1;
+                    }
+                    if inside[i] != inside[j] {
+                        let (a, b) = if inside[i] { (p[i], p[j]) } else { (p[j], p[i]) };
+                        let s = (f.near - a.z) / (b.z - a.z);
+                        let mut q = a + (b - a) * s;
+                        q.z = f.near;
+                        poly[k] = f.project(q);
+                        k += 1;
+                    }
+                }
+                for i in 1..k - 1 {
+                    raster_screen(f, [poly[0], poly[i], poly[i + 1]], plane, t, scratch);
+                }
+            }
+        }
+    }
+
+    fn resolve(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
+        let (w, h) = (f.w as usize, f.h as usize);
+        let iw = target.image_width_px as usize;
+        let x0 = target.x_offset_px as usize;
+        let lut = &self.lin_to_srgb;
+        let lut_scale = (lut.len() - 1) as f32;
+        for y in 0..h {
+            // world direction of the ray (z = 1) through pixel (x, y): row base + x * step
+            let yn = (y as f32 + 0.5 - f.cy) / f.fy;
+            let row_dir = f.rot * Vec3::new((0.5 - f.cx) / f.fx, yn, 1.0);
+            let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
+            for x in 0..w {
+                let i = y * w + x;
+                let o = y * iw + x0 + x;
+                let t = scratch.tri[i];
+                if t == NO_TRIANGLE {
+                    target.rgb[3 * o..3 * o + 3].copy_from_slice(&BACKGROUND_RGB);
+                    target.depth_m[o] = 0.0;
+                    target.instance[o] = 0;
+                    continue;
+                }
+                let z = 1.0 / scratch.inv_z[i];
+                let s = &self.shade[t as usize];
+                let pw = f.eye + (row_dir + step * x as f32) * z;
+                let k = shading::pattern_factor(s.pattern, s.tex_u.dot(pw), s.tex_v.dot(pw));
+                for c in 0..3 {
+                    let l = (s.lit_rgb[c] * k).clamp(0.0, 1.0);
+                    target.rgb[3 * o + c] = lut[(l * lut_scale + 0.5) as usize];
+                }
+                target.depth_m[o] = z;
+                target.instance[o] = s.instance;
+            }
+        }
+    }
+}
+
+/// Per-frame camera constants.
+struct Frame {
+    /// world_from_camera rotation and its transpose.
+    rot: Mat3,
+    rot_t: Mat3,
+    /// Camera centre in the world.
+    eye: Vec3,
+    fx: f32,
+    fy: f32,
+    cx: f32,
+    cy: f32,
+    near: f32,
+    w: u32,
+    h: u32,
+    /// Frustum planes in the optical frame, `n · p + o >= 0` inside.
+    planes: [(Vec3, f32); 6],
+}
+
+impl Frame {
+    fn new(c: &CameraSpec, rot: Mat3, eye: Vec3) -> Frame {
+        let (w, h) = (c.width_px as f32, c.height_px as f32);
+        let planes = [
+            (Vec3::new(0.0, 0.0, 1.0), -c.near_m),
+            (Vec3::new(0.0, 0.0, -1.0), c.far_m),
+            // x/z >= -cx/fx  <=>  fx x + cx z >= 0, and so on for the other image edges
+            (Vec3::new(c.fx_px, 0.0, c.cx_px), 0.0),
+            (Vec3::new(-c.fx_px, 0.0, w - c.cx_px), 0.0),
+            (Vec3::new(0.0, c.fy_px, c.cy_px), 0.0),
+            (Vec3::new(0.0, -c.fy_px, h - c.cy_px), 0.0),
+        ];
+        Frame {
+            rot,
+            rot_t: rot.transpose(),
+            eye,
+            fx: c.fx_px,
+            fy: c.fy_px,
+            cx: c.cx_px,
+            cy: c.cy_px,
+            near: c.near_m,
+            w: c.width_px,
+            h: c.height_px,
+            planes,
+        }
+    }
+
+    #[inline(always)]
+    fn to_camera(&self, p: Vec3) -> Vec3 {
+        self.rot_t * (p - self.eye)
+    }
+
+    #[inline(always)]
+    fn project(&self, q: Vec3) -> Screen {
+        Screen {
+            x: self.cx + self.fx * q.x / q.z,
+            y: self.cy + self.fy * q.y / q.z,
+        }
+    }
+
+    /// Whether a world AABB lies entirely outside one frustum plane.
+    fn box_outside(&self, center: Vec3, half: Vec3) -> bool {
+        let c = self.to_camera(center);
+        self.planes.iter().any(|(n, o)| {
+            let nw = self.rot * *n;
+            let r = nw.x.abs() * half.x + nw.y.abs() * half.y + nw.z.abs() * half.z;
+            n.dot(c) + o + r < 0.0
+        })
+    }
+
+    /// Whether all three optical-frame vertices lie outside one frustum plane.
+    #[inline(always)]
+    fn triangle_outside(&self, p: &[Vec3; 3]) -> bool {
+        self.planes.iter().any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
+    }
+}
+
+/// Canonical edge function `A x + B y + C` of edge `a -> b`, positive on the left of a
+/// positively oriented triangle. Computed from the lexicographically smaller endpoint and negated
+/// when reversed, so a shared edge yields exactly opposite coefficients in its two triangles;
+/// `owner` breaks exact ties (`E == 0`) in favour of one of them.
+#[inline(always)]
+fn edge(a: Screen, b: Screen) -> ([f32; 3], bool) {
+    let forward = (a.x, a.y) < (b.x, b.y);
+    let (p, q) = if forward { (a, b) } else { (b, a) };
+    let ea = -(q.y - p.y);
+    let eb = q.x - p.x;
+    let ec = (q.y - p.y) * p.x - (q.x - p.x) * p.y;
+    if forward {
+        ([ea, eb, ec], true)
+    } else {
+        ([-ea, -eb, -ec], false)
+    }
+}
+
+fn raster_screen(f: &Frame, mut s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
+    let area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
+    if area.is_nan() || area.abs() <= 1e-12 {
+        return;
+    }
+    if area < 0.0 {
+        s.swap(1, 2);
+    }
+    let min_x = s[0].x.min(s[1].x).min(s[2].x);
+    let max_x = s[0].x.max(s[1].x).max(s[2].x);
+    let min_y = s[0].y.min(s[1].y).min(s[2].y);
+    let max_y = s[0].y.max(s[1].y).max(s[2].y);
+    // pixel centres at i + 0.5 inside [min, max]
+    let x0 = ((min_x - 0.5).ceil().max(0.0)) as i64;
+    let x1 = ((max_x - 0.5).floor().min(f.w as f32 - 1.0)) as i64;
+    let y0 = ((min_y - 0.5).ceil().max(0.0)) as i64;
+    let y1 = ((max_y - 0.5).floor().min(f.h as f32 - 1.0)) as i64;
+    if x0 > x1 || y0 > y1 {
+        return;
+    }
+    let edges = [edge(s[1], s[2]), edge(s[2], s[0]), edge(s[0], s[1])];
+    let w = f.w as usize;
+    for y in y0..=y1 {
+        let py = y as f32 + 0.5;
+        let rb = edges.map(|(e, _)| e[1] * py + e[2]);
+        let zrow = plane[1] * py + plane[2];
+        // conservative span from the three edge lines, then the exact per-pixel test
+        let (mut xl, mut xr) = (x0 as f32, x1 as f32);
+        let mut empty = false;
+        for k in 0..3 {
+            let a = edges[k].0[0];
+            if a > 0.0 {
+                xl = xl.max((-rb[k] / a - 0.5).floor() - 1.0);
+            } else if a < 0.0 {
+                xr = xr.min((-rb[k] / a - 0.5).ceil() + 1.0);
+            } else if rb[k] < 0.0 {
+                empty = true;
+            }
+        }
+        if empty || xl > xr {
+            continue;
+        }
+        let row = y as usize * w;
+        for x in xl as usize..=xr as usize {
+            let px = x as f32 + 0.5;
+            let mut ok = true;
+            for k in 0..3 {
+                let e = edges[k].0[0] * px + rb[k];
+                ok &= e > 0.0 || (e == 0.0 && edges[k].1);
+            }
+            if !ok {
+                continue;
+            }
+            let iz = plane[0] * px + zrow;
+            let i = row + x;
+            if iz > scratch.inv_z[i] {
+                scratch.inv_z[i] = iz;
+                scratch.tri[i] = t;
+            }
+        }
+    }
+}

@@ -1,0 +1,406 @@
+//! Rasterizer tests against independent truths: analytic planes, parry3d ray casts and point
+//! projections on the peer box house.
+
+use gvln_scenes::{Material, Object, Part, Pattern, Rect, Scene, Shape};
+use parry3d::query::Ray;
+use parry3d::shape::{Cuboid, Cylinder, Shape as ParryShape};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::*;
+use crate::math::{Mat3, Pose, Rot3, Vec3};
+
+/// world_from_camera for an optical frame at `eye` facing heading `yaw` (about +Z from +X),
+/// pitched `pitch_down` below the horizon. Built from the axes, independent of the renderer.
+pub(crate) fn optical_pose(eye: Vec3, yaw: f32, pitch_down: f32) -> Pose {
+    let (sy, cy) = yaw.sin_cos();
+    let (sp, cp) = pitch_down.sin_cos();
+    let fwd = Vec3::new(cy, sy, 0.0);
+    let left = Vec3::new(-sy, cy, 0.0);
+    let up = Vec3::Z;
+    let z = fwd * cp - up * sp;
+    let x = -left;
+    let y = -(up * cp + fwd * sp);
+    Pose::from_parts(eye, Rot3::from_mat3(&Mat3::from_cols(x, y, z)))
+}
+
+pub(crate) struct Image {
+    pub rgb: Vec<u8>,
+    pub depth: Vec<f32>,
+    pub id: Vec<u16>,
+}
+
+pub(crate) fn render_image(r: &Renderer, cam: &CameraSpec, pose: &Pose) -> Image {
+    let n = cam.pixel_count();
+    let mut img = Image {
+        rgb: vec![7; 3 * n],
+        depth: vec![-1.0; n],
+        id: vec![999; n],
+    };
+    let mut t = RgbdTarget::new(&mut img.rgb, &mut img.depth, &mut img.id, cam.width_px, cam.height_px).unwrap();
+    r.render(cam, pose, &mut t, &mut RenderScratch::default()).unwrap();
+    img
+}
+
+fn boxed(id: u16, center: [f32; 3], half: [f32; 3], yaw: f32) -> Object {
+    Object {
+        id,
+        category: "box".into(),
+        room: None,
+        position_m: center,
+        yaw_rad: yaw,
+        collides: true,
+        parts: vec![Part {
+            shape: Shape::Box { half_extents_m: half },
+            center_m: center,
+            yaw_rad: yaw,
+            material: Material::new([180, 120, 90], Pattern::Tiles),
+        }],
+    }
+}
+
+fn scene_of(objects: Vec<Object>) -> Scene {
+    let mut s = Scene::empty("t", Rect::new([-50.0, -50.0], [50.0, 50.0]), 2.6);
+    s.objects = objects;
+    s
+}
+
+fn world_ray(cam: &CameraSpec, pose: &Pose, u: f32, v: f32) -> Vec3 {
+    pose.rotation * camera_ray(cam, u, v)
+}
+
+fn close(got: f32, want: f32) -> bool {
+    (got - want).abs() <= 1e-3 + 1e-3 * want
+}
+
+#[test]
+fn wall_depth_matches_the_analytic_plane() {
+    // a big box whose face x = 3 faces a camera at the origin, seen at several yaws and pitches
+    let r = Renderer::new(&scene_of(vec![boxed(5, [3.5, 0.0, 0.0], [0.5, 40.0, 40.0], 0.0)]));
+    let cam = CameraSpec::from_hfov(96, 72, 80f32.to_radians(), 0.05, 20.0).unwrap();
+    for (yaw, pitch) in [(0.0f32, 0.0f32), (0.5, 0.1), (-0.9, -0.3), (0.2, 0.6)] {
+        let eye = Vec3::new(0.0, 0.4, 1.1);
+        let pose = optical_pose(eye, yaw, pitch);
+        let img = render_image(&r, &cam, &pose);
+        for v in 0..cam.height_px {
+            for u in 0..cam.width_px {
+                let i = (v * cam.width_px + u) as usize;
+                let d = world_ray(&cam, &pose, u as f32 + 0.5, v as f32 + 0.5);
+                // the ray's optical z is 1, so its parameter at the plane is the depth
+                let t = (3.0 - eye.x) / d.x;
+                if d.x > 0.0 && t < 20.0 {
+                    assert!(close(img.depth[i], t), "yaw {yaw} ({u},{v}): {} vs {t}", img.depth[i]);
+                    assert_eq!(img.id[i], 5);
+                } else {
+                    assert_eq!((img.depth[i], img.id[i]), (0.0, 0), "({u},{v})");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn floor_depth_per_row_matches_the_ground_plane() {
+    // camera 1.25 m above z = 0, pitched down theta: the ray through row v has world z-component
+    // -(sin theta + yn cos theta) per unit optical z, so depth = h / (sin theta + yn cos theta)
+    let r = Renderer::new(&scene_of(vec![boxed(2, [0.0, 0.0, -0.05], [45.0, 45.0, 0.05], 0.0)]));
+    let (h, far) = (1.25f32, 20.0f32);
+    for (w, hp, hfov, theta, yaw) in [(64u32, 48u32, 90f32, 15f32, 0.3f32), (80, 64, 60.0, 35.0, -2.0)] {
+        let cam = CameraSpec::from_hfov(w, hp, hfov.to_radians(), 0.05, far).unwrap();
+        let theta = theta.to_radians();
+        let img = render_image(&r, &cam, &optical_pose(Vec3::new(1.0, -2.0, h), yaw, theta));
+        let mut rows_checked = 0;
+        for v in 0..hp {
+            let yn = (v as f32 + 0.5 - cam.cy_px) / cam.fy_px;
+            let denom = theta.sin() + yn * theta.cos();
+            let want = if denom > 0.0 { h / denom } else { f32::INFINITY };
+            if (want - far).abs() < 0.05 * far {
+                continue; // rows straddling the far plane
+            }
+            rows_checked += 1;
+            for u in 0..w {
+                let i = (v * w + u) as usize;
+                if want < far {
+                    assert!(close(img.depth[i], want), "row {v}: {} vs {want}", img.depth[i]);
+                    assert_eq!(img.id[i], 2);
+                } else {
+                    assert_eq!((img.depth[i], img.id[i]), (0.0, 0), "row {v}");
+                }
+            }
+        }
+        assert!(rows_checked > hp / 2);
+    }
+}
+
+#[test]
+fn walls_crossing_the_near_plane_are_clipped_not_dropped() {
+    // A side wall (face y = -0.3) runs from behind the camera to far ahead, so its two big
+    // triangles cross z = near. With near = 1 m, rays meeting the face closer than 1 m must see
+    // through to the back wall (face x = 8); all others see the side wall. No holes anywhere.
+    let side = boxed(3, [1.5, -0.35, 1.3], [6.5, 0.05, 1.3], 0.0);
+    let back = boxed(4, [8.5, 0.0, 0.0], [0.5, 30.0, 30.0], 0.0);
+    let r = Renderer::new(&scene_of(vec![side, back]));
+    let eye = Vec3::new(0.0, 0.0, 1.25);
+    for near in [0.05f32, 1.0] {
+        let cam = CameraSpec::from_hfov(96, 64, 90f32.to_radians(), near, 20.0).unwrap();
+        let pose = optical_pose(eye, 0.0, 0.0);
+        let img = render_image(&r, &cam, &pose);
+        let (mut agree, mut total, mut seen_side) = (0, 0, 0);
+        for v in 0..cam.height_px {
+            for u in 0..cam.width_px {
+                let i = (v * cam.width_px + u) as usize;
+                let d = world_ray(&cam, &pose, u as f32 + 0.5, v as f32 + 0.5);
+                let mut want = (8.0 / d.x, 4u16);
+                if d.y < 0.0 {
+                    let t = -0.3 / d.y;
+                    let p = eye + d * t;
+                    if t >= near && p.x > -5.0 && p.x < 8.0 && p.z > 0.0 && p.z < 2.6 {
+                        want = (t, 3);
+                    }
+                }
+                assert_ne!(img.id[i], 0, "hole at ({u},{v}) near {near}");
+                total += 1;
+                if img.id[i] == want.1 && close(img.depth[i], want.0) {
+                    agree += 1;
+                }
+                seen_side += (img.id[i] == 3) as usize;
+            }
+        }
+        assert!(seen_side > total / 10, "side wall missing (near {near})");
+        assert!(agree as f32 >= 0.995 * total as f32, "near {near}: {agree}/{total}");
+    }
+}
+
+/// One parry shape per scene part, with its world pose and owner id.
+fn parry_parts(scene: &Scene) -> Vec<(Box<dyn ParryShape>, Pose, u16)> {
+    let mut out: Vec<(Box<dyn ParryShape>, Pose, u16)> = Vec::new();
+    for o in &scene.objects {
+        for p in &o.parts {
+            let c = Vec3::from(p.center_m);
+            let yaw = Rot3::from_rotation_z(p.yaw_rad);
+            match p.shape {
+                Shape::Box { half_extents_m } => out.push((
+                    Box::new(Cuboid::new(Vec3::from(half_extents_m))),
+                    Pose::from_parts(c, yaw),
+                    o.id,
+                )),
+                Shape::Cylinder {
+                    radius_m,
+                    half_height_m,
+                } => {
+                    // parry cylinders stand on their local Y axis: turn Y onto world Z
+                    let rot = yaw * Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2);
+                    out.push((
+                        Box::new(Cylinder::new(half_height_m, radius_m)),
+                        Pose::from_parts(c, rot),
+                        o.id,
+                    ))
+                }
+            }
+        }
+    }
+    out
+}
+
+fn box_house() -> (Scene, gvln_scenes::BoxHouse) {
+    let bh = gvln_scenes::BoxHouse::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/peers/box_house.json"
+    ))
+    .unwrap();
+    (bh.to_scene(), bh)
+}
+
+/// Random pixel centres of rendered frames against parry ray casts: (agreeing, total).
+fn ray_cast_agreement(scene: &Scene, poses: &[Pose], cam: &CameraSpec, samples: usize, seed: u64) -> (usize, usize) {
+    let r = Renderer::new(scene);
+    let parts = parry_parts(scene);
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let (mut agree, mut total) = (0, 0);
+    for pose in poses {
+        let img = render_image(&r, cam, pose);
+        for _ in 0..samples {
+            let (u, v) = (rng.random_range(0..cam.width_px), rng.random_range(0..cam.height_px));
+            let dir = world_ray(cam, pose, u as f32 + 0.5, v as f32 + 0.5);
+            let ray = Ray::new(pose.translation, dir);
+            let mut best = (f32::INFINITY, 0u16);
+            for (shape, p, id) in &parts {
+                if let Some(hit) = shape.cast_ray_and_get_normal(p, &ray, cam.far_m, true) {
+                    // toi is in units of dir, whose optical z is 1: it is the depth
+                    if hit.time_of_impact >= cam.near_m && hit.time_of_impact < best.0 {
+                        best = (hit.time_of_impact, *id);
+                    }
+                }
+            }
+            let i = (v * cam.width_px + u) as usize;
+            let want_depth = if best.1 == 0 { 0.0 } else { best.0 };
+            total += 1;
+            if img.id[i] == best.1 && (img.depth[i] - want_depth).abs() <= 0.01 {
+                agree += 1;
+            }
+        }
+    }
+    (agree, total)
+}
+
+fn box_house_poses(bh: &gvln_scenes::BoxHouse, pitch_down: f32) -> Vec<Pose> {
+    bh.camera_poses
+        .iter()
+        .map(|p| optical_pose(Vec3::new(p.x, p.y, p.z), p.yaw_rad(), pitch_down))
+        .collect()
+}
+
+#[test]
+fn box_house_ids_and_depth_match_parry_ray_casts() {
+    let (scene, bh) = box_house();
+    let cam = CameraSpec::from_hfov(160, 120, bh.camera.hfov_deg.to_radians(), bh.camera.near, bh.camera.far).unwrap();
+    let mut poses = box_house_poses(&bh, 0.0);
+    poses.extend(box_house_poses(&bh, 0.35).into_iter().step_by(5));
+    let (agree, total) = ray_cast_agreement(&scene, &poses, &cam, 300, 11);
+    assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
+}
+
+#[test]
+fn cylinders_match_parry_within_the_polygon_sagitta() {
+    let mut objs = vec![boxed(1, [0.0, 0.0, -0.05], [20.0, 20.0, 0.05], 0.0)];
+    let mut rng = Pcg64Mcg::seed_from_u64(3);
+    for k in 0..12u16 {
+        let (x, y) = (rng.random_range(1.0..6.0f32), rng.random_range(-3.0..3.0f32));
+        let (rad, hh) = (rng.random_range(0.05..0.6f32), rng.random_range(0.2..1.0f32));
+        let mut o = boxed(10 + k, [x, y, hh], [0.1; 3], 0.0);
+        o.parts[0].shape = Shape::Cylinder {
+            radius_m: rad,
+            half_height_m: hh,
+        };
+        o.parts[0].yaw_rad = rng.random_range(-3.0..3.0);
+        objs.push(o);
+    }
+    let scene = scene_of(objs);
+    let cam = CameraSpec::from_hfov(160, 120, 90f32.to_radians(), 0.05, 20.0).unwrap();
+    let poses: Vec<Pose> = (0..6)
+        .map(|k| optical_pose(Vec3::new(-1.0, 0.2 * k as f32, 1.25), -0.4 + 0.16 * k as f32, 0.3))
+        .collect();
+    let (agree, total) = ray_cast_agreement(&scene, &poses, &cam, 400, 5);
+    assert!(agree as f64 >= 0.99 * total as f64, "{agree}/{total}");
+}
+
+#[test]
+fn back_projected_depth_lands_on_the_labelled_object() {
+    let (scene, bh) = box_house();
+    let parts = parry_parts(&scene);
+    let r = Renderer::new(&scene);
+    let cam = CameraSpec::from_hfov(64, 48, bh.camera.hfov_deg.to_radians(), bh.camera.near, bh.camera.far).unwrap();
+    for pose in box_house_poses(&bh, 0.2).iter().step_by(7) {
+        let img = render_image(&r, &cam, pose);
+        for v in 0..cam.height_px {
+            for u in 0..cam.width_px {
+                let i = (v * cam.width_px + u) as usize;
+                if img.depth[i] == 0.0 {
+                    assert_eq!(img.id[i], 0);
+                    continue;
+                }
+                let p = pose.translation + world_ray(&cam, pose, u as f32 + 0.5, v as f32 + 0.5) * img.depth[i];
+                let dist = parts
+                    .iter()
+                    .filter(|(_, _, id)| *id == img.id[i])
+                    .map(|(s, q, _)| (s.project_point(q, p, false).point - p).length())
+                    .fold(f32::INFINITY, f32::min);
+                assert!(dist <= 0.01, "({u},{v}) id {}: {dist} m off its surface", img.id[i]);
+            }
+        }
+    }
+}
+
+#[test]
+fn stitched_bands_equal_single_renders_and_leave_other_columns_alone() {
+    let (scene, bh) = box_house();
+    let r = Renderer::new(&scene);
+    let cam = CameraSpec::from_hfov(40, 32, 60f32.to_radians(), 0.05, 20.0).unwrap();
+    let p = bh.camera_poses[3];
+    let eye = Vec3::new(p.x, p.y, p.z);
+    let (iw, ih) = (3 * 40 + 5, 32);
+    let n = iw * ih;
+    let (mut rgb, mut depth, mut id) = (vec![1u8; 3 * n], vec![-2.0f32; n], vec![77u16; n]);
+    let mut scratch = RenderScratch::default();
+    let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut id, iw as u32, ih as u32).unwrap();
+    let yaws = [1.047f32, 0.0, -1.047];
+    for (k, yaw) in yaws.iter().enumerate() {
+        t.set_x_offset(5 + 40 * k as u32);
+        r.render(&cam, &optical_pose(eye, p.yaw_rad() + yaw, 0.26), &mut t, &mut scratch)
+            .unwrap();
+    }
+    t.set_x_offset(3 * 40);
+    assert!(r
+        .render(&cam, &optical_pose(eye, 0.0, 0.0), &mut t, &mut scratch)
+        .is_err());
+    for (k, yaw) in yaws.iter().enumerate() {
+        let single = render_image(&r, &cam, &optical_pose(eye, p.yaw_rad() + yaw, 0.26));
+        for v in 0..32 {
+            for u in 0..40 {
+                let (o, s) = (v * iw + 5 + 40 * k + u, v * 40 + u);
+                assert_eq!(depth[o].to_bits(), single.depth[s].to_bits());
+                assert_eq!(id[o], single.id[s]);
+                assert_eq!(rgb[3 * o..3 * o + 3], single.rgb[3 * s..3 * s + 3]);
+            }
+        }
+    }
+    for v in 0..32 {
+        for u in 0..5 {
+            assert_eq!(
+                (depth[v * iw + u], id[v * iw + u], rgb[3 * (v * iw + u)]),
+                (-2.0, 77, 1)
+            );
+        }
+    }
+}
+
+#[test]
+fn rendering_is_deterministic_and_scratch_is_reused() {
+    let (scene, bh) = box_house();
+    let r = Renderer::new(&scene);
+    let cam = CameraSpec::from_hfov(64, 48, 1.5, 0.05, 20.0).unwrap();
+    let poses = box_house_poses(&bh, 0.1);
+    let a = render_image(&r, &cam, &poses[9]);
+    let n = cam.pixel_count();
+    let (mut rgb, mut depth, mut id) = (vec![0u8; 3 * n], vec![0f32; n], vec![0u16; n]);
+    let mut scratch = RenderScratch::default();
+    let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut id, 64, 48).unwrap();
+    r.render(&cam, &poses[0], &mut t, &mut scratch).unwrap();
+    let ptr = (scratch.inv_z.as_ptr(), scratch.tri.as_ptr());
+    for p in &poses[1..10] {
+        r.render(&cam, p, &mut t, &mut scratch).unwrap();
+    }
+    assert_eq!(ptr, (scratch.inv_z.as_ptr(), scratch.tri.as_ptr()));
+    assert_eq!(a.rgb, rgb);
+    assert_eq!(a.id, id);
+    assert!(a.depth.iter().zip(&depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+    // something is visible and shaded
+    assert!(a.id.iter().filter(|&&i| i != 0).count() > n / 2);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let (scene, _) = box_house();
+    let r = Renderer::new(&scene);
+    let cam = CameraSpec::from_hfov(8, 6, 1.0, 0.05, 20.0).unwrap();
+    let (mut rgb, mut depth, mut id) = (vec![0u8; 3 * 48], vec![0f32; 48], vec![0u16; 48]);
+    let mut s = RenderScratch::default();
+    let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut id, 8, 6).unwrap();
+    let bad = Pose::from_parts(Vec3::new(f32::NAN, 0.0, 0.0), Rot3::IDENTITY);
+    assert!(r.render(&cam, &bad, &mut t, &mut s).is_err());
+    let tall = CameraSpec { height_px: 7, ..cam };
+    assert!(r.render(&tall, &Pose::IDENTITY, &mut t, &mut s).is_err());
+    let broken = CameraSpec { near_m: -1.0, ..cam };
+    let e = r
+        .render(&broken, &Pose::IDENTITY, &mut t, &mut s)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("near_m"), "{e}");
+}
+
+#[test]
+fn renderer_is_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<Renderer>();
+    check::<RenderScratch>();
+}
