@@ -1,0 +1,211 @@
+//! [`EpisodeSet`]: a split's episodes, word list and ground-truth trajectories, with VLN-CE file IO.
+
+use std::collections::{BTreeMap, HashSet};
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use flate2::read::GzDecoder;
+use flate2::write::GzEncoder;
+use flate2::Compression;
+use serde::de::DeserializeOwned;
+
+use super::habitat_file::{self as hf, FileDoc, FileGtDoc, FileVocab};
+use super::{Episode, GroundTruth, Vocabulary};
+use crate::error::{EnvError, Result};
+
+/// The episodes of one split, the instruction word list and the dense ground-truth trajectories.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpisodeSet {
+    /// Episodes in file order.
+    pub episodes: Vec<Episode>,
+    /// `instruction_vocab.word_list` (empty for RxR files, which have none).
+    pub word_list: Vec<String>,
+    /// Ground truth by episode id (may hold ids that are not in `episodes`, as VLN-CE's files do).
+    pub ground_truth: BTreeMap<String, GroundTruth>,
+}
+
+fn io_err(path: &Path, message: impl std::fmt::Display) -> EnvError {
+    EnvError::Io {
+        path: path.display().to_string(),
+        message: message.to_string(),
+    }
+}
+
+/// `val_unseen.json.gz` -> `val_unseen`.
+fn split_from_path(path: &Path) -> String {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = name.strip_suffix(".gz").unwrap_or(&name);
+    name.strip_suffix(".json").unwrap_or(name).to_string()
+}
+
+/// Reads gzipped (by magic number) or plain JSON, streaming, so an error — including a truncated
+/// gzip stream — is reported at the JSON path where it happened.
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let file = File::open(path).map_err(|e| io_err(path, e))?;
+    let mut buf = BufReader::new(file);
+    let gz = buf.fill_buf().map_err(|e| io_err(path, e))?.starts_with(&[0x1f, 0x8b]);
+    let reader: Box<dyn Read> = if gz {
+        Box::new(BufReader::new(GzDecoder::new(buf)))
+    } else {
+        Box::new(buf)
+    };
+    let mut de = serde_json::Deserializer::from_reader(reader);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let at = e.path().to_string();
+        let inner = e.into_inner();
+        let what = if inner.is_io() {
+            "read failed (truncated or corrupt gzip?)"
+        } else {
+            "invalid"
+        };
+        io_err(path, format!("{what} at `{at}`: {inner}"))
+    })?;
+    de.end()
+        .map_err(|e| io_err(path, format!("trailing data after the JSON document: {e}")))?;
+    Ok(value)
+}
+
+fn write_json_gz<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let file = File::create(path).map_err(|e| io_err(path, e))?;
+    let mut gz = GzEncoder::new(BufWriter::new(file), Compression::default());
+    serde_json::to_writer(&mut gz, value).map_err(|e| io_err(path, e))?;
+    let mut inner = gz.finish().map_err(|e| io_err(path, e))?;
+    inner.flush().map_err(|e| io_err(path, e))
+}
+
+impl EpisodeSet {
+    /// Tokenizes every instruction with `vocab` (filling `tokens`) and stores its word list.
+    pub fn tokenize(&mut self, vocab: &Vocabulary) {
+        for e in &mut self.episodes {
+            e.instruction.tokens = vocab.encode(&e.instruction.text);
+        }
+        self.word_list = vocab.word_list().to_vec();
+    }
+
+    /// The word list as a [`Vocabulary`] (errors if it lacks `<pad>` at 0 or `<unk>`).
+    pub fn vocabulary(&self) -> Result<Vocabulary> {
+        Vocabulary::from_word_list(self.word_list.clone())
+    }
+
+    /// Checks every episode ([`Episode::validate`]), unique episode ids, tokens inside the word
+    /// list, and finite ground-truth locations. Errors name the episode index and field.
+    pub fn validate(&self) -> Result<()> {
+        let mut ids = HashSet::with_capacity(self.episodes.len());
+        for (i, e) in self.episodes.iter().enumerate() {
+            e.validate()
+                .map_err(|err| EnvError::Invalid(format!("episodes[{i}]: {}", strip_invalid(err))))?;
+            if !ids.insert(e.episode_id.as_str()) {
+                return Err(EnvError::Invalid(format!(
+                    "episodes[{i}]: episode_id `{}` is a duplicate",
+                    e.episode_id
+                )));
+            }
+            let n = self.word_list.len();
+            if let Some((k, t)) = e
+                .instruction
+                .tokens
+                .iter()
+                .enumerate()
+                .find(|(_, &t)| t as usize >= n.max(1))
+            {
+                return Err(EnvError::Invalid(format!(
+                    "episodes[{i}] (`{}`): `instruction.tokens[{k}]` = {t} is outside the {n}-word word list",
+                    e.episode_id
+                )));
+            }
+        }
+        for (id, g) in &self.ground_truth {
+            g.validate(&format!("ground truth `{id}`"))?;
+        }
+        Ok(())
+    }
+
+    /// Writes `{dir}/{split}.json.gz` and `{dir}/{split}_gt.json.gz` in VLN-CE's format (Habitat
+    /// frame, see the [module docs](super)), creating `dir`. Validates first; every episode's
+    /// `split` must equal `split`. Returns the two paths.
+    pub fn save(&self, dir: &Path, split: &str) -> Result<(PathBuf, PathBuf)> {
+        self.validate()?;
+        if split.is_empty() || split.contains(['/', '\\']) {
+            return Err(EnvError::Invalid(format!(
+                "split {split:?} is not a plain file-name stem"
+            )));
+        }
+        if let Some((i, e)) = self.episodes.iter().enumerate().find(|(_, e)| e.split != split) {
+            return Err(EnvError::Invalid(format!(
+                "episodes[{i}] (`{}`): `split` = {:?}, but saving split {split:?}",
+                e.episode_id, e.split
+            )));
+        }
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let ep_path = dir.join(format!("{split}.json.gz"));
+        let gt_path = dir.join(format!("{split}_gt.json.gz"));
+        let doc = FileDoc {
+            episodes: self.episodes.iter().map(hf::episode_to_file).collect(),
+            instruction_vocab: Some(FileVocab {
+                word_list: self.word_list.clone(),
+            }),
+        };
+        write_json_gz(&ep_path, &doc)?;
+        let gt: FileGtDoc = self
+            .ground_truth
+            .iter()
+            .map(|(k, g)| (k.clone(), hf::gt_to_file(g)))
+            .collect();
+        write_json_gz(&gt_path, &gt)?;
+        Ok((ep_path, gt_path))
+    }
+
+    /// Reads an episode file (ours, VLN-CE R2R `VLN-CE-v1` or RxR `RxR-VLN-CE-v1`; gzipped or
+    /// plain JSON) and optionally its ground-truth file, converting to the world frame, then
+    /// validates. Records without our `info.gvln` extension get `house_seed = None`, no subtasks,
+    /// the split from the file name (`val_unseen.json.gz` -> `val_unseen`) and a style guessed from
+    /// RxR's fields (`language`, `instruction_id`, `info.role`).
+    pub fn load(path: &Path, gt_path: Option<&Path>) -> Result<Self> {
+        let doc: FileDoc = read_json(path)?;
+        let default_split = split_from_path(path);
+        let mut episodes = Vec::with_capacity(doc.episodes.len());
+        for (i, f) in doc.episodes.into_iter().enumerate() {
+            let id = f.episode_id.clone();
+            let e = hf::episode_from_file(f, &default_split)
+                .map_err(|m| io_err(path, format!("episodes[{i}] (episode_id `{id}`).{m}")))?;
+            episodes.push(e);
+        }
+        let mut set = Self {
+            episodes,
+            word_list: doc.instruction_vocab.map(|v| v.word_list).unwrap_or_default(),
+            ground_truth: BTreeMap::new(),
+        };
+        if let Some(gt) = gt_path {
+            let doc: FileGtDoc = read_json(gt)?;
+            set.ground_truth = doc.into_iter().map(|(k, g)| (k, hf::gt_from_file(g))).collect();
+        }
+        set.validate().map_err(|e| io_err(path, strip_invalid(e)))?;
+        Ok(set)
+    }
+
+    /// [`load`](Self::load) of `{dir}/{split}.json.gz`, with `{dir}/{split}_gt.json.gz` if it exists.
+    pub fn load_split(dir: &Path, split: &str) -> Result<Self> {
+        let gt = dir.join(format!("{split}_gt.json.gz"));
+        Self::load(
+            &dir.join(format!("{split}.json.gz")),
+            gt.exists().then_some(gt.as_path()),
+        )
+    }
+
+    /// The ground truth of an episode, if present.
+    pub fn ground_truth_of(&self, episode_id: &str) -> Option<&GroundTruth> {
+        self.ground_truth.get(episode_id)
+    }
+}
+
+/// The message of an [`EnvError::Invalid`] without its "invalid input: " prefix (others as shown).
+fn strip_invalid(e: EnvError) -> String {
+    match e {
+        EnvError::Invalid(m) => m,
+        other => other.to_string(),
+    }
+}
