@@ -85,7 +85,8 @@ fn sample_episode_validates_and_unicode_ranges_are_char_indices() {
 
 #[test]
 fn validate_names_the_offending_field() {
-    let cases: Vec<(Box<dyn Fn(&mut Episode)>, &str)> = vec![
+    type Mutation = Box<dyn Fn(&mut Episode)>;
+    let cases: Vec<(Mutation, &str)> = vec![
         (Box::new(|e| e.start_position_m[1] = f32::NAN), "start_position_m"),
         (Box::new(|e| e.start_heading_rad = f32::INFINITY), "start_heading_rad"),
         (Box::new(|e| e.goal_radius_m = -1.0), "goal_radius_m"),

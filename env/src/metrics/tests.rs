@@ -1,0 +1,1 @@
+//! Tests of the episode metrics and summaries.
