@@ -1,0 +1,370 @@
+//! [`DistanceField`]: geodesic distance to a goal over the navigable cells of a [`NavGrid`],
+//! by second-order fast marching (Sethian's upwind scheme, falling back to first order next to
+//! obstacles), with the cells around the goal initialised to their exact distance from the goal
+//! point's sub-cell position.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::nav_grid::{NavGrid, NEIGHBOURS_8};
+use crate::error::{Result, SimError};
+
+/// Cells within this many cell sides of the goal (and in straight view of it) start exact.
+const INIT_RADIUS_CELLS: f64 = 2.5;
+
+/// Geodesic distances (metres) from every navigable cell centre to one goal point.
+#[derive(Clone, Debug)]
+pub struct DistanceField {
+    width: usize,
+    height: usize,
+    cell_m: f32,
+    origin_m: [f32; 2],
+    goal_m: [f32; 2],
+    /// Distance per cell, `f32::INFINITY` where unreachable; row-major like the grid.
+    dist_m: Vec<f32>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+struct Trial {
+    t: f64,
+    k: u32,
+}
+impl Eq for Trial {}
+impl Ord for Trial {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on t; index breaks ties so the order is deterministic.
+        o.t.total_cmp(&self.t).then_with(|| o.k.cmp(&self.k))
+    }
+}
+impl PartialOrd for Trial {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl DistanceField {
+    /// The field of geodesic distances to `goal_xy` (world metres) over `grid`'s navigable cells.
+    ///
+    /// Errors when the goal is not finite, off the grid, or in a non-navigable cell (snap it first
+    /// with [`NavGrid::snap`]).
+    pub fn from_goal(grid: &NavGrid, goal_xy: [f32; 2]) -> Result<DistanceField> {
+        if !(goal_xy[0].is_finite() && goal_xy[1].is_finite()) {
+            return Err(SimError::OutOfRange(format!("goal {goal_xy:?} is not finite")));
+        }
+        let Some((gi, gj)) = grid.cell_of(goal_xy) else {
+            return Err(SimError::OutOfRange(format!(
+                "goal {goal_xy:?} is off the navigation grid"
+            )));
+        };
+        if !grid.is_cell_navigable(gi, gj) {
+            return Err(SimError::OutOfRange(format!(
+                "goal {goal_xy:?} is in a non-navigable cell ({gi}, {gj}); snap it with NavGrid::snap first"
+            )));
+        }
+        let (w, h) = (grid.width(), grid.height());
+        let n = w * h;
+        let cell = grid.cell_m() as f64;
+        let nav = grid.navigable_mask();
+        let mut t = vec![f64::INFINITY; n];
+        let mut accepted = vec![false; n];
+        let mut heap = BinaryHeap::new();
+        let g = [goal_xy[0] as f64, goal_xy[1] as f64];
+        let center = |i: usize, j: usize| {
+            let c = grid.cell_center(i, j);
+            [c[0] as f64, c[1] as f64]
+        };
+
+        // Exact start: cells near the goal in straight view of it get their Euclidean distance.
+        let r = INIT_RADIUS_CELLS.ceil() as i64;
+        let mut seeds = Vec::new();
+        for dj in -r..=r {
+            for di in -r..=r {
+                let (i, j) = (gi as i64 + di, gj as i64 + dj);
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 {
+                    continue;
+                }
+                let (i, j) = (i as usize, j as usize);
+                let k = j * w + i;
+                if !nav[k] {
+                    continue;
+                }
+                let c = center(i, j);
+                let d = (c[0] - g[0]).hypot(c[1] - g[1]);
+                let in_reach = d <= INIT_RADIUS_CELLS * cell || (i, j) == (gi, gj);
+                if in_reach && grid.segment_clear(goal_xy, [c[0] as f32, c[1] as f32]) {
+                    t[k] = d;
+                    accepted[k] = true;
+                    seeds.push(k);
+                }
+            }
+        }
+        let mut fm = Marcher {
+            w,
+            h,
+            cell,
+            nav,
+            t: &mut t,
+            accepted: &accepted,
+        };
+        for &k in &seeds {
+            fm.relax_neighbours(k, &mut heap);
+        }
+        while let Some(Trial { t: tk, k }) = heap.pop() {
+            let k = k as usize;
+            if accepted[k] || tk > t[k] {
+                continue;
+            }
+            accepted[k] = true;
+            let mut fm = Marcher {
+                w,
+                h,
+                cell,
+                nav,
+                t: &mut t,
+                accepted: &accepted,
+            };
+            fm.relax_neighbours(k, &mut heap);
+        }
+        Ok(DistanceField {
+            width: w,
+            height: h,
+            cell_m: grid.cell_m(),
+            origin_m: grid.origin_m(),
+            goal_m: goal_xy,
+            dist_m: t.iter().map(|&v| v as f32).collect(),
+        })
+    }
+
+    /// The goal point, world metres.
+    pub fn goal_m(&self) -> [f32; 2] {
+        self.goal_m
+    }
+    /// Grid width in cells (equal to the grid's).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    /// Grid height in cells (equal to the grid's).
+    pub fn height(&self) -> usize {
+        self.height
+    }
+    /// Distance per cell centre, metres, row-major `j * width + i`; `f32::INFINITY` = unreachable.
+    pub fn values_m(&self) -> &[f32] {
+        &self.dist_m
+    }
+    /// Distance (metres) at the centre of cell `(i, j)`, `None` if unreachable or off the grid.
+    pub fn cell_distance_m(&self, i: usize, j: usize) -> Option<f32> {
+        if i >= self.width || j >= self.height {
+            return None;
+        }
+        let d = self.dist_m[j * self.width + i];
+        d.is_finite().then_some(d)
+    }
+
+    /// Geodesic distance (metres) from the world point `xy` to the goal.
+    ///
+    /// Interpolated so a moving agent sees a continuous field: the straight-line distance to the
+    /// goal plus the bilinear interpolation of the "detour" (field minus straight-line distance)
+    /// over the four surrounding cell centres that are reachable. Exact in open space, including
+    /// next to the goal. `None` when `xy` is off the grid or none of those four centres (with a
+    /// non-zero weight) is reachable.
+    pub fn distance_m(&self, xy: [f32; 2]) -> Option<f32> {
+        if !(xy[0].is_finite() && xy[1].is_finite()) {
+            return None;
+        }
+        let cell = self.cell_m as f64;
+        let u = (xy[0] as f64 - self.origin_m[0] as f64) / cell;
+        let v = (xy[1] as f64 - self.origin_m[1] as f64) / cell;
+        if !(u >= 0.0 && v >= 0.0 && u < self.width as f64 && v < self.height as f64) {
+            return None;
+        }
+        let (fu, fv) = (u - 0.5, v - 0.5);
+        let (i0, j0) = (fu.floor(), fv.floor());
+        let (au, av) = (fu - i0, fv - j0);
+        let (i0, j0) = (i0 as i64, j0 as i64);
+        let (gx, gy) = (self.goal_m[0] as f64, self.goal_m[1] as f64);
+        let mut wsum = 0.0;
+        let mut acc = 0.0;
+        for (di, dj, wt) in [
+            (0, 0, (1.0 - au) * (1.0 - av)),
+            (1, 0, au * (1.0 - av)),
+            (0, 1, (1.0 - au) * av),
+            (1, 1, au * av),
+        ] {
+            let (i, j) = (i0 + di, j0 + dj);
+            if wt <= 0.0 || i < 0 || j < 0 || i >= self.width as i64 || j >= self.height as i64 {
+                continue;
+            }
+            let d = self.dist_m[j as usize * self.width + i as usize] as f64;
+            if !d.is_finite() {
+                continue;
+            }
+            let cx = self.origin_m[0] as f64 + (i as f64 + 0.5) * cell;
+            let cy = self.origin_m[1] as f64 + (j as f64 + 0.5) * cell;
+            acc += wt * (d - (cx - gx).hypot(cy - gy));
+            wsum += wt;
+        }
+        if wsum <= 0.0 {
+            return None;
+        }
+        let straight = (xy[0] as f64 - gx).hypot(xy[1] as f64 - gy);
+        // A geodesic is never shorter than the straight line.
+        Some((straight + acc / wsum).max(straight) as f32)
+    }
+
+    /// The shortest path (world metres) from `start_xy` to this field's goal over `grid` (the
+    /// grid the field was built on): steepest descent over the cells, then pulled taut by line
+    /// of sight ([`NavGrid::segment_clear`]), so no segment touches a non-navigable cell. The
+    /// first point is `start_xy`, the last the goal. `None` when `start_xy` is not in a reachable
+    /// cell or `grid` has other dimensions than the field.
+    pub fn path_from(&self, grid: &NavGrid, start_xy: [f32; 2]) -> Option<Vec<[f32; 2]>> {
+        if grid.width() != self.width || grid.height() != self.height || grid.cell_m() != self.cell_m {
+            return None;
+        }
+        let (si, sj) = grid.cell_of(start_xy)?;
+        let (gi, gj) = grid.cell_of(self.goal_m)?;
+        let w = self.width;
+        if !self.dist_m[sj * w + si].is_finite() {
+            return None;
+        }
+        // Steepest descent over allowed 8-neighbour steps; the field strictly decreases towards
+        // the goal, so this ends at the goal cell (the step cap only guards broken invariants).
+        let mut cells = vec![(si, sj)];
+        let (mut i, mut j) = (si, sj);
+        for _ in 0..w * self.height {
+            if (i, j) == (gi, gj) {
+                break;
+            }
+            let here = self.dist_m[j * w + i];
+            let mut best = (here, None);
+            for (di, dj) in NEIGHBOURS_8 {
+                if let Some(k) = grid.step_index(i as i32, j as i32, di, dj) {
+                    if self.dist_m[k] < best.0 {
+                        best = (self.dist_m[k], Some(k));
+                    }
+                }
+            }
+            let Some(k) = best.1 else { break };
+            (i, j) = (k % w, k / w);
+            cells.push((i, j));
+        }
+        let mut raw = Vec::with_capacity(cells.len() + 2);
+        raw.push(start_xy);
+        raw.extend(cells.iter().map(|&(i, j)| grid.cell_center(i, j)));
+        raw.push(self.goal_m);
+        Some(string_pull(grid, &raw))
+    }
+}
+
+/// Greedy line-of-sight shortening: from each kept point, jump to the farthest later point that
+/// is in view before the first one that is not. The endpoints are kept.
+fn string_pull(grid: &NavGrid, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    let mut out = vec![pts[0]];
+    let mut a = 0;
+    while a + 1 < pts.len() {
+        let mut best = a + 1;
+        for b in a + 2..pts.len() {
+            if grid.segment_clear(pts[a], pts[b]) {
+                best = b;
+            } else {
+                break;
+            }
+        }
+        out.push(pts[best]);
+        a = best;
+    }
+    out.dedup();
+    if out.len() == 1 {
+        out.push(out[0]);
+    }
+    out
+}
+
+/// One fast-marching update context (borrows the arrays of [`DistanceField::from_goal`]).
+struct Marcher<'a> {
+    w: usize,
+    h: usize,
+    cell: f64,
+    nav: &'a [bool],
+    t: &'a mut [f64],
+    accepted: &'a [bool],
+}
+
+impl Marcher<'_> {
+    fn relax_neighbours(&mut self, k: usize, heap: &mut BinaryHeap<Trial>) {
+        let (i, j) = ((k % self.w) as i64, (k / self.w) as i64);
+        for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+            let (ni, nj) = (i + di, j + dj);
+            if ni < 0 || nj < 0 || ni >= self.w as i64 || nj >= self.h as i64 {
+                continue;
+            }
+            let nk = nj as usize * self.w + ni as usize;
+            if !self.nav[nk] || self.accepted[nk] {
+                continue;
+            }
+            let v = self.solve(ni, nj);
+            if v < self.t[nk] {
+                self.t[nk] = v;
+                heap.push(Trial { t: v, k: nk as u32 });
+            }
+        }
+    }
+
+    /// Accepted value at (i, j), or infinity.
+    fn known(&self, i: i64, j: i64) -> f64 {
+        if i < 0 || j < 0 || i >= self.w as i64 || j >= self.h as i64 {
+            return f64::INFINITY;
+        }
+        let k = j as usize * self.w + i as usize;
+        if self.accepted[k] {
+            self.t[k]
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Upwind term along one axis: (first-order value t1, second-order (alpha, beta) if usable).
+    fn axis(&self, i: i64, j: i64, di: i64, dj: i64) -> Option<(f64, (f64, f64))> {
+        let a = self.known(i - di, j - dj);
+        let b = self.known(i + di, j + dj);
+        let (t1, s) = if a <= b { (a, -1) } else { (b, 1) };
+        if !t1.is_finite() {
+            return None;
+        }
+        let t2 = self.known(i + 2 * s * di, j + 2 * s * dj);
+        let second = if t2.is_finite() && t2 <= t1 {
+            // (3T - 4 t1 + t2) / 2h: alpha (T - beta)^2 with alpha = 9/4, beta = (4 t1 - t2) / 3.
+            (2.25, (4.0 * t1 - t2) / 3.0)
+        } else {
+            (1.0, t1)
+        };
+        Some((t1, second))
+    }
+
+    /// Solve the discrete eikonal equation |∇T| = 1 at (i, j) from its accepted neighbours.
+    fn solve(&self, i: i64, j: i64) -> f64 {
+        let h2 = self.cell * self.cell;
+        let x = self.axis(i, j, 1, 0);
+        let y = self.axis(i, j, 0, 1);
+        let two = |(ax, bx): (f64, f64), (ay, by): (f64, f64), lo: f64| -> Option<f64> {
+            let a = ax + ay;
+            let b = -2.0 * (ax * bx + ay * by);
+            let c = ax * bx * bx + ay * by * by - h2;
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let v = (-b + disc.sqrt()) / (2.0 * a);
+            (v >= lo).then_some(v)
+        };
+        match (x, y) {
+            (Some((tx, sx)), Some((ty, sy))) => {
+                let lo = tx.max(ty);
+                two(sx, sy, lo)
+                    .or_else(|| two((1.0, tx), (1.0, ty), lo))
+                    .unwrap_or_else(|| tx.min(ty) + self.cell)
+            }
+            (Some((_, (a, b))), None) | (None, Some((_, (a, b)))) => b + self.cell / a.sqrt(),
+            (None, None) => f64::INFINITY,
+        }
+    }
+}

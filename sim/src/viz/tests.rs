@@ -1,0 +1,108 @@
+//! Tests of the map's geometry and its PNG output.
+
+use gvln_scenes::Rect;
+
+use super::*;
+
+#[test]
+fn world_pixel_round_trip_and_orientation() {
+    let cfg = TopDownMapConfig::default();
+    let map = TopDownMap::blank(Rect::new([-2.0, 1.0], [6.0, 5.0]), &cfg).unwrap();
+    // 8 m / 0.025 = 320 px plus two 36 px margins; 4 m -> 160 px.
+    assert_eq!((map.width_px(), map.height_px()), (392, 232));
+    for p in [[-2.0, 1.0], [6.0, 5.0], [0.337, 2.71]] {
+        let q = map.px_to_world(map.world_to_px(p));
+        assert!(
+            (q[0] - p[0]).abs() < 1e-5 && (q[1] - p[1]).abs() < 1e-5,
+            "{p:?} -> {q:?}"
+        );
+    }
+    // World +y is up in the image: the north-west corner is at the top-left inside the margin.
+    assert_eq!(map.world_to_px([-2.0, 5.0]), [36.0, 36.0]);
+    assert_eq!(map.world_to_px([6.0, 1.0]), [356.0, 196.0]);
+    assert!(TopDownMap::blank(
+        Rect::new([0.0, 0.0], [1.0, 1.0]),
+        &TopDownMapConfig { m_per_px: 0.0, ..cfg }
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("`m_per_px`"));
+    assert!(TopDownMap::blank(Rect::new([0.0, 0.0], [1000.0, 1.0]), &cfg).is_err());
+}
+
+#[test]
+fn goal_circle_covers_the_analytic_pixels() {
+    let cfg = TopDownMapConfig::default();
+    let mut map = TopDownMap::blank(Rect::new([0.0, 0.0], [4.0, 4.0]), &cfg).unwrap();
+    let (c, r) = ([1.73, 2.21], 0.5);
+    map.fill_circle(c, r, [255, 0, 0], 1.0);
+    let (painted, mut inside) = (map.canvas().clone(), 0);
+    for y in 0..map.height_px() {
+        for x in 0..map.width_px() {
+            // The pixel centre in the world, through the inverse mapping.
+            let p = map.px_to_world([x as f32 + 0.5, y as f32 + 0.5]);
+            let d = (p[0] - c[0]).hypot(p[1] - c[1]);
+            let red = painted.get(x, y) == Some([255, 0, 0]);
+            if d < r - 1e-4 {
+                assert!(red, "pixel ({x}, {y}) at {d} m should be inside");
+                inside += 1;
+            } else if d > r + 1e-4 {
+                assert!(!red, "pixel ({x}, {y}) at {d} m should be outside");
+            }
+        }
+    }
+    // About the disc's area in pixels: pi (0.5 / 0.025)^2 = 1256.6.
+    assert!((inside as f32 - 1256.6).abs() < 40.0, "{inside}");
+}
+
+#[test]
+fn polyline_pixels_are_within_half_width() {
+    let mut map = TopDownMap::blank(Rect::new([0.0, 0.0], [3.0, 3.0]), &TopDownMapConfig::default()).unwrap();
+    let pts = [[0.5, 0.5], [2.5, 1.0], [1.0, 2.5]];
+    map.draw_polyline(&pts, [0, 0, 255], 3.0);
+    let px: Vec<[f32; 2]> = pts.iter().map(|&p| map.world_to_px(p)).collect();
+    let mut n = 0;
+    for y in 0..map.height_px() {
+        for x in 0..map.width_px() {
+            if map.canvas().get(x, y) != Some([0, 0, 255]) {
+                continue;
+            }
+            n += 1;
+            let (u, v) = (x as f32 + 0.5, y as f32 + 0.5);
+            let near = px.windows(2).any(|w| {
+                let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+                let t = (((u - w[0][0]) * dx + (v - w[0][1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (w[0][0] + t * dx - u).hypot(w[0][1] + t * dy - v) <= 1.5 + 1e-3
+            });
+            assert!(near, "({x}, {y})");
+        }
+    }
+    // Length in px (82.5 + 84.85) times 3 px wide, roughly.
+    assert!(n > 400 && n < 600, "{n}");
+}
+
+#[test]
+fn png_decodes_to_the_right_size_and_pixels() {
+    let mut map = TopDownMap::blank(Rect::new([0.0, 0.0], [2.0, 1.0]), &TopDownMapConfig::default()).unwrap();
+    map.draw_marker([1.0, 0.5], Marker::Stop, [200, 0, 0]);
+    map.draw_label([0.5, 0.5], "Hi", [0, 0, 0], 2);
+    let bytes = map.encode_png().unwrap();
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (map.width_px(), map.height_px()));
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let (data, w, h) = map.rgb();
+    assert_eq!((w, h), (152, 112));
+    assert_eq!(&buf[..info.buffer_size()], data);
+    let path = std::env::temp_dir().join(format!("gvln_viz_test_{}.png", std::process::id()));
+    map.save_png(&path).unwrap();
+    assert!(std::fs::metadata(&path).unwrap().len() > 100);
+    std::fs::remove_file(&path).ok();
+    assert!(map
+        .save_png("/nonexistent-dir/x.png")
+        .unwrap_err()
+        .to_string()
+        .contains("/nonexistent-dir/x.png"));
+}
