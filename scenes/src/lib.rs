@@ -7,12 +7,15 @@
 #![warn(missing_docs)]
 
 pub mod box_house;
+pub mod catalog;
 pub mod error;
+pub mod gen;
 pub mod mesh;
 pub mod scene;
 
 pub use box_house::BoxHouse;
 pub use error::{Result, SceneError};
+pub use gen::{HouseGenerator, HouseSpec};
 pub use mesh::TriMesh;
 pub use scene::{
     category, Door, InstanceId, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, WallAxis,

@@ -1,0 +1,363 @@
+//! Generated houses checked against independent geometry: part overlaps by the separating-axis
+//! test, door clearance zones, and reachability by flood fill on a 5 cm floor raster.
+
+use std::collections::{HashMap, HashSet};
+
+use gvln_scenes::scene::category;
+use gvln_scenes::{catalog, HouseGenerator, HouseSpec, Part, Scene, SceneError, Shape};
+
+fn gen() -> HouseGenerator {
+    HouseGenerator::new(HouseSpec::default()).unwrap()
+}
+
+fn is_structure(cat: &str) -> bool {
+    category::STRUCTURE.contains(&cat)
+}
+
+/// 2D footprint of a part: an oriented rectangle or a circle.
+#[derive(Clone, Copy, Debug)]
+enum Foot {
+    Rect { c: [f32; 2], h: [f32; 2], yaw: f32 },
+    Circle { c: [f32; 2], r: f32 },
+}
+
+fn foot(p: &Part) -> (Foot, f32, f32) {
+    let c = [p.center_m[0], p.center_m[1]];
+    match p.shape {
+        Shape::Box { half_extents_m: h } => (
+            Foot::Rect { c, h: [h[0], h[1]], yaw: p.yaw_rad },
+            p.center_m[2] - h[2],
+            p.center_m[2] + h[2],
+        ),
+        Shape::Cylinder { radius_m, half_height_m } => (
+            Foot::Circle { c, r: radius_m },
+            p.center_m[2] - half_height_m,
+            p.center_m[2] + half_height_m,
+        ),
+    }
+}
+
+fn corners(c: [f32; 2], h: [f32; 2], yaw: f32) -> [[f32; 2]; 4] {
+    let (s, co) = yaw.sin_cos();
+    let mut out = [[0.0; 2]; 4];
+    for (k, (sx, sy)) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].iter().enumerate() {
+        let (x, y) = (sx * h[0], sy * h[1]);
+        out[k] = [c[0] + co * x - s * y, c[1] + s * x + co * y];
+    }
+    out
+}
+
+/// Distance from a point to an oriented rectangle (0 inside).
+fn point_rect_dist(p: [f32; 2], c: [f32; 2], h: [f32; 2], yaw: f32) -> f32 {
+    let (s, co) = yaw.sin_cos();
+    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+    let (lx, ly) = (co * dx + s * dy, -s * dx + co * dy);
+    let ex = (lx.abs() - h[0]).max(0.0);
+    let ey = (ly.abs() - h[1]).max(0.0);
+    (ex * ex + ey * ey).sqrt()
+}
+
+/// Whether two footprints overlap by more than `tol` metres (SAT for rectangles).
+fn overlap(a: Foot, b: Foot, tol: f32) -> bool {
+    match (a, b) {
+        (Foot::Circle { c: c1, r: r1 }, Foot::Circle { c: c2, r: r2 }) => {
+            ((c1[0] - c2[0]).powi(2) + (c1[1] - c2[1]).powi(2)).sqrt() < r1 + r2 - tol
+        }
+        (Foot::Rect { c, h, yaw }, Foot::Circle { c: cc, r }) | (Foot::Circle { c: cc, r }, Foot::Rect { c, h, yaw }) => {
+            point_rect_dist(cc, c, h, yaw) < r - tol
+        }
+        (Foot::Rect { c: c1, h: h1, yaw: y1 }, Foot::Rect { c: c2, h: h2, yaw: y2 }) => {
+            let (p, q) = (corners(c1, h1, y1), corners(c2, h2, y2));
+            for yaw in [y1, y2] {
+                for axis in [[yaw.cos(), yaw.sin()], [-yaw.sin(), yaw.cos()]] {
+                    let proj = |pts: &[[f32; 2]; 4]| {
+                        let v: Vec<f32> = pts.iter().map(|p| p[0] * axis[0] + p[1] * axis[1]).collect();
+                        (v.iter().cloned().fold(f32::MAX, f32::min), v.iter().cloned().fold(f32::MIN, f32::max))
+                    };
+                    let (a0, a1) = proj(&p);
+                    let (b0, b1) = proj(&q);
+                    if a1 - b0 <= tol || b1 - a0 <= tol {
+                        return false;
+                    }
+                }
+            }
+            true
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_bits_and_seeds_differ() {
+    let g = gen();
+    for seed in [0u64, 1, 17, 12345, u64::MAX] {
+        let a = g.generate(seed).unwrap().to_json();
+        let b = g.generate(seed).unwrap().to_json();
+        assert_eq!(a, b, "seed {seed}");
+    }
+    assert_ne!(g.generate(1).unwrap().to_json(), g.generate(2).unwrap().to_json());
+}
+
+#[test]
+fn two_hundred_seeds_are_valid_houses() {
+    let g = gen();
+    let spec = g.spec().clone();
+    for seed in 0..200u64 {
+        let s = g.generate(seed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        // a full round trip through the file format re-runs validation
+        let back = Scene::from_json(&s.to_json()).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert_eq!(back, s);
+        assert!((spec.min_rooms..=spec.max_rooms).contains(&s.rooms.len()), "seed {seed}: {}", s.rooms.len());
+        let names: HashSet<_> = s.rooms.iter().map(|r| r.name.clone()).collect();
+        assert_eq!(names.len(), s.rooms.len(), "seed {seed}: duplicate room names");
+        for (i, o) in s.objects.iter().enumerate() {
+            assert_eq!(o.id as usize, i + 1, "ids are 1.. upward");
+        }
+        for d in &s.doors {
+            assert!(d.rooms.iter().all(|r| r.is_some()), "no exterior door");
+            if !d.open_plan {
+                assert!(d.width_m >= spec.door_width_m.0 - 1e-4 && d.width_m <= spec.door_width_m.1 + 1e-4);
+            }
+        }
+        // every room has a floor slab whose top is at z = 0
+        for r in &s.rooms {
+            let f = s.objects.iter().find(|o| o.category == category::FLOOR && o.room == Some(r.id)).unwrap();
+            for p in &f.parts {
+                let (_, _, z1) = foot(p);
+                assert!(z1.abs() < 1e-5);
+            }
+        }
+    }
+}
+
+#[test]
+fn no_part_overlaps_another_object_or_a_wall() {
+    let g = gen();
+    for seed in 0..40u64 {
+        let s = g.generate(seed).unwrap();
+        let parts: Vec<(usize, Foot, f32, f32, [f32; 4])> = s
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(|(i, o)| {
+                o.parts.iter().map(move |p| {
+                    let (f, z0, z1) = foot(p);
+                    let r = match f {
+                        Foot::Rect { h, .. } => (h[0] * h[0] + h[1] * h[1]).sqrt(),
+                        Foot::Circle { r, .. } => r,
+                    };
+                    (i, f, z0, z1, [p.center_m[0] - r, p.center_m[1] - r, p.center_m[0] + r, p.center_m[1] + r])
+                })
+            })
+            .collect();
+        let tol = 1e-3;
+        for a in 0..parts.len() {
+            for b in a + 1..parts.len() {
+                let (pa, pb) = (&parts[a], &parts[b]);
+                if pa.0 == pb.0 {
+                    continue;
+                }
+                let (ca, cb) = (&s.objects[pa.0].category, &s.objects[pb.0].category);
+                if is_structure(ca) && is_structure(cb) {
+                    continue;
+                }
+                if pa.3 - pb.2 <= tol || pb.3 - pa.2 <= tol {
+                    continue;
+                }
+                let (ba, bb) = (pa.4, pb.4);
+                if ba[2] < bb[0] || bb[2] < ba[0] || ba[3] < bb[1] || bb[3] < ba[1] {
+                    continue;
+                }
+                assert!(
+                    !overlap(pa.1, pb.1, tol),
+                    "seed {seed}: {} {} overlaps {} {}",
+                    ca,
+                    s.objects[pa.0].id,
+                    cb,
+                    s.objects[pb.0].id
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn door_clearance_zones_are_free() {
+    let g = gen();
+    let t = g.spec().wall_thickness_m;
+    for seed in 0..60u64 {
+        let s = g.generate(seed).unwrap();
+        for d in &s.doors {
+            let (along, across) = (0.5 * d.width_m, 0.5 * t + 0.9);
+            let h = if d.axis == gvln_scenes::WallAxis::X { [along, across] } else { [across, along] };
+            let zone = Foot::Rect { c: d.center_m, h, yaw: 0.0 };
+            for o in s.objects.iter().filter(|o| !is_structure(&o.category)) {
+                for p in &o.parts {
+                    assert!(
+                        !overlap(zone, foot(p).0, 1e-3),
+                        "seed {seed}: {} {} in front of door {}",
+                        o.category,
+                        o.id,
+                        d.id
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Flood fill over a 5 cm raster of agent centres: a cell is free when it is on a floor slab and
+/// farther than 0.15 m from every colliding part below 1.5 m.
+fn reachable_rooms(s: &Scene) -> (usize, Vec<usize>) {
+    let res = 0.05f32;
+    let b = s.bounds_m;
+    let nx = (b.width_m() / res).ceil() as usize;
+    let ny = (b.depth_m() / res).ceil() as usize;
+    let centre = |x: usize, y: usize| [b.min_m[0] + (x as f32 + 0.5) * res, b.min_m[1] + (y as f32 + 0.5) * res];
+    let mut room = vec![u32::MAX; nx * ny];
+    for y in 0..ny {
+        for x in 0..nx {
+            let p = centre(x, y);
+            if let Some(r) = s.rooms.iter().find(|r| r.rects.iter().any(|q| q.contains(p))) {
+                room[x + y * nx] = r.id;
+            }
+        }
+    }
+    let mut free: Vec<bool> = room.iter().map(|r| *r != u32::MAX).collect();
+    let inflate = 0.15;
+    for o in s.objects.iter().filter(|o| o.collides) {
+        for p in &o.parts {
+            let (f, z0, z1) = foot(p);
+            if z1 <= 0.02 || z0 >= 1.5 {
+                continue;
+            }
+            let r = match f {
+                Foot::Rect { h, .. } => (h[0] * h[0] + h[1] * h[1]).sqrt(),
+                Foot::Circle { r, .. } => r,
+            } + inflate;
+            let (cx, cy) = (p.center_m[0], p.center_m[1]);
+            let x0 = (((cx - r - b.min_m[0]) / res).floor().max(0.0)) as usize;
+            let y0 = (((cy - r - b.min_m[1]) / res).floor().max(0.0)) as usize;
+            let x1 = (((cx + r - b.min_m[0]) / res).ceil() as usize).min(nx - 1);
+            let y1 = (((cy + r - b.min_m[1]) / res).ceil() as usize).min(ny - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let q = centre(x, y);
+                    let d = match f {
+                        Foot::Rect { c, h, yaw } => point_rect_dist(q, c, h, yaw),
+                        Foot::Circle { c, r } => (((q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2)).sqrt() - r).max(0.0),
+                    };
+                    if d <= inflate {
+                        free[x + y * nx] = false;
+                    }
+                }
+            }
+        }
+    }
+    let start = (0..nx * ny).find(|k| free[*k] && room[*k] == s.rooms[0].id).expect("room 0 has free floor");
+    let mut seen = vec![false; nx * ny];
+    let mut stack = vec![start];
+    seen[start] = true;
+    let mut per_room = vec![0usize; s.rooms.len()];
+    let total_free = free.iter().filter(|f| **f).count();
+    let mut reached = 0;
+    while let Some(k) = stack.pop() {
+        reached += 1;
+        per_room[room[k] as usize] += 1;
+        let (x, y) = (k % nx, k / nx);
+        let mut nb = Vec::with_capacity(4);
+        if x > 0 {
+            nb.push(k - 1);
+        }
+        if x + 1 < nx {
+            nb.push(k + 1);
+        }
+        if y > 0 {
+            nb.push(k - nx);
+        }
+        if y + 1 < ny {
+            nb.push(k + nx);
+        }
+        for n in nb {
+            if free[n] && !seen[n] {
+                seen[n] = true;
+                stack.push(n);
+            }
+        }
+    }
+    (reached * 100 / total_free.max(1), per_room)
+}
+
+#[test]
+fn every_room_is_reachable_on_foot() {
+    let g = gen();
+    for seed in 0..25u64 {
+        let s = g.generate(seed).unwrap();
+        let (pct, per_room) = reachable_rooms(&s);
+        for (r, n) in per_room.iter().enumerate() {
+            assert!(*n > 0, "seed {seed}: room {} ({}) unreachable", r, s.rooms[r].name);
+        }
+        assert!(pct >= 70, "seed {seed}: only {pct}% of the free floor is reachable");
+    }
+}
+
+#[test]
+fn reachability_check_can_fail() {
+    // block the only doorway of a house by a wall across it: the check must notice
+    let g = gen();
+    let mut s = g.generate(3).unwrap();
+    let d = s.doors.iter().find(|d| !d.open_plan).expect("a real door").clone();
+    let mut wall = s.objects.iter().find(|o| o.category == category::WALL).unwrap().clone();
+    let (hx, hy) = if d.axis == gvln_scenes::WallAxis::X { (d.width_m, 0.05) } else { (0.05, d.width_m) };
+    wall.parts = vec![Part {
+        shape: Shape::Box { half_extents_m: [hx, hy, 1.0] },
+        center_m: [d.center_m[0], d.center_m[1], 1.0],
+        yaw_rad: 0.0,
+        material: wall.parts[0].material,
+    }];
+    wall.id = s.objects.len() as u16 + 1;
+    let before = reachable_rooms(&s).1;
+    s.objects.push(wall);
+    let after = reachable_rooms(&s).1;
+    let loops = s.doors.len() + 1 > s.rooms.len();
+    assert!(loops || after.iter().any(|n| *n == 0), "blocking door {} changed nothing: {before:?} {after:?}", d.id);
+}
+
+#[test]
+fn every_category_appears_in_three_hundred_houses() {
+    let cats = catalog::categories();
+    assert!(cats.len() >= 40);
+    let g = gen();
+    let mut seen: HashMap<String, usize> = HashMap::new();
+    for seed in 0..300u64 {
+        for o in g.generate(seed).unwrap().objects {
+            *seen.entry(o.category).or_default() += 1;
+        }
+    }
+    let missing: Vec<_> = cats.iter().filter(|c| !seen.contains_key(**c)).collect();
+    assert!(missing.is_empty(), "never placed: {missing:?}");
+    for c in seen.keys() {
+        assert!(is_structure(c) || cats.contains(&c.as_str()), "{c} not in the catalogue");
+    }
+}
+
+#[test]
+fn invalid_spec_is_rejected_with_its_field() {
+    let bad = HouseSpec { min_rooms: 6, max_rooms: 4, ..HouseSpec::default() };
+    match HouseGenerator::new(bad) {
+        Err(SceneError::Spec { field, .. }) => assert_eq!(field, "max_rooms"),
+        other => panic!("{other:?}"),
+    }
+    let nan = HouseSpec { door_width_m: (f32::NAN, 1.0), ..HouseSpec::default() };
+    assert!(matches!(HouseGenerator::new(nan), Err(SceneError::Spec { field, .. }) if field == "door_width_m.0"));
+}
+
+#[test]
+fn room_count_follows_the_spec() {
+    for (lo, hi) in [(1, 1), (2, 4), (6, 9), (9, 9)] {
+        let g = HouseGenerator::new(HouseSpec { min_rooms: lo, max_rooms: hi, ..HouseSpec::default() }).unwrap();
+        for seed in 0..15u64 {
+            let n = g.generate(seed).unwrap().rooms.len();
+            assert!((lo..=hi).contains(&n), "{lo}..={hi}: {n}");
+        }
+    }
+}
