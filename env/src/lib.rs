@@ -5,6 +5,9 @@
 
 pub mod episode;
 pub mod error;
+pub mod instruction;
 pub mod metrics;
+pub mod policy;
+pub mod route;
 
 pub use error::{EnvError, Result};

@@ -1,0 +1,2 @@
+//! Reference-route geometry: polylines in the world XY plane.
+pub mod polyline;

@@ -1,0 +1,398 @@
+//! [`EpisodeGenerator`]: R2R-CE-like episodes on generated houses, needing no downloaded data.
+//!
+//! Per house: start and goal sampled on the navigable grid of the agent preset with a geodesic
+//! distance in `[min_geodesic_m, max_geodesic_m]`; the reference path is the geodesic path
+//! simplified into 4-7 waypoints that keep room transitions and turns, plus its dense 0.25 m
+//! resampling (the `locations` VLN-CE uses for nDTW); the ground-truth actions are the oracle
+//! follower's primitive actions executed with the real physics. Instructions are written from
+//! route facts ([`crate::task::route_analysis`]).
+
+use std::collections::BTreeMap;
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use gvln_scenes::{HouseGenerator, HouseSpec, Scene};
+use gvln_sim::nav::{DistanceField, NavGrid, NavGridConfig};
+use gvln_sim::robot::{AgentConfig, PrimitiveAction};
+use gvln_sim::world::World;
+
+use crate::episode::{Episode, EpisodeSet, GroundTruth, Instruction, InstructionStyle, Subtask, Vocabulary};
+use crate::error::{EnvError, Result};
+use crate::instruction::InstructionWriter;
+use crate::policy::ShortestPathFollower;
+use crate::route::polyline;
+use crate::task::route_analysis::route_facts;
+use crate::task::Split;
+
+/// How episodes are generated. Defaults follow R2R-CE where it has a number.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpisodeGenConfig {
+    /// Agent preset the navigable grid, physics and ground-truth actions use.
+    pub agent: AgentConfig,
+    /// Houses.
+    pub house: HouseSpec,
+    /// Houses in the train / val_seen range.
+    pub train_houses: u64,
+    /// Houses in the val_unseen range.
+    pub val_unseen_houses: u64,
+    /// Houses in the test range.
+    pub test_houses: u64,
+    /// Episodes drawn per house.
+    pub episodes_per_house: usize,
+    /// Minimum start-goal geodesic distance, metres (R2R-like: 5).
+    pub min_geodesic_m: f32,
+    /// Maximum start-goal geodesic distance, metres (R2R-like: 20).
+    pub max_geodesic_m: f32,
+    /// Fewest reference waypoints (start and goal included).
+    pub min_waypoints: usize,
+    /// Most reference waypoints.
+    pub max_waypoints: usize,
+    /// Spacing of the dense ground-truth locations, metres.
+    pub dense_spacing_m: f32,
+    /// `goals[0].radius` written into episodes (the VLN-CE success distance), metres.
+    pub goal_radius_m: f32,
+    /// Start/goal draws per episode before the house is given up on.
+    pub max_tries: usize,
+    /// Primitive-step budget of the ground-truth follower (the task's 500).
+    pub max_steps: usize,
+}
+
+impl Default for EpisodeGenConfig {
+    fn default() -> Self {
+        EpisodeGenConfig {
+            agent: AgentConfig::r2r_ce(),
+            house: HouseSpec::default(),
+            train_houses: 2000,
+            val_unseen_houses: 200,
+            test_houses: 200,
+            episodes_per_house: 5,
+            min_geodesic_m: 5.0,
+            max_geodesic_m: 20.0,
+            min_waypoints: 4,
+            max_waypoints: 7,
+            dense_spacing_m: 0.25,
+            goal_radius_m: 3.0,
+            max_tries: 400,
+            max_steps: 500,
+        }
+    }
+}
+
+impl EpisodeGenConfig {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &str, reason: String| Err(EnvError::Config { field: field.into(), reason });
+        self.agent.validate()?;
+        self.house.validate()?;
+        if self.train_houses == 0 || self.val_unseen_houses == 0 || self.test_houses == 0 {
+            return bad("train_houses/val_unseen_houses/test_houses", "must all be > 0".into());
+        }
+        if self.episodes_per_house == 0 {
+            return bad("episodes_per_house", "must be > 0".into());
+        }
+        if !(self.min_geodesic_m.is_finite() && self.min_geodesic_m > 0.0 && self.max_geodesic_m > self.min_geodesic_m) {
+            return bad(
+                "min_geodesic_m/max_geodesic_m",
+                format!("need 0 < min < max, found {} and {}", self.min_geodesic_m, self.max_geodesic_m),
+            );
+        }
+        if self.min_waypoints < 2 || self.max_waypoints < self.min_waypoints {
+            return bad(
+                "min_waypoints/max_waypoints",
+                format!("need 2 <= min <= max, found {} and {}", self.min_waypoints, self.max_waypoints),
+            );
+        }
+        if !(self.dense_spacing_m.is_finite() && self.dense_spacing_m > 0.0) {
+            return bad("dense_spacing_m", format!("must be > 0, found {}", self.dense_spacing_m));
+        }
+        if !(self.goal_radius_m.is_finite() && self.goal_radius_m > 0.0) {
+            return bad("goal_radius_m", format!("must be > 0, found {}", self.goal_radius_m));
+        }
+        if self.max_tries == 0 || self.max_steps == 0 {
+            return bad("max_tries/max_steps", "must be > 0".into());
+        }
+        Ok(())
+    }
+
+    fn houses_in(&self, split: Split) -> u64 {
+        match split {
+            Split::Train | Split::ValSeen => self.train_houses,
+            Split::ValUnseen => self.val_unseen_houses,
+            Split::Test => self.test_houses,
+        }
+    }
+}
+
+/// One house built for episode work: scene, grid and collision world.
+pub struct HouseContext {
+    /// The house seed.
+    pub seed: u64,
+    /// The scene.
+    pub scene: Scene,
+    /// Navigable grid for the agent.
+    pub grid: NavGrid,
+    /// Collision world with the agent.
+    pub world: World,
+}
+
+impl HouseContext {
+    /// Generate house `seed` and build its grid and world for `agent`.
+    pub fn build(house: &HouseSpec, agent: &AgentConfig, seed: u64) -> Result<HouseContext> {
+        let scene = HouseGenerator::new(house.clone())?.generate(seed)?;
+        HouseContext::from_scene(scene, agent, seed)
+    }
+
+    /// Build grid and world for an existing scene.
+    pub fn from_scene(scene: Scene, agent: &AgentConfig, seed: u64) -> Result<HouseContext> {
+        let mut grid_cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
+        grid_cfg.max_climb_m = agent.max_climb_m;
+        let grid = NavGrid::build(&scene, &grid_cfg)?;
+        let world = World::new(&scene, agent.clone())?;
+        Ok(HouseContext { seed, scene, grid, world })
+    }
+}
+
+/// Generates episode sets.
+#[derive(Clone, Debug)]
+pub struct EpisodeGenerator {
+    cfg: EpisodeGenConfig,
+}
+
+impl EpisodeGenerator {
+    /// A generator with a validated config.
+    pub fn new(cfg: EpisodeGenConfig) -> Result<Self> {
+        cfg.validate()?;
+        Ok(EpisodeGenerator { cfg })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EpisodeGenConfig {
+        &self.cfg
+    }
+
+    /// `count` episodes of `split` in `style`, reproducible from `seed` whatever the thread count.
+    /// Houses are visited in order, `episodes_per_house` episodes each; a house on which episodes
+    /// cannot be drawn is skipped (deterministically). Episode ids are `house_index *
+    /// episodes_per_house + k`, so a smaller set is a prefix of a larger one.
+    pub fn generate(&self, split: Split, count: usize, style: InstructionStyle, seed: u64) -> Result<EpisodeSet> {
+        let per = self.cfg.episodes_per_house;
+        let houses_in_split = self.cfg.houses_in(split);
+        let mut out: Vec<(Episode, GroundTruth)> = Vec::with_capacity(count);
+        let mut next_house = 0u64;
+        let mut last_error: Option<EnvError> = None;
+        while out.len() < count {
+            if next_house >= houses_in_split {
+                return Err(EnvError::Invalid(format!(
+                    "split {split} has {houses_in_split} houses, which yielded only {} of {count} episodes{}",
+                    out.len(),
+                    last_error.map(|e| format!(" (last error: {e})")).unwrap_or_default()
+                )));
+            }
+            let need_houses = (count - out.len()).div_ceil(per) as u64 + 1;
+            let batch: Vec<u64> = (next_house..(next_house + need_houses).min(houses_in_split)).collect();
+            next_house += batch.len() as u64;
+            let results: Vec<Result<Vec<(Episode, GroundTruth)>>> =
+                batch.par_iter().map(|&h| self.house_episodes(split, h, style, seed)).collect();
+            for r in results {
+                match r {
+                    Ok(eps) => out.extend(eps),
+                    Err(e) => last_error = Some(e),
+                }
+            }
+        }
+        out.truncate(count);
+        let texts: Vec<String> = out.iter().map(|(e, _)| e.instruction.text.clone()).collect();
+        let vocab = Vocabulary::build(texts.iter().map(|s| s.as_str()));
+        let mut set = EpisodeSet {
+            episodes: Vec::with_capacity(out.len()),
+            word_list: vocab.word_list().to_vec(),
+            ground_truth: BTreeMap::new(),
+        };
+        for (ep, gt) in out {
+            set.ground_truth.insert(ep.episode_id.clone(), gt);
+            set.episodes.push(ep);
+        }
+        set.tokenize(&vocab);
+        set.validate()?;
+        Ok(set)
+    }
+
+    /// The episodes of one house of a split (house `index` within the split's range).
+    pub fn house_episodes(&self, split: Split, index: u64, style: InstructionStyle, seed: u64) -> Result<Vec<(Episode, GroundTruth)>> {
+        let house_seed = split.house_seed(index, self.cfg.houses_in(split));
+        let mut ctx = HouseContext::build(&self.cfg.house, &self.cfg.agent, house_seed)?;
+        let comp = ctx
+            .grid
+            .largest_component()
+            .ok_or_else(|| EnvError::Invalid(format!("house {house_seed} has no navigable area")))?;
+        let mut rng = Pcg64Mcg::seed_from_u64(mix(&[seed, split.stream_tag(), house_seed, style as u64]));
+        let writer = InstructionWriter::new(style);
+        let mut out = Vec::new();
+        for k in 0..self.cfg.episodes_per_house {
+            let id = index * self.cfg.episodes_per_house as u64 + k as u64;
+            let ep = self.sample_episode(&mut ctx, comp, &writer, &mut rng, split, id)?;
+            out.push(ep);
+        }
+        Ok(out)
+    }
+
+    fn sample_episode(
+        &self,
+        ctx: &mut HouseContext,
+        comp: u32,
+        writer: &InstructionWriter,
+        rng: &mut Pcg64Mcg,
+        split: Split,
+        id: u64,
+    ) -> Result<(Episode, GroundTruth)> {
+        let cfg = &self.cfg;
+        for _ in 0..cfg.max_tries {
+            let (Some(start), Some(goal)) =
+                (ctx.grid.sample_navigable(rng, Some(comp)), ctx.grid.sample_navigable(rng, Some(comp)))
+            else {
+                break;
+            };
+            let straight = polyline::dist(start, goal);
+            if straight > cfg.max_geodesic_m || straight < 0.5 * cfg.min_geodesic_m {
+                continue;
+            }
+            let field = DistanceField::from_goal(&ctx.grid, goal)?;
+            let Some(d0) = field.distance_m(start) else { continue };
+            if d0 < cfg.min_geodesic_m || d0 > cfg.max_geodesic_m {
+                continue;
+            }
+            let Some(path) = field.path_from(&ctx.grid, start) else { continue };
+            let heading: f32 = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+            // The ground truth must be executable with the real physics; otherwise draw again.
+            let Some(actions) = self.oracle_actions(ctx, &field, start, heading) else { continue };
+            let dense = polyline::resample(&path, cfg.dense_spacing_m);
+            let wp_idx = self.waypoint_indices(&ctx.scene, &dense);
+            let waypoints: Vec<[f32; 2]> = wp_idx.iter().map(|&i| dense[i]).collect();
+            let facts = route_facts(&ctx.scene, &ctx.world.physics, &waypoints, heading);
+            let written = writer.write(&facts, rng)?;
+            let subtasks = written
+                .subtasks
+                .iter()
+                .map(|s| Subtask {
+                    text: written.text[s.char_start..s.char_end].to_string(),
+                    char_start: s.char_start,
+                    char_end: s.char_end,
+                    checklist: s.checklist.clone(),
+                    waypoint_start: facts.legs[s.leg_start].waypoint_start,
+                    waypoint_end: facts.legs[s.leg_end].waypoint_end,
+                })
+                .collect();
+            let mut instruction = Instruction::new(written.text.clone(), writer.style);
+            instruction.subtasks = subtasks;
+            let ep_id = id.to_string();
+            let ep = Episode {
+                episode_id: ep_id.clone(),
+                trajectory_id: ep_id,
+                scene_id: scene_id(ctx.seed),
+                house_seed: Some(ctx.seed),
+                split: split.name().to_string(),
+                start_position_m: [start[0], start[1], 0.0],
+                start_heading_rad: heading,
+                goal_position_m: [goal[0], goal[1], 0.0],
+                goal_radius_m: cfg.goal_radius_m,
+                reference_path_m: waypoints.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+                geodesic_distance_m: Some(d0),
+                instruction,
+            };
+            let gt = GroundTruth { locations_m: dense.iter().map(|p| [p[0], p[1], 0.0]).collect(), actions };
+            return Ok((ep, gt));
+        }
+        Err(EnvError::Invalid(format!(
+            "house {}: no start/goal pair with geodesic distance in [{}, {}] m after {} tries",
+            ctx.seed, cfg.min_geodesic_m, cfg.max_geodesic_m, cfg.max_tries
+        )))
+    }
+
+    /// The follower's actions from `start` with the real physics, ending with STOP within the
+    /// success radius; `None` when it fails (the pair is then redrawn).
+    fn oracle_actions(&self, ctx: &mut HouseContext, field: &DistanceField, start: [f32; 2], heading: f32) -> Option<Vec<u8>> {
+        ctx.world.set_agent_pose(start[0], start[1], heading).ok()?;
+        let follower = ShortestPathFollower::new(self.cfg.agent.turn_angle_rad, self.cfg.agent.forward_step_m);
+        let mut actions = Vec::new();
+        for _ in 0..self.cfg.max_steps {
+            let a = follower.next_action(&ctx.grid, field, ctx.world.agent_pose());
+            actions.push(a.index());
+            if a == PrimitiveAction::Stop {
+                let p = ctx.world.agent_pose();
+                let d = field.distance_m([p.x_m, p.y_m])?;
+                return (d < self.cfg.goal_radius_m).then_some(actions);
+            }
+            ctx.world.step_primitive(a);
+        }
+        None
+    }
+
+    /// Indices into the dense path of the reference waypoints: the endpoints, a point just inside
+    /// each newly entered room, and Douglas-Peucker corners, between `min_waypoints` and
+    /// `max_waypoints` in number.
+    fn waypoint_indices(&self, scene: &Scene, dense: &[[f32; 2]]) -> Vec<usize> {
+        let n = dense.len();
+        let (lo, hi) = (self.cfg.min_waypoints, self.cfg.max_waypoints);
+        // a room change is recorded a little past the doorway, inside the new room
+        let rooms: Vec<Option<u32>> = dense.iter().map(|p| scene.room_at(*p).map(|r| r.id)).collect();
+        let mut transitions = Vec::new();
+        let mut current = rooms.first().copied().flatten();
+        for (i, r) in rooms.iter().enumerate() {
+            if let Some(r) = r {
+                if Some(*r) != current {
+                    current = Some(*r);
+                    transitions.push((i + 2).min(n - 1));
+                }
+            }
+        }
+        transitions.retain(|&i| i > 0 && i < n - 1);
+        transitions.dedup();
+        while transitions.len() + 2 > hi {
+            // too many rooms for the budget: keep an even subset
+            let drop = transitions.len() / 2;
+            transitions.remove(drop);
+        }
+        let mut tol = 0.3f32;
+        let mut idx = polyline::simplify_indices(dense, tol, &transitions);
+        while idx.len() > hi && tol < 50.0 {
+            tol *= 1.5;
+            idx = polyline::simplify_indices(dense, tol, &transitions);
+        }
+        while idx.len() < lo && n > idx.len() {
+            // split the longest gap (in dense steps) at its middle
+            let Some((k, _)) = idx.windows(2).enumerate().max_by_key(|(_, w)| w[1] - w[0]) else { break };
+            if idx[k + 1] - idx[k] < 2 {
+                break;
+            }
+            let mid = (idx[k] + idx[k + 1]) / 2;
+            idx.insert(k + 1, mid);
+        }
+        idx
+    }
+}
+
+/// The `scene_id` of a generated house.
+pub fn scene_id(house_seed: u64) -> String {
+    format!("gvln/house_{house_seed:07}")
+}
+
+/// Parse a generated house's `scene_id` back to its seed.
+pub fn house_seed_of_scene_id(scene_id: &str) -> Option<u64> {
+    scene_id.strip_prefix("gvln/house_")?.parse().ok()
+}
+
+/// SplitMix64-style mixing of several words into one seed.
+pub fn mix(words: &[u64]) -> u64 {
+    let mut h = 0x9E37_79B9_7F4A_7C15u64;
+    for &w in words {
+        h ^= w.wrapping_add(0x9E37_79B9_7F4A_7C15).wrapping_add(h << 6).wrapping_add(h >> 2);
+        h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        h ^= h >> 31;
+    }
+    h
+}
