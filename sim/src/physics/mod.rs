@@ -1,7 +1,9 @@
 //! Collision: the scene's static rapier colliders and the agent's shape-cast queries.
 
+mod footprint;
 mod physics_world;
 
+pub use footprint::Footprint;
 pub use physics_world::{AgentHit, PhysicsWorld};
 
 #[cfg(test)]

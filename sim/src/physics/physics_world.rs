@@ -2,7 +2,7 @@
 
 use gvln_scenes::{InstanceId, Scene, Shape};
 use rapier3d::geometry::{Collider, ColliderBuilder, ColliderSet, Ray};
-use rapier3d::parry::bounding_volume::Aabb;
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier3d::parry::query::{DefaultQueryDispatcher, ShapeCastOptions};
 use rapier3d::parry::shape::Cylinder;
@@ -11,6 +11,7 @@ use rapier3d::prelude::RigidBodySet;
 
 use crate::error::{Result, SimError};
 use crate::math::{Pose, Rot3, Vec2, Vec3};
+use crate::physics::Footprint;
 use crate::robot::AgentConfig;
 
 /// Rotation taking parry's Y-axis cylinders to upright (world +Z) ones.
@@ -42,8 +43,17 @@ pub struct AgentHit {
 /// by geometry, not by special cases).
 ///
 /// The scene is static, so instead of rapier's incremental broad phase the colliders sit in a
-/// bulk-built (binned SAH) parry [`Bvh`] whose leaf indices are the collider indices; queries run
-/// through rapier's [`QueryPipeline`] over it. Fields are public, like rapier's `PhysicsWorld`.
+/// bulk-built (binned SAH) parry [`Bvh`] whose leaf indices are the collider indices; ray casts
+/// run through rapier's [`QueryPipeline`] over it.
+///
+/// The agent's queries ([`Self::cast_agent`], [`Self::agent_overlaps`]) are planar: every part is
+/// upright (boxes yawed about +Z, Z-axis cylinders) and the agent moves horizontally, so sweeping
+/// its cylinder against the parts that overlap its band is exactly sweeping its disk against
+/// their horizontal [`Footprint`]s. Those are kept in a second [`Bvh`] (the broad phase) and
+/// swept analytically (the narrow phase), which is exact: parry's GJK cylinder–cuboid cast
+/// ([`Self::cast_agent_gjk`], kept as a cross-check) overshoots contacts by millimetres at small
+/// gaps, enough to creep into walls over many ticks. Fields are public, like rapier's
+/// `PhysicsWorld`.
 pub struct PhysicsWorld {
     /// Bodies: empty (the colliders have no parent body), kept because queries take one.
     pub bodies: RigidBodySet,
@@ -57,6 +67,10 @@ pub struct PhysicsWorld {
     pub agent_z_m: f32,
     /// Agent radius, metres.
     pub agent_radius_m: f32,
+    /// Footprints of the parts overlapping the agent's band, with their instance ids.
+    pub footprints: Vec<(Footprint, InstanceId)>,
+    /// Bounding volume tree over `footprints` (leaf index = index into it; z spans [0, 1]).
+    pub footprint_bvh: Bvh,
 }
 
 impl PhysicsWorld {
@@ -64,10 +78,30 @@ impl PhysicsWorld {
     pub fn from_scene(scene: &Scene, agent: &AgentConfig) -> Result<Self> {
         agent.validate()?;
         scene.validate()?;
+        let (lo, hi) = agent.collision_band_m();
         let mut colliders = ColliderSet::new();
+        let mut footprints = Vec::new();
         for object in scene.objects.iter().filter(|o| o.collides) {
             for part in &object.parts {
                 let [x, y, z] = part.center_m;
+                let hz = part.shape.half_height_m();
+                if z - hz < hi && z + hz > lo {
+                    let center = Vec2::new(x, y);
+                    let fp = match part.shape {
+                        Shape::Box {
+                            half_extents_m: [hx, hy, _],
+                        } => Footprint::Rect {
+                            center,
+                            axis_x: Vec2::from_angle(part.yaw_rad),
+                            half: Vec2::new(hx, hy),
+                        },
+                        Shape::Cylinder { radius_m, .. } => Footprint::Disk {
+                            center,
+                            radius: radius_m,
+                        },
+                    };
+                    footprints.push((fp, object.id));
+                }
                 let yaw = Rot3::from_rotation_z(part.yaw_rad);
                 let builder = match part.shape {
                     Shape::Box {
@@ -87,7 +121,12 @@ impl PhysicsWorld {
             .map(|(h, c)| (h.into_raw_parts().0 as usize, c.compute_aabb()))
             .collect();
         let bvh = Bvh::from_iter(BvhBuildStrategy::default(), leaves);
-        let (lo, hi) = agent.collision_band_m();
+        let fp_leaves: Vec<(usize, Aabb)> = footprints
+            .iter()
+            .enumerate()
+            .map(|(i, (f, _))| (i, planar_aabb(f.bounds(0.0))))
+            .collect();
+        let footprint_bvh = Bvh::from_iter(BvhBuildStrategy::default(), fp_leaves);
         Ok(PhysicsWorld {
             bodies: RigidBodySet::new(),
             colliders,
@@ -95,6 +134,8 @@ impl PhysicsWorld {
             agent_shape: Cylinder::new(0.5 * (hi - lo), agent.radius_m),
             agent_z_m: 0.5 * (hi + lo),
             agent_radius_m: agent.radius_m,
+            footprints,
+            footprint_bvh,
         })
     }
 
@@ -128,6 +169,42 @@ impl PhysicsWorld {
         if !(motion.is_finite() && from.is_finite()) || motion == Vec2::ZERO {
             return None;
         }
+        let r = self.agent_radius_m;
+        let swept = planar_aabb((
+            from.min(from + motion) - Vec2::splat(r),
+            from.max(from + motion) + Vec2::splat(r),
+        ));
+        let mut best: Option<(f32, Vec2, usize)> = None;
+        for leaf in self.footprint_bvh.leaves(|node| node.aabb().intersects(&swept)) {
+            let (fp, _) = &self.footprints[leaf as usize];
+            if let Some((t, n)) = fp.sweep_disk(from, motion, r) {
+                // ties go to the lower index, so results never depend on traversal order
+                if best.is_none_or(|(bt, _, bi)| t < bt || (t == bt && (leaf as usize) < bi)) {
+                    best = Some((t, n, leaf as usize));
+                }
+            }
+        }
+        best.map(|(t, n, i)| {
+            let c = from + motion * t - n * r;
+            AgentHit {
+                toi: t,
+                normal: n,
+                instance: self.footprints[i].1,
+                point: Vec3::new(c.x, c.y, self.agent_z_m),
+            }
+        })
+    }
+
+    /// Sweep the agent cylinder from `from` (world xy, metres) along the horizontal `motion`
+    /// (metres) and return the first obstacle it would touch, if any within the motion.
+    ///
+    /// Reference implementation through rapier's [`QueryPipeline`] and parry's GJK shape cast of
+    /// the 3D cylinder; slower and millimetres less exact than [`Self::cast_agent`] (see the type
+    /// docs), kept to cross-check it.
+    pub fn cast_agent_gjk(&self, from: Vec2, motion: Vec2) -> Option<AgentHit> {
+        if !(motion.is_finite() && from.is_finite()) || motion == Vec2::ZERO {
+            return None;
+        }
         let options = ShapeCastOptions {
             max_time_of_impact: 1.0,
             target_distance: 0.0,
@@ -152,13 +229,26 @@ impl PhysicsWorld {
         })
     }
 
-    /// Whether the agent standing at `xy` (world, metres) overlaps (or touches) any obstacle.
+    /// Whether the agent standing at `xy` (world, metres) overlaps any obstacle.
     pub fn agent_overlaps(&self, xy: Vec2) -> bool {
         self.agent_overlapping(xy).is_some()
     }
 
-    /// The instance id of an obstacle the agent standing at `xy` overlaps, if any.
+    /// The instance id of an obstacle the agent standing at `xy` overlaps, if any (the lowest
+    /// footprint index wins). Touching exactly is not overlapping.
     pub fn agent_overlapping(&self, xy: Vec2) -> Option<InstanceId> {
+        let r = self.agent_radius_m;
+        let aabb = planar_aabb((xy - Vec2::splat(r), xy + Vec2::splat(r)));
+        self.footprint_bvh
+            .leaves(|node| node.aabb().intersects(&aabb))
+            .filter(|&i| self.footprints[i as usize].0.distance_and_normal(xy).0 < r)
+            .min()
+            .map(|i| self.footprints[i as usize].1)
+    }
+
+    /// [`Self::agent_overlapping`] through rapier's [`QueryPipeline`] (parry's intersection test
+    /// of the 3D cylinder), kept to cross-check it.
+    pub fn agent_overlapping_gjk(&self, xy: Vec2) -> Option<InstanceId> {
         let qp = self.query_pipeline();
         let pose = self.agent_pose_at(xy);
         let found = qp
@@ -197,6 +287,222 @@ impl PhysicsWorld {
     }
 }
 
+/// A planar box as a 3D AABB with z in [0, 1] (the footprint tree is planar).
+fn planar_aabb((min, max): (Vec2, Vec2)) -> Aabb {
+    Aabb::new(Vec3::new(min.x, min.y, 0.0), Vec3::new(max.x, max.y, 1.0))
+}
+
 fn instance_of(c: &Collider) -> InstanceId {
     c.user_data as InstanceId
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::test_support::{box_scene, object, TestBox};
+
+    fn agent() -> AgentConfig {
+        AgentConfig::r2r_ce()
+    }
+
+    #[test]
+    fn ray_hits_box_at_the_analytic_distance() {
+        let scene = box_scene(&[TestBox::standing(2.0, 0.0, 0.5, 1.0, 2.0)]);
+        let w = PhysicsWorld::from_scene(&scene, &agent()).unwrap();
+        assert_eq!(w.num_colliders(), 1, "the floor is not a collider");
+        for dir in [Vec3::X, Vec3::new(3.0, 0.0, 0.0)] {
+            let (d, id, n) = w.cast_ray(Vec3::new(0.0, 0.0, 1.0), dir, 10.0).unwrap();
+            assert!((d - 1.5).abs() < 1e-5, "{d}");
+            assert_eq!(id, 1);
+            assert!((n - Vec3::NEG_X).length() < 1e-5, "{n:?}");
+        }
+        // from above onto the top face (z = 2)
+        let (d, _, n) = w.cast_ray(Vec3::new(2.2, 0.3, 5.0), Vec3::NEG_Z, 10.0).unwrap();
+        assert!((d - 3.0).abs() < 1e-5 && (n - Vec3::Z).length() < 1e-5, "{d} {n:?}");
+        assert!(
+            w.cast_ray(Vec3::new(0.0, 0.0, 1.0), Vec3::X, 1.4).is_none(),
+            "beyond max_m"
+        );
+        assert!(
+            w.cast_ray(Vec3::new(10.0, 10.0, 1.0), Vec3::NEG_Z, 5.0).is_none(),
+            "floor is not solid"
+        );
+        assert!(w.cast_ray(Vec3::ZERO, Vec3::ZERO, 5.0).is_none());
+    }
+
+    #[test]
+    fn ray_hits_yawed_box_and_upright_cylinder() {
+        let mut scene = box_scene(&[]);
+        let mut slab = object(
+            7,
+            "shelf",
+            true,
+            [0.0, 0.0, 1.0],
+            Shape::Box {
+                half_extents_m: [1.0, 0.1, 1.0],
+            },
+        );
+        slab.parts[0].yaw_rad = std::f32::consts::FRAC_PI_4;
+        scene.objects.push(slab);
+        let cyl = Shape::Cylinder {
+            radius_m: 0.4,
+            half_height_m: 0.5,
+        };
+        scene.objects.push(object(8, "stool", true, [0.0, 3.0, 0.5], cyl));
+        let w = PhysicsWorld::from_scene(&scene, &agent()).unwrap();
+        // Along +x at y = 0 the 45°-yawed slab is entered where |local y| = 0.1, x = -0.1·√2.
+        let (d, id, _) = w.cast_ray(Vec3::new(-3.0, 0.0, 0.5), Vec3::X, 10.0).unwrap();
+        assert_eq!(id, 7);
+        assert!((d - (3.0 - 0.1 * std::f32::consts::SQRT_2)).abs() < 1e-4, "{d}");
+        // The cylinder is upright: its top is at z = 1.0 and its side at radius 0.4 along y.
+        let (d, id, n) = w.cast_ray(Vec3::new(0.0, 3.0, 5.0), Vec3::NEG_Z, 10.0).unwrap();
+        assert_eq!(id, 8);
+        assert!((d - 4.0).abs() < 1e-4 && (n - Vec3::Z).length() < 1e-4, "{d} {n:?}");
+        let (d, _, n) = w.cast_ray(Vec3::new(0.0, 1.0, 0.5), Vec3::Y, 10.0).unwrap();
+        assert!((d - 1.6).abs() < 1e-4 && (n - Vec3::NEG_Y).length() < 1e-4, "{d} {n:?}");
+        // Above its top (z = 1.2) a horizontal ray misses it.
+        assert!(w.cast_ray(Vec3::new(0.0, 1.0, 1.2), Vec3::Y, 10.0).is_none());
+    }
+
+    #[test]
+    fn agent_cast_toi_and_normal_are_analytic() {
+        let scene = box_scene(&[TestBox::standing(2.0, 0.0, 0.5, 1.0, 2.0)]);
+        let w = PhysicsWorld::from_scene(&scene, &agent()).unwrap();
+        // face at x = 1.5, agent radius 0.1: contact after 1.4 of a 2.0 motion
+        let hit = w.cast_agent(Vec2::ZERO, Vec2::new(2.0, 0.0)).unwrap();
+        assert!((hit.toi - 0.7).abs() < 1e-4, "{hit:?}");
+        assert!((hit.normal - Vec2::new(-1.0, 0.0)).length() < 1e-4 && hit.instance == 1);
+        assert!(w.cast_agent(Vec2::ZERO, Vec2::new(1.3, 0.0)).is_none(), "stops short");
+        assert!(w.cast_agent(Vec2::ZERO, Vec2::new(-2.0, 0.0)).is_none(), "away");
+        // diagonal from (0.5, 2.0) straight at the corner (1.5, 1.0): contact when the centre is
+        // 0.1 from the corner, before either face is reached
+        let dir = Vec2::new(1.0, -1.0).normalize();
+        let hit = w.cast_agent(Vec2::new(0.5, 2.0), dir * 3.0).unwrap();
+        let travelled = hit.toi * 3.0;
+        assert!(
+            (travelled - (std::f32::consts::SQRT_2 - 0.1)).abs() < 1e-3,
+            "{travelled}"
+        );
+        assert!((hit.normal + dir).length() < 1e-2, "{hit:?}");
+    }
+
+    #[test]
+    fn rugs_are_stepped_over_and_lintels_passed_under() {
+        let boxes = [
+            // rug 2 cm high, a step exactly max_climb high, a lintel from 2.1 m (agent height 1.5 m)
+            TestBox::standing(1.0, 0.0, 0.3, 1.0, 0.02),
+            TestBox::standing(2.0, 0.0, 0.3, 1.0, 0.2),
+            TestBox {
+                center: [3.0, 0.0, 2.35],
+                half: [0.3, 1.0, 0.25],
+            },
+            // a table top from 0.7 to 0.75 m blocks
+            TestBox {
+                center: [5.0, 0.0, 0.725],
+                half: [0.3, 1.0, 0.025],
+            },
+        ];
+        let w = PhysicsWorld::from_scene(&box_scene(&boxes), &agent()).unwrap();
+        let hit = w.cast_agent(Vec2::ZERO, Vec2::new(6.0, 0.0)).unwrap();
+        assert_eq!(hit.instance, 4, "{hit:?}");
+        assert!((hit.toi * 6.0 - 4.6).abs() < 1e-3, "{hit:?}");
+        for x in [1.0, 2.0, 3.0] {
+            assert!(!w.agent_overlaps(Vec2::new(x, 0.0)), "x = {x}");
+        }
+        assert!(w.agent_overlaps(Vec2::new(5.0, 0.0)));
+    }
+
+    #[test]
+    fn overlap_matches_cylinder_vs_aabb() {
+        let b = TestBox::standing(0.0, 0.0, 0.6, 0.3, 1.0);
+        let w = PhysicsWorld::from_scene(&box_scene(&[b]), &agent()).unwrap();
+        let r = agent().radius_m;
+        let mut checked = 0;
+        for i in -40..=40 {
+            for j in -30..=30 {
+                let (x, y) = (i as f32 * 0.0237, j as f32 * 0.0191);
+                let d = b.footprint_distance(x, y);
+                if (d - r).abs() < 1e-3 {
+                    continue;
+                }
+                assert_eq!(w.agent_overlaps(Vec2::new(x, y)), d < r, "({x}, {y}) d = {d}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 4000);
+    }
+
+    #[test]
+    fn bad_scene_or_config_is_an_error() {
+        let mut scene = box_scene(&[TestBox::standing(0.0, 0.0, 0.5, 0.5, 1.0)]);
+        let bad = AgentConfig {
+            radius_m: -1.0,
+            ..agent()
+        };
+        let e = PhysicsWorld::from_scene(&scene, &bad).err().unwrap().to_string();
+        assert!(e.contains("agent.radius_m"), "{e}");
+        scene.objects[0].parts[0].shape = Shape::Box {
+            half_extents_m: [0.5, f32::NAN, 0.5],
+        };
+        let e = PhysicsWorld::from_scene(&scene, &agent()).err().unwrap().to_string();
+        assert!(e.contains("half_extents_m[1]"), "{e}");
+    }
+
+    /// The analytic planar sweep agrees with parry's GJK cast of the 3D cylinder (an independent
+    /// implementation) to within GJK's millimetre accuracy, on yawed boxes and cylinders.
+    #[test]
+    fn planar_sweep_agrees_with_parry_gjk() {
+        use rand::{Rng, SeedableRng};
+        let mut scene = box_scene(&[TestBox::standing(0.0, 0.0, 0.6, 0.3, 1.0)]);
+        let mut slab = object(
+            5,
+            "shelf",
+            true,
+            [2.0, 1.0, 0.8],
+            Shape::Box {
+                half_extents_m: [0.5, 0.2, 0.8],
+            },
+        );
+        slab.parts[0].yaw_rad = 0.7;
+        scene.objects.push(slab);
+        let cyl = Shape::Cylinder {
+            radius_m: 0.3,
+            half_height_m: 0.4,
+        };
+        scene.objects.push(object(6, "stool", true, [-1.5, 1.5, 0.4], cyl));
+        let w = PhysicsWorld::from_scene(&scene, &agent()).unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let (mut hits, mut n) = (0, 0);
+        while n < 400 {
+            let from = Vec2::new(rng.random_range(-3.0..4.0), rng.random_range(-2.0..3.5));
+            if w.agent_overlaps(from) {
+                assert!(w.agent_overlapping_gjk(from).is_some(), "{from:?}");
+                continue;
+            }
+            let motion = Vec2::from_angle(rng.random_range(0.0..std::f32::consts::TAU)) * rng.random_range(0.1..3.0);
+            let (a, b) = (w.cast_agent(from, motion), w.cast_agent_gjk(from, motion));
+            match (a, b) {
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.instance, b.instance);
+                    let len = motion.length();
+                    assert!(
+                        (a.toi - b.toi).abs() * len < 3e-3,
+                        "{from:?} {motion:?}: {a:?} vs {b:?}"
+                    );
+                    assert!((a.normal - b.normal).length() < 0.05, "{a:?} vs {b:?}");
+                    hits += 1;
+                }
+                (None, None) => {}
+                // a near-graze may differ; it must then be a near-tangent contact
+                (Some(h), None) | (None, Some(h)) => {
+                    assert!(
+                        h.normal.dot(motion.normalize()).abs() < 0.05,
+                        "{from:?} {motion:?}: {h:?}"
+                    );
+                }
+            }
+            n += 1;
+        }
+        assert!(hits > 50, "{hits}");
+    }
 }
