@@ -569,3 +569,42 @@ fn box_house_rooms_are_connected_and_area_is_plausible() {
     let total: usize = (0..g.num_components() as u32).map(|c| g.component_size(c)).sum();
     assert!(g.component_size(big) as f32 > 0.9 * total as f32);
 }
+
+/// Whether some cell of component `c` lies in the central half (by width and depth) of `r`.
+fn central_region_in(g: &NavGrid, r: &Rect, c: u32) -> bool {
+    let [cx, cy] = r.center_m();
+    let (hw, hd) = (r.width_m() / 4.0, r.depth_m() / 4.0);
+    let (Some((i0, j0)), Some((i1, j1))) = (g.cell_of([cx - hw, cy - hd]), g.cell_of([cx + hw, cy + hd])) else {
+        return false;
+    };
+    (j0..=j1).any(|j| (i0..=i1).any(|i| g.component_labels()[j * g.width() + i] == c))
+}
+
+#[test]
+fn generated_houses_have_every_room_in_the_largest_component() {
+    let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
+    let mut checked = 0;
+    for (radius, seeds) in [(0.1, 0..20u64), (0.18, 100..105)] {
+        for seed in seeds {
+            let s = gen.generate(seed).unwrap();
+            let g = NavGrid::build(&s, &cfg(radius)).unwrap();
+            let big = g.largest_component().unwrap();
+            assert!(!s.rooms.is_empty(), "seed {seed}: a generated house has rooms");
+            checked += s.rooms.len();
+            for room in &s.rooms {
+                let r = room
+                    .rects
+                    .iter()
+                    .max_by(|a, b| a.area_m2().total_cmp(&b.area_m2()))
+                    .unwrap();
+                assert!(
+                    central_region_in(&g, r, big),
+                    "seed {seed}, radius {radius}: the centre of {} ({r:?}) is not in the largest component",
+                    room.name
+                );
+            }
+        }
+    }
+    eprintln!("{checked} rooms checked");
+    assert!(checked >= 25 * 3);
+}

@@ -106,3 +106,62 @@ fn png_decodes_to_the_right_size_and_pixels() {
         .to_string()
         .contains("/nonexistent-dir/x.png"));
 }
+
+/// Where to write pictures for a person to look at (`GVLN_VIZ_OUT=/tmp/maps cargo test ...`).
+fn out_dir() -> Option<std::path::PathBuf> {
+    let d = std::path::PathBuf::from(std::env::var_os("GVLN_VIZ_OUT")?);
+    std::fs::create_dir_all(&d).ok()?;
+    Some(d)
+}
+
+/// Draw the standard overlays: reference path, goal circle, start and stop markers.
+fn overlay_episode(map: &mut TopDownMap, grid: &crate::nav::NavGrid, a: [f32; 2], b: [f32; 2]) -> Vec<[f32; 2]> {
+    let big = grid.largest_component();
+    let (a, b) = (grid.snap(a, big).unwrap(), grid.snap(b, big).unwrap());
+    let path = grid.shortest_path(a, b).expect("connected");
+    map.draw_goal_circle(b, 1.0, [40, 110, 220]);
+    map.draw_polyline(&path, [220, 40, 40], 3.0);
+    map.draw_pose(a, 0.3, 0.5, [40, 170, 60]);
+    map.draw_marker(a, Marker::Start, [40, 170, 60]);
+    map.draw_marker(path[path.len() / 2], Marker::Stop, [220, 40, 40]);
+    map.draw_marker([b[0] - 0.4, b[1] + 0.3], Marker::Cross, [120, 40, 160]);
+    path
+}
+
+#[test]
+fn box_house_map_shows_structure_and_overlays() {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/peers/box_house.json");
+    let Ok(bh) = gvln_scenes::BoxHouse::load(p) else { return };
+    let scene = bh.to_scene();
+    let grid = crate::nav::NavGrid::build(&scene, &crate::nav::NavGridConfig::for_agent(0.18, 1.2)).unwrap();
+    let mut map = TopDownMap::new(&scene, Some(&grid), &TopDownMapConfig::default()).unwrap();
+    // A wall pixel is dark; a navigable floor pixel is light; the outside margin is background.
+    let px = |m: &TopDownMap, xy: [f32; 2]| {
+        let q = m.world_to_px(xy);
+        m.canvas().get(q[0] as u32, q[1] as u32).unwrap()
+    };
+    let lum = |c: [u8; 3]| c.iter().map(|&k| k as u32).sum::<u32>() / 3;
+    assert!(lum(px(&map, [4.0, 1.0])) < 80, "wall at x = 4");
+    assert!(lum(px(&map, [6.0, 3.0])) > 180, "open floor");
+    assert_eq!(px(&map, [-0.5, -0.5]), [252, 252, 250]);
+    overlay_episode(&mut map, &grid, [2.0, 3.0], [9.5, 8.0]);
+    if let Some(d) = out_dir() {
+        map.save_png(d.join("box_house.png")).unwrap();
+    }
+}
+
+#[test]
+fn generated_house_map() {
+    let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
+    let scene = gen.generate(3).unwrap();
+    let grid = crate::nav::NavGrid::build(&scene, &crate::nav::NavGridConfig::default()).unwrap();
+    let mut map = TopDownMap::new(&scene, Some(&grid), &TopDownMapConfig::default()).unwrap();
+    let big = grid.largest_component().unwrap();
+    let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(5);
+    let a = grid.sample_navigable(&mut rng, Some(big)).unwrap();
+    let b = grid.sample_navigable(&mut rng, Some(big)).unwrap();
+    overlay_episode(&mut map, &grid, a, b);
+    if let Some(d) = out_dir() {
+        map.save_png(d.join("house_3.png")).unwrap();
+    }
+}
