@@ -25,11 +25,18 @@ fn foot(p: &Part) -> (Foot, f32, f32) {
     let c = [p.center_m[0], p.center_m[1]];
     match p.shape {
         Shape::Box { half_extents_m: h } => (
-            Foot::Rect { c, h: [h[0], h[1]], yaw: p.yaw_rad },
+            Foot::Rect {
+                c,
+                h: [h[0], h[1]],
+                yaw: p.yaw_rad,
+            },
             p.center_m[2] - h[2],
             p.center_m[2] + h[2],
         ),
-        Shape::Cylinder { radius_m, half_height_m } => (
+        Shape::Cylinder {
+            radius_m,
+            half_height_m,
+        } => (
             Foot::Circle { c, r: radius_m },
             p.center_m[2] - half_height_m,
             p.center_m[2] + half_height_m,
@@ -63,16 +70,18 @@ fn overlap(a: Foot, b: Foot, tol: f32) -> bool {
         (Foot::Circle { c: c1, r: r1 }, Foot::Circle { c: c2, r: r2 }) => {
             ((c1[0] - c2[0]).powi(2) + (c1[1] - c2[1]).powi(2)).sqrt() < r1 + r2 - tol
         }
-        (Foot::Rect { c, h, yaw }, Foot::Circle { c: cc, r }) | (Foot::Circle { c: cc, r }, Foot::Rect { c, h, yaw }) => {
-            point_rect_dist(cc, c, h, yaw) < r - tol
-        }
+        (Foot::Rect { c, h, yaw }, Foot::Circle { c: cc, r })
+        | (Foot::Circle { c: cc, r }, Foot::Rect { c, h, yaw }) => point_rect_dist(cc, c, h, yaw) < r - tol,
         (Foot::Rect { c: c1, h: h1, yaw: y1 }, Foot::Rect { c: c2, h: h2, yaw: y2 }) => {
             let (p, q) = (corners(c1, h1, y1), corners(c2, h2, y2));
             for yaw in [y1, y2] {
                 for axis in [[yaw.cos(), yaw.sin()], [-yaw.sin(), yaw.cos()]] {
                     let proj = |pts: &[[f32; 2]; 4]| {
                         let v: Vec<f32> = pts.iter().map(|p| p[0] * axis[0] + p[1] * axis[1]).collect();
-                        (v.iter().cloned().fold(f32::MAX, f32::min), v.iter().cloned().fold(f32::MIN, f32::max))
+                        (
+                            v.iter().cloned().fold(f32::MAX, f32::min),
+                            v.iter().cloned().fold(f32::MIN, f32::max),
+                        )
                     };
                     let (a0, a1) = proj(&p);
                     let (b0, b1) = proj(&q);
@@ -106,7 +115,11 @@ fn two_hundred_seeds_are_valid_houses() {
         // a full round trip through the file format re-runs validation
         let back = Scene::from_json(&s.to_json()).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert_eq!(back, s);
-        assert!((spec.min_rooms..=spec.max_rooms).contains(&s.rooms.len()), "seed {seed}: {}", s.rooms.len());
+        assert!(
+            (spec.min_rooms..=spec.max_rooms).contains(&s.rooms.len()),
+            "seed {seed}: {}",
+            s.rooms.len()
+        );
         let names: HashSet<_> = s.rooms.iter().map(|r| r.name.clone()).collect();
         assert_eq!(names.len(), s.rooms.len(), "seed {seed}: duplicate room names");
         for (i, o) in s.objects.iter().enumerate() {
@@ -120,7 +133,11 @@ fn two_hundred_seeds_are_valid_houses() {
         }
         // every room has a floor slab whose top is at z = 0
         for r in &s.rooms {
-            let f = s.objects.iter().find(|o| o.category == category::FLOOR && o.room == Some(r.id)).unwrap();
+            let f = s
+                .objects
+                .iter()
+                .find(|o| o.category == category::FLOOR && o.room == Some(r.id))
+                .unwrap();
             for p in &f.parts {
                 let (_, _, z1) = foot(p);
                 assert!(z1.abs() < 1e-5);
@@ -145,7 +162,18 @@ fn no_part_overlaps_another_object_or_a_wall() {
                         Foot::Rect { h, .. } => (h[0] * h[0] + h[1] * h[1]).sqrt(),
                         Foot::Circle { r, .. } => r,
                     };
-                    (i, f, z0, z1, [p.center_m[0] - r, p.center_m[1] - r, p.center_m[0] + r, p.center_m[1] + r])
+                    (
+                        i,
+                        f,
+                        z0,
+                        z1,
+                        [
+                            p.center_m[0] - r,
+                            p.center_m[1] - r,
+                            p.center_m[0] + r,
+                            p.center_m[1] + r,
+                        ],
+                    )
                 })
             })
             .collect();
@@ -188,8 +216,16 @@ fn door_clearance_zones_are_free() {
         let s = g.generate(seed).unwrap();
         for d in &s.doors {
             let (along, across) = (0.5 * d.width_m, 0.5 * t + 0.9);
-            let h = if d.axis == gvln_scenes::WallAxis::X { [along, across] } else { [across, along] };
-            let zone = Foot::Rect { c: d.center_m, h, yaw: 0.0 };
+            let h = if d.axis == gvln_scenes::WallAxis::X {
+                [along, across]
+            } else {
+                [across, along]
+            };
+            let zone = Foot::Rect {
+                c: d.center_m,
+                h,
+                yaw: 0.0,
+            };
             for o in s.objects.iter().filter(|o| !is_structure(&o.category)) {
                 for p in &o.parts {
                     assert!(
@@ -253,35 +289,50 @@ fn reachable_rooms(s: &Scene) -> (usize, Vec<usize>) {
             }
         }
     }
-    let start = (0..nx * ny).find(|k| free[*k] && room[*k] == s.rooms[0].id).expect("room 0 has free floor");
-    let mut seen = vec![false; nx * ny];
-    let mut stack = vec![start];
-    seen[start] = true;
-    let mut per_room = vec![0usize; s.rooms.len()];
-    let total_free = free.iter().filter(|f| **f).count();
-    let mut reached = 0;
-    while let Some(k) = stack.pop() {
-        reached += 1;
-        per_room[room[k] as usize] += 1;
-        let (x, y) = (k % nx, k / nx);
-        let mut nb = Vec::with_capacity(4);
-        if x > 0 {
-            nb.push(k - 1);
+    // flood every component; keep the largest (the house's walkable floor)
+    let mut comp = vec![u32::MAX; nx * ny];
+    let mut sizes: Vec<usize> = Vec::new();
+    for start in 0..nx * ny {
+        if !free[start] || comp[start] != u32::MAX {
+            continue;
         }
-        if x + 1 < nx {
-            nb.push(k + 1);
-        }
-        if y > 0 {
-            nb.push(k - nx);
-        }
-        if y + 1 < ny {
-            nb.push(k + nx);
-        }
-        for n in nb {
-            if free[n] && !seen[n] {
-                seen[n] = true;
-                stack.push(n);
+        let id = sizes.len() as u32;
+        let mut n = 0;
+        let mut stack = vec![start];
+        comp[start] = id;
+        while let Some(k) = stack.pop() {
+            n += 1;
+            let (x, y) = (k % nx, k / nx);
+            let mut nb = Vec::with_capacity(4);
+            if x > 0 {
+                nb.push(k - 1);
             }
+            if x + 1 < nx {
+                nb.push(k + 1);
+            }
+            if y > 0 {
+                nb.push(k - nx);
+            }
+            if y + 1 < ny {
+                nb.push(k + nx);
+            }
+            for m in nb {
+                if free[m] && comp[m] == u32::MAX {
+                    comp[m] = id;
+                    stack.push(m);
+                }
+            }
+        }
+        sizes.push(n);
+    }
+    let main = (0..sizes.len()).max_by_key(|k| sizes[*k]).expect("some free floor") as u32;
+    let total_free = free.iter().filter(|f| **f).count();
+    let mut per_room = vec![0usize; s.rooms.len()];
+    let mut reached = 0;
+    for k in 0..nx * ny {
+        if comp[k] == main {
+            reached += 1;
+            per_room[room[k] as usize] += 1;
         }
     }
     (reached * 100 / total_free.max(1), per_room)
@@ -302,24 +353,34 @@ fn every_room_is_reachable_on_foot() {
 
 #[test]
 fn reachability_check_can_fail() {
-    // block the only doorway of a house by a wall across it: the check must notice
+    // wall off every doorway: the check must then find rooms cut off
     let g = gen();
     let mut s = g.generate(3).unwrap();
-    let d = s.doors.iter().find(|d| !d.open_plan).expect("a real door").clone();
-    let mut wall = s.objects.iter().find(|o| o.category == category::WALL).unwrap().clone();
-    let (hx, hy) = if d.axis == gvln_scenes::WallAxis::X { (d.width_m, 0.05) } else { (0.05, d.width_m) };
-    wall.parts = vec![Part {
-        shape: Shape::Box { half_extents_m: [hx, hy, 1.0] },
-        center_m: [d.center_m[0], d.center_m[1], 1.0],
-        yaw_rad: 0.0,
-        material: wall.parts[0].material,
-    }];
-    wall.id = s.objects.len() as u16 + 1;
-    let before = reachable_rooms(&s).1;
-    s.objects.push(wall);
+    assert!(s.rooms.len() >= 2);
+    let template = s.objects.iter().find(|o| o.category == category::WALL).unwrap().clone();
+    for d in s.doors.clone() {
+        let mut wall = template.clone();
+        let (hx, hy) = if d.axis == gvln_scenes::WallAxis::X {
+            (0.5 * d.width_m + 0.05, 0.05)
+        } else {
+            (0.05, 0.5 * d.width_m + 0.05)
+        };
+        wall.parts = vec![Part {
+            shape: Shape::Box {
+                half_extents_m: [hx, hy, 1.0],
+            },
+            center_m: [d.center_m[0], d.center_m[1], 1.0],
+            yaw_rad: 0.0,
+            material: wall.parts[0].material,
+        }];
+        wall.id = s.objects.len() as u16 + 1;
+        s.objects.push(wall);
+    }
     let after = reachable_rooms(&s).1;
-    let loops = s.doors.len() + 1 > s.rooms.len();
-    assert!(loops || after.iter().any(|n| *n == 0), "blocking door {} changed nothing: {before:?} {after:?}", d.id);
+    assert!(
+        after.iter().any(|n| *n == 0),
+        "walled-off doors changed nothing: {after:?}"
+    );
 }
 
 #[test]
@@ -336,25 +397,40 @@ fn every_category_appears_in_three_hundred_houses() {
     let missing: Vec<_> = cats.iter().filter(|c| !seen.contains_key(**c)).collect();
     assert!(missing.is_empty(), "never placed: {missing:?}");
     for c in seen.keys() {
-        assert!(is_structure(c) || cats.contains(&c.as_str()), "{c} not in the catalogue");
+        assert!(
+            is_structure(c) || cats.contains(&c.as_str()),
+            "{c} not in the catalogue"
+        );
     }
 }
 
 #[test]
 fn invalid_spec_is_rejected_with_its_field() {
-    let bad = HouseSpec { min_rooms: 6, max_rooms: 4, ..HouseSpec::default() };
+    let bad = HouseSpec {
+        min_rooms: 6,
+        max_rooms: 4,
+        ..HouseSpec::default()
+    };
     match HouseGenerator::new(bad) {
         Err(SceneError::Spec { field, .. }) => assert_eq!(field, "max_rooms"),
         other => panic!("{other:?}"),
     }
-    let nan = HouseSpec { door_width_m: (f32::NAN, 1.0), ..HouseSpec::default() };
+    let nan = HouseSpec {
+        door_width_m: (f32::NAN, 1.0),
+        ..HouseSpec::default()
+    };
     assert!(matches!(HouseGenerator::new(nan), Err(SceneError::Spec { field, .. }) if field == "door_width_m.0"));
 }
 
 #[test]
 fn room_count_follows_the_spec() {
     for (lo, hi) in [(1, 1), (2, 4), (6, 9), (9, 9)] {
-        let g = HouseGenerator::new(HouseSpec { min_rooms: lo, max_rooms: hi, ..HouseSpec::default() }).unwrap();
+        let g = HouseGenerator::new(HouseSpec {
+            min_rooms: lo,
+            max_rooms: hi,
+            ..HouseSpec::default()
+        })
+        .unwrap();
         for seed in 0..15u64 {
             let n = g.generate(seed).unwrap().rooms.len();
             assert!((lo..=hi).contains(&n), "{lo}..={hi}: {n}");

@@ -38,8 +38,16 @@ pub(crate) fn fridge(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     let split = 0.62 * h;
     f.cuboid([x1 - 0.05, y0, 0.02], [x1 - 0.03, y1, split - 0.01], body);
     f.cuboid([x1 - 0.05, y0, split + 0.01], [x1 - 0.03, y1, h - 0.01], body);
-    f.cuboid([x1 - 0.03, y1 - 0.08, split - 0.45], [x1, y1 - 0.05, split - 0.05], METAL[0]);
-    f.cuboid([x1 - 0.03, y1 - 0.08, split + 0.05], [x1, y1 - 0.05, split + 0.35], METAL[0]);
+    f.cuboid(
+        [x1 - 0.03, y1 - 0.08, split - 0.45],
+        [x1, y1 - 0.05, split - 0.05],
+        METAL[0],
+    );
+    f.cuboid(
+        [x1 - 0.03, y1 - 0.08, split + 0.05],
+        [x1, y1 - 0.05, split + 0.35],
+        METAL[0],
+    );
 }
 
 /// Dishwasher: body, front panel, handle bar, control strip.
@@ -63,10 +71,18 @@ pub(crate) fn microwave(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
 
 /// Front-loading washer or dryer: body, control strip, square porthole.
 fn front_loader(f: &mut LocalFrame, d: f32, w: f32, h: f32, dryer: bool) {
-    let body = if dryer { f.pick(&WHITE_GOODS[..2]) } else { WHITE_GOODS[0] };
+    let body = if dryer {
+        f.pick(&WHITE_GOODS[..2])
+    } else {
+        WHITE_GOODS[0]
+    };
     let (x0, x1, y0, y1) = (-0.5 * d, 0.5 * d, -0.5 * w, 0.5 * w);
     f.cuboid([x0, y0, 0.0], [x1 - 0.03, y1, h], body);
-    f.cuboid([x1 - 0.03, y0 + 0.02, h - 0.13], [x1 - 0.01, y1 - 0.02, h - 0.02], METAL[1]);
+    f.cuboid(
+        [x1 - 0.03, y0 + 0.02, h - 0.13],
+        [x1 - 0.01, y1 - 0.02, h - 0.02],
+        METAL[1],
+    );
     let s = 0.34 * w;
     let zc = 0.42 * h;
     let ring = if dryer { METAL[1] } else { METAL[0] };

@@ -51,8 +51,16 @@ impl LocalFrame {
 
     /// A box between two local corners (metres).
     pub fn cuboid(&mut self, min: [f32; 3], max: [f32; 3], material: Material) {
-        let c = [0.5 * (min[0] + max[0]), 0.5 * (min[1] + max[1]), 0.5 * (min[2] + max[2])];
-        let h = [0.5 * (max[0] - min[0]), 0.5 * (max[1] - min[1]), 0.5 * (max[2] - min[2])];
+        let c = [
+            0.5 * (min[0] + max[0]),
+            0.5 * (min[1] + max[1]),
+            0.5 * (min[2] + max[2]),
+        ];
+        let h = [
+            0.5 * (max[0] - min[0]),
+            0.5 * (max[1] - min[1]),
+            0.5 * (max[2] - min[2]),
+        ];
         debug_assert!(h.iter().all(|v| *v > 0.0), "degenerate box {min:?} {max:?}");
         let center_m = self.to_world(c);
         self.parts.push(Part {
@@ -83,7 +91,11 @@ impl LocalFrame {
         for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
             let x = sx * (0.5 * d - inset - 0.5 * s);
             let y = sy * (0.5 * w - inset - 0.5 * s);
-            self.cuboid([x - 0.5 * s, y - 0.5 * s, 0.0], [x + 0.5 * s, y + 0.5 * s, z1], material);
+            self.cuboid(
+                [x - 0.5 * s, y - 0.5 * s, 0.0],
+                [x + 0.5 * s, y + 0.5 * s, z1],
+                material,
+            );
         }
     }
 

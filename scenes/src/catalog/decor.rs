@@ -27,7 +27,11 @@ pub(crate) fn fireplace(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     f.cuboid([x0, y0, 0.0], [x1, y1, 0.05], stone);
     f.cuboid([x0, y0 + 0.05, 0.05], [x1 - 0.15, y1 - 0.05, h - 0.06], stone);
     f.cuboid([x1 - 0.15, -0.3 * w, 0.05], [x1 - 0.14, 0.3 * w, 0.6 * h], DARK);
-    f.cuboid([x1 - 0.14, -0.2 * w, 0.05], [x1 - 0.06, 0.2 * w, 0.12], mat(200, 90, 30, Pattern::Noise));
+    f.cuboid(
+        [x1 - 0.14, -0.2 * w, 0.05],
+        [x1 - 0.06, 0.2 * w, 0.12],
+        mat(200, 90, 30, Pattern::Noise),
+    );
     f.cuboid([x0, y0, h - 0.06], [x1, y1, h], mantel);
 }
 
@@ -84,7 +88,11 @@ pub(crate) fn fan(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     f.cylinder(0.0, 0.0, 0.0, 0.04, 0.8 * r, body);
     f.cylinder(0.0, 0.0, 0.04, h - 0.3, 0.015, METAL[0]);
     f.cuboid([-0.5 * d, -0.07, h - 0.3], [-0.5 * d + 0.15, 0.07, h - 0.18], body);
-    f.cuboid([-0.5 * d + 0.15, -0.5 * w, h - 0.4], [-0.5 * d + 0.2, 0.5 * w, h], mat(200, 205, 210, Pattern::Glass));
+    f.cuboid(
+        [-0.5 * d + 0.15, -0.5 * w, h - 0.4],
+        [-0.5 * d + 0.2, 0.5 * w, h],
+        mat(200, 205, 210, Pattern::Glass),
+    );
 }
 
 /// Waste bin: a cylinder with a rim.
@@ -113,7 +121,11 @@ pub(crate) fn rug(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     let a = f.pick(&FABRIC);
     let b = f.pick(&FABRIC);
     f.cuboid([-0.5 * d, -0.5 * w, 0.0], [0.5 * d, 0.5 * w, 0.7 * h], a);
-    f.cuboid([-0.5 * d + 0.1, -0.5 * w + 0.1, 0.7 * h], [0.5 * d - 0.1, 0.5 * w - 0.1, h], b);
+    f.cuboid(
+        [-0.5 * d + 0.1, -0.5 * w + 0.1, 0.7 * h],
+        [0.5 * d - 0.1, 0.5 * w - 0.1, h],
+        b,
+    );
 }
 
 /// Framed flat panel of a wall feature: frame at the back, `face` proud of it.
@@ -155,7 +167,11 @@ pub(crate) fn clock(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
 pub(crate) fn window(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     let frame = f.pick(&[CERAMIC, WOOD[0], DARK]);
     let (x0, x1, y0, y1) = (-0.5 * d, 0.5 * d, -0.5 * w, 0.5 * w);
-    f.cuboid([x0, y0 + 0.05, 0.05], [x0 + 0.01, y1 - 0.05, h - 0.05], mat(185, 215, 240, Pattern::Glass));
+    f.cuboid(
+        [x0, y0 + 0.05, 0.05],
+        [x0 + 0.01, y1 - 0.05, h - 0.05],
+        mat(185, 215, 240, Pattern::Glass),
+    );
     f.cuboid([x0, y0, 0.0], [x1, y1, 0.05], frame);
     f.cuboid([x0, y0, h - 0.05], [x0 + 0.03, y1, h], frame);
     f.cuboid([x0, y0, 0.05], [x0 + 0.03, y0 + 0.05, h - 0.05], frame);

@@ -61,11 +61,19 @@ mod tests {
             for (k, scale) in [0.9f32, 1.0, 1.1].iter().enumerate() {
                 let size = [s.size_m[0] * scale, s.size_m[1] * scale, s.size_m[2] * scale];
                 let parts = s.build(size, base, yaw, k as u64);
-                assert!(parts.len() >= 2 || s.name == "rug", "{} has {} parts", s.name, parts.len());
+                assert!(
+                    parts.len() >= 2 || s.name == "rug",
+                    "{} has {} parts",
+                    s.name,
+                    parts.len()
+                );
                 for p in &parts {
                     let (hx, hy, hz, circ) = match p.shape {
                         Shape::Box { half_extents_m: h } => (h[0], h[1], h[2], false),
-                        Shape::Cylinder { radius_m, half_height_m } => (radius_m, radius_m, half_height_m, true),
+                        Shape::Cylinder {
+                            radius_m,
+                            half_height_m,
+                        } => (radius_m, radius_m, half_height_m, true),
                     };
                     assert!(hx > 0.0 && hy > 0.0 && hz > 0.0, "{}", s.name);
                     let (ps, pc) = p.yaw_rad.sin_cos();
@@ -89,7 +97,12 @@ mod tests {
                     }
                     let z0 = p.center_m[2] - hz - base[2];
                     let z1 = p.center_m[2] + hz - base[2];
-                    assert!(z0 >= -1e-4 && z1 <= size[2] + 1e-4, "{}: z {z0}..{z1} outside {}", s.name, size[2]);
+                    assert!(
+                        z0 >= -1e-4 && z1 <= size[2] + 1e-4,
+                        "{}: z {z0}..{z1} outside {}",
+                        s.name,
+                        size[2]
+                    );
                 }
             }
         }

@@ -41,7 +41,11 @@ pub(crate) fn chair(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     f.cuboid([-0.5 * d, -0.5 * w, seat_z - 0.04], [0.5 * d, 0.5 * w, seat_z], wood);
     f.cuboid([-0.5 * d, -0.5 * w, seat_z], [-0.5 * d + 0.04, 0.5 * w, h], wood);
     let pad = f.pick(&FABRIC);
-    f.cuboid([-0.5 * d + 0.05, -0.5 * w + 0.03, seat_z], [0.5 * d - 0.03, 0.5 * w - 0.03, seat_z + 0.03], pad);
+    f.cuboid(
+        [-0.5 * d + 0.05, -0.5 * w + 0.03, seat_z],
+        [0.5 * d - 0.03, 0.5 * w - 0.03, seat_z + 0.03],
+        pad,
+    );
 }
 
 /// Office chair: disc base, gas column, seat, back rest, arm rests.
@@ -51,8 +55,16 @@ pub(crate) fn office_chair(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     let r = 0.5 * d.min(w);
     f.cylinder(0.0, 0.0, 0.0, 0.06, r, dark);
     f.cylinder(0.0, 0.0, 0.06, 0.42, 0.03, METAL[0]);
-    f.cuboid([-0.5 * d + 0.05, -0.5 * w + 0.05, 0.42], [0.5 * d - 0.05, 0.5 * w - 0.05, 0.5], cloth);
-    f.cuboid([-0.5 * d, -0.5 * w + 0.08, 0.5], [-0.5 * d + 0.07, 0.5 * w - 0.08, h], cloth);
+    f.cuboid(
+        [-0.5 * d + 0.05, -0.5 * w + 0.05, 0.42],
+        [0.5 * d - 0.05, 0.5 * w - 0.05, 0.5],
+        cloth,
+    );
+    f.cuboid(
+        [-0.5 * d, -0.5 * w + 0.08, 0.5],
+        [-0.5 * d + 0.07, 0.5 * w - 0.08, h],
+        cloth,
+    );
     for s in [-1.0f32, 1.0] {
         let y = s * (0.5 * w - 0.05);
         f.cuboid([-0.1, y - 0.03, 0.5], [0.15, y + 0.03, 0.66], dark);
@@ -78,7 +90,11 @@ pub(crate) fn bench(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     f.cuboid([-0.5 * d, -0.5 * w, h - 0.05], [0.5 * d, 0.5 * w, h], wood);
     for s in [-1.0f32, 1.0] {
         let y = s * (0.5 * w - 0.1);
-        f.cuboid([-0.5 * d + 0.03, y - 0.03, 0.0], [0.5 * d - 0.03, y + 0.03, h - 0.05], wood);
+        f.cuboid(
+            [-0.5 * d + 0.03, y - 0.03, 0.0],
+            [0.5 * d - 0.03, y + 0.03, h - 0.05],
+            wood,
+        );
     }
 }
 

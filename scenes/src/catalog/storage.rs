@@ -21,7 +21,11 @@ pub(crate) fn dining_table(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
 pub(crate) fn coffee_table(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
     table(f, d, w, h, 0.05);
     let shelf = f.pick(&WOOD);
-    f.cuboid([-0.5 * d + 0.06, -0.5 * w + 0.06, 0.1], [0.5 * d - 0.06, 0.5 * w - 0.06, 0.12], shelf);
+    f.cuboid(
+        [-0.5 * d + 0.06, -0.5 * w + 0.06, 0.1],
+        [0.5 * d - 0.06, 0.5 * w - 0.06, 0.12],
+        shelf,
+    );
 }
 
 /// Side table: round top on a column and a round foot.
@@ -87,7 +91,11 @@ pub(crate) fn shelf(f: &mut LocalFrame, d: f32, w: f32, h: f32) {
 /// Closed body with `rows` x `cols` fronts and handles, on a plinth.
 fn case(f: &mut LocalFrame, d: f32, w: f32, h: f32, rows: usize, cols: usize, plinth: f32) {
     let body = f.pick(&WOOD);
-    let front = if f.uniform(0.0, 1.0) < 0.5 { body } else { f.pick(&PAINTED) };
+    let front = if f.uniform(0.0, 1.0) < 0.5 {
+        body
+    } else {
+        f.pick(&PAINTED)
+    };
     let handle = f.pick(&METAL);
     let (x0, x1, y0, y1) = (-0.5 * d, 0.5 * d, -0.5 * w, 0.5 * w);
     f.cuboid([x0, y0, 0.0], [x1 - 0.05, y1, plinth.max(0.01)], body);
@@ -96,8 +104,16 @@ fn case(f: &mut LocalFrame, d: f32, w: f32, h: f32, rows: usize, cols: usize, pl
     for r in 0..rows {
         for c in 0..cols {
             let (ya, za) = (y0 + 0.01 + c as f32 * fw, plinth + 0.01 + r as f32 * fh);
-            f.cuboid([x1 - 0.03, ya + 0.005, za + 0.005], [x1 - 0.01, ya + fw - 0.005, za + fh - 0.005], front);
-            let (hy, hz) = if rows > 1 { (ya + 0.5 * fw, za + 0.5 * fh) } else { (ya + 0.8 * fw, za + 0.7 * fh) };
+            f.cuboid(
+                [x1 - 0.03, ya + 0.005, za + 0.005],
+                [x1 - 0.01, ya + fw - 0.005, za + fh - 0.005],
+                front,
+            );
+            let (hy, hz) = if rows > 1 {
+                (ya + 0.5 * fw, za + 0.5 * fh)
+            } else {
+                (ya + 0.8 * fw, za + 0.7 * fh)
+            };
             f.cuboid([x1 - 0.01, hy - 0.05, hz - 0.01], [x1, hy + 0.05, hz + 0.01], handle);
         }
     }

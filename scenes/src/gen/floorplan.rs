@@ -254,7 +254,9 @@ impl Floorplan {
         let mut queue: Vec<usize> = Vec::new();
         loop {
             if queue.is_empty() {
-                queue = (0..n).filter(|r| !stuck[*r] && (area[*r] as f32) < target[*r]).collect();
+                queue = (0..n)
+                    .filter(|r| !stuck[*r] && (area[*r] as f32) < target[*r])
+                    .collect();
                 if queue.is_empty() {
                     break;
                 }
@@ -368,7 +370,11 @@ impl Floorplan {
     }
 
     fn is_free(&self, i: isize, j: isize) -> bool {
-        i >= 0 && j >= 0 && i < self.w as isize && j < self.h as isize && self.labels[i as usize + j as usize * self.w] == FREE
+        i >= 0
+            && j >= 0
+            && i < self.w as isize
+            && j < self.h as isize
+            && self.labels[i as usize + j as usize * self.w] == FREE
     }
 
     fn has_2x2(&self, r: usize) -> bool {
@@ -454,7 +460,9 @@ mod tests {
         for seed in 0..40u64 {
             let mut rng = Pcg64Mcg::seed_from_u64(seed);
             let kinds = pick_kinds(3 + (seed as usize % 7), &mut rng);
-            let Ok(plan) = Floorplan::grow(kinds, 1.1, &mut rng) else { continue };
+            let Ok(plan) = Floorplan::grow(kinds, 1.1, &mut rng) else {
+                continue;
+            };
             ok += 1;
             let areas = plan.areas();
             for (r, &a) in areas.iter().enumerate() {

@@ -176,9 +176,10 @@ impl<'a> Furnisher<'a> {
         (x0, y0, x1 as usize, y1 as usize)
     }
 
-    /// Whether blocking `foot` keeps every door approach connected.
+    /// Whether blocking `foot` keeps every door approach connected, with no more than a small
+    /// share of the room's free floor cut off into pockets.
     fn stays_connected(&self, foot: &Aabb2) -> bool {
-        if self.targets.len() < 2 {
+        if self.targets.is_empty() {
             return true;
         }
         let (x0, y0, x1, y1) = self.cells_of(foot);
@@ -191,6 +192,7 @@ impl<'a> Furnisher<'a> {
         if self.targets.iter().any(|t| !free[*t]) {
             return false;
         }
+        let total = free.iter().filter(|f| **f).count();
         let mut stack = vec![self.targets[0]];
         free[self.targets[0]] = false;
         let mut seen = vec![false; free.len()];
@@ -217,7 +219,8 @@ impl<'a> Furnisher<'a> {
                 push(k + self.nx);
             }
         }
-        self.targets.iter().all(|t| seen[*t])
+        let reached = seen.iter().filter(|s| **s).count();
+        self.targets.iter().all(|t| seen[*t]) && reached * 100 >= total * 85
     }
 
     fn commit(&mut self, p: Placed) -> usize {
@@ -274,12 +277,17 @@ impl<'a> Furnisher<'a> {
     /// Every rule of the module doc.
     fn acceptable(&self, p: &Placed) -> bool {
         let feature = p.spec.mount == Mount::WallFeature;
-        let m = if feature { self.half_t + 0.002 } else { self.half_t + 0.01 };
+        let m = if feature {
+            self.half_t + 0.002
+        } else {
+            self.half_t + 0.01
+        };
         let foot = p.foot();
-        if !self
-            .plan
-            .box_inside(self.room, [foot.0[0] - m, foot.0[1] - m], [foot.1[0] + m, foot.1[1] + m])
-        {
+        if !self.plan.box_inside(
+            self.room,
+            [foot.0[0] - m, foot.0[1] - m],
+            [foot.1[0] + m, foot.1[1] + m],
+        ) {
             return false;
         }
         if p.hi[2] > self.wall_h - 0.05 {
@@ -289,7 +297,7 @@ impl<'a> Furnisher<'a> {
             return false;
         }
         for q in &self.placed {
-            let sep = (0..3).any(|k| p.lo[k] >= q.hi[k] + 0.005 || q.lo[k] >= p.hi[k] + 0.005);
+            let sep = (0..3).any(|k| p.lo[k] >= q.hi[k] + 0.001 || q.lo[k] >= p.hi[k] + 0.001);
             if !sep {
                 return false;
             }
@@ -336,7 +344,11 @@ impl<'a> Furnisher<'a> {
     fn place_on_wall(&mut self, spec: &'static CategorySpec, rng: &mut Pcg64Mcg) -> Option<usize> {
         let feature = spec.mount == Mount::WallFeature;
         let exterior_only = spec.name == catalog_window();
-        let gap = if feature { self.half_t + 0.004 } else { self.half_t + 0.02 };
+        let gap = if feature {
+            self.half_t + 0.004
+        } else {
+            self.half_t + 0.02
+        };
         for _ in 0..10 {
             let size = Self::sample_size(spec, rng);
             let need = size[1] + 2.0 * (self.half_t + 0.02);
@@ -360,7 +372,11 @@ impl<'a> Furnisher<'a> {
             } else {
                 a
             };
-            let z = if feature { rng.random_range(spec.mount_z_m.0..spec.mount_z_m.1 + 1e-3) } else { 0.0 };
+            let z = if feature {
+                rng.random_range(spec.mount_z_m.0..spec.mount_z_m.1 + 1e-3)
+            } else {
+                0.0
+            };
             let across = run.line_m + run.normal * (gap + 0.5 * size[0]);
             let (base, yaw) = if run.along_x {
                 ([u, across, z], if run.normal > 0.0 { FRAC_PI_2 } else { -FRAC_PI_2 })
@@ -385,7 +401,11 @@ impl<'a> Furnisher<'a> {
             let long_x = r.width_m() >= r.depth_m();
             // rugs shrink to the room; everything else must fit as sampled
             if spec.name == "rug" {
-                let (rw, rd) = if long_x { (r.width_m(), r.depth_m()) } else { (r.depth_m(), r.width_m()) };
+                let (rw, rd) = if long_x {
+                    (r.width_m(), r.depth_m())
+                } else {
+                    (r.depth_m(), r.width_m())
+                };
                 size[1] = size[1].min(rw - 2.0 * margin_m - 0.6);
                 size[0] = size[0].min(rd - 2.0 * margin_m - 0.6);
                 if size[0] < 0.6 || size[1] < 0.8 {
@@ -399,7 +419,11 @@ impl<'a> Furnisher<'a> {
                 (false, true) => 0.0,
                 (false, false) => PI,
             };
-            let (hx, hy) = if long_x { (0.5 * size[1], 0.5 * size[0]) } else { (0.5 * size[0], 0.5 * size[1]) };
+            let (hx, hy) = if long_x {
+                (0.5 * size[1], 0.5 * size[0])
+            } else {
+                (0.5 * size[0], 0.5 * size[1])
+            };
             let m = self.half_t + margin_m;
             let (x0, x1) = (r.min_m[0] + m + hx, r.max_m[0] - m - hx);
             let (y0, y1) = (r.min_m[1] + m + hy, r.max_m[1] - m - hy);
@@ -417,14 +441,7 @@ impl<'a> Furnisher<'a> {
     }
 
     /// Try one pose relative to a parent; scale `size` by the parent where asked.
-    fn place_at(
-        &mut self,
-        cat: &str,
-        size: [f32; 3],
-        base: [f32; 3],
-        yaw: f32,
-        parent: usize,
-    ) -> Option<usize> {
+    fn place_at(&mut self, cat: &str, size: [f32; 3], base: [f32; 3], yaw: f32, parent: usize) -> Option<usize> {
         let spec = catalog::spec(cat).expect("programme categories are in the catalogue");
         let p = self.candidate(spec, size, base, yaw, Some(parent));
         self.acceptable(&p).then(|| self.commit(p))
@@ -435,7 +452,9 @@ impl<'a> Furnisher<'a> {
         let spec = catalog::spec(cat).expect("catalogue category");
         let q = self.placed[parent].clone();
         let mut size = Self::sample_size(spec, rng);
-        let s = ((q.size_m[0] - 0.06) / size[0]).min((q.size_m[1] - 0.06) / size[1]).min(1.0);
+        let s = ((q.size_m[0] - 0.06) / size[0])
+            .min((q.size_m[1] - 0.06) / size[1])
+            .min(1.0);
         if s < 0.5 {
             return None;
         }
@@ -448,7 +467,11 @@ impl<'a> Furnisher<'a> {
         } else {
             rng.random_range(-0.3..0.3) * (q.size_m[1] - size[1])
         };
-        let base = [q.base_m[0] + left[0] * off, q.base_m[1] + left[1] * off, q.hi[2] + 0.002];
+        let base = [
+            q.base_m[0] + left[0] * off,
+            q.base_m[1] + left[1] * off,
+            q.hi[2] + 0.002,
+        ];
         self.place_at(cat, size, base, q.yaw_rad, parent)
     }
 
@@ -471,7 +494,13 @@ impl<'a> Furnisher<'a> {
         let d = dir(q.yaw_rad);
         let left = [-d[1], d[0]];
         let (qd, qw) = (q.size_m[0], q.size_m[1]);
-        let at = |fwd: f32, side: f32| [q.base_m[0] + d[0] * fwd + left[0] * side, q.base_m[1] + d[1] * fwd + left[1] * side, 0.0];
+        let at = |fwd: f32, side: f32| {
+            [
+                q.base_m[0] + d[0] * fwd + left[0] * side,
+                q.base_m[1] + d[1] * fwd + left[1] * side,
+                0.0,
+            ]
+        };
         let chance = |rng: &mut Pcg64Mcg, p: f32| rng.random_bool((p * p_scale).min(1.0) as f64);
         let size_of = |cat: &str, rng: &mut Pcg64Mcg| Self::sample_size(catalog::spec(cat).expect("catalogue"), rng);
         match q.spec.name {
@@ -479,7 +508,9 @@ impl<'a> Furnisher<'a> {
                 if q.spec.name == "sofa" && chance(rng, 0.8) {
                     let mut s = size_of("coffee table", rng);
                     s[1] = s[1].min(0.7 * qw);
-                    if let Some(t) = self.place_at("coffee table", s, at(0.5 * qd + 0.42 + 0.5 * s[0], 0.0), q.yaw_rad, k) {
+                    if let Some(t) =
+                        self.place_at("coffee table", s, at(0.5 * qd + 0.42 + 0.5 * s[0], 0.0), q.yaw_rad, k)
+                    {
                         if chance(rng, 0.3) {
                             self.place_on_top("vase", t, rng);
                         }
@@ -542,7 +573,13 @@ impl<'a> Furnisher<'a> {
             "desk" => {
                 if chance(rng, 0.9) {
                     let s = size_of("office chair", rng);
-                    self.place_at("office chair", s, at(0.5 * qd + 0.02 + 0.5 * s[0], 0.0), q.yaw_rad + PI, k);
+                    self.place_at(
+                        "office chair",
+                        s,
+                        at(0.5 * qd + 0.02 + 0.5 * s[0], 0.0),
+                        q.yaw_rad + PI,
+                        k,
+                    );
                 }
                 if chance(rng, 0.4) {
                     self.place_on_top("lamp", k, rng);
@@ -607,7 +644,13 @@ impl<'a> Furnisher<'a> {
                 }
                 let k = match spec.mount {
                     Mount::Free => {
-                        let margin = if cat == "dining table" { 0.75 } else if cat == "rug" { 0.15 } else { 0.3 };
+                        let margin = if cat == "dining table" {
+                            0.75
+                        } else if cat == "rug" {
+                            0.15
+                        } else {
+                            0.3
+                        };
                         self.place_free(spec, margin, rng)
                     }
                     Mount::OnTop => None,

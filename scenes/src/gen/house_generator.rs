@@ -56,7 +56,10 @@ const PAINT: [[u8; 3]; 8] = [
 const EXTERIOR: [u8; 3] = [205, 200, 190];
 
 fn is_public(k: RoomKind) -> bool {
-    matches!(k, RoomKind::LivingRoom | RoomKind::Kitchen | RoomKind::DiningRoom | RoomKind::Hallway)
+    matches!(
+        k,
+        RoomKind::LivingRoom | RoomKind::Kitchen | RoomKind::DiningRoom | RoomKind::Hallway
+    )
 }
 
 fn is_open_plan_kind(k: RoomKind) -> bool {
@@ -111,7 +114,11 @@ impl HouseGenerator {
         let sp = &self.spec;
         let n = rng.random_range(sp.min_rooms..=sp.max_rooms);
         let kinds = pick_kinds(n, rng);
-        let cell = if sp.cell_m.1 > sp.cell_m.0 { rng.random_range(sp.cell_m.0..sp.cell_m.1) } else { sp.cell_m.0 };
+        let cell = if sp.cell_m.1 > sp.cell_m.0 {
+            rng.random_range(sp.cell_m.0..sp.cell_m.1)
+        } else {
+            sp.cell_m.0
+        };
         let plan = Floorplan::grow(kinds, cell, rng)?;
         let t = sp.wall_thickness_m;
         let ht = 0.5 * t;
@@ -141,7 +148,14 @@ impl HouseGenerator {
                     while k < len && pair(k) == (a, b) {
                         k += 1;
                     }
-                    segs.push(Seg { along_x, line, s, e: k, a, b });
+                    segs.push(Seg {
+                        along_x,
+                        line,
+                        s,
+                        e: k,
+                        a,
+                        b,
+                    });
                 }
             }
         }
@@ -172,7 +186,11 @@ impl HouseGenerator {
                     (false, false) => 5.0,
                     _ => 1.0,
                 };
-                let hall = if ka == RoomKind::Hallway || kb == RoomKind::Hallway { -0.4 } else { 0.0 };
+                let hall = if ka == RoomKind::Hallway || kb == RoomKind::Hallway {
+                    -0.4
+                } else {
+                    0.0
+                };
                 (base + hall + rng.random_range(0.0..0.8), (a, b), k)
             })
             .collect();
@@ -212,10 +230,18 @@ impl HouseGenerator {
                 (s0, s1)
             } else {
                 let wmax = sp.door_width_m.1.min(s1 - s0 - 2.0 * margin);
-                let dw = if wmax > sp.door_width_m.0 { rng.random_range(sp.door_width_m.0..wmax) } else { sp.door_width_m.0 };
+                let dw = if wmax > sp.door_width_m.0 {
+                    rng.random_range(sp.door_width_m.0..wmax)
+                } else {
+                    sp.door_width_m.0
+                };
                 let lo = s0 + margin + 0.5 * dw;
                 let hi = s1 - margin - 0.5 * dw;
-                let c = if hi > lo { rng.random_range(lo..hi) } else { 0.5 * (s0 + s1) };
+                let c = if hi > lo {
+                    rng.random_range(lo..hi)
+                } else {
+                    0.5 * (s0 + s1)
+                };
                 (c - 0.5 * dw, c + 0.5 * dw)
             };
             let line_m = s.line as f32 * cell;
@@ -228,7 +254,12 @@ impl HouseGenerator {
                 axis: if s.along_x { WallAxis::X } else { WallAxis::Y },
                 open_plan,
             });
-            openings.push(Opening { seg: k, u0, u1, open_plan });
+            openings.push(Opening {
+                seg: k,
+                u0,
+                u1,
+                open_plan,
+            });
         }
 
         let mut scene = Scene::empty(
@@ -242,14 +273,29 @@ impl HouseGenerator {
         for (r, kind) in plan.kinds.iter().enumerate() {
             let c = counts.entry(*kind).or_insert(0);
             *c += 1;
-            let name = if *c == 1 { kind.noun().to_string() } else { format!("{} {}", kind.noun(), c) };
-            scene.rooms.push(Room { id: r as u32, kind: *kind, name, rects: plan.room_rects(r) });
+            let name = if *c == 1 {
+                kind.noun().to_string()
+            } else {
+                format!("{} {}", kind.noun(), c)
+            };
+            scene.rooms.push(Room {
+                id: r as u32,
+                kind: *kind,
+                name,
+                rects: plan.room_rects(r),
+            });
         }
         let paint: Vec<[u8; 3]> = (0..n).map(|_| PAINT[rng.random_range(0..PAINT.len())]).collect();
 
         // floors and ceilings
         // instance ids are 1.. in push order: structure first, then furniture
-        let push = |scene: &mut Scene, cat: &str, room: Option<u32>, pos: [f32; 3], yaw: f32, collides: bool, parts: Vec<Part>| {
+        let push = |scene: &mut Scene,
+                    cat: &str,
+                    room: Option<u32>,
+                    pos: [f32; 3],
+                    yaw: f32,
+                    collides: bool,
+                    parts: Vec<Part>| {
             let id = (scene.objects.len() + 1) as u16;
             scene.objects.push(Object {
                 id,
@@ -262,7 +308,9 @@ impl HouseGenerator {
             });
         };
         let slab = |r: &Rect, z: f32, m: Material| Part {
-            shape: Shape::Box { half_extents_m: [0.5 * r.width_m(), 0.5 * r.depth_m(), 0.025] },
+            shape: Shape::Box {
+                half_extents_m: [0.5 * r.width_m(), 0.5 * r.depth_m(), 0.025],
+            },
             center_m: [r.center_m()[0], r.center_m()[1], z],
             yaw_rad: 0.0,
             material: m,
@@ -280,10 +328,30 @@ impl HouseGenerator {
             };
             let c = room.rects[0].center_m();
             let parts = room.rects.iter().map(|x| slab(x, -0.025, floor)).collect();
-            push(&mut scene, category::FLOOR, Some(r as u32), [c[0], c[1], 0.0], 0.0, false, parts);
+            push(
+                &mut scene,
+                category::FLOOR,
+                Some(r as u32),
+                [c[0], c[1], 0.0],
+                0.0,
+                false,
+                parts,
+            );
             let ceil = Material::new([245, 245, 242], Pattern::Plain);
-            let parts = room.rects.iter().map(|x| slab(x, sp.wall_height_m + 0.025, ceil)).collect();
-            push(&mut scene, category::CEILING, Some(r as u32), [c[0], c[1], sp.wall_height_m], 0.0, false, parts);
+            let parts = room
+                .rects
+                .iter()
+                .map(|x| slab(x, sp.wall_height_m + 0.025, ceil))
+                .collect();
+            push(
+                &mut scene,
+                category::CEILING,
+                Some(r as u32),
+                [c[0], c[1], sp.wall_height_m],
+                0.0,
+                false,
+                parts,
+            );
         }
 
         // walls: one object per maximal straight run; two half-thickness leaves coloured per side
@@ -319,7 +387,9 @@ impl HouseGenerator {
                     (across, 0.5 * (u0 + u1), 0.5 * ht, 0.5 * (u1 - u0))
                 };
                 parts.push(Part {
-                    shape: Shape::Box { half_extents_m: [hx, hy, 0.5 * (z1 - z0)] },
+                    shape: Shape::Box {
+                        half_extents_m: [hx, hy, 0.5 * (z1 - z0)],
+                    },
                     center_m: [cx, cy, 0.5 * (z0 + z1)],
                     yaw_rad: 0.0,
                     material: Material::new(rgb, Pattern::Paint),
@@ -334,8 +404,7 @@ impl HouseGenerator {
                 if si == e - 1 {
                     b += ht;
                 }
-                let mut gaps: Vec<(f32, f32)> =
-                    openings.iter().filter(|o| o.seg == si).map(|o| (o.u0, o.u1)).collect();
+                let mut gaps: Vec<(f32, f32)> = openings.iter().filter(|o| o.seg == si).map(|o| (o.u0, o.u1)).collect();
                 gaps.sort_by(|x, y| x.0.total_cmp(&y.0));
                 for (side, room) in [(-1.0f32, seg.a), (1.0, seg.b)] {
                     let rgb = room.map_or(EXTERIOR, |r| paint[r]);
@@ -350,7 +419,11 @@ impl HouseGenerator {
             }
             let (a, b) = (segs[k].s as f32 * cell, segs[e - 1].e as f32 * cell);
             let mid = 0.5 * (a + b);
-            let pos = if s0.along_x { [mid, line_m, 0.0] } else { [line_m, mid, 0.0] };
+            let pos = if s0.along_x {
+                [mid, line_m, 0.0]
+            } else {
+                [line_m, mid, 0.0]
+            };
             push(&mut scene, category::WALL, None, pos, 0.0, true, parts);
             k = e;
         }
@@ -361,8 +434,15 @@ impl HouseGenerator {
             .iter()
             .map(|d| {
                 let (along, across) = (0.5 * d.width_m + 0.1, ht + 0.9);
-                let (ex, ey) = if d.axis == WallAxis::X { (along, across) } else { (across, along) };
-                ([d.center_m[0] - ex, d.center_m[1] - ey], [d.center_m[0] + ex, d.center_m[1] + ey])
+                let (ex, ey) = if d.axis == WallAxis::X {
+                    (along, across)
+                } else {
+                    (across, along)
+                };
+                (
+                    [d.center_m[0] - ex, d.center_m[1] - ey],
+                    [d.center_m[0] + ex, d.center_m[1] + ey],
+                )
             })
             .collect();
         let has_dining = plan.kinds.contains(&RoomKind::DiningRoom);
@@ -389,7 +469,15 @@ impl HouseGenerator {
                 if scene.objects.len() + 1 >= u16::MAX as usize {
                     return Err("more than 65534 objects".into());
                 }
-                push(&mut scene, p.spec.name, Some(r as u32), p.base_m, p.yaw_rad, p.spec.collides, parts);
+                push(
+                    &mut scene,
+                    p.spec.name,
+                    Some(r as u32),
+                    p.base_m,
+                    p.yaw_rad,
+                    p.spec.collides,
+                    parts,
+                );
             }
         }
         scene.validate().map_err(|e| e.to_string())?;

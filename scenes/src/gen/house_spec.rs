@@ -118,21 +118,73 @@ mod tests {
     fn default_is_valid_and_bad_fields_are_named() {
         HouseSpec::default().validate().unwrap();
         let d = HouseSpec::default;
-        assert_eq!(field_of(HouseSpec { min_rooms: 5, max_rooms: 4, ..d() }), "max_rooms");
+        assert_eq!(
+            field_of(HouseSpec {
+                min_rooms: 5,
+                max_rooms: 4,
+                ..d()
+            }),
+            "max_rooms"
+        );
         assert_eq!(field_of(HouseSpec { min_rooms: 0, ..d() }), "min_rooms");
-        assert_eq!(field_of(HouseSpec { door_width_m: (-0.9, 1.0), ..d() }), "door_width_m.0");
-        assert_eq!(field_of(HouseSpec { door_width_m: (0.9, 0.8), ..d() }), "door_width_m.1");
-        assert_eq!(field_of(HouseSpec { wall_thickness_m: -0.1, ..d() }), "wall_thickness_m");
-        assert_eq!(field_of(HouseSpec { wall_height_m: f32::NAN, ..d() }), "wall_height_m");
-        assert_eq!(field_of(HouseSpec { open_plan_prob: f32::NAN, ..d() }), "open_plan_prob");
-        assert_eq!(field_of(HouseSpec { furniture_density: -1.0, ..d() }), "furniture_density");
-        assert_eq!(field_of(HouseSpec { cell_m: (1.2, 1.0), ..d() }), "cell_m.1");
+        assert_eq!(
+            field_of(HouseSpec {
+                door_width_m: (-0.9, 1.0),
+                ..d()
+            }),
+            "door_width_m.0"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                door_width_m: (0.9, 0.8),
+                ..d()
+            }),
+            "door_width_m.1"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                wall_thickness_m: -0.1,
+                ..d()
+            }),
+            "wall_thickness_m"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                wall_height_m: f32::NAN,
+                ..d()
+            }),
+            "wall_height_m"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                open_plan_prob: f32::NAN,
+                ..d()
+            }),
+            "open_plan_prob"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                furniture_density: -1.0,
+                ..d()
+            }),
+            "furniture_density"
+        );
+        assert_eq!(
+            field_of(HouseSpec {
+                cell_m: (1.2, 1.0),
+                ..d()
+            }),
+            "cell_m.1"
+        );
         assert_eq!(field_of(HouseSpec { max_attempts: 0, ..d() }), "max_attempts");
     }
 
     #[test]
     fn serde_round_trip_and_unknown_field() {
-        let s = HouseSpec { max_rooms: 5, ..HouseSpec::default() };
+        let s = HouseSpec {
+            max_rooms: 5,
+            ..HouseSpec::default()
+        };
         let back: HouseSpec = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
         assert_eq!(s, back);
         let partial: HouseSpec = serde_json::from_str("{\"min_rooms\": 4}").unwrap();
