@@ -37,7 +37,10 @@ impl CameraMount {
             ("forward_m", self.forward_m),
         ] {
             if !v.is_finite() {
-                return Err(SimError::config(format!("mount.{name}"), format!("must be finite, found {v}")));
+                return Err(SimError::config(
+                    format!("mount.{name}"),
+                    format!("must be finite, found {v}"),
+                ));
             }
         }
         let p = self.pitch_down_rad;
@@ -114,7 +117,7 @@ mod tests {
         };
         let fwd = m.base_from_camera().rotation * Vec3::Z;
         assert!(close(fwd, Vec3::new(c, 0.0, -s)), "{fwd:?}"); // 15 deg below the horizon
-        // The front camera's horizon stays level: its x axis is horizontal.
+                                                               // The front camera's horizon stays level: its x axis is horizontal.
         assert!((m.base_from_camera().rotation * Vec3::X).z.abs() < 1e-6);
     }
 
@@ -127,9 +130,21 @@ mod tests {
             forward_m: 0.0,
         };
         assert!(ok.validate().is_ok());
-        let e = CameraMount { pitch_down_rad: 2.0, ..ok }.validate().unwrap_err().to_string();
+        let e = CameraMount {
+            pitch_down_rad: 2.0,
+            ..ok
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("pitch_down_rad"), "{e}");
-        let e = CameraMount { height_m: f32::NAN, ..ok }.validate().unwrap_err().to_string();
+        let e = CameraMount {
+            height_m: f32::NAN,
+            ..ok
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("height_m"), "{e}");
     }
 }

@@ -82,7 +82,14 @@ impl From<CameraRig> for CameraRigConfig {
     }
 }
 
-fn preset_camera(uuid: &str, w: u32, h: u32, hfov_deg: f32, yaw_deg: f32, pitch_down_rad: f32) -> Result<MountedCamera> {
+fn preset_camera(
+    uuid: &str,
+    w: u32,
+    h: u32,
+    hfov_deg: f32,
+    yaw_deg: f32,
+    pitch_down_rad: f32,
+) -> Result<MountedCamera> {
     MountedCamera::new(
         uuid,
         CameraMount {
@@ -107,7 +114,10 @@ impl CameraRig {
             if c.spec().height_px != h {
                 return Err(SimError::config(
                     format!("cameras[{i}].height_px"),
-                    format!("is {} but panels share one height ({h} px, cameras[0])", c.spec().height_px),
+                    format!(
+                        "is {} but panels share one height ({h} px, cameras[0])",
+                        c.spec().height_px
+                    ),
                 ));
             }
             if cameras[..i].iter().any(|o| o.uuid() == c.uuid()) {
@@ -174,7 +184,10 @@ impl CameraRig {
     /// The camera of `panel`, or an error naming the valid range.
     pub fn camera(&self, panel: usize) -> Result<&MountedCamera> {
         self.cameras.get(panel).ok_or_else(|| {
-            SimError::OutOfRange(format!("panel {panel} does not exist (the rig has {})", self.cameras.len()))
+            SimError::OutOfRange(format!(
+                "panel {panel} does not exist (the rig has {})",
+                self.cameras.len()
+            ))
         })
     }
 
@@ -192,7 +205,10 @@ impl CameraRig {
         if (obs.width_px, obs.height_px) != (w, h) {
             return Err(SimError::config(
                 "observation",
-                format!("is {}x{} but the rig's stitched view is {w}x{h}", obs.width_px, obs.height_px),
+                format!(
+                    "is {}x{} but the rig's stitched view is {w}x{h}",
+                    obs.width_px, obs.height_px
+                ),
             ));
         }
         if !world_from_base.is_finite() {
@@ -278,7 +294,15 @@ impl CameraRig {
             }
             let margin = u.min(w - u).min(v).min(h - v);
             if best.is_none_or(|(m, _, _)| margin >= m) {
-                best = Some((margin, ImagePoint { panel: i, u_px: u, v_px: v }, q.z));
+                best = Some((
+                    margin,
+                    ImagePoint {
+                        panel: i,
+                        u_px: u,
+                        v_px: v,
+                    },
+                    q.z,
+                ));
             }
         }
         let Some((_, image, depth_m)) = best else {

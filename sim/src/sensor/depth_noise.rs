@@ -21,6 +21,8 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SimError};
+use crate::sensor::camera_rig::CameraRig;
+use crate::sensor::observation::Observation;
 
 /// A depth-noise model. Serialized with a `model` tag: `{"model": "none"}` or
 /// `{"model": "d435", "baseline_m": 0.05, ...}`. New sensor models are new variants.
@@ -137,7 +139,10 @@ impl DepthNoise {
             return Ok(());
         };
         if !(fx_px.is_finite() && fx_px > 0.0) {
-            return Err(SimError::config("fx_px", format!("must be finite and > 0, found {fx_px}")));
+            return Err(SimError::config(
+                "fx_px",
+                format!("must be finite and > 0, found {fx_px}"),
+            ));
         }
         let p = StereoParams {
             fxb: fx_px as f64 * baseline_m as f64,
@@ -149,6 +154,35 @@ impl DepthNoise {
         for z in depth_m.iter_mut() {
             let eps: f64 = rng.sample(StandardNormal);
             *z = p.measure(*z, eps);
+        }
+        Ok(())
+    }
+}
+
+impl DepthNoise {
+    /// Apply the model to a stitched observation of `rig`, panel by panel with each panel's own
+    /// `fx` ([`DepthNoise::apply`] on each row of the panel's column band; panels left to right,
+    /// rows top to bottom, so the draw order is fixed). Errors if `obs` is not sized for `rig`.
+    pub fn apply_to_observation(&self, rig: &CameraRig, obs: &mut Observation, rng: &mut Pcg64Mcg) -> Result<()> {
+        let l = rig.layout();
+        let (w, h) = (l.width_px() as usize, l.height_px() as usize);
+        if (obs.width_px as usize, obs.height_px as usize) != (w, h) || obs.depth_m.len() != w * h {
+            return Err(SimError::config(
+                "observation",
+                format!(
+                    "is {}x{} but the rig's stitched view is {w}x{h}",
+                    obs.width_px, obs.height_px
+                ),
+            ));
+        }
+        if *self == DepthNoise::None {
+            return Ok(());
+        }
+        for (i, cam) in rig.cameras().iter().enumerate() {
+            let (x0, pw) = (l.panel_x_offset_px(i) as usize, l.panel_width_px(i) as usize);
+            for row in obs.depth_m.chunks_exact_mut(w) {
+                self.apply(&mut row[x0..x0 + pw], cam.spec().fx_px, rng)?;
+            }
         }
         Ok(())
     }
@@ -220,7 +254,11 @@ mod tests {
         assert!((fx() - 277.128).abs() < 0.01);
         let first_order_cm = |z: f64| 100.0 * z * z * 0.08 / (fx() as f64 * 0.05);
         for (z, paper_cm) in [(1.0, 0.58), (3.0, 5.20), (5.0, 14.43)] {
-            assert!((first_order_cm(z) - paper_cm).abs() < 0.005, "{z}: {}", first_order_cm(z));
+            assert!(
+                (first_order_cm(z) - paper_cm).abs() < 0.005,
+                "{z}: {}",
+                first_order_cm(z)
+            );
         }
     }
 
@@ -244,7 +282,10 @@ mod tests {
             let s = std_dev(&xs);
             let want = corrected(z as f64);
             assert!((s / want - 1.0).abs() < 0.01, "Z={z}: sigma {s} vs corrected {want}");
-            assert!((100.0 * s / paper_cm - 1.0).abs() < 0.015, "Z={z}: sigma {s} m vs paper {paper_cm} cm");
+            assert!(
+                (100.0 * s / paper_cm - 1.0).abs() < 0.015,
+                "Z={z}: sigma {s} m vs paper {paper_cm} cm"
+            );
         }
         // Through the public API at 1 m and 3 m (no range losses there: 5 m is > 20 σ away).
         for (z, paper_cm) in [(1.0f32, 0.58), (3.0, 5.20)] {
@@ -272,7 +313,17 @@ mod tests {
     #[test]
     fn boundaries_and_invalid_inputs_become_zero() {
         let mut rng = Pcg64Mcg::seed_from_u64(11);
-        let mut d = vec![0.17, 5.0, 0.0, f32::NAN, f32::INFINITY, -1.0, 7.0, 0.1, f32::NEG_INFINITY];
+        let mut d = vec![
+            0.17,
+            5.0,
+            0.0,
+            f32::NAN,
+            f32::INFINITY,
+            -1.0,
+            7.0,
+            0.1,
+            f32::NEG_INFINITY,
+        ];
         DepthNoise::d435().apply(&mut d, fx(), &mut rng).unwrap();
         assert!(d.iter().all(|&v| v == 0.0), "{d:?}");
         // Z = 4.99: about half the samples land at or above 5 m; those must be 0, never >= 5.
@@ -291,7 +342,10 @@ mod tests {
     #[test]
     fn non_positive_disparity_is_zero() {
         // A huge σd makes d~ negative often; those must be 0, never negative or infinite depth.
-        let p = StereoParams { sigma_px: 50.0, ..params(fx()) };
+        let p = StereoParams {
+            sigma_px: 50.0,
+            ..params(fx())
+        };
         let mut rng = Pcg64Mcg::seed_from_u64(5);
         let mut n_zero = 0;
         for _ in 0..10_000 {
@@ -308,14 +362,58 @@ mod tests {
         let base: Vec<f32> = (0..500).map(|i| 0.1 + i as f32 * 0.012).collect();
         let run = |seed| {
             let mut d = base.clone();
-            DepthNoise::d435().apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(seed)).unwrap();
+            DepthNoise::d435()
+                .apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(seed))
+                .unwrap();
             d.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(run(1), run(1));
         assert_ne!(run(1), run(2));
         let mut d = base.clone();
-        DepthNoise::None.apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(1)).unwrap();
+        DepthNoise::None
+            .apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(1))
+            .unwrap();
         assert_eq!(d, base);
+    }
+
+    #[test]
+    fn stitched_observation_uses_each_panels_fx() {
+        use crate::render::CameraSpec;
+        use crate::sensor::{CameraMount, MountedCamera};
+        // Two panels with different fx (97 and 237 px): at Z = 2 m, σZ = Z²σd/(fx B) (7 and 3 cm,
+        // far from the range limits) differs by the fx ratio.
+        let mount = CameraMount {
+            yaw_rad: 0.0,
+            pitch_down_rad: 0.0,
+            height_m: 1.0,
+            forward_m: 0.0,
+        };
+        let wide = CameraSpec::from_hfov(200, 100, 1.6, 0.05, 10.0).unwrap();
+        let narrow = CameraSpec::from_hfov(200, 100, 0.8, 0.05, 10.0).unwrap();
+        let rig = CameraRig::new(vec![
+            MountedCamera::new("a", mount, wide).unwrap(),
+            MountedCamera::new("b", mount, narrow).unwrap(),
+        ])
+        .unwrap();
+        let mut obs = Observation::for_rig(&rig);
+        obs.depth_m.fill(2.0);
+        DepthNoise::d435()
+            .apply_to_observation(&rig, &mut obs, &mut Pcg64Mcg::seed_from_u64(2))
+            .unwrap();
+        let band = |x0: usize| -> Vec<f64> {
+            obs.depth_m
+                .chunks_exact(400)
+                .flat_map(|r| r[x0..x0 + 200].iter().map(|&v| v as f64))
+                .filter(|&v| v > 0.0)
+                .collect()
+        };
+        let (sa, sb) = (std_dev(&band(0)), std_dev(&band(200)));
+        let want = (narrow.fx_px / wide.fx_px) as f64;
+        assert!((sa / sb / want - 1.0).abs() < 0.05, "{sa} {sb} {want}");
+        let mut small = Observation::new(10, 10);
+        assert!(DepthNoise::d435()
+            .apply_to_observation(&rig, &mut small, &mut Pcg64Mcg::seed_from_u64(2))
+            .is_err());
     }
 
     #[test]
@@ -327,7 +425,10 @@ mod tests {
         let json = serde_json::to_string(&DepthNoise::d435()).unwrap();
         assert!(json.contains("\"model\":\"d435\""), "{json}");
         assert_eq!(serde_json::from_str::<DepthNoise>(&json).unwrap(), DepthNoise::d435());
-        assert_eq!(serde_json::from_str::<DepthNoise>(r#"{"model":"none"}"#).unwrap(), DepthNoise::None);
+        assert_eq!(
+            serde_json::from_str::<DepthNoise>(r#"{"model":"none"}"#).unwrap(),
+            DepthNoise::None
+        );
         let bad = DepthNoise::D435 {
             baseline_m: -0.05,
             sigma_disparity_px: 0.08,
@@ -336,7 +437,10 @@ mod tests {
             max_depth_m: 5.0,
         };
         let mut d = vec![1.0f32; 4];
-        let e = bad.apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(0)).unwrap_err().to_string();
+        let e = bad
+            .apply(&mut d, fx(), &mut Pcg64Mcg::seed_from_u64(0))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("baseline_m"), "{e}");
         let e = DepthNoise::d435()
             .apply(&mut d, f32::NAN, &mut Pcg64Mcg::seed_from_u64(0))

@@ -78,7 +78,10 @@ mod tests {
             let e = NormalizedPoint::new(x, y).unwrap_err().to_string();
             assert!(e.contains("outside [0, 1000]"), "{e}");
         }
-        assert_eq!(NormalizedPoint::from_f64(12.0, 999.0).unwrap(), NormalizedPoint::new(12, 999).unwrap());
+        assert_eq!(
+            NormalizedPoint::from_f64(12.0, 999.0).unwrap(),
+            NormalizedPoint::new(12, 999).unwrap()
+        );
         for (x, y) in [
             (f64::NAN, 0.0),
             (0.0, f64::INFINITY),
@@ -89,6 +92,9 @@ mod tests {
         ] {
             assert!(NormalizedPoint::from_f64(x, y).is_err(), "{x} {y}");
         }
-        assert!(NormalizedPoint::from_f64(f64::NAN, 1.0).unwrap_err().to_string().contains("x"));
+        assert!(NormalizedPoint::from_f64(f64::NAN, 1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("x"));
     }
 }

@@ -116,7 +116,9 @@ impl NoisyOdometry {
             yaw_rad,
         } = true_delta;
         if !(forward_m.is_finite() && left_m.is_finite() && yaw_rad.is_finite()) {
-            return Err(SimError::OutOfRange(format!("odometry step {true_delta:?} is not finite")));
+            return Err(SimError::OutOfRange(format!(
+                "odometry step {true_delta:?} is not finite"
+            )));
         }
         let dist_m = forward_m.hypot(left_m);
         let k = 1.0 + self.scale_error;
@@ -190,9 +192,11 @@ mod tests {
                 forward_m: 10.0 / n as f32,
                 ..Default::default()
             };
-            (0..n).map(|_| odo.step(d).unwrap()).fold((0.0f64, 0.0f64), |(f, y), e| {
-                (f + e.forward_m as f64, y + e.yaw_rad as f64)
-            })
+            (0..n)
+                .map(|_| odo.step(d).unwrap())
+                .fold((0.0f64, 0.0f64), |(f, y), e| {
+                    (f + e.forward_m as f64, y + e.yaw_rad as f64)
+                })
         };
         let (a, b) = (total(40), total(1000));
         assert!((a.0 - b.0).abs() < 1e-4 && (a.1 - b.1).abs() < 1e-5, "{a:?} {b:?}");
@@ -220,12 +224,21 @@ mod tests {
             yaw_rad: 0.2,
         };
         assert_eq!(exact.step(d).unwrap(), d);
-        assert!(exact.step(PlanarDelta { forward_m: f32::NAN, ..d }).is_err());
+        assert!(exact
+            .step(PlanarDelta {
+                forward_m: f32::NAN,
+                ..d
+            })
+            .is_err());
         let bad = OdometryNoise {
             heading_noise_rad_per_m: -1.0,
             ..Default::default()
         };
-        assert!(bad.start(&mut rng).unwrap_err().to_string().contains("heading_noise_rad_per_m"));
+        assert!(bad
+            .start(&mut rng)
+            .unwrap_err()
+            .to_string()
+            .contains("heading_noise_rad_per_m"));
         // seeded: same seed, same biases
         let a = OdometryNoise::default().start(&mut Pcg64Mcg::seed_from_u64(5)).unwrap();
         let b = OdometryNoise::default().start(&mut Pcg64Mcg::seed_from_u64(5)).unwrap();

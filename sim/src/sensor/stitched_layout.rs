@@ -237,7 +237,11 @@ mod tests {
 
     #[test]
     fn pixel_centre_round_trips_exactly_below_1000_px() {
-        for layout in [gvln(), StitchedLayout::new(&[640], 480).unwrap(), StitchedLayout::new(&[256], 256).unwrap()] {
+        for layout in [
+            gvln(),
+            StitchedLayout::new(&[640], 480).unwrap(),
+            StitchedLayout::new(&[256], 256).unwrap(),
+        ] {
             for x in 0..layout.width_px() {
                 for y in (0..layout.height_px()).step_by(7).chain([layout.height_px() - 1]) {
                     let px = layout.panel_pixel_from_stitched(x, y).unwrap();
@@ -273,15 +277,57 @@ mod tests {
         // X = x · 0.96: x = 0 -> column 0; x = 333 -> 319.68 -> left panel's last column;
         // x = 334 -> 320.64 -> front panel column 0; x = 500 -> 480 -> front column 160 (the centre);
         // x = 1000 -> 960 -> clamped to column 959 = right panel column 319.
-        assert_eq!(at(0, 0), PanelPixel { panel: 0, u_px: 0, v_px: 0 });
-        assert_eq!(at(333, 500), PanelPixel { panel: 0, u_px: 319, v_px: 128 });
-        assert_eq!(at(334, 500), PanelPixel { panel: 1, u_px: 0, v_px: 128 });
-        assert_eq!(at(500, 1000), PanelPixel { panel: 1, u_px: 160, v_px: 255 });
-        assert_eq!(at(1000, 999), PanelPixel { panel: 2, u_px: 319, v_px: 255 });
+        assert_eq!(
+            at(0, 0),
+            PanelPixel {
+                panel: 0,
+                u_px: 0,
+                v_px: 0
+            }
+        );
+        assert_eq!(
+            at(333, 500),
+            PanelPixel {
+                panel: 0,
+                u_px: 319,
+                v_px: 128
+            }
+        );
+        assert_eq!(
+            at(334, 500),
+            PanelPixel {
+                panel: 1,
+                u_px: 0,
+                v_px: 128
+            }
+        );
+        assert_eq!(
+            at(500, 1000),
+            PanelPixel {
+                panel: 1,
+                u_px: 160,
+                v_px: 255
+            }
+        );
+        assert_eq!(
+            at(1000, 999),
+            PanelPixel {
+                panel: 2,
+                u_px: 319,
+                v_px: 255
+            }
+        );
         // 1000/3 is not an integer, so no normalized x falls exactly on the 320 seam; 2/3 of the way
         // x = 667 -> 640.32 -> right panel column 0; x = 666 -> 639.36 -> front column 319.
         assert_eq!(at(667, 0).panel, 2);
-        assert_eq!(at(666, 0), PanelPixel { panel: 1, u_px: 319, v_px: 0 });
+        assert_eq!(
+            at(666, 0),
+            PanelPixel {
+                panel: 1,
+                u_px: 319,
+                v_px: 0
+            }
+        );
         // continuous: x = 1000 is the right edge of the last panel
         let e = l.image_point_from_normalized(NormalizedPoint::new(1000, 1000).unwrap());
         assert_eq!((e.panel, e.u_px, e.v_px), (2, 320.0, 256.0));
@@ -300,12 +346,23 @@ mod tests {
         // 1000 px wide: x = 250 is exactly the seam at column 250.
         let l = StitchedLayout::new(&[250, 500, 250], 100).unwrap();
         let p = NormalizedPoint::new(250, 0).unwrap();
-        assert_eq!(l.pixel_from_normalized(p), PanelPixel { panel: 1, u_px: 0, v_px: 0 });
+        assert_eq!(
+            l.pixel_from_normalized(p),
+            PanelPixel {
+                panel: 1,
+                u_px: 0,
+                v_px: 0
+            }
+        );
         let ip = l.image_point_from_normalized(p);
         assert_eq!((ip.panel, ip.u_px), (1, 0.0));
         // and the left panel's right edge maps to the same normalized x
         let n = l
-            .normalized_from_image_point(ImagePoint { panel: 0, u_px: 250.0, v_px: 0.0 })
+            .normalized_from_image_point(ImagePoint {
+                panel: 0,
+                u_px: 250.0,
+                v_px: 0.0,
+            })
             .unwrap();
         assert_eq!(n, p);
     }
@@ -313,20 +370,56 @@ mod tests {
     #[test]
     fn bad_inputs_are_errors() {
         let l = gvln();
-        assert!(l.normalized_from_pixel(PanelPixel { panel: 3, u_px: 0, v_px: 0 }).is_err());
-        assert!(l.normalized_from_pixel(PanelPixel { panel: 0, u_px: 320, v_px: 0 }).is_err());
-        assert!(l.normalized_from_pixel(PanelPixel { panel: 0, u_px: 0, v_px: 256 }).is_err());
-        for (u, v) in [(-0.1, 0.0), (320.1, 0.0), (0.0, 256.5), (f32::NAN, 0.0), (0.0, f32::INFINITY)] {
-            let e = l.normalized_from_image_point(ImagePoint { panel: 1, u_px: u, v_px: v });
+        assert!(l
+            .normalized_from_pixel(PanelPixel {
+                panel: 3,
+                u_px: 0,
+                v_px: 0
+            })
+            .is_err());
+        assert!(l
+            .normalized_from_pixel(PanelPixel {
+                panel: 0,
+                u_px: 320,
+                v_px: 0
+            })
+            .is_err());
+        assert!(l
+            .normalized_from_pixel(PanelPixel {
+                panel: 0,
+                u_px: 0,
+                v_px: 256
+            })
+            .is_err());
+        for (u, v) in [
+            (-0.1, 0.0),
+            (320.1, 0.0),
+            (0.0, 256.5),
+            (f32::NAN, 0.0),
+            (0.0, f32::INFINITY),
+        ] {
+            let e = l.normalized_from_image_point(ImagePoint {
+                panel: 1,
+                u_px: u,
+                v_px: v,
+            });
             assert!(e.is_err(), "{u} {v}");
         }
         assert!(l.panel_pixel_from_stitched(960, 0).is_err());
         assert_eq!(
-            l.stitched_from_panel_pixel(PanelPixel { panel: 2, u_px: 5, v_px: 6 }).unwrap(),
+            l.stitched_from_panel_pixel(PanelPixel {
+                panel: 2,
+                u_px: 5,
+                v_px: 6
+            })
+            .unwrap(),
             (645, 6)
         );
         assert!(StitchedLayout::new(&[], 10).is_err());
-        assert!(StitchedLayout::new(&[10, 0], 10).unwrap_err().to_string().contains("cameras[1].width_px"));
+        assert!(StitchedLayout::new(&[10, 0], 10)
+            .unwrap_err()
+            .to_string()
+            .contains("cameras[1].width_px"));
         assert!(StitchedLayout::new(&[10], 0).is_err());
     }
 }
