@@ -9,12 +9,14 @@
 pub mod box_house;
 pub mod catalog;
 pub mod error;
+pub mod export;
 pub mod gen;
 pub mod mesh;
 pub mod scene;
 
 pub use box_house::BoxHouse;
 pub use error::{Result, SceneError};
+pub use export::{to_glb, to_mjcf};
 pub use gen::{HouseGenerator, HouseSpec};
 pub use mesh::TriMesh;
 pub use scene::{
