@@ -127,6 +127,31 @@ impl EpisodeSet {
     /// Writes `{dir}/{split}.json.gz` and `{dir}/{split}_gt.json.gz` in VLN-CE's format (Habitat
     /// frame, see the [module docs](super)), creating `dir`. Validates first; every episode's
     /// `split` must equal `split`. Returns the two paths.
+    ///
+    /// ```
+    /// use gvln_env::episode::{Episode, EpisodeSet, Instruction, InstructionStyle, Vocabulary};
+    /// let episode = Episode {
+    ///     episode_id: "1".into(),
+    ///     trajectory_id: "1".into(),
+    ///     scene_id: "gvln/house_7".into(),
+    ///     house_seed: Some(7),
+    ///     split: "val_unseen".into(),
+    ///     start_position_m: [1.0, 2.0, 0.0],
+    ///     start_heading_rad: 0.5,
+    ///     goal_position_m: [4.0, 2.0, 0.0],
+    ///     goal_radius_m: 3.0,
+    ///     reference_path_m: vec![[1.0, 2.0, 0.0], [4.0, 2.0, 0.0]],
+    ///     geodesic_distance_m: Some(3.0),
+    ///     instruction: Instruction::new("Walk to the sofa.", InstructionStyle::R2r),
+    /// };
+    /// let mut set = EpisodeSet { episodes: vec![episode], ..Default::default() };
+    /// set.tokenize(&Vocabulary::build(["Walk to the sofa."]));
+    /// let dir = std::env::temp_dir().join(format!("gvln-doc-{}", std::process::id()));
+    /// set.save(&dir, "val_unseen").unwrap();
+    /// let back = EpisodeSet::load_split(&dir, "val_unseen").unwrap();
+    /// assert_eq!(back.episodes[0].start_position_m, [1.0, 2.0, 0.0]);
+    /// # std::fs::remove_dir_all(&dir).unwrap();
+    /// ```
     pub fn save(&self, dir: &Path, split: &str) -> Result<(PathBuf, PathBuf)> {
         self.validate()?;
         if split.is_empty() || split.contains(['/', '\\']) {

@@ -60,6 +60,25 @@ fn f64x3(p: &[f32; 3]) -> [f64; 3] {
 /// Conventions: positions are appended to the nDTW path only when they differ from the previous
 /// one (VLN-CE), DTW uses euclidean distance, and SPL is 1 when success, `d0 = 0` and `TL = 0`
 /// (the limit of `d0 / max(d0, TL)` for an optimal zero-length path; habitat would divide 0 by 0).
+///
+/// ```
+/// use gvln_env::metrics::{episode_metrics, EpisodeTrace, MetricsConfig};
+/// // four 0.25 m steps towards a goal 1.5 m ahead, then STOP (which does not move)
+/// let pos = [[0.0, 0.0, 0.0], [0.25, 0.0, 0.0], [0.5, 0.0, 0.0], [0.75, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+/// let goal = [1.5f32, 0.0, 0.0];
+/// let geodesic = |p: [f32; 3]| (goal[0] - p[0]).hypot(goal[1] - p[1]); // open floor
+/// let trace = EpisodeTrace {
+///     positions_m: &pos,
+///     stop_called: true,
+///     collisions: 0,
+///     decisions: 1,
+///     reference_locations_m: &pos[..5],
+/// };
+/// let m = episode_metrics(&trace, &geodesic, &MetricsConfig::default()).unwrap();
+/// assert!(m.success && m.steps == 5);
+/// assert!((m.spl - 1.0).abs() < 1e-9); // d0 = 1.5 >= path 1.0
+/// assert_eq!(m.ndtw, 1.0); // the path is the reference
+/// ```
 pub fn episode_metrics(
     trace: &EpisodeTrace,
     geodesic_to_goal: &dyn Fn([f32; 3]) -> f32,
