@@ -2,6 +2,8 @@
 //! tests can call them.
 #![warn(missing_docs)]
 
+pub mod commands;
+
 pub use gvln_env as env;
 pub use gvln_scenes as scenes;
 pub use gvln_sim as sim;

@@ -1,4 +1,44 @@
 //! `gvln`: houses, physics, rendering and VLN evaluation from the command line.
+use clap::{Parser, Subcommand};
+
+use gvln::commands;
+
+/// Grounded vision-and-language navigation in continuous environments, on a CPU.
+#[derive(Parser)]
+#[command(name = "gvln", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate a policy closed-loop on generated houses and print VLN-CE metrics.
+    Eval(commands::eval::EvalArgs),
+    /// Generate an episode file (VLN-CE gzipped JSON + _gt.json.gz).
+    Episodes(commands::episodes::EpisodesArgs),
+    /// Generate a house and write scene.json, scene.glb, scene.xml (MJCF) and map.png.
+    House(commands::house::HouseArgs),
+    /// Replay primitive actions in a house and draw the trajectory on its map.
+    Drive(commands::drive::DriveArgs),
+    /// Render the stitched RGB, depth and instance views from a pose.
+    Render(commands::render::RenderArgs),
+}
+
 fn main() {
-    println!("gvln {}", env!("CARGO_PKG_VERSION"));
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Episodes(a) => commands::episodes::run(a),
+        Command::House(a) => commands::house::run(a),
+        Command::Drive(a) => commands::drive::run(a),
+        Command::Render(a) => commands::render::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(match e.downcast_ref::<commands::ExitCode>() {
+            Some(code) => code.0,
+            None => 2,
+        });
+    }
 }

@@ -5,9 +5,11 @@
 
 pub mod episode;
 pub mod error;
+pub mod eval;
 pub mod instruction;
 pub mod metrics;
 pub mod policy;
 pub mod route;
+pub mod task;
 
 pub use error::{EnvError, Result};

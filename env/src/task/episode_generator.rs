@@ -396,3 +396,37 @@ pub fn mix(words: &[u64]) -> u64 {
     }
     h
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_cfg() -> EpisodeGenConfig {
+        EpisodeGenConfig { episodes_per_house: 3, ..EpisodeGenConfig::default() }
+    }
+
+    #[test]
+    fn episodes_are_valid_and_within_spec() {
+        let gen = EpisodeGenerator::new(small_cfg()).unwrap();
+        let set = gen.generate(Split::ValUnseen, 9, InstructionStyle::R2r, 0).unwrap();
+        assert_eq!(set.episodes.len(), 9);
+        for ep in &set.episodes {
+            println!("{} {:.1}m {} wp: {}", ep.episode_id, ep.geodesic_distance_m.unwrap(), ep.reference_path_m.len(), ep.instruction.text);
+            let d0 = ep.geodesic_distance_m.unwrap();
+            assert!((5.0..=20.0).contains(&d0), "{d0}");
+            assert!((4..=7).contains(&ep.reference_path_m.len()), "{}", ep.reference_path_m.len());
+            let seed = ep.house_seed.unwrap();
+            assert!(seed >= crate::task::VAL_UNSEEN_HOUSE_BASE);
+            assert_eq!(house_seed_of_scene_id(&ep.scene_id), Some(seed));
+            let gt = set.ground_truth_of(&ep.episode_id).unwrap();
+            assert_eq!(*gt.actions.last().unwrap(), 0, "ground truth ends with STOP");
+            // dense locations start at the start and end at the goal, 0.25 m apart
+            assert_eq!(gt.locations_m[0], ep.start_position_m);
+            assert_eq!(*gt.locations_m.last().unwrap(), ep.goal_position_m);
+            for w in gt.locations_m.windows(2) {
+                let d = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+                assert!(d <= 0.25 + 1e-3, "{d}");
+            }
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! [`EpisodeRecord`]: one evaluated episode, with everything needed to recompute its metrics.
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::EpisodeMetrics;
+
+/// One line of the per-episode JSON-lines file (`--episodes-out`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Episode id.
+    pub episode_id: String,
+    /// Scene id.
+    pub scene_id: String,
+    /// Generated-house seed.
+    pub house_seed: u64,
+    /// Every metric (`stop_called`, `d0_m`, `ne_m` = final geodesic distance, ...).
+    #[serde(flatten)]
+    pub metrics: EpisodeMetrics,
+    /// Agent position (world, metres) after reset and after each primitive step (STOP repeats
+    /// the last one).
+    pub positions_m: Vec<[f32; 3]>,
+    /// The dense reference locations nDTW was computed against (world, metres).
+    pub reference_locations_m: Vec<[f32; 3]>,
+}

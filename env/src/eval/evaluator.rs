@@ -1,0 +1,343 @@
+//! [`Evaluator`]: closed-loop evaluation of a policy over an episode set, in parallel and
+//! deterministic per episode whatever the thread count.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use gvln_scenes::HouseSpec;
+use gvln_sim::nav::DistanceField;
+use gvln_sim::render::{RenderScratch, Renderer};
+use gvln_sim::robot::{AgentConfig, PrimitiveAction};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
+
+use crate::episode::{Episode, EpisodeSet};
+use crate::error::{EnvError, Result};
+use crate::eval::EpisodeRecord;
+use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
+use crate::policy::{Oracle, PolicyFactory, StepInput};
+use crate::task::{house_seed_of_scene_id, mix, HouseContext};
+
+/// How an evaluation runs. Defaults: the `r2r_ce` task (500 steps, 3.0 m success) with the
+/// `groundingvln` camera rig and clean depth.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// The agent (must match the one the episodes were generated for).
+    pub agent: AgentConfig,
+    /// The house generator spec (episodes store only house seeds).
+    pub house: HouseSpec,
+    /// Camera rig preset name (`groundingvln`, `vlm_ce`, `r2r_ce`).
+    pub rig: String,
+    /// Pitch of the `groundingvln` rig, radians down.
+    pub rig_pitch_down_rad: Option<f32>,
+    /// Depth noise applied to every observation the policy sees.
+    pub depth_noise: DepthNoise,
+    /// Primitive-step budget per episode (VLN-CE: 500).
+    pub max_steps: usize,
+    /// Metric definitions.
+    pub metrics: MetricsConfig,
+    /// Seed for policy and noise randomness (mixed with each episode id).
+    pub seed: u64,
+    /// Render observations even for policies that do not read them (to measure the full loop).
+    pub always_render: bool,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        EvalConfig {
+            agent: AgentConfig::r2r_ce(),
+            house: HouseSpec::default(),
+            rig: "groundingvln".into(),
+            rig_pitch_down_rad: None,
+            depth_noise: DepthNoise::None,
+            max_steps: 500,
+            metrics: MetricsConfig::default(),
+            seed: 0,
+            always_render: false,
+        }
+    }
+}
+
+impl EvalConfig {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        self.agent.validate()?;
+        self.house.validate()?;
+        self.rig()?;
+        self.depth_noise.validate()?;
+        self.metrics.validate()?;
+        if self.max_steps == 0 {
+            return Err(EnvError::Config { field: "max_steps".into(), reason: "must be > 0".into() });
+        }
+        Ok(())
+    }
+
+    /// The camera rig.
+    pub fn rig(&self) -> Result<CameraRig> {
+        Ok(match (self.rig.as_str(), self.rig_pitch_down_rad) {
+            ("groundingvln", Some(p)) => CameraRig::groundingvln(p)?,
+            (name, _) => CameraRig::preset(name)?,
+        })
+    }
+}
+
+/// The result of an evaluation.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// Policy name.
+    pub policy: String,
+    /// One record per episode, in episode-set order.
+    pub records: Vec<EpisodeRecord>,
+    /// Means over the episodes.
+    pub summary: Summary,
+    /// Wall-clock time, seconds.
+    pub seconds: f64,
+    /// Primitive steps simulated in total.
+    pub total_steps: u64,
+}
+
+impl EvalReport {
+    /// The summary JSON (`policy`, `episodes`, `NE`, `OS`, `SR`, `SPL`, `nDTW`, `SDTW`, `TL`,
+    /// `collisions`, `steps`, `decisions`, `seconds`).
+    pub fn summary_json(&self) -> Result<serde_json::Value> {
+        self.summary.to_json(&self.policy, self.seconds)
+    }
+}
+
+/// Runs policies over episode sets.
+#[derive(Clone, Debug)]
+pub struct Evaluator {
+    cfg: EvalConfig,
+    rig: CameraRig,
+}
+
+impl Evaluator {
+    /// An evaluator with a validated config.
+    pub fn new(cfg: EvalConfig) -> Result<Self> {
+        cfg.validate()?;
+        let rig = cfg.rig()?;
+        Ok(Evaluator { cfg, rig })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EvalConfig {
+        &self.cfg
+    }
+
+    /// Evaluate `factory`'s policy on every episode of `set` (on the current rayon pool).
+    /// `progress` is called with the number of finished episodes after each one.
+    pub fn run(
+        &self,
+        set: &EpisodeSet,
+        factory: &dyn PolicyFactory,
+        progress: Option<&(dyn Fn(usize) + Sync)>,
+    ) -> Result<EvalReport> {
+        let t0 = std::time::Instant::now();
+        // Episodes of one house run in sequence on one house context; houses run in parallel.
+        let mut by_house: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+        for (i, ep) in set.episodes.iter().enumerate() {
+            by_house.entry(episode_house_seed(ep)?).or_default().push(i);
+        }
+        let done = AtomicUsize::new(0);
+        let groups: Vec<(u64, Vec<usize>)> = by_house.into_iter().collect();
+        let results: Vec<Vec<(usize, Result<EpisodeRecord>)>> = groups
+            .par_iter()
+            .map(|(seed, idx)| {
+                let ctx = HouseContext::build(&self.cfg.house, &self.cfg.agent, *seed);
+                let mut ctx = match ctx {
+                    Ok(c) => c,
+                    Err(e) => {
+                        let msg = format!("house {seed}: {e}");
+                        return idx.iter().map(|&i| (i, Err(EnvError::Invalid(msg.clone())))).collect();
+                    }
+                };
+                let renderer = Renderer::new(&ctx.scene);
+                let mut obs = Observation::for_rig(&self.rig);
+                let mut scratch = RenderScratch::default();
+                idx.iter()
+                    .map(|&i| {
+                        let ep = &set.episodes[i];
+                        let gt = set.ground_truth_of(&ep.episode_id).map(|g| g.locations_m.as_slice());
+                        let r = self.run_episode(&mut ctx, &renderer, &mut obs, &mut scratch, ep, gt, factory);
+                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        if let Some(p) = progress {
+                            p(n);
+                        }
+                        (i, r)
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut records: Vec<Option<EpisodeRecord>> = vec![None; set.episodes.len()];
+        for (i, r) in results.into_iter().flatten() {
+            records[i] = Some(r?);
+        }
+        let records: Vec<EpisodeRecord> = records.into_iter().map(|r| r.expect("every episode ran")).collect();
+        let metrics: Vec<EpisodeMetrics> = records.iter().map(|r| r.metrics).collect();
+        let summary = summarize(&metrics)?;
+        let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
+        Ok(EvalReport { policy: factory.name(), records, summary, seconds: t0.elapsed().as_secs_f64(), total_steps })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_episode(
+        &self,
+        ctx: &mut HouseContext,
+        renderer: &Renderer,
+        obs: &mut Observation,
+        scratch: &mut RenderScratch,
+        ep: &Episode,
+        gt_locations: Option<&[[f32; 3]]>,
+        factory: &dyn PolicyFactory,
+    ) -> Result<EpisodeRecord> {
+        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
+        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
+        let goal_comp = ctx
+            .grid
+            .component_of(goal)
+            .ok_or_else(|| fail(format!("goal {goal:?} is not on the navigable grid")))?;
+        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let start = ep.start_position_m;
+        ctx.world
+            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
+            .map_err(|e| fail(format!("start pose: {e}")))?;
+        let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
+        let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
+        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x6e6f_6973_65]));
+        let render = policy.needs_observation() || self.cfg.always_render;
+        let mut positions = vec![start];
+        let mut collisions = 0u32;
+        let mut stop_called = false;
+        let mut steps = 0usize;
+        while steps < self.cfg.max_steps {
+            let pose = ctx.world.agent_pose();
+            if render {
+                self.rig.render(renderer, &pose.world_from_base(), obs, scratch)?;
+                self.cfg.depth_noise.apply_to_observation(&self.rig, obs, &mut noise_rng)?;
+            }
+            let input = StepInput {
+                episode: ep,
+                step: steps,
+                pose,
+                observation: render.then_some(&*obs),
+                rig: &self.rig,
+                oracle: Oracle { scene: &ctx.scene, grid: &ctx.grid, goal_field: &field },
+            };
+            let action = policy.act(&input)?;
+            steps += 1;
+            if action == PrimitiveAction::Stop {
+                stop_called = true;
+                positions.push(*positions.last().expect("non-empty"));
+                break;
+            }
+            let out = ctx.world.step_primitive(action);
+            collisions += out.collided as u32;
+            let p = ctx.world.agent_pose();
+            positions.push([p.x_m, p.y_m, start[2]]);
+        }
+        let reference: Vec<[f32; 3]> = match gt_locations {
+            Some(l) if !l.is_empty() => l.to_vec(),
+            _ => ep.reference_path_m.clone(),
+        };
+        // Off-grid positions (sliding, noise) are snapped to the goal's component first, so every
+        // metric is finite.
+        let grid = &ctx.grid;
+        let geodesic = |p: [f32; 3]| -> f32 {
+            let xy = [p[0], p[1]];
+            field
+                .distance_m(xy)
+                .or_else(|| grid.snap(xy, Some(goal_comp)).and_then(|s| field.distance_m(s)))
+                .unwrap_or(f32::NAN)
+        };
+        let trace = EpisodeTrace {
+            positions_m: &positions,
+            stop_called,
+            collisions,
+            decisions: policy.decisions(),
+            reference_locations_m: &reference,
+        };
+        let metrics = episode_metrics(&trace, &geodesic, &self.cfg.metrics).map_err(|e| fail(e.to_string()))?;
+        Ok(EpisodeRecord {
+            episode_id: ep.episode_id.clone(),
+            scene_id: ep.scene_id.clone(),
+            house_seed: ctx.seed,
+            metrics,
+            positions_m: positions,
+            reference_locations_m: reference,
+        })
+    }
+}
+
+/// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
+pub fn episode_house_seed(ep: &Episode) -> Result<u64> {
+    ep.house_seed.or_else(|| house_seed_of_scene_id(&ep.scene_id)).ok_or_else(|| {
+        EnvError::Invalid(format!(
+            "episode {}: scene `{}` is not a generated gvln house (scanned scenes need --scene-dir, not yet supported)",
+            ep.episode_id, ep.scene_id
+        ))
+    })
+}
+
+fn hash_str(s: &str) -> u64 {
+    // FNV-1a: stable across runs and platforms, unlike std's RandomState.
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::InstructionStyle;
+    use crate::policy::BuiltinPolicy;
+    use crate::task::{EpisodeGenConfig, EpisodeGenerator, Split};
+
+    fn episodes(n: usize) -> EpisodeSet {
+        let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 4, ..Default::default() }).unwrap();
+        gen.generate(Split::ValUnseen, n, InstructionStyle::R2r, 0).unwrap()
+    }
+
+    #[test]
+    fn shortest_path_oracle_succeeds_and_metrics_agree() {
+        let set = episodes(16);
+        let ev = Evaluator::new(EvalConfig::default()).unwrap();
+        let report = ev.run(&set, &BuiltinPolicy::ShortestPath, None).unwrap();
+        println!("{}", report.summary.table("shortest-path"));
+        assert!(report.summary.sr >= 0.95, "SR {}", report.summary.sr);
+        assert!(report.summary.spl >= 0.85, "SPL {}", report.summary.spl);
+        for r in &report.records {
+            // the oracle's path length is close to the geodesic (turning in place adds nothing)
+            if r.metrics.success {
+                assert!(r.metrics.tl_m <= r.metrics.d0_m * 1.25 + 0.5, "{} vs {}", r.metrics.tl_m, r.metrics.d0_m);
+            }
+            assert!(r.metrics.ndtw > 0.5 && r.metrics.ndtw <= 1.0);
+            assert_eq!(r.positions_m.len(), r.metrics.steps as usize + 1);
+        }
+    }
+
+    #[test]
+    fn results_do_not_depend_on_thread_count() {
+        let set = episodes(8);
+        let ev = Evaluator::new(EvalConfig { seed: 3, ..Default::default() }).unwrap();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| ev.run(&set, &BuiltinPolicy::Random, None).unwrap())
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.records, b.records);
+    }
+
+    #[test]
+    fn baselines_are_worse_than_the_oracle() {
+        let set = episodes(8);
+        let ev = Evaluator::new(EvalConfig::default()).unwrap();
+        let oracle = ev.run(&set, &BuiltinPolicy::ShortestPath, None).unwrap().summary;
+        for p in [BuiltinPolicy::Random, BuiltinPolicy::Forward] {
+            let s = ev.run(&set, &p, None).unwrap().summary;
+            assert!(s.sr < oracle.sr && s.ne_m > oracle.ne_m, "{:?}: {s:?}", p);
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! Closed-loop evaluation: run a policy over an episode set and measure it.
+mod episode_record;
+mod evaluator;
+
+pub use episode_record::EpisodeRecord;
+pub use evaluator::{episode_house_seed, EvalConfig, EvalReport, Evaluator};

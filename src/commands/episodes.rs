@@ -1,0 +1,71 @@
+//! `gvln episodes`: write an episode file in VLN-CE's format.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+
+use gvln_env::episode::InstructionStyle;
+use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
+use gvln_sim::robot::AgentConfig;
+
+/// Arguments of `gvln episodes`.
+#[derive(Args, Debug)]
+pub struct EpisodesArgs {
+    /// Split: train, val_seen, val_unseen, test.
+    #[arg(long, default_value = "val_unseen")]
+    pub split: String,
+    /// Instruction style: r2r (~20-40 words) or rxr (longer, more landmarks).
+    #[arg(long, default_value = "r2r")]
+    pub style: String,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 100)]
+    pub count: usize,
+    /// Sampling seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Agent preset (r2r_ce, rxr_ce).
+    #[arg(long, default_value = "r2r_ce")]
+    pub agent: String,
+    /// Output file `DIR/{split}.json.gz`; the ground truth goes beside it as `{split}_gt.json.gz`.
+    #[arg(long, default_value = "out/episodes/val_unseen.json.gz")]
+    pub out: PathBuf,
+}
+
+/// Parse an instruction style name.
+pub fn parse_style(s: &str) -> Result<InstructionStyle> {
+    match s {
+        "r2r" => Ok(InstructionStyle::R2r),
+        "rxr" => Ok(InstructionStyle::Rxr),
+        other => bail!("unknown instruction style {other:?}; expected r2r or rxr"),
+    }
+}
+
+/// Run `gvln episodes`.
+pub fn run(args: EpisodesArgs) -> Result<()> {
+    let split = Split::parse(&args.split)?;
+    let style = parse_style(&args.style)?;
+    let cfg = EpisodeGenConfig { agent: AgentConfig::preset(&args.agent)?, ..Default::default() };
+    let t0 = std::time::Instant::now();
+    let set = EpisodeGenerator::new(cfg)?.generate(split, args.count, style, args.seed)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let name = args.out.file_name().and_then(|n| n.to_str()).context("--out needs a file name")?;
+    let Some(stem) = name.strip_suffix(".json.gz") else {
+        bail!("--out {} must end in .json.gz (VLN-CE's format)", args.out.display());
+    };
+    let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let (ep_path, gt_path) = set.save(dir, stem)?;
+    let words: usize = set.episodes.iter().map(|e| e.instruction.text.split_whitespace().count()).sum();
+    println!(
+        "{} {} episodes ({} style, {:.1} words/instruction) in {:.2} s -> {} and {}",
+        set.episodes.len(),
+        split,
+        args.style,
+        words as f64 / set.episodes.len().max(1) as f64,
+        secs,
+        ep_path.display(),
+        gt_path.display()
+    );
+    Ok(())
+}

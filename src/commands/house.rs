@@ -1,0 +1,64 @@
+//! `gvln house`: generate a house and write it in every format we speak.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use gvln_scenes::{HouseGenerator, HouseSpec, Scene};
+use gvln_sim::nav::{NavGrid, NavGridConfig};
+use gvln_sim::robot::AgentConfig;
+use gvln_sim::viz::{TopDownMap, TopDownMapConfig};
+
+use super::util::{ensure_dir, write_file};
+
+/// Arguments of `gvln house`.
+#[derive(Args, Debug)]
+pub struct HouseArgs {
+    /// House seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "out/house")]
+    pub out: PathBuf,
+    /// Agent preset whose navigable area the map shows (r2r_ce, rxr_ce).
+    #[arg(long, default_value = "r2r_ce")]
+    pub agent: String,
+}
+
+/// Build the map picture of a scene with the navigable area of `agent`.
+pub fn map_of(scene: &Scene, agent: &AgentConfig) -> Result<(TopDownMap, NavGrid)> {
+    let mut cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
+    cfg.max_climb_m = agent.max_climb_m;
+    let grid = NavGrid::build(scene, &cfg)?;
+    let map = TopDownMap::new(scene, Some(&grid), &TopDownMapConfig::default())?;
+    Ok((map, grid))
+}
+
+/// Run `gvln house`.
+pub fn run(args: HouseArgs) -> Result<()> {
+    let agent = AgentConfig::preset(&args.agent)?;
+    let scene = HouseGenerator::new(HouseSpec::default())?.generate(args.seed)?;
+    ensure_dir(&args.out)?;
+    scene.save(args.out.join("scene.json"))?;
+    write_file(&args.out.join("scene.glb"), &gvln_scenes::export::to_glb(&scene))?;
+    write_file(&args.out.join("scene.xml"), gvln_scenes::export::to_mjcf(&scene).as_bytes())?;
+    let (map, grid) = map_of(&scene, &agent)?;
+    write_file(&args.out.join("map.png"), &map.encode_png()?).context("map.png")?;
+    let furniture = scene.objects.iter().filter(|o| !gvln_scenes::category::STRUCTURE.contains(&o.category.as_str())).count();
+    println!(
+        "house {}: {} rooms, {} doors, {} objects ({} furniture and wall features), {:.1} m2 navigable for {} -> {}",
+        args.seed,
+        scene.rooms.len(),
+        scene.doors.len(),
+        scene.objects.len(),
+        furniture,
+        grid.navigable_area_m2(),
+        args.agent,
+        args.out.display()
+    );
+    for r in &scene.rooms {
+        println!("  {:<14} {:>5.1} m2", r.name, r.area_m2());
+    }
+    Ok(())
+}

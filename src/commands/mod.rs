@@ -1,0 +1,9 @@
+//! One module per subcommand; each has an `Args` struct (clap) and a `run` function.
+pub mod drive;
+pub mod episodes;
+pub mod eval;
+pub mod house;
+pub mod render;
+mod util;
+
+pub use util::ExitCode;

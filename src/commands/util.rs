@@ -1,0 +1,58 @@
+//! Small helpers shared by the subcommands.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+
+/// A non-error exit status requested by a command (e.g. a regression bound exceeded).
+#[derive(Debug)]
+pub struct ExitCode(pub i32);
+
+impl std::fmt::Display for ExitCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "exit status {}", self.0)
+    }
+}
+
+impl std::error::Error for ExitCode {}
+
+/// Parse `x,y,yaw_deg` (metres, metres, degrees as users type them) into metres and radians.
+pub fn parse_pose(s: &str) -> Result<(f32, f32, f32)> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!("pose {s:?} must be x,y,yaw_deg (three comma-separated numbers)");
+    }
+    let mut v = [0f32; 3];
+    for (i, p) in parts.iter().enumerate() {
+        v[i] = p.parse::<f32>().with_context(|| format!("pose {s:?}: {p:?} is not a number"))?;
+        if !v[i].is_finite() {
+            bail!("pose {s:?}: {p:?} is not finite");
+        }
+    }
+    Ok((v[0], v[1], v[2].to_radians()))
+}
+
+/// Create `dir` (and parents).
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
+}
+
+/// Write bytes to a file with a path-naming error.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pose_parsing() {
+        let (x, y, yaw) = parse_pose("1.5, -2, 90").unwrap();
+        assert_eq!((x, y), (1.5, -2.0));
+        assert!((yaw - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        assert!(parse_pose("1,2").is_err());
+        assert!(parse_pose("1,2,abc").unwrap_err().to_string().contains("abc"));
+        assert!(parse_pose("1,inf,0").is_err());
+    }
+}
