@@ -1,2 +1,212 @@
-//! Benchmark placeholder (filled in by its issue).
-fn main() {}
+//! Rasterizer throughput: frames/s of RGB + depth + instance ids (procedural textures on) on the
+//! peer box house, single camera and the groundingvln stitched view, 1 and 2 threads, with ratios
+//! against the pybullet / MuJoCo figures in `benches/peers/render/results/*.json` when present.
+//!
+//! `cargo bench --bench render` (env: `RENDER_BENCH_SECS` = seconds per run, default 0.4;
+//! `RENDER_BENCH_RUNS` = runs per case, default 5; the median run is reported).
+
+use std::time::Instant;
+
+use gvln_sim::math::{Mat3, Pose, Rot3, Vec3};
+use gvln_sim::render::{CameraSpec, RenderScratch, Renderer, RgbdTarget};
+
+/// world_from_camera (optical frame) at `eye`, heading `yaw`, pitched `pitch_down` below the horizon.
+fn optical_pose(eye: Vec3, yaw: f32, pitch_down: f32) -> Pose {
+    let (sy, cy) = yaw.sin_cos();
+    let (sp, cp) = pitch_down.sin_cos();
+    let fwd = Vec3::new(cy, sy, 0.0);
+    let left = Vec3::new(-sy, cy, 0.0);
+    let z = fwd * cp - Vec3::Z * sp;
+    let y = -(Vec3::Z * cp + fwd * sp);
+    Pose::from_parts(eye, Rot3::from_mat3(&Mat3::from_cols(-left, y, z)))
+}
+
+/// One observation's cameras: (spec, x offset, yaw offset) and the image size.
+struct Rig {
+    cams: Vec<(CameraSpec, u32, f32)>,
+    width: u32,
+    height: u32,
+    pitch_down: f32,
+}
+
+impl Rig {
+    fn single(w: u32, h: u32) -> Rig {
+        let c = CameraSpec::from_hfov(w, h, 90f32.to_radians(), 0.05, 20.0).unwrap();
+        Rig {
+            cams: vec![(c, 0, 0.0)],
+            width: w,
+            height: h,
+            pitch_down: 0.0,
+        }
+    }
+    fn stitched(pitch_down_deg: f32) -> Rig {
+        let c = CameraSpec::from_hfov(320, 256, 60f32.to_radians(), 0.05, 20.0).unwrap();
+        let yaws = [60f32, 0.0, -60.0];
+        Rig {
+            cams: (0..3).map(|k| (c, 320 * k as u32, yaws[k].to_radians())).collect(),
+            width: 960,
+            height: 256,
+            pitch_down: pitch_down_deg.to_radians(),
+        }
+    }
+}
+
+struct Buffers {
+    rgb: Vec<u8>,
+    depth: Vec<f32>,
+    id: Vec<u16>,
+    scratch: RenderScratch,
+}
+
+impl Buffers {
+    fn new(rig: &Rig) -> Buffers {
+        let n = (rig.width * rig.height) as usize;
+        Buffers {
+            rgb: vec![0; 3 * n],
+            depth: vec![0.0; n],
+            id: vec![0; n],
+            scratch: RenderScratch::default(),
+        }
+    }
+    fn observe(&mut self, r: &Renderer, rig: &Rig, eye: Vec3, yaw: f32) {
+        let mut t = RgbdTarget::new(&mut self.rgb, &mut self.depth, &mut self.id, rig.width, rig.height).unwrap();
+        for (c, x, dyaw) in &rig.cams {
+            t.set_x_offset(*x);
+            r.render(
+                c,
+                &optical_pose(eye, yaw + dyaw, rig.pitch_down),
+                &mut t,
+                &mut self.scratch,
+            )
+            .unwrap();
+        }
+    }
+}
+
+fn env_f(name: &str, default: f64) -> f64 {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+/// Median observations/s over runs, with `threads` independent renderers-in-use on a shared scene.
+fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> f64 {
+    let secs = env_f("RENDER_BENCH_SECS", 0.4);
+    let runs = env_f("RENDER_BENCH_RUNS", 5.0) as usize;
+    let mut bufs: Vec<Buffers> = (0..threads).map(|_| Buffers::new(rig)).collect();
+    // warm-up and calibration: frames per run from a short single-thread timing
+    let t0 = Instant::now();
+    let mut n = 0usize;
+    while t0.elapsed().as_secs_f64() < 0.1 {
+        let (e, y) = poses[n % poses.len()];
+        bufs[0].observe(r, rig, e, y);
+        n += 1;
+    }
+    let per_run = ((n as f64 / t0.elapsed().as_secs_f64()) * secs).max(10.0) as usize;
+    let mut rates = Vec::new();
+    for _ in 0..runs {
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for (k, b) in bufs.iter_mut().enumerate() {
+                s.spawn(move || {
+                    for i in 0..per_run {
+                        let (e, y) = poses[(i + 17 * k) % poses.len()];
+                        b.observe(r, rig, e, y);
+                    }
+                });
+            }
+        });
+        rates.push((per_run * threads) as f64 / t.elapsed().as_secs_f64());
+    }
+    rates.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    rates[rates.len() / 2]
+}
+
+/// Peer medians from `benches/peers/render/results/*.json`: (label, res, unit, median).
+fn peer_rows() -> Vec<(String, String, String, f64)> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/peers/render/results");
+    let mut out = Vec::new();
+    for (file, tool) in [("pybullet_render.json", "pybullet"), ("mujoco_render.json", "mujoco")] {
+        let Ok(text) = std::fs::read_to_string(format!("{dir}/{file}")) else {
+            continue;
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+            continue;
+        };
+        for r in v["results"].as_array().into_iter().flatten() {
+            let (Some(work), Some(res), Some(unit), Some(med)) = (
+                r["work"].as_str(),
+                r["res"].as_str(),
+                r["unit"].as_str(),
+                r["median"].as_f64(),
+            ) else {
+                continue;
+            };
+            out.push((format!("{tool}: {work}"), res.to_string(), unit.to_string(), med));
+        }
+    }
+    out
+}
+
+/// The peer rows comparable with ours: all RGB + depth + seg in one observation.
+fn comparable(work: &str) -> bool {
+    work.contains("RGB+depth+seg (call)") || work.contains("lowlevel") || work.contains("stitched_gvln")
+}
+
+fn main() {
+    let bh_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/peers/box_house.json");
+    let bh = gvln_scenes::BoxHouse::load(bh_path).expect("peer box house");
+    let scene = bh.to_scene();
+    let r = Renderer::new(&scene);
+    let poses: Vec<(Vec3, f32)> = bh
+        .camera_poses
+        .iter()
+        .map(|p| (Vec3::new(p.x, p.y, p.z), p.yaw_rad()))
+        .collect();
+    let peers = peer_rows();
+    println!(
+        "render bench: box house ({} triangles), {} camera poses, RGB+depth+instance, textures on",
+        r.triangle_count(),
+        poses.len()
+    );
+    let cases: Vec<(String, String, &str, Rig)> = vec![
+        (
+            "single HFOV 90".into(),
+            "128x128".into(),
+            "frames/s",
+            Rig::single(128, 128),
+        ),
+        (
+            "single HFOV 90".into(),
+            "256x256".into(),
+            "frames/s",
+            Rig::single(256, 256),
+        ),
+        (
+            "single HFOV 90".into(),
+            "320x240".into(),
+            "frames/s",
+            Rig::single(320, 240),
+        ),
+        (
+            "stitched groundingvln, pitch 15 deg".into(),
+            "3x320x256".into(),
+            "obs/s",
+            Rig::stitched(15.0),
+        ),
+        (
+            "stitched groundingvln, pitch 0 deg".into(),
+            "3x320x256".into(),
+            "obs/s",
+            Rig::stitched(0.0),
+        ),
+    ];
+    for (name, res, unit, rig) in &cases {
+        let one = measure(&r, rig, &poses, 1);
+        let two = measure(&r, rig, &poses, 2);
+        println!("gvln  {name:<38} {res:<10} 1 thread {one:>9.1} {unit}   2 threads {two:>9.1} {unit}");
+        for (label, pres, punit, med) in &peers {
+            if pres == res && punit == unit && comparable(label) {
+                println!("        vs {label:<90} {med:>8.1}  ratio x{:.1}", one / med);
+            }
+        }
+    }
+}

@@ -7,6 +7,7 @@
 //! * [`RenderScratch`]: per-thread reusable buffers (no allocation per frame after warm-up).
 
 mod camera_spec;
+mod raster;
 mod render_scratch;
 mod renderer;
 mod rgbd_target;

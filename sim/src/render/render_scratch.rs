@@ -18,6 +18,8 @@ impl RenderScratch {
     /// Size the buffers for `n` pixels (allocating only when they grow) and clear them: 1/z to
     /// `inv_far` (so anything beyond the far plane fails the depth test), ids to none.
     pub(crate) fn reset(&mut self, n: usize, inv_far: f32) {
+        // PAD spare elements let 8-wide kernels load past the last pixel
+        let n = n + crate::render::raster::PAD;
         if self.inv_z.len() != n {
             self.inv_z.resize(n, 0.0);
             self.tri.resize(n, NO_TRIANGLE);

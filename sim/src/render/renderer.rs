@@ -17,6 +17,7 @@ use gvln_scenes::{InstanceId, Pattern, Scene, TriMesh};
 use crate::error::{Result, SimError};
 use crate::math::{Mat3, Pose, Vec3};
 use crate::render::camera_spec::CameraSpec;
+use crate::render::raster::{self, RowSpan, RunShade, TEX_OFFSET};
 use crate::render::render_scratch::{RenderScratch, NO_TRIANGLE};
 use crate::render::rgbd_target::RgbdTarget;
 use crate::render::shading::{self, BACKGROUND_RGB};
@@ -31,15 +32,17 @@ struct TriGeom {
     d: f32,
 }
 
-/// Appearance of one triangle.
+/// Appearance of one triangle, ready for the resolve pass.
 #[derive(Clone, Copy, Debug)]
 struct TriShade {
-    /// Base colour in linear RGB times the flat light factor.
-    lit_rgb: [f32; 3],
-    /// World directions of the pattern's surface coordinates.
+    /// Lit colour: sRGB (0..255) of base colour (linear) times the flat light factor, divided by
+    /// the texel value of pattern factor 1.
+    k: [f32; 3],
+    /// World directions of the pattern's surface coordinates, scaled to texels per metre.
     tex_u: Vec3,
     tex_v: Vec3,
-    pattern: Pattern,
+    /// Byte offset of the pattern texture in [`shading::textures`], `None` for plain colour.
+    tex: Option<u32>,
     instance: InstanceId,
 }
 
@@ -57,7 +60,8 @@ pub struct Renderer {
     geom: Vec<TriGeom>,
     shade: Vec<TriShade>,
     objects: Vec<ObjectBounds>,
-    lin_to_srgb: Vec<u8>,
+    textures: &'static [u8],
+    simd: bool,
 }
 
 /// Camera-space triangle vertex after projection: pixel coordinates (camera band).
@@ -79,6 +83,7 @@ impl Renderer {
         let mut geom = Vec::with_capacity(mesh.len());
         let mut shade = Vec::with_capacity(mesh.len());
         let mut objects = Vec::new();
+        let tex_bytes = (shading::TEX_SIZE * shading::TEX_SIZE) as u32;
         let lin: Vec<[f32; 3]> = mesh
             .materials
             .iter()
@@ -110,11 +115,12 @@ impl Renderer {
                 } else {
                     (Vec3::new(-n.y, n.x, 0.0).normalize(), Vec3::Z)
                 };
+                let pattern = mesh.materials[m].pattern;
                 shade.push(TriShade {
-                    lit_rgb: lin[m].map(|c| c * light),
-                    tex_u,
-                    tex_v,
-                    pattern: mesh.materials[m].pattern,
+                    k: lin[m].map(|c| shading::linear_to_srgb(c * light) / shading::TEX_ONE),
+                    tex_u: tex_u * shading::TEX_PER_M,
+                    tex_v: tex_v * shading::TEX_PER_M,
+                    tex: (pattern != Pattern::Plain).then(|| shading::pattern_index(pattern) as u32 * tex_bytes),
                     instance: mesh.triangle_instance[t],
                 });
             }
@@ -141,8 +147,21 @@ impl Renderer {
             geom,
             shade,
             objects,
-            lin_to_srgb: shading::linear_to_srgb_lut(),
+            textures: shading::textures(),
+            simd: raster::avx2_available(),
         }
+    }
+
+    /// Use (`true`, the default where the CPU has AVX2) or avoid the SIMD kernels. Both give
+    /// bit-identical images; the switch exists for tests and benchmarks of the scalar fallback.
+    pub fn with_simd(mut self, enabled: bool) -> Renderer {
+        self.simd = enabled && raster::avx2_available();
+        self
+    }
+
+    /// Whether the SIMD kernels are in use.
+    pub fn simd(&self) -> bool {
+        self.simd
     }
 
     /// Number of (non-degenerate) triangles.
@@ -206,7 +225,7 @@ impl Renderer {
         match inside.iter().filter(|&&b| b).count() {
             3 => {
                 let s = p.map(|q| f.project(q));
-                raster_screen(f, [s[0], s[1], s[2]], plane, t, scratch);
+                self.raster_screen(f, [s[0], s[1], s[2]], plane, t, scratch);
             }
             0 => {}
             _ => {
@@ -230,45 +249,165 @@ impl Renderer {
                     }
                 }
                 for i in 1..k - 1 {
-                    raster_screen(f, [poly[0], poly[i], poly[i + 1]], plane, t, scratch);
+                    self.raster_screen(f, [poly[0], poly[i], poly[i + 1]], plane, t, scratch);
                 }
             }
         }
     }
 
     fn resolve(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
-        let (w, h) = (f.w as usize, f.h as usize);
+        let w = f.w as usize;
         let iw = target.image_width_px as usize;
         let x0 = target.x_offset_px as usize;
-        let lut = &self.lin_to_srgb;
-        let lut_scale = (lut.len() - 1) as f32;
-        for y in 0..h {
-            // world direction of the ray (z = 1) through pixel (x, y): row base + x * step
+        let tex = self.textures;
+        let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
+        let mut px_rgb = [0u32; 8];
+        let mut px_z = [0f32; 8];
+        for y in 0..f.h as usize {
+            // world direction of the ray (z = 1) through pixel (x, y): row_dir + x * step
             let yn = (y as f32 + 0.5 - f.cy) / f.fy;
             let row_dir = f.rot * Vec3::new((0.5 - f.cx) / f.fx, yn, 1.0);
-            let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
-            for x in 0..w {
-                let i = y * w + x;
-                let o = y * iw + x0 + x;
-                let t = scratch.tri[i];
+            let ids = &scratch.tri[y * w..y * w + w];
+            let inv_z = &scratch.inv_z[y * w..];
+            let o = y * iw + x0;
+            let rgb = &mut target.rgb[3 * o..3 * (o + w)];
+            let depth = &mut target.depth_m[o..o + w];
+            let inst = &mut target.instance[o..o + w];
+            let mut x = 0;
+            while x < w {
+                let t = ids[x];
+                let mut e = x + 1;
+                while e < w && ids[e] == t {
+                    e += 1;
+                }
                 if t == NO_TRIANGLE {
-                    target.rgb[3 * o..3 * o + 3].copy_from_slice(&BACKGROUND_RGB);
-                    target.depth_m[o] = 0.0;
-                    target.instance[o] = 0;
+                    for p in x..e {
+                        rgb[3 * p..3 * p + 3].copy_from_slice(&BACKGROUND_RGB);
+                    }
+                    depth[x..e].fill(0.0);
+                    inst[x..e].fill(0);
+                    x = e;
                     continue;
                 }
-                let z = 1.0 / scratch.inv_z[i];
                 let s = &self.shade[t as usize];
-                let pw = f.eye + (row_dir + step * x as f32) * z;
-                let k = shading::pattern_factor(s.pattern, s.tex_u.dot(pw), s.tex_v.dot(pw));
-                for c in 0..3 {
-                    let l = (s.lit_rgb[c] * k).clamp(0.0, 1.0);
-                    target.rgb[3 * o + c] = lut[(l * lut_scale + 0.5) as usize];
+                inst[x..e].fill(s.instance);
+                let run = RunShade {
+                    k: s.k,
+                    cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
+                    au: s.tex_u.dot(row_dir),
+                    bu: s.tex_u.dot(step),
+                    cv: s.tex_v.dot(f.eye) + TEX_OFFSET,
+                    av: s.tex_v.dot(row_dir),
+                    bv: s.tex_v.dot(step),
+                    tex: s.tex,
+                };
+                #[cfg(target_arch = "x86_64")]
+                if self.simd {
+                    while x + 8 <= e {
+                        // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
+                        unsafe { raster::avx2::shade8(&run, x, &inv_z[x..x + 8], tex, &mut px_rgb, &mut px_z) };
+                        depth[x..x + 8].copy_from_slice(&px_z);
+                        put_rgb8(rgb, x, &px_rgb, w);
+                        x += 8;
+                    }
                 }
-                target.depth_m[o] = z;
-                target.instance[o] = s.instance;
+                while x < e {
+                    let (c, z) = raster::shade_scalar(&run, x, inv_z[x], tex);
+                    depth[x] = z;
+                    rgb[3 * x..3 * x + 3].copy_from_slice(&c.to_le_bytes()[..3]);
+                    x += 1;
+                }
             }
         }
+    }
+
+    fn raster_screen(&self, f: &Frame, mut s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
+        let area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
+        if area.is_nan() || area.abs() <= 1e-12 {
+            return;
+        }
+        if area < 0.0 {
+            s.swap(1, 2);
+        }
+        let min_x = s[0].x.min(s[1].x).min(s[2].x);
+        let max_x = s[0].x.max(s[1].x).max(s[2].x);
+        let min_y = s[0].y.min(s[1].y).min(s[2].y);
+        let max_y = s[0].y.max(s[1].y).max(s[2].y);
+        // pixel centres at i + 0.5 inside [min, max]
+        let x0 = (min_x - 0.5).ceil().max(0.0);
+        let x1 = (max_x - 0.5).floor().min(f.w as f32 - 1.0);
+        let y0 = (min_y - 0.5).ceil().max(0.0);
+        let y1 = (max_y - 0.5).floor().min(f.h as f32 - 1.0);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
+        let ends = [(s[1], s[2]), (s[2], s[0]), (s[0], s[1])];
+        let edges = ends.map(|(a, b)| edge(a, b));
+        // row span bounds from each edge line x(y) = p.x + (y - p.y) * slope, used only where the
+        // edge is steep enough for the estimate to be accurate; the margin covers rounding, and
+        // the exact per-pixel test decides coverage
+        let bounds = ends.map(|(a, b)| {
+            let dy = b.y - a.y;
+            (dy.abs() >= 1.0).then(|| (a.x, a.y, (b.x - a.x) / dy))
+        });
+        let span_base = RowSpan {
+            a: edges.map(|(e, _)| e[0]),
+            rb: [0.0; 3],
+            thr: edges.map(|(_, owner)| if owner { 0.0 } else { f32::from_bits(1) }),
+            pa: plane[0],
+            zrow: 0.0,
+            tri: t,
+        };
+        let w = f.w as usize;
+        for y in y0..=y1 {
+            let py = y as f32 + 0.5;
+            let (mut xl, mut xr) = (x0 as f32, x1 as f32);
+            for k in 0..3 {
+                if let Some((ax, ay, slope)) = bounds[k] {
+                    let dx = (py - ay) * slope;
+                    let xb = ax + dx;
+                    let margin = 1.0 + 1e-5 * (ax.abs() + dx.abs());
+                    if span_base.a[k] > 0.0 {
+                        xl = xl.max((xb - margin - 0.5).ceil());
+                    } else {
+                        xr = xr.min((xb + margin - 0.5).floor());
+                    }
+                }
+            }
+            if xl > xr {
+                continue;
+            }
+            let span = RowSpan {
+                rb: edges.map(|(e, _)| e[1] * py + e[2]),
+                zrow: plane[1] * py + plane[2],
+                ..span_base
+            };
+            let (xs, xe) = (xl as usize, xr as usize);
+            let row = y * w;
+            #[cfg(target_arch = "x86_64")]
+            if self.simd {
+                // SAFETY: AVX2 was detected; the buffers extend PAD elements past the last row.
+                unsafe { raster::avx2::span(&span, xs, xe, &mut scratch.inv_z[row..], &mut scratch.tri[row..]) };
+                continue;
+            }
+            raster::span_scalar(&span, xs, xe, &mut scratch.inv_z[row..], &mut scratch.tri[row..]);
+        }
+    }
+}
+
+/// Write 8 packed pixels at `x..x+8` of an RGB row of `w` pixels: 4-byte stores whose spare byte
+/// the next pixel overwrites, except for the row's last pixel (the next bytes are not ours).
+#[inline(always)]
+fn put_rgb8(rgb: &mut [u8], x: usize, px: &[u32; 8], w: usize) {
+    let n = if x + 8 == w { 7 } else { 8 };
+    for (k, c) in px.iter().enumerate().take(n) {
+        let o = 3 * (x + k);
+        rgb[o..o + 4].copy_from_slice(&c.to_le_bytes());
+    }
+    if n == 7 {
+        let o = 3 * (x + 7);
+        rgb[o..o + 3].copy_from_slice(&px[7].to_le_bytes()[..3]);
     }
 }
 
@@ -362,68 +501,5 @@ fn edge(a: Screen, b: Screen) -> ([f32; 3], bool) {
         ([ea, eb, ec], true)
     } else {
         ([-ea, -eb, -ec], false)
-    }
-}
-
-fn raster_screen(f: &Frame, mut s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
-    let area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
-    if area.is_nan() || area.abs() <= 1e-12 {
-        return;
-    }
-    if area < 0.0 {
-        s.swap(1, 2);
-    }
-    let min_x = s[0].x.min(s[1].x).min(s[2].x);
-    let max_x = s[0].x.max(s[1].x).max(s[2].x);
-    let min_y = s[0].y.min(s[1].y).min(s[2].y);
-    let max_y = s[0].y.max(s[1].y).max(s[2].y);
-    // pixel centres at i + 0.5 inside [min, max]
-    let x0 = ((min_x - 0.5).ceil().max(0.0)) as i64;
-    let x1 = ((max_x - 0.5).floor().min(f.w as f32 - 1.0)) as i64;
-    let y0 = ((min_y - 0.5).ceil().max(0.0)) as i64;
-    let y1 = ((max_y - 0.5).floor().min(f.h as f32 - 1.0)) as i64;
-    if x0 > x1 || y0 > y1 {
-        return;
-    }
-    let edges = [edge(s[1], s[2]), edge(s[2], s[0]), edge(s[0], s[1])];
-    let w = f.w as usize;
-    for y in y0..=y1 {
-        let py = y as f32 + 0.5;
-        let rb = edges.map(|(e, _)| e[1] * py + e[2]);
-        let zrow = plane[1] * py + plane[2];
-        // conservative span from the three edge lines, then the exact per-pixel test
-        let (mut xl, mut xr) = (x0 as f32, x1 as f32);
-        let mut empty = false;
-        for k in 0..3 {
-            let a = edges[k].0[0];
-            if a > 0.0 {
-                xl = xl.max((-rb[k] / a - 0.5).floor() - 1.0);
-            } else if a < 0.0 {
-                xr = xr.min((-rb[k] / a - 0.5).ceil() + 1.0);
-            } else if rb[k] < 0.0 {
-                empty = true;
-            }
-        }
-        if empty || xl > xr {
-            continue;
-        }
-        let row = y as usize * w;
-        for x in xl as usize..=xr as usize {
-            let px = x as f32 + 0.5;
-            let mut ok = true;
-            for k in 0..3 {
-                let e = edges[k].0[0] * px + rb[k];
-                ok &= e > 0.0 || (e == 0.0 && edges[k].1);
-            }
-            if !ok {
-                continue;
-            }
-            let iz = plane[0] * px + zrow;
-            let i = row + x;
-            if iz > scratch.inv_z[i] {
-                scratch.inv_z[i] = iz;
-                scratch.tri[i] = t;
-            }
-        }
     }
 }

@@ -404,3 +404,58 @@ fn renderer_is_send_and_sync() {
     check::<Renderer>();
     check::<RenderScratch>();
 }
+
+#[test]
+#[ignore]
+fn dump_png_tmp() {
+    let (scene, bh) = box_house();
+    let r = Renderer::new(&scene);
+    let cam = CameraSpec::from_hfov(320, 256, 60f32.to_radians(), 0.05, 20.0).unwrap();
+    let (iw, ih) = (960usize, 256usize);
+    let n = iw * ih;
+    let (mut rgb, mut depth, mut id) = (vec![0u8; 3 * n], vec![0f32; n], vec![0u16; n]);
+    let mut s = RenderScratch::default();
+    for k in [0usize, 5, 12] {
+        let p = bh.camera_poses[k];
+        let eye = Vec3::new(p.x, p.y, p.z);
+        {
+            let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut id, iw as u32, ih as u32).unwrap();
+            for (j, yaw) in [1.047f32, 0.0, -1.047].iter().enumerate() {
+                t.set_x_offset(320 * j as u32);
+                r.render(&cam, &optical_pose(eye, p.yaw_rad() + yaw, 0.26), &mut t, &mut s)
+                    .unwrap();
+            }
+        }
+        let f = std::fs::File::create(format!("/tmp/r/view{k}.png")).unwrap();
+        let mut e = png::Encoder::new(std::io::BufWriter::new(f), iw as u32, ih as u32);
+        e.set_color(png::ColorType::Rgb);
+        e.write_header().unwrap().write_image_data(&rgb).unwrap();
+        let dimg: Vec<u8> = depth.iter().map(|d| (d * 40.0).min(255.0) as u8).collect();
+        let f = std::fs::File::create(format!("/tmp/r/depth{k}.png")).unwrap();
+        let mut e = png::Encoder::new(std::io::BufWriter::new(f), iw as u32, ih as u32);
+        e.set_color(png::ColorType::Grayscale);
+        e.write_header().unwrap().write_image_data(&dimg).unwrap();
+    }
+}
+
+#[test]
+fn simd_and_scalar_kernels_give_identical_images() {
+    let (scene, bh) = box_house();
+    let fast = Renderer::new(&scene);
+    let slow = Renderer::new(&scene).with_simd(false);
+    assert!(!slow.simd());
+    if !fast.simd() {
+        eprintln!("no AVX2 on this CPU: only the scalar kernels run");
+    }
+    // odd sizes exercise partial 8-pixel chunks at row ends
+    for (w, h) in [(61u32, 37u32), (128, 96)] {
+        let cam = CameraSpec::from_hfov(w, h, 1.6, 0.05, 20.0).unwrap();
+        for pose in box_house_poses(&bh, 0.25).iter().step_by(4) {
+            let a = render_image(&fast, &cam, pose);
+            let b = render_image(&slow, &cam, pose);
+            assert_eq!(a.id, b.id);
+            assert_eq!(a.rgb, b.rgb);
+            assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! The two inner loops of the rasterizer — visibility-buffer span fill and the resolve pass — in a
+//! scalar version and an AVX2 version (x86-64, chosen at run time). Both perform the same IEEE
+//! operations in the same order (no FMA contraction), so their output is bit-identical; a test
+//! checks it.
+
+/// Extra elements past the end of the visibility buffers, so 8-wide loads at a row's end stay in
+/// bounds (masked lanes are written back unchanged).
+pub(crate) const PAD: usize = 8;
+
+/// Texture coordinate offset (texels): keeps coordinates positive so truncation is floor; a
+/// multiple of the texture size, so it does not shift the pattern.
+pub(crate) const TEX_OFFSET: f32 = 65536.0;
+
+/// One triangle's per-pixel tests in one row: edge functions `A x + rb >= thr` (thr = 0 for the
+/// edge's owner, the smallest positive float otherwise, i.e. `> 0`) and 1/z = `pa x + zrow`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowSpan {
+    pub a: [f32; 3],
+    pub rb: [f32; 3],
+    pub thr: [f32; 3],
+    pub pa: f32,
+    pub zrow: f32,
+    pub tri: u32,
+}
+
+/// Depth-test and write pixels `xs..=xe` of one row (slices start at the row).
+#[inline(always)]
+pub(crate) fn span_scalar(s: &RowSpan, xs: usize, xe: usize, inv_z: &mut [f32], tri: &mut [u32]) {
+    for x in xs..=xe {
+        let px = x as f32 + 0.5;
+        let e0 = s.a[0] * px + s.rb[0];
+        let e1 = s.a[1] * px + s.rb[1];
+        let e2 = s.a[2] * px + s.rb[2];
+        let iz = s.pa * px + s.zrow;
+        if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && iz > inv_z[x] {
+            inv_z[x] = iz;
+            tri[x] = s.tri;
+        }
+    }
+}
+
+/// Constants of one run of pixels showing one triangle, for the resolve pass.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RunShade {
+    /// sRGB colour (0..255) divided by the texel value of factor 1.
+    pub k: [f32; 3],
+    /// Texture coordinates (texels) at pixel x: `c + z (a + x b)`.
+    pub cu: f32,
+    pub au: f32,
+    pub bu: f32,
+    pub cv: f32,
+    pub av: f32,
+    pub bv: f32,
+    /// Byte offset of the pattern texture, or `None` for a flat colour.
+    pub tex: Option<u32>,
+}
+
+/// Packed `r | g << 8 | b << 16` and depth of one pixel.
+#[inline(always)]
+pub(crate) fn shade_scalar(s: &RunShade, x: usize, inv_z: f32, tex: &[u8]) -> (u32, f32) {
+    let z = 1.0 / inv_z;
+    let xf = x as f32;
+    let f = match s.tex {
+        None => crate::render::shading::TEX_ONE,
+        Some(base) => {
+            let u = s.cu + z * (s.au + xf * s.bu);
+            let v = s.cv + z * (s.av + xf * s.bv);
+            let iu = (u as i32 & 255) as u32;
+            let iv = (v as i32 & 255) as u32;
+            tex[(base + (iv << 8 | iu)) as usize] as f32
+        }
+    };
+    let c = |k: f32| (k * f + 0.5).min(255.0) as u32;
+    (c(s.k[0]) | c(s.k[1]) << 8 | c(s.k[2]) << 16, z)
+}
+
+/// Whether the AVX2 kernels can run on this CPU.
+pub(crate) fn avx2_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    use super::{RowSpan, RunShade};
+    use std::arch::x86_64::*;
+
+    /// AVX2 [`super::span_scalar`]. `inv_z` and `tri` must extend at least 7 elements past `xe`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn span(s: &RowSpan, xs: usize, xe: usize, inv_z: &mut [f32], tri: &mut [u32]) {
+        assert!(xe + 8 <= inv_z.len() && xe + 8 <= tri.len());
+        let lanes = _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
+        let lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let (a0, a1, a2) = (_mm256_set1_ps(s.a[0]), _mm256_set1_ps(s.a[1]), _mm256_set1_ps(s.a[2]));
+        let (r0, r1, r2) = (
+            _mm256_set1_ps(s.rb[0]),
+            _mm256_set1_ps(s.rb[1]),
+            _mm256_set1_ps(s.rb[2]),
+        );
+        let (t0, t1, t2) = (
+            _mm256_set1_ps(s.thr[0]),
+            _mm256_set1_ps(s.thr[1]),
+            _mm256_set1_ps(s.thr[2]),
+        );
+        let (pa, zr) = (_mm256_set1_ps(s.pa), _mm256_set1_ps(s.zrow));
+        let id = _mm256_set1_epi32(s.tri as i32);
+        let last = _mm256_set1_epi32(xe as i32);
+        let mut x = xs;
+        while x <= xe {
+            // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
+            let px = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
+            let e0 = _mm256_add_ps(_mm256_mul_ps(a0, px), r0);
+            let e1 = _mm256_add_ps(_mm256_mul_ps(a1, px), r1);
+            let e2 = _mm256_add_ps(_mm256_mul_ps(a2, px), r2);
+            let iz = _mm256_add_ps(_mm256_mul_ps(pa, px), zr);
+            let p = inv_z.as_mut_ptr().add(x);
+            let q = tri.as_mut_ptr().add(x) as *mut __m256i;
+            let old = _mm256_loadu_ps(p);
+            let mut m = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(e0, t0), _mm256_cmp_ps::<_CMP_GE_OQ>(e1, t1));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, t2));
+            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
+            let in_span = _mm256_cmpgt_epi32(_mm256_add_epi32(last, _mm256_set1_epi32(1 - x as i32)), lane_i);
+            let m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
+            if _mm256_movemask_ps(m) != 0 {
+                _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
+                let old_t = _mm256_loadu_si256(q);
+                _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
+            }
+            x += 8;
+        }
+    }
+
+    /// Resolve 8 pixels `x..x+8` of a run: packed colours and depths (AVX2 [`super::shade_scalar`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `inv_z` must hold 8 values from `x`; `tex` must hold 3 bytes past
+    /// every texel.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) unsafe fn shade8(
+        s: &RunShade,
+        x: usize,
+        inv_z: &[f32],
+        tex: &[u8],
+        rgb: &mut [u32; 8],
+        z: &mut [f32; 8],
+    ) {
+        let iz = _mm256_loadu_ps(inv_z.as_ptr());
+        let zv = _mm256_div_ps(_mm256_set1_ps(1.0), iz);
+        let f = match s.tex {
+            None => _mm256_set1_ps(crate::render::shading::TEX_ONE),
+            Some(base) => {
+                let xf = _mm256_add_ps(
+                    _mm256_set1_ps(x as f32),
+                    _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+                );
+                let u = _mm256_add_ps(
+                    _mm256_set1_ps(s.cu),
+                    _mm256_mul_ps(
+                        zv,
+                        _mm256_add_ps(_mm256_set1_ps(s.au), _mm256_mul_ps(xf, _mm256_set1_ps(s.bu))),
+                    ),
+                );
+                let v = _mm256_add_ps(
+                    _mm256_set1_ps(s.cv),
+                    _mm256_mul_ps(
+                        zv,
+                        _mm256_add_ps(_mm256_set1_ps(s.av), _mm256_mul_ps(xf, _mm256_set1_ps(s.bv))),
+                    ),
+                );
+                let mask = _mm256_set1_epi32(255);
+                let iu = _mm256_and_si256(_mm256_cvttps_epi32(u), mask);
+                let iv = _mm256_and_si256(_mm256_cvttps_epi32(v), mask);
+                let idx = _mm256_add_epi32(
+                    _mm256_set1_epi32(base as i32),
+                    _mm256_or_si256(_mm256_slli_epi32::<8>(iv), iu),
+                );
+                let t = _mm256_i32gather_epi32::<1>(tex.as_ptr() as *const i32, idx);
+                _mm256_cvtepi32_ps(_mm256_and_si256(t, mask))
+            }
+        };
+        let half = _mm256_set1_ps(0.5);
+        let max = _mm256_set1_ps(255.0);
+        let ch = |k: f32| {
+            _mm256_cvttps_epi32(_mm256_min_ps(
+                _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(k), f), half),
+                max,
+            ))
+        };
+        let (r, g, b) = (ch(s.k[0]), ch(s.k[1]), ch(s.k[2]));
+        let packed = _mm256_or_si256(
+            r,
+            _mm256_or_si256(_mm256_slli_epi32::<8>(g), _mm256_slli_epi32::<16>(b)),
+        );
+        _mm256_storeu_si256(rgb.as_mut_ptr() as *mut __m256i, packed);
+        _mm256_storeu_ps(z.as_mut_ptr(), zv);
+    }
+}
