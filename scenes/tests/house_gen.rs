@@ -377,10 +377,7 @@ fn reachability_check_can_fail() {
         s.objects.push(wall);
     }
     let after = reachable_rooms(&s).1;
-    assert!(
-        after.iter().any(|n| *n == 0),
-        "walled-off doors changed nothing: {after:?}"
-    );
+    assert!(after.contains(&0), "walled-off doors changed nothing: {after:?}");
 }
 
 #[test]

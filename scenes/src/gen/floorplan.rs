@@ -358,9 +358,9 @@ impl Floorplan {
         }
         // every room must be usable
         let areas = plan.areas();
-        for r in 0..n {
-            if areas[r] < 3 {
-                return Err(format!("room {r} has only {} cells", areas[r]));
+        for (r, &a) in areas.iter().enumerate() {
+            if a < 3 {
+                return Err(format!("room {r} has only {a} cells"));
             }
             if plan.kinds[r] != RoomKind::Hallway && !plan.has_2x2(r) {
                 return Err(format!("room {r} has no 2x2 block"));

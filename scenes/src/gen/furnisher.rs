@@ -489,6 +489,8 @@ impl<'a> Furnisher<'a> {
     }
 
     /// Chairs and the like beside / in front of / around a parent.
+    // every arm reads "with probability p, add X", which match guards would obscure
+    #[allow(clippy::collapsible_match)]
     fn companions(&mut self, k: usize, rng: &mut Pcg64Mcg, p_scale: f32) {
         let q = self.placed[k].clone();
         let d = dir(q.yaw_rad);
