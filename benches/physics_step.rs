@@ -15,8 +15,10 @@
 use std::time::Instant;
 
 use gvln_scenes::BoxHouse;
-use gvln_sim::robot::AgentConfig;
+use gvln_sim::robot::{AgentConfig, PrimitiveAction};
 use gvln_sim::world::World;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
 
 fn env_usize(name: &str, default: usize) -> usize {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
@@ -25,7 +27,7 @@ fn env_usize(name: &str, default: usize) -> usize {
 struct Validation {
     contact_steps: u64,
     path_length_m: f64,
-    max_overlap_m: f32,
+    min_clearance_m: f32,
     final_pose: [f32; 3],
 }
 
@@ -54,7 +56,7 @@ fn validate(world: &mut World, bh: &BoxHouse, steps: usize) -> Validation {
     let mut val = Validation {
         contact_steps: 0,
         path_length_m: 0.0,
-        max_overlap_m: 0.0,
+        min_clearance_m: f32::INFINITY,
         final_pose: [0.0; 3],
     };
     for k in 0..steps {
@@ -66,7 +68,7 @@ fn validate(world: &mut World, bh: &BoxHouse, steps: usize) -> Validation {
         for b in &boxes {
             let dx = ((p.x_m - b.center[0]).abs() - b.half_extents[0]).max(0.0);
             let dy = ((p.y_m - b.center[1]).abs() - b.half_extents[1]).max(0.0);
-            val.max_overlap_m = val.max_overlap_m.max(rb.radius - dx.hypot(dy));
+            val.min_clearance_m = val.min_clearance_m.min(dx.hypot(dy) - rb.radius);
         }
     }
     let p = world.agent_pose();
@@ -110,13 +112,14 @@ fn main() {
 
     let val = validate(&mut world, &bh, steps);
     println!(
-        "validation: contact_steps {} / {steps}, path_length_m {:.2}, max_overlap_m {:.2e}, final_xy_yaw {:?}",
-        val.contact_steps, val.path_length_m, val.max_overlap_m, val.final_pose
+        "validation: contact_steps {} / {steps}, path_length_m {:.2}, min_clearance_m {:.2e} (cylinder vs AABB), \
+         final_xy_yaw {:?}",
+        val.contact_steps, val.path_length_m, val.min_clearance_m, val.final_pose
     );
     assert!(
-        val.max_overlap_m <= 1e-3,
+        val.min_clearance_m >= -1e-3,
         "the agent overlapped a box by {} m",
-        val.max_overlap_m
+        -val.min_clearance_m
     );
 
     run(&mut world, &bh, 600); // warm-up
@@ -127,6 +130,30 @@ fn main() {
         sps.iter().cloned().fold(0.0, f64::max),
     );
     println!("gvln physics_step: {runs} runs x {steps} steps: min {min:.0} / median {med:.0} / max {max:.0} steps/s");
+
+    // VLN-CE primitive actions (no peer runs these): seeded random FORWARD / TURN mix.
+    let actions: Vec<PrimitiveAction> = {
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        (0..steps)
+            .map(|_| PrimitiveAction::from_index(rng.random_range(1..4)).unwrap())
+            .collect()
+    };
+    let prim = |world: &mut World| {
+        world.set_agent_pose(rb.start.x, rb.start.y, rb.start.yaw).unwrap();
+        let t0 = Instant::now();
+        let mut collided = 0u64;
+        for &a in &actions {
+            collided += world.step_primitive(a).collided as u64;
+        }
+        (actions.len() as f64 / t0.elapsed().as_secs_f64(), collided)
+    };
+    let prim_runs: Vec<(f64, u64)> = (0..runs).map(|_| prim(&mut world)).collect();
+    let prim_med = median(&prim_runs.iter().map(|r| r.0).collect::<Vec<_>>());
+    println!(
+        "gvln primitive actions (1/3 each FORWARD 0.25 m in 5 sub-steps / TURN): median {prim_med:.0} actions/s \
+         ({} collided of {steps})",
+        prim_runs[0].1
+    );
 
     for peer in ["pybullet", "mujoco"] {
         let path = format!("{results}/{peer}_physics.json");
@@ -153,10 +180,11 @@ fn main() {
         "unit": "steps/s",
         "steps_per_run": steps,
         "min": min, "median": med, "max": max, "runs": sps,
+        "primitive_actions_per_s_median": prim_med,
         "validation": {
             "contact_steps": val.contact_steps,
             "steps": steps,
-            "max_overlap_m": val.max_overlap_m,
+            "min_clearance_m": val.min_clearance_m,
             "path_length_m": val.path_length_m,
             "final_xy_yaw": val.final_pose,
         },
