@@ -248,6 +248,25 @@ fn written_file_is_habitat_frame_vlnce_schema() {
         .collect();
     let want = [0.0, (a / 2.0).sin(), 0.0, (a / 2.0).cos()];
     assert!(q.iter().zip(want).all(|(x, y)| (x - y).abs() < 1e-6), "{q:?}");
+    // VLN-CE builds `VLNExtendedEpisode(**episode)` (attrs, kw_only): every key must be one of its fields
+    let allowed = [
+        "episode_id",
+        "scene_id",
+        "start_position",
+        "start_rotation",
+        "info",
+        "goals",
+        "start_room",
+        "shortest_paths",
+        "reference_path",
+        "instruction",
+        "trajectory_id",
+    ];
+    for e in doc["episodes"].as_array().unwrap() {
+        for k in e.as_object().unwrap().keys() {
+            assert!(allowed.contains(&k.as_str()), "VLN-CE would reject episode key {k}");
+        }
+    }
     // R2R-only keys: no RxR instruction fields on the R2R record; RxR fields on the RxR record
     let ins0 = e0["instruction"].as_object().unwrap();
     let mut keys: Vec<&str> = ins0.keys().map(String::as_str).collect();
