@@ -3,7 +3,6 @@
 //! obstacles), with the cells around the goal initialised to their exact distance from the goal
 //! point's sub-cell position.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::nav_grid::{NavGrid, NEIGHBOURS_8};
@@ -24,22 +23,13 @@ pub struct DistanceField {
     dist_m: Vec<f32>,
 }
 
-#[derive(Clone, Copy, PartialEq)]
-struct Trial {
-    t: f64,
-    k: u32,
-}
-impl Eq for Trial {}
-impl Ord for Trial {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // Min-heap on t; index breaks ties so the order is deterministic.
-        o.t.total_cmp(&self.t).then_with(|| o.k.cmp(&self.k))
-    }
-}
-impl PartialOrd for Trial {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
+/// A heap entry: the tentative value's f32 bits (monotonic for values >= 0) above the cell
+/// index, reversed for a min-heap. Integer keys keep the heap cheap; ties break by index, so
+/// the order is deterministic.
+type Trial = std::cmp::Reverse<u64>;
+
+fn trial(t: f64, k: usize) -> Trial {
+    std::cmp::Reverse(((t as f32).to_bits() as u64) << 32 | k as u64)
 }
 
 impl DistanceField {
@@ -62,17 +52,9 @@ impl DistanceField {
             )));
         }
         let (w, h) = (grid.width(), grid.height());
-        let n = w * h;
         let cell = grid.cell_m() as f64;
-        let nav = grid.navigable_mask();
-        let mut t = vec![f64::INFINITY; n];
-        let mut accepted = vec![false; n];
-        let mut heap = BinaryHeap::new();
         let g = [goal_xy[0] as f64, goal_xy[1] as f64];
-        let center = |i: usize, j: usize| {
-            let c = grid.cell_center(i, j);
-            [c[0] as f64, c[1] as f64]
-        };
+        let mut fm = Marcher::new(grid);
 
         // Exact start: cells near the goal in straight view of it get their Euclidean distance.
         let r = INIT_RADIUS_CELLS.ceil() as i64;
@@ -80,50 +62,35 @@ impl DistanceField {
         for dj in -r..=r {
             for di in -r..=r {
                 let (i, j) = (gi as i64 + di, gj as i64 + dj);
-                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 {
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || !grid.is_cell_navigable(i as usize, j as usize) {
                     continue;
                 }
-                let (i, j) = (i as usize, j as usize);
-                let k = j * w + i;
-                if !nav[k] {
-                    continue;
-                }
-                let c = center(i, j);
-                let d = (c[0] - g[0]).hypot(c[1] - g[1]);
-                let in_reach = d <= INIT_RADIUS_CELLS * cell || (i, j) == (gi, gj);
-                if in_reach && grid.segment_clear(goal_xy, [c[0] as f32, c[1] as f32]) {
-                    t[k] = d;
-                    accepted[k] = true;
+                let c = grid.cell_center(i as usize, j as usize);
+                let d = (c[0] as f64 - g[0]).hypot(c[1] as f64 - g[1]);
+                let in_reach = d <= INIT_RADIUS_CELLS * cell || (di, dj) == (0, 0);
+                if in_reach && grid.segment_clear(goal_xy, c) {
+                    let k = fm.index(i as usize, j as usize);
+                    fm.known[k] = d;
                     seeds.push(k);
                 }
             }
         }
-        let mut fm = Marcher {
-            w,
-            h,
-            cell,
-            nav,
-            t: &mut t,
-            accepted: &accepted,
-        };
         for &k in &seeds {
-            fm.relax_neighbours(k, &mut heap);
+            fm.relax_neighbours(k);
         }
-        while let Some(Trial { t: tk, k }) = heap.pop() {
-            let k = k as usize;
-            if accepted[k] || tk > t[k] {
+        while let Some(std::cmp::Reverse(key)) = fm.heap.pop() {
+            let k = (key & 0xffff_ffff) as usize;
+            // Stale entries (the cell was accepted, or improved and pushed again) are skipped.
+            if fm.known[k].is_finite() || (key >> 32) as u32 != (fm.trial[k] as f32).to_bits() {
                 continue;
             }
-            accepted[k] = true;
-            let mut fm = Marcher {
-                w,
-                h,
-                cell,
-                nav,
-                t: &mut t,
-                accepted: &accepted,
-            };
-            fm.relax_neighbours(k, &mut heap);
+            fm.known[k] = fm.trial[k];
+            fm.relax_neighbours(k);
+        }
+        let mut dist_m = Vec::with_capacity(w * h);
+        for j in 0..h {
+            let row = fm.index(0, j);
+            dist_m.extend(fm.known[row..row + w].iter().map(|&v| v as f32));
         }
         Ok(DistanceField {
             width: w,
@@ -131,7 +98,7 @@ impl DistanceField {
             cell_m: grid.cell_m(),
             origin_m: grid.origin_m(),
             goal_m: goal_xy,
-            dist_m: t.iter().map(|&v| v as f32).collect(),
+            dist_m,
         })
     }
 
@@ -279,60 +246,72 @@ fn string_pull(grid: &NavGrid, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
     out
 }
 
-/// One fast-marching update context (borrows the arrays of [`DistanceField::from_goal`]).
-struct Marcher<'a> {
-    w: usize,
-    h: usize,
+/// Fast-marching state on a copy of the grid padded by two blocked cells on every side, so the
+/// stencils need no bounds checks. `known` is the accepted value (infinity until accepted).
+struct Marcher {
+    stride: usize,
     cell: f64,
-    nav: &'a [bool],
-    t: &'a mut [f64],
-    accepted: &'a [bool],
+    nav: Vec<bool>,
+    known: Vec<f64>,
+    trial: Vec<f64>,
+    heap: BinaryHeap<Trial>,
 }
 
-impl Marcher<'_> {
-    fn relax_neighbours(&mut self, k: usize, heap: &mut BinaryHeap<Trial>) {
-        let (i, j) = ((k % self.w) as i64, (k / self.w) as i64);
-        for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
-            let (ni, nj) = (i + di, j + dj);
-            if ni < 0 || nj < 0 || ni >= self.w as i64 || nj >= self.h as i64 {
+const PAD: usize = 2;
+
+impl Marcher {
+    fn new(grid: &NavGrid) -> Marcher {
+        let (w, h) = (grid.width(), grid.height());
+        let stride = w + 2 * PAD;
+        let n = stride * (h + 2 * PAD);
+        let mut nav = vec![false; n];
+        let src = grid.navigable_mask();
+        for j in 0..h {
+            let row = (j + PAD) * stride + PAD;
+            nav[row..row + w].copy_from_slice(&src[j * w..(j + 1) * w]);
+        }
+        Marcher {
+            stride,
+            cell: grid.cell_m() as f64,
+            nav,
+            known: vec![f64::INFINITY; n],
+            trial: vec![f64::INFINITY; n],
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    fn index(&self, i: usize, j: usize) -> usize {
+        (j + PAD) * self.stride + i + PAD
+    }
+
+    fn relax_neighbours(&mut self, k: usize) {
+        for nk in [k + 1, k - 1, k + self.stride, k - self.stride] {
+            if !self.nav[nk] || self.known[nk].is_finite() {
                 continue;
             }
-            let nk = nj as usize * self.w + ni as usize;
-            if !self.nav[nk] || self.accepted[nk] {
-                continue;
-            }
-            let v = self.solve(ni, nj);
-            if v < self.t[nk] {
-                self.t[nk] = v;
-                heap.push(Trial { t: v, k: nk as u32 });
+            let v = self.solve(nk);
+            if v < self.trial[nk] {
+                self.trial[nk] = v;
+                self.heap.push(trial(v, nk));
             }
         }
     }
 
-    /// Accepted value at (i, j), or infinity.
-    fn known(&self, i: i64, j: i64) -> f64 {
-        if i < 0 || j < 0 || i >= self.w as i64 || j >= self.h as i64 {
-            return f64::INFINITY;
-        }
-        let k = j as usize * self.w + i as usize;
-        if self.accepted[k] {
-            self.t[k]
+    /// Upwind term along the axis with index step `d`: (first-order value t1, second-order
+    /// (alpha, beta) where usable, else (1, t1)); `None` if neither neighbour is accepted.
+    #[inline]
+    fn axis(&self, k: usize, d: usize) -> Option<(f64, (f64, f64))> {
+        let (a, b) = (self.known[k - d], self.known[k + d]);
+        let (t1, t2) = if a <= b {
+            (a, self.known[k - 2 * d])
         } else {
-            f64::INFINITY
-        }
-    }
-
-    /// Upwind term along one axis: (first-order value t1, second-order (alpha, beta) if usable).
-    fn axis(&self, i: i64, j: i64, di: i64, dj: i64) -> Option<(f64, (f64, f64))> {
-        let a = self.known(i - di, j - dj);
-        let b = self.known(i + di, j + dj);
-        let (t1, s) = if a <= b { (a, -1) } else { (b, 1) };
+            (b, self.known[k + 2 * d])
+        };
         if !t1.is_finite() {
             return None;
         }
-        let t2 = self.known(i + 2 * s * di, j + 2 * s * dj);
-        let second = if t2.is_finite() && t2 <= t1 {
-            // (3T - 4 t1 + t2) / 2h: alpha (T - beta)^2 with alpha = 9/4, beta = (4 t1 - t2) / 3.
+        // (3T - 4 t1 + t2) / 2h: alpha (T - beta)^2 with alpha = 9/4, beta = (4 t1 - t2) / 3.
+        let second = if t2 <= t1 {
             (2.25, (4.0 * t1 - t2) / 3.0)
         } else {
             (1.0, t1)
@@ -340,11 +319,9 @@ impl Marcher<'_> {
         Some((t1, second))
     }
 
-    /// Solve the discrete eikonal equation |∇T| = 1 at (i, j) from its accepted neighbours.
-    fn solve(&self, i: i64, j: i64) -> f64 {
+    /// Solve the discrete eikonal equation |∇T| = 1 at cell `k` from its accepted neighbours.
+    fn solve(&self, k: usize) -> f64 {
         let h2 = self.cell * self.cell;
-        let x = self.axis(i, j, 1, 0);
-        let y = self.axis(i, j, 0, 1);
         let two = |(ax, bx): (f64, f64), (ay, by): (f64, f64), lo: f64| -> Option<f64> {
             let a = ax + ay;
             let b = -2.0 * (ax * bx + ay * by);
@@ -356,7 +333,7 @@ impl Marcher<'_> {
             let v = (-b + disc.sqrt()) / (2.0 * a);
             (v >= lo).then_some(v)
         };
-        match (x, y) {
+        match (self.axis(k, 1), self.axis(k, self.stride)) {
             (Some((tx, sx)), Some((ty, sy))) => {
                 let lo = tx.max(ty);
                 two(sx, sy, lo)
