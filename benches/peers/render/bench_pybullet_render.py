@@ -3,7 +3,8 @@
 # read-only in CI). Changes: the box house is read from $BOX_HOUSE, results go to
 # $PEER_RESULTS_DIR (default ./results), and one more case is timed: the gvln `groundingvln` rig,
 # 3 x 320x256, HFOV 60 deg, yaw +60/0/-60 (left | front | right), pitch $PITCH_DOWN_DEG (default 0),
-# stitched into 960x256 with np.concatenate ("stitched_gvln" in the JSON).
+# stitched into 960x256 with np.concatenate ("stitched_gvln" in the JSON; pose 0 of it is saved to
+# pybullet_stitched_gvln_pose0.npz with rgb, depth_m (z-distance, metres) and seg).
 """pybullet DIRECT + ER_TINY_RENDERER RGB+depth+segmentation throughput on box_house.json.
 
 Timed unit ("frame") = one p.getCameraImage(w, h, view, proj, shadow=0,
@@ -166,6 +167,10 @@ def main():
          "pitch_down_deg": PITCH_DOWN_DEG, "unit": "obs/s", **stats(fps)}
     out["results"].append(r)
     print(json.dumps({k: r[k] for k in ("work", "res", "min", "median", "max")}), flush=True)
+    os.makedirs(OUT_DIR, exist_ok=True)
+    rgba0, zbuf0, seg0 = stitched_gvln(0)
+    np.savez_compressed(os.path.join(OUT_DIR, "pybullet_stitched_gvln_pose0.npz"), rgb=rgba0[..., :3],
+                        depth_m=near * far / (far - (far - near) * zbuf0), seg=seg0)
     # save one sample frame for visual checking
     _, _, rgba, zbuf, seg = render(320, 240, matrices(scene, 320, 240)[1][0][0],
                                    matrices(scene, 320, 240)[0])

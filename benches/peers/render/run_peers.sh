@@ -15,7 +15,9 @@
 #   PITCH_DOWN_DEG=0                                     # pitch of the stitched case (default 0)
 #   VENV=path  BOX_HOUSE=path  PEER_RESULTS_DIR=path
 #
-# Output: results/pybullet_render.json, results/mujoco_render.json (+ .log and one .npz sample each).
+# Output: results/pybullet_render.json, results/mujoco_render.json (llvmpipe default threads) and
+# results/mujoco_render_lp0.json (LP_NUM_THREADS=0, single-threaded), + .log and .npz samples
+# (pybullet_stitched_gvln_pose0.npz: the stitched case at camera pose 0).
 # JSON: {"tool", "version", "python", ..., "runs_per_case", "frames_per_run", "warmup_frames",
 #        "results": [{"work", "res", "unit": "frames/s"|"obs/s", "min", "median", "max", "runs": [...],
 #                     "case": "stitched_gvln" (+ "hfov_deg", "yaw_offsets_deg", "pitch_down_deg",
@@ -57,6 +59,9 @@ PY="$VENV/bin/python3"
 mkdir -p "$PEER_RESULTS_DIR"
 "$PY" "$HERE/bench_pybullet_render.py" 2>&1 | grep -v "build time" | tee "$PEER_RESULTS_DIR/pybullet_render.log"
 MUJOCO_GL=osmesa "$PY" "$HERE/bench_mujoco_render.py" 2>&1 | tee "$PEER_RESULTS_DIR/mujoco_render.log"
+# llvmpipe on the main thread only (LP_NUM_THREADS=0): the single-core comparison
+MUJOCO_GL=osmesa LP_NUM_THREADS=0 BENCH_TAG=_lp0 "$PY" "$HERE/bench_mujoco_render.py" 2>&1 \
+    | tee "$PEER_RESULTS_DIR/mujoco_render_lp0.log"
 
 if [ -z "${PEERS_ONLY:-}" ]; then
     cd "$ROOT"

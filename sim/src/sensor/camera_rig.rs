@@ -56,6 +56,22 @@ pub struct Projection {
 ///
 /// Fields are read-only (build with [`CameraRig::new`] or a preset), so the layout always matches
 /// the cameras. Serialized as `{"cameras": [MountedCamera, ...]}`; deserializing validates.
+///
+/// ```
+/// use gvln_sim::math::Pose;
+/// use gvln_sim::sensor::{CameraRig, NormalizedPoint};
+///
+/// let rig = CameraRig::preset("groundingvln")?;
+/// let goal = NormalizedPoint::new(500, 800)?; // a VLM's `[500, 800]`: front panel, low
+/// let px = rig.layout().pixel_from_normalized(goal); // the pixel to read depth from
+/// assert_eq!((px.panel, px.u_px, px.v_px), (1, 160, 204));
+/// let world_from_base = Pose::IDENTITY;
+/// let ray = rig.world_ray_from_normalized(&world_from_base, goal)?;
+/// let p = ray.point_at_depth(2.0); // the surface point if the depth there is 2 m
+/// let back = rig.project_world_point(&world_from_base, p)?.expect("visible");
+/// assert_eq!(back.normalized, goal);
+/// # Ok::<(), gvln_sim::SimError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "CameraRigConfig", into = "CameraRigConfig")]
 pub struct CameraRig {
@@ -260,6 +276,39 @@ impl CameraRig {
     /// [`StitchedLayout::pixel_from_normalized`], which contains that position.
     pub fn world_ray_from_normalized(&self, world_from_base: &Pose, p: NormalizedPoint) -> Result<CameraRay> {
         self.ray_in_world(world_from_base, self.layout.image_point_from_normalized(p))
+    }
+
+    /// The world point seen at panel pixel `px` of a rendered `obs`: its depth `d` along the ray
+    /// through the pixel centre (`origin + d · direction`), or `None` where the depth is `0`
+    /// (nothing valid). This is the executor's "pixel -> depth -> ray -> world point".
+    pub fn point_from_pixel_depth(
+        &self,
+        world_from_base: &Pose,
+        obs: &Observation,
+        px: PanelPixel,
+    ) -> Result<Option<Vec3>> {
+        let (col, row) = self.layout.stitched_from_panel_pixel(px)?;
+        if (obs.width_px, obs.height_px) != (self.layout.width_px(), self.layout.height_px()) {
+            return Err(SimError::config("observation", "was not made for this rig"));
+        }
+        let d = obs.depth_m[obs.index(col, row)];
+        if !(d.is_finite() && d > 0.0) {
+            return Ok(None);
+        }
+        Ok(Some(self.ray_in_world(world_from_base, px.centre())?.point_at_depth(d)))
+    }
+
+    /// [`Self::point_from_pixel_depth`] at the pixel containing a normalized point
+    /// ([`StitchedLayout::pixel_from_normalized`]); the point lies on the ray through that pixel's
+    /// centre, i.e. the surface the renderer sampled (within half a pixel of the normalized
+    /// position's own ray).
+    pub fn point_from_normalized(
+        &self,
+        world_from_base: &Pose,
+        obs: &Observation,
+        p: NormalizedPoint,
+    ) -> Result<Option<Vec3>> {
+        self.point_from_pixel_depth(world_from_base, obs, self.layout.pixel_from_normalized(p))
     }
 
     /// Where a world point appears, if any camera sees it: inside the image (`u ∈ [0, W]`,

@@ -346,6 +346,17 @@ fn render_writes_each_panel_into_its_band() {
         }
     }
     assert!(hits > 3000 && misses > 300, "{hits} {misses}");
+    // pixel -> depth -> world point lands on the wall plane x = 3 (or None where nothing is seen)
+    let pose_b = agent_pose(0.0, 0.0, 0.0);
+    for x in (0..1000).step_by(37) {
+        let n = NormalizedPoint::new(x, 640).unwrap();
+        let px = rig.layout().pixel_from_normalized(n);
+        let (col, row) = rig.layout().stitched_from_panel_pixel(px).unwrap();
+        match rig.point_from_normalized(&pose_b, &obs, n).unwrap() {
+            Some(p) => assert!((p.x - 3.0).abs() < 1e-3, "{x}: {p:?}"),
+            None => assert_eq!(obs.depth_m[obs.index(col, row)], 0.0),
+        }
+    }
     // the wrong observation size is an error, not a panic
     let mut small = Observation::new(320, 256);
     assert!(rig

@@ -336,7 +336,7 @@ mod tests {
         let mut d = vec![0.1701f32; 20_000];
         DepthNoise::d435().apply(&mut d, fx(), &mut rng).unwrap();
         assert!(d.iter().all(|&v| v == 0.0 || v > 0.17));
-        assert!(d.iter().any(|&v| v == 0.0) && d.iter().any(|&v| v > 0.0));
+        assert!(d.contains(&0.0) && d.iter().any(|&v| v > 0.0));
     }
 
     #[test]
