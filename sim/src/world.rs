@@ -317,7 +317,7 @@ mod tests {
             .collect();
         assert!(boxes.len() > 40);
         let dt = rb.dt as f32;
-        let (mut collided, mut path) = (0, 0.0);
+        let (mut collided, mut path, mut clearance) = (0, 0.0, f32::INFINITY);
         for k in 0..3600 {
             let rate = rb.yaw_rates[((k as f64 * rb.dt / rb.yaw_rate_period_s) as usize) % rb.yaw_rates.len()];
             let out = w.step_velocity(rb.v, rate, dt).unwrap();
@@ -327,8 +327,11 @@ mod tests {
             for (i, b) in boxes.iter().enumerate() {
                 let d = b.footprint_distance(p.x_m, p.y_m);
                 assert!(d >= rb.radius - 1e-3, "tick {k}: overlaps box {i} (d = {d}) at {p:?}");
+                clearance = clearance.min(d - rb.radius);
             }
         }
         assert!(collided > 0 && path > 10.0, "collided {collided}, path {path}");
+        // stronger than the 1 mm tolerance: no penetration beyond f32 rounding, ever
+        assert!(clearance > -1e-5, "min clearance {clearance} m");
     }
 }

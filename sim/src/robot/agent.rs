@@ -115,9 +115,10 @@ impl Agent {
             };
             out.contacts += 1;
             out.hit.get_or_insert(hit.instance);
-            // Back off along the motion so the gap along the normal is `skin` (for a grazing
-            // approach, at most 10 skins along the motion).
-            let cos_in = (-rem.dot(hit.normal) / len).max(0.1);
+            // Back off along the motion so the gap along the normal is `skin` (or stay put when
+            // already closer): the agent only ever stops on the swept, collision-free path. A
+            // grazing approach backs off to the start, and the slide below keeps the motion.
+            let cos_in = (-rem.dot(hit.normal) / len).max(1e-6);
             let t = (hit.toi - skin / (cos_in * len)).max(0.0);
             pos += rem * t;
             out.travelled_m += len * t;
