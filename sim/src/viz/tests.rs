@@ -125,6 +125,11 @@ fn overlay_episode(map: &mut TopDownMap, grid: &crate::nav::NavGrid, a: [f32; 2]
     map.draw_marker(a, Marker::Start, [40, 170, 60]);
     map.draw_marker(path[path.len() / 2], Marker::Stop, [220, 40, 40]);
     map.draw_marker([b[0] - 0.4, b[1] + 0.3], Marker::Cross, [120, 40, 160]);
+    map.draw_legend(&[
+        ("path", [220, 40, 40]),
+        ("goal", [40, 110, 220]),
+        ("start", [40, 170, 60]),
+    ]);
     path
 }
 
@@ -153,15 +158,39 @@ fn box_house_map_shows_structure_and_overlays() {
 #[test]
 fn generated_house_map() {
     let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
-    let scene = gen.generate(3).unwrap();
-    let grid = crate::nav::NavGrid::build(&scene, &crate::nav::NavGridConfig::default()).unwrap();
-    let mut map = TopDownMap::new(&scene, Some(&grid), &TopDownMapConfig::default()).unwrap();
-    let big = grid.largest_component().unwrap();
-    let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(5);
-    let a = grid.sample_navigable(&mut rng, Some(big)).unwrap();
-    let b = grid.sample_navigable(&mut rng, Some(big)).unwrap();
-    overlay_episode(&mut map, &grid, a, b);
-    if let Some(d) = out_dir() {
-        map.save_png(d.join("house_3.png")).unwrap();
+    // One house always; more when a person asked for pictures.
+    let seeds: Vec<u64> = if out_dir().is_some() {
+        vec![3, 0, 11, 42]
+    } else {
+        vec![3]
+    };
+    for seed in seeds {
+        let scene = gen.generate(seed).unwrap();
+        let grid = crate::nav::NavGrid::build(&scene, &crate::nav::NavGridConfig::default()).unwrap();
+        let mut map = TopDownMap::new(&scene, Some(&grid), &TopDownMapConfig::default()).unwrap();
+        // Every room's name is drawn: some text pixels (the dark text colour) appear in each room.
+        for room in &scene.rooms {
+            let r = room
+                .rects
+                .iter()
+                .max_by(|a, b| a.area_m2().total_cmp(&b.area_m2()))
+                .unwrap();
+            let c = map.world_to_px(r.center_m());
+            let dark = (-20..20)
+                .flat_map(|dy| (-60..60).map(move |dx| (dx, dy)))
+                .filter(|(dx, dy)| {
+                    map.canvas().get((c[0] + *dx as f32) as u32, (c[1] + *dy as f32) as u32) == Some([30, 30, 36])
+                })
+                .count();
+            assert!(dark > 10, "seed {seed}: no name text near the centre of {}", room.name);
+        }
+        let big = grid.largest_component().unwrap();
+        let mut rng = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(seed);
+        let a = grid.sample_navigable(&mut rng, Some(big)).unwrap();
+        let b = grid.sample_navigable(&mut rng, Some(big)).unwrap();
+        overlay_episode(&mut map, &grid, a, b);
+        if let Some(d) = out_dir() {
+            map.save_png(d.join(format!("house_{seed}.png"))).unwrap();
+        }
     }
 }

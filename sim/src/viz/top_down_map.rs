@@ -330,6 +330,24 @@ impl TopDownMap {
         self.canvas.draw_text_halo(x, y, text, scale, rgb, HALO);
     }
 
+    /// A legend in the top margin, right-aligned: a colour swatch and a label per entry.
+    pub fn draw_legend(&mut self, entries: &[(&str, [u8; 3])]) {
+        let m = self.margin_px as i64;
+        let y = (m - 14).max(2);
+        let mut x = self.canvas.width() as i64 - m;
+        for (text, rgb) in entries.iter().rev() {
+            let (tw, _) = text_size_px(text, 1);
+            x -= tw as i64;
+            self.canvas.draw_text(x, y, text, 1, TEXT);
+            x -= 14;
+            let (u, v) = (x as f32, y as f32);
+            self.canvas
+                .fill_rect(u, v - 1.0, u + 10.0, v + 8.0, darker(*rgb, 0.5), 1.0);
+            self.canvas.fill_rect(u + 1.0, v, u + 9.0, v + 7.0, *rgb, 1.0);
+            x -= 12;
+        }
+    }
+
     /// The image: row-major RGB8 pixels, width, height.
     pub fn rgb(&self) -> (&[u8], u32, u32) {
         (self.canvas.data(), self.canvas.width(), self.canvas.height())
