@@ -434,3 +434,144 @@ fn room_count_follows_the_spec() {
         }
     }
 }
+
+/// Debug aid: `cargo test -p gvln-scenes --test house_gen top_down -- --ignored` writes
+/// `/tmp/house_{seed}.ppm` top-down views (highest part below the ceiling wins) and prints stats.
+#[test]
+#[ignore]
+fn top_down_views_and_stats() {
+    let g = gen();
+    let mut per_kind: HashMap<String, (usize, HashMap<String, usize>)> = HashMap::new();
+    for seed in 0..200u64 {
+        let s = g.generate(seed).unwrap();
+        for r in &s.rooms {
+            let e = per_kind.entry(r.kind.noun().to_string()).or_default();
+            e.0 += 1;
+            let mut cats: HashSet<&str> = HashSet::new();
+            for o in s
+                .objects
+                .iter()
+                .filter(|o| o.room == Some(r.id) && !is_structure(&o.category))
+            {
+                cats.insert(&o.category);
+            }
+            for c in cats {
+                *e.1.entry(c.to_string()).or_default() += 1;
+            }
+        }
+        if seed < 6 {
+            let res = 0.025f32;
+            let b = s.bounds_m;
+            let (nx, ny) = ((b.width_m() / res) as usize, (b.depth_m() / res) as usize);
+            let mut img = vec![[0u8; 3]; nx * ny];
+            let mut zbuf = vec![f32::MIN; nx * ny];
+            for o in s.objects.iter().filter(|o| o.category != category::CEILING) {
+                for p in &o.parts {
+                    let (f, _, z1) = foot(p);
+                    for y in 0..ny {
+                        for x in 0..nx {
+                            let q = [b.min_m[0] + (x as f32 + 0.5) * res, b.min_m[1] + (y as f32 + 0.5) * res];
+                            let inside = match f {
+                                Foot::Rect { c, h, yaw } => point_rect_dist(q, c, h, yaw) == 0.0,
+                                Foot::Circle { c, r } => (q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2) <= r * r,
+                            };
+                            let k = x + (ny - 1 - y) * nx;
+                            if inside && z1 > zbuf[k] {
+                                zbuf[k] = z1;
+                                img[k] = p.material.rgb;
+                            }
+                        }
+                    }
+                }
+            }
+            let mut out = format!("P6 {nx} {ny} 255\n").into_bytes();
+            out.extend(img.iter().flatten());
+            std::fs::write(format!("/tmp/house_{seed}.ppm"), out).unwrap();
+        }
+    }
+    let mut kinds: Vec<_> = per_kind.into_iter().collect();
+    kinds.sort_by(|a, b| a.0.cmp(&b.0));
+    for (k, (n, cats)) in kinds {
+        let mut c: Vec<_> = cats.into_iter().collect();
+        c.sort_by(|a, b| b.1.cmp(&a.1));
+        let line: Vec<String> = c
+            .iter()
+            .map(|(c, m)| format!("{c} {:.0}%", 100.0 * *m as f32 / n as f32))
+            .collect();
+        println!("{k} ({n}): {}", line.join(", "));
+    }
+}
+
+#[test]
+fn furniture_stands_in_its_room_and_wall_features_hang_on_walls() {
+    let g = gen();
+    let t = g.spec().wall_thickness_m;
+    for seed in 0..40u64 {
+        let s = g.generate(seed).unwrap();
+        for o in s.objects.iter().filter(|o| !is_structure(&o.category)) {
+            let room = s.room(o.room.expect("furniture has a room")).unwrap();
+            assert!(
+                room.contains([o.position_m[0], o.position_m[1]]),
+                "seed {seed}: {} {} outside {}",
+                o.category,
+                o.id,
+                room.name
+            );
+            let spec = catalog::spec(&o.category).expect("catalogue category");
+            assert_eq!(o.collides, spec.collides);
+            if spec.mount == catalog::Mount::WallFeature {
+                // thin, and its back within a centimetre of a wall face of its room
+                let (mut lo, mut hi) = ([f32::MAX; 2], [f32::MIN; 2]);
+                for p in &o.parts {
+                    if let Shape::Box { half_extents_m: h } = p.shape {
+                        let (sn, c) = p.yaw_rad.sin_cos();
+                        let e = [c.abs() * h[0] + sn.abs() * h[1], sn.abs() * h[0] + c.abs() * h[1]];
+                        for k in 0..2 {
+                            lo[k] = lo[k].min(p.center_m[k] - e[k]);
+                            hi[k] = hi[k].max(p.center_m[k] + e[k]);
+                        }
+                    }
+                }
+                let thin = (hi[0] - lo[0]).min(hi[1] - lo[1]);
+                assert!(thin <= 0.06, "seed {seed}: {} is {thin} m thick", o.category);
+                let faces = room.rects.iter().flat_map(|r| {
+                    [
+                        r.min_m[0] + 0.5 * t,
+                        r.max_m[0] - 0.5 * t,
+                        r.min_m[1] + 0.5 * t,
+                        r.max_m[1] - 0.5 * t,
+                    ]
+                    .into_iter()
+                    .enumerate()
+                });
+                let on_wall = faces.into_iter().any(|(k, f)| {
+                    let v = if k < 2 {
+                        if k == 0 {
+                            lo[0]
+                        } else {
+                            hi[0]
+                        }
+                    } else if k == 2 {
+                        lo[1]
+                    } else {
+                        hi[1]
+                    };
+                    (v - f).abs() < 0.01
+                });
+                assert!(on_wall, "seed {seed}: {} {} not on a wall", o.category, o.id);
+                assert!(
+                    o.parts.iter().all(|p| p.center_m[2] > 0.5),
+                    "wall features hang above the floor"
+                );
+            }
+            if o.category == "rug" {
+                let top = o
+                    .parts
+                    .iter()
+                    .map(|p| p.center_m[2] + p.shape.half_height_m())
+                    .fold(0.0, f32::max);
+                assert!((top - 0.01).abs() < 1e-4 && !o.collides);
+            }
+        }
+    }
+}

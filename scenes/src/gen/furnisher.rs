@@ -87,6 +87,7 @@ pub(crate) struct Furnisher<'a> {
     ny: usize,
     free: Vec<bool>,
     targets: Vec<usize>,
+    room_box: ([f32; 2], [f32; 2]),
 }
 
 impl<'a> Furnisher<'a> {
@@ -135,6 +136,7 @@ impl<'a> Furnisher<'a> {
             ny,
             free,
             targets: Vec::new(),
+            room_box: (r0, [(i1 + 1) as f32 * c, (j1 + 1) as f32 * c]),
         };
         for p in door_points {
             if let Some(k) = f.nearest_free(*p) {
@@ -349,8 +351,9 @@ impl<'a> Furnisher<'a> {
         } else {
             self.half_t + 0.02
         };
-        for _ in 0..10 {
-            let size = Self::sample_size(spec, rng);
+        const TRIES: usize = 14;
+        for attempt in 0..TRIES {
+            let size = Self::shrunk(Self::sample_size(spec, rng), attempt, TRIES, 0.25);
             let need = size[1] + 2.0 * (self.half_t + 0.02);
             let runs: Vec<usize> = (0..self.runs.len())
                 .filter(|k| self.runs[*k].u1 - self.runs[*k].u0 >= need && (!exterior_only || self.runs[*k].exterior))
@@ -392,27 +395,23 @@ impl<'a> Furnisher<'a> {
         None
     }
 
-    /// In free floor, `margin_m` clear of the walls.
+    /// In free floor, `margin_m` clear of the walls, anywhere in the room (L shapes included).
     fn place_free(&mut self, spec: &'static CategorySpec, margin_m: f32, rng: &mut Pcg64Mcg) -> Option<usize> {
-        let rects = self.plan.room_rects(self.room);
-        for _ in 0..12 {
-            let mut size = Self::sample_size(spec, rng);
-            let r = rects[rng.random_range(0..rects.len())];
-            let long_x = r.width_m() >= r.depth_m();
-            // rugs shrink to the room; everything else must fit as sampled
-            if spec.name == "rug" {
-                let (rw, rd) = if long_x {
-                    (r.width_m(), r.depth_m())
-                } else {
-                    (r.depth_m(), r.width_m())
-                };
-                size[1] = size[1].min(rw - 2.0 * margin_m - 0.6);
-                size[0] = size[0].min(rd - 2.0 * margin_m - 0.6);
-                if size[0] < 0.6 || size[1] < 0.8 {
-                    return None;
-                }
+        let (lo, hi) = self.room_box;
+        let long_x = hi[0] - lo[0] >= hi[1] - lo[1];
+        let rug = spec.name == "rug";
+        const TRIES: usize = 16;
+        for attempt in 0..TRIES {
+            let mut size = Self::shrunk(
+                Self::sample_size(spec, rng),
+                attempt,
+                TRIES,
+                if rug { 0.55 } else { 0.3 },
+            );
+            if rug {
+                size[2] = 0.01;
             }
-            // long side (width) along the rectangle's long side
+            // long side (width) along the room's long side
             let yaw = match (long_x, rng.random_bool(0.5)) {
                 (true, true) => FRAC_PI_2,
                 (true, false) => -FRAC_PI_2,
@@ -425,19 +424,34 @@ impl<'a> Furnisher<'a> {
                 (0.5 * size[0], 0.5 * size[1])
             };
             let m = self.half_t + margin_m;
-            let (x0, x1) = (r.min_m[0] + m + hx, r.max_m[0] - m - hx);
-            let (y0, y1) = (r.min_m[1] + m + hy, r.max_m[1] - m - hy);
+            let (x0, x1) = (lo[0] + m + hx, hi[0] - m - hx);
+            let (y0, y1) = (lo[1] + m + hy, hi[1] - m - hy);
             if x0 > x1 || y0 > y1 {
                 continue;
             }
             let x = if x0 < x1 { rng.random_range(x0..x1) } else { x0 };
             let y = if y0 < y1 { rng.random_range(y0..y1) } else { y0 };
+            // the margin is measured to the room's own cells, so L-shaped rooms work too
+            if !self
+                .plan
+                .box_inside(self.room, [x - hx - m, y - hy - m], [x + hx + m, y + hy + m])
+            {
+                continue;
+            }
             let p = self.candidate(spec, size, [x, y, 0.0], yaw, None);
             if self.acceptable(&p) {
                 return Some(self.commit(p));
             }
         }
         None
+    }
+
+    /// Later attempts try smaller footprints, down to `1 - max` of the sampled width and depth.
+    fn shrunk(mut size: [f32; 3], attempt: usize, tries: usize, max: f32) -> [f32; 3] {
+        let s = 1.0 - max * attempt as f32 / (tries - 1) as f32;
+        size[0] *= s;
+        size[1] *= s;
+        size
     }
 
     /// Try one pose relative to a parent; scale `size` by the parent where asked.
@@ -647,7 +661,7 @@ impl<'a> Furnisher<'a> {
                 let k = match spec.mount {
                     Mount::Free => {
                         let margin = if cat == "dining table" {
-                            0.75
+                            0.45
                         } else if cat == "rug" {
                             0.15
                         } else {
