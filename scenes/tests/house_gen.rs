@@ -493,7 +493,7 @@ fn top_down_views_and_stats() {
     kinds.sort_by(|a, b| a.0.cmp(&b.0));
     for (k, (n, cats)) in kinds {
         let mut c: Vec<_> = cats.into_iter().collect();
-        c.sort_by(|a, b| b.1.cmp(&a.1));
+        c.sort_by_key(|x| std::cmp::Reverse(x.1));
         let line: Vec<String> = c
             .iter()
             .map(|(c, m)| format!("{c} {:.0}%", 100.0 * *m as f32 / n as f32))
