@@ -244,6 +244,12 @@ fn door_clearance_zones_are_free() {
 /// Flood fill over a 5 cm raster of agent centres: a cell is free when it is on a floor slab and
 /// farther than 0.15 m from every colliding part below 1.5 m.
 fn reachable_rooms(s: &Scene) -> (usize, Vec<usize>) {
+    let r = flood(s);
+    (r.0, r.1)
+}
+
+/// (percent of free cells in the largest component, its cells per room, whether a point is in it)
+fn flood(s: &Scene) -> (usize, Vec<usize>, impl Fn([f32; 2]) -> bool) {
     let res = 0.05f32;
     let b = s.bounds_m;
     let nx = (b.width_m() / res).ceil() as usize;
@@ -335,15 +341,33 @@ fn reachable_rooms(s: &Scene) -> (usize, Vec<usize>) {
             per_room[room[k] as usize] += 1;
         }
     }
-    (reached * 100 / total_free.max(1), per_room)
+    let in_main = move |p: [f32; 2]| {
+        let x = ((p[0] - b.min_m[0]) / res).floor();
+        let y = ((p[1] - b.min_m[1]) / res).floor();
+        x >= 0.0 && y >= 0.0 && (x as usize) < nx && (y as usize) < ny && comp[x as usize + y as usize * nx] == main
+    };
+    (reached * 100 / total_free.max(1), per_room, in_main)
 }
 
 #[test]
 fn every_room_is_reachable_on_foot() {
     let g = gen();
-    for seed in 0..25u64 {
+    let t = g.spec().wall_thickness_m;
+    for seed in 0..40u64 {
         let s = g.generate(seed).unwrap();
-        let (pct, per_room) = reachable_rooms(&s);
+        let (pct, per_room, in_main) = flood(&s);
+        // both sides of every door opening are on the one walkable component
+        for d in &s.doors {
+            for side in [-1.0f32, 1.0] {
+                let off = side * (0.5 * t + 0.3);
+                let p = if d.axis == gvln_scenes::WallAxis::X {
+                    [d.center_m[0], d.center_m[1] + off]
+                } else {
+                    [d.center_m[0] + off, d.center_m[1]]
+                };
+                assert!(in_main(p), "seed {seed}: door {} side {side} is cut off", d.id);
+            }
+        }
         for (r, n) in per_room.iter().enumerate() {
             assert!(*n > 0, "seed {seed}: room {} ({}) unreachable", r, s.rooms[r].name);
         }
