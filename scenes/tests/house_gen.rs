@@ -445,7 +445,7 @@ fn invalid_spec_is_rejected_with_its_field() {
 
 #[test]
 fn room_count_follows_the_spec() {
-    for (lo, hi) in [(1, 1), (2, 4), (6, 9), (9, 9)] {
+    for (lo, hi) in [(1, 1), (2, 4), (6, 9), (9, 9), (12, 12)] {
         let g = HouseGenerator::new(HouseSpec {
             min_rooms: lo,
             max_rooms: hi,
@@ -513,6 +513,21 @@ fn top_down_views_and_stats() {
             std::fs::write(format!("/tmp/house_{seed}.ppm"), out).unwrap();
         }
     }
+    let (mut doors, mut open, mut rooms, mut objs) = (0, 0, 0, 0);
+    for seed in 0..200u64 {
+        let s = g.generate(seed).unwrap();
+        doors += s.doors.len();
+        open += s.doors.iter().filter(|d| d.open_plan).count();
+        rooms += s.rooms.len();
+        objs += s.objects.iter().filter(|o| !is_structure(&o.category)).count();
+    }
+    println!(
+        "per house: {:.1} rooms, {:.1} doors ({:.1} open plan), {:.1} furniture objects",
+        rooms as f32 / 200.0,
+        doors as f32 / 200.0,
+        open as f32 / 200.0,
+        objs as f32 / 200.0
+    );
     let mut kinds: Vec<_> = per_kind.into_iter().collect();
     kinds.sort_by(|a, b| a.0.cmp(&b.0));
     for (k, (n, cats)) in kinds {
@@ -596,6 +611,109 @@ fn furniture_stands_in_its_room_and_wall_features_hang_on_walls() {
                     .fold(0.0, f32::max);
                 assert!((top - 0.01).abs() < 1e-4 && !o.collides);
             }
+        }
+    }
+}
+
+#[test]
+fn density_and_window_switches_are_obeyed() {
+    let bare = HouseGenerator::new(HouseSpec {
+        furniture_density: 0.0,
+        ..HouseSpec::default()
+    })
+    .unwrap();
+    let no_windows = HouseGenerator::new(HouseSpec {
+        windows: false,
+        ..HouseSpec::default()
+    })
+    .unwrap();
+    for seed in 0..10u64 {
+        assert!(bare
+            .generate(seed)
+            .unwrap()
+            .objects
+            .iter()
+            .all(|o| is_structure(&o.category)));
+        assert!(no_windows
+            .generate(seed)
+            .unwrap()
+            .objects
+            .iter()
+            .all(|o| o.category != category::WINDOW));
+    }
+}
+
+#[test]
+fn open_plan_connections_have_no_wall() {
+    let g = HouseGenerator::new(HouseSpec {
+        open_plan_prob: 1.0,
+        ..HouseSpec::default()
+    })
+    .unwrap();
+    let mut seen = 0;
+    for seed in 0..40u64 {
+        let s = g.generate(seed).unwrap();
+        for d in s.doors.iter().filter(|d| d.open_plan) {
+            seen += 1;
+            let (along, across) = (0.5 * d.width_m - 0.06, 0.01);
+            let h = if d.axis == gvln_scenes::WallAxis::X {
+                [along, across]
+            } else {
+                [across, along]
+            };
+            let span = Foot::Rect {
+                c: d.center_m,
+                h,
+                yaw: 0.0,
+            };
+            for o in s.objects.iter().filter(|o| o.category == category::WALL) {
+                for p in &o.parts {
+                    assert!(
+                        !overlap(span, foot(p).0, 1e-3),
+                        "seed {seed}: wall {} across open plan door {}",
+                        o.id,
+                        d.id
+                    );
+                }
+            }
+        }
+    }
+    assert!(seen > 5, "only {seen} open-plan connections in 40 houses");
+}
+
+#[test]
+fn door_openings_are_clear_below_a_lintel() {
+    let g = gen();
+    let sp = g.spec().clone();
+    for seed in 0..40u64 {
+        let s = g.generate(seed).unwrap();
+        for d in s.doors.iter().filter(|d| !d.open_plan) {
+            let along = 0.5 * d.width_m - 0.01;
+            let h = if d.axis == gvln_scenes::WallAxis::X {
+                [along, 0.01]
+            } else {
+                [0.01, along]
+            };
+            let opening = Foot::Rect {
+                c: d.center_m,
+                h,
+                yaw: 0.0,
+            };
+            let mut lintel = false;
+            for o in s.objects.iter().filter(|o| o.category == category::WALL) {
+                for p in &o.parts {
+                    let (f, z0, z1) = foot(p);
+                    if overlap(opening, f, 1e-3) {
+                        assert!(
+                            z0 >= sp.door_height_m - 1e-4,
+                            "seed {seed}: wall below the lintel of door {}",
+                            d.id
+                        );
+                        lintel |= (z1 - sp.wall_height_m).abs() < 1e-4;
+                    }
+                }
+            }
+            assert!(lintel, "seed {seed}: door {} has no lintel", d.id);
         }
     }
 }

@@ -60,6 +60,10 @@ pub(crate) fn pick_kinds(n: usize, rng: &mut Pcg64Mcg) -> Vec<RoomKind> {
             .iter()
             .filter(|(k, _, max)| kinds.iter().filter(|x| *x == k).count() < *max)
             .collect();
+        if ok.is_empty() {
+            kinds.push(Bedroom);
+            continue;
+        }
         let total: f32 = ok.iter().map(|p| p.1).sum();
         let mut t = rng.random_range(0.0..total);
         let mut pick = ok[ok.len() - 1].0;
