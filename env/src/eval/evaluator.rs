@@ -208,7 +208,7 @@ impl Evaluator {
             .map_err(|e| fail(format!("start pose: {e}")))?;
         let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
         let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
-        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x6e6f_6973_65]));
+        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
         let render = policy.needs_observation() || self.cfg.always_render;
         let mut positions = vec![start];
         let mut collisions = 0u32;
