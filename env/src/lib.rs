@@ -9,6 +9,7 @@ pub mod eval;
 pub mod instruction;
 pub mod metrics;
 pub mod policy;
+pub mod protocol;
 pub mod route;
 pub mod task;
 
