@@ -334,4 +334,39 @@ mod tests {
         // stronger than the 1 mm tolerance: no penetration beyond f32 rounding, ever
         assert!(clearance > -1e-5, "min clearance {clearance} m");
     }
+
+    #[test]
+    fn collisions_are_counted_per_step_like_habitat() {
+        let wall = wall_at_x2(0.2);
+        let mut w = World::new(&box_scene(&[wall]), AgentConfig::r2r_ce()).unwrap();
+        w.set_agent_pose(0.95, 0.0, 0.0).unwrap();
+        // 0.95 m of free space to the contact position x = 1.9: three free FORWARD steps (to
+        // 1.7), then every further step collides
+        let collided: Vec<bool> = (0..8)
+            .map(|_| w.step_primitive(PrimitiveAction::MoveForward).collided)
+            .collect();
+        assert_eq!(collided, [false, false, false, true, true, true, true, true]);
+        assert!(w.agent.previous_step_collided && w.agent.collision_count == 5);
+        assert!(
+            (w.agent_pose().x_m - (1.9 - 0.002)).abs() < 1e-4,
+            "{:?}",
+            w.agent_pose()
+        );
+        w.step_primitive(PrimitiveAction::TurnLeft);
+        assert!(!w.agent.previous_step_collided && w.agent.collision_count == 5);
+        // wheel speeds: turned away from the wall (12 x 15° = 180°), equal wheels drive
+        // straight along the heading
+        for _ in 0..11 {
+            w.step_primitive(PrimitiveAction::TurnLeft);
+        }
+        let before = w.agent_pose();
+        w.agent.step_wheels(&w.physics, 0.3, 0.3, 1.0).unwrap();
+        let p = w.agent_pose();
+        assert!((p.yaw_rad - before.yaw_rad).abs() < 1e-6);
+        let moved = p.xy() - before.xy();
+        assert!(
+            moved.perp_dot(before.forward()).abs() < 1e-4 && moved.x < -0.1,
+            "{moved:?}"
+        );
+    }
 }

@@ -41,8 +41,8 @@ pub struct Slide {
 /// The agent: config, drive state and collision counters.
 ///
 /// Motion is kinematic in the floor plane. A desired displacement is executed by
-/// collide-and-slide: the agent cylinder is shape-cast along it; at a contact the agent stops a
-/// skin (`skin_m`) short of the obstacle (backing off along the motion, so it stays on the swept,
+/// collide-and-slide: the agent cylinder is shape-cast along it (plus one skin); at a contact the
+/// agent stops a skin (`skin_m`) short of the obstacle (backing off along the motion, so it stays on the swept,
 /// collision-free path), and with `allow_sliding` the rest of the motion is projected onto the
 /// contact plane (its tangential component kept) and cast again, up to `slide_iterations` times.
 /// Without sliding it stops at the contact. Turning in place never collides (the body is round).
@@ -108,18 +108,26 @@ impl Agent {
             if len <= 1e-7 {
                 break;
             }
-            let Some(hit) = physics.cast_agent(pos, rem) else {
+            // Cast a skin further than the motion, so a motion ending closer than the skin to an
+            // obstacle is clipped too and the agent never comes to rest touching it.
+            let Some(hit) = physics.cast_agent(pos, rem * (1.0 + skin / len)) else {
                 pos += rem;
                 out.travelled_m += len;
                 break;
             };
-            out.contacts += 1;
-            out.hit.get_or_insert(hit.instance);
+            let toi = hit.toi * (1.0 + skin / len);
             // Back off along the motion so the gap along the normal is `skin` (or stay put when
             // already closer): the agent only ever stops on the swept, collision-free path. A
             // grazing approach backs off to the start, and the slide below keeps the motion.
             let cos_in = (-rem.dot(hit.normal) / len).max(1e-6);
-            let t = (hit.toi - skin / (cos_in * len)).max(0.0);
+            let t = (toi - skin / (cos_in * len)).max(0.0);
+            if t >= 1.0 {
+                pos += rem;
+                out.travelled_m += len;
+                break;
+            }
+            out.contacts += 1;
+            out.hit.get_or_insert(hit.instance);
             pos += rem * t;
             out.travelled_m += len * t;
             if !self.config.allow_sliding {
