@@ -83,12 +83,20 @@ impl Buffers {
     }
 }
 
+/// Nanoseconds this thread has spent on a CPU (Linux schedstat), if available. Rates per CPU
+/// second stay meaningful when other processes share the cores; wall-clock rates are printed too.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
 fn env_f(name: &str, default: f64) -> f64 {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
 
-/// Median observations/s over runs, with `threads` independent renderers-in-use on a shared scene.
-fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> f64 {
+/// Median observations/s over runs, with `threads` independent renderers-in-use on a shared scene:
+/// (per wall-clock second, all threads; per CPU-second of one thread, if measurable).
+fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> (f64, Option<f64>) {
     let secs = env_f("RENDER_BENCH_SECS", 0.4);
     let runs = env_f("RENDER_BENCH_RUNS", 5.0) as usize;
     let mut bufs: Vec<Buffers> = (0..threads).map(|_| Buffers::new(rig)).collect();
@@ -102,22 +110,37 @@ fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> f6
     }
     let per_run = ((n as f64 / t0.elapsed().as_secs_f64()) * secs).max(10.0) as usize;
     let mut rates = Vec::new();
+    let mut cpu_rates = Vec::new();
     for _ in 0..runs {
         let t = Instant::now();
-        std::thread::scope(|s| {
-            for (k, b) in bufs.iter_mut().enumerate() {
-                s.spawn(move || {
-                    for i in 0..per_run {
-                        let (e, y) = poses[(i + 17 * k) % poses.len()];
-                        b.observe(r, rig, e, y);
-                    }
-                });
-            }
+        let cpu: Vec<Option<u64>> = std::thread::scope(|s| {
+            let hs: Vec<_> = bufs
+                .iter_mut()
+                .enumerate()
+                .map(|(k, b)| {
+                    s.spawn(move || {
+                        let c0 = thread_cpu_ns();
+                        for i in 0..per_run {
+                            let (e, y) = poses[(i + 17 * k) % poses.len()];
+                            b.observe(r, rig, e, y);
+                        }
+                        Some(thread_cpu_ns()? - c0?)
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
         });
         rates.push((per_run * threads) as f64 / t.elapsed().as_secs_f64());
+        if let Some(ns) = cpu[0] {
+            cpu_rates.push(per_run as f64 / (ns as f64 * 1e-9));
+        }
     }
-    rates.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    rates[rates.len() / 2]
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        v[v.len() / 2]
+    };
+    let cpu = (!cpu_rates.is_empty()).then(|| median(&mut cpu_rates));
+    (median(&mut rates), cpu)
 }
 
 /// Peer medians from `benches/peers/render/results/*.json`: (label, res, unit, median).
@@ -200,9 +223,14 @@ fn main() {
         ),
     ];
     for (name, res, unit, rig) in &cases {
-        let one = measure(&r, rig, &poses, 1);
-        let two = measure(&r, rig, &poses, 2);
-        println!("gvln  {name:<38} {res:<10} 1 thread {one:>9.1} {unit}   2 threads {two:>9.1} {unit}");
+        let (one, one_cpu) = measure(&r, rig, &poses, 1);
+        let (two, two_cpu) = measure(&r, rig, &poses, 2);
+        let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));
+        println!(
+            "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   2 threads {two:>8.1} {unit} ({} per CPU-s per thread)",
+            cpu(one_cpu),
+            cpu(two_cpu)
+        );
         for (label, pres, punit, med) in &peers {
             if pres == res && punit == unit && comparable(label) {
                 println!("        vs {label:<90} {med:>8.1}  ratio x{:.1}", one / med);

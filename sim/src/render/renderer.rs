@@ -191,18 +191,40 @@ impl Renderer {
         scratch.reset(w * h, 1.0 / camera.far_m);
         let rot = Mat3::from_quat(world_from_camera.rotation.normalize());
         let frame = Frame::new(camera, rot, world_from_camera.translation);
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is only set when the CPU has AVX2.
+            unsafe { self.draw_avx2(&frame, target, scratch) };
+            return Ok(());
+        }
+        self.draw(&frame, target, scratch);
+        Ok(())
+    }
+
+    /// [`Renderer::draw`] compiled for AVX2 (the scalar parts too: rounding instructions inline).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn draw_avx2(&self, frame: &Frame, target: &mut RgbdTarget, scratch: &mut RenderScratch) {
+        self.draw(frame, target, scratch)
+    }
+
+    #[inline(always)]
+    fn draw(&self, frame: &Frame, target: &mut RgbdTarget, scratch: &mut RenderScratch) {
         for obj in &self.objects {
             if frame.box_outside(obj.center, obj.half) {
                 continue;
             }
             for t in obj.tris.clone() {
-                self.raster_triangle(&frame, t, scratch);
+                self.raster_triangle(frame, t, scratch);
             }
         }
-        self.resolve(&frame, target, scratch);
-        Ok(())
+        self.resolve(frame, target, scratch);
     }
 
+    #[inline(always)]
     fn raster_triangle(&self, f: &Frame, t: u32, scratch: &mut RenderScratch) {
         let g = &self.geom[t as usize];
         // camera-space plane: n_c · p = d_c; the camera (origin) is on the front side iff d_c < 0
@@ -255,6 +277,7 @@ impl Renderer {
         }
     }
 
+    #[inline(always)]
     fn resolve(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
         let w = f.w as usize;
         let iw = target.image_width_px as usize;
@@ -321,6 +344,7 @@ impl Renderer {
         }
     }
 
+    #[inline(always)]
     fn raster_screen(&self, f: &Frame, mut s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
         let area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
         if area.is_nan() || area.abs() <= 1e-12 {
@@ -363,8 +387,8 @@ impl Renderer {
         for y in y0..=y1 {
             let py = y as f32 + 0.5;
             let (mut xl, mut xr) = (x0 as f32, x1 as f32);
-            for k in 0..3 {
-                if let Some((ax, ay, slope)) = bounds[k] {
+            for (k, bound) in bounds.iter().enumerate() {
+                if let Some((ax, ay, slope)) = *bound {
                     let dx = (py - ay) * slope;
                     let xb = ax + dx;
                     let margin = 1.0 + 1e-5 * (ax.abs() + dx.abs());
