@@ -6,10 +6,12 @@
 pub mod episode;
 pub mod error;
 pub mod eval;
+pub mod executor;
 pub mod instruction;
 pub mod metrics;
 pub mod policy;
 pub mod protocol;
+pub mod rl;
 pub mod route;
 pub mod task;
 

@@ -1,0 +1,17 @@
+//! The low-level executor (GroundingVLN §3.3 "Low-Level Planning and Execution"): a decision's
+//! TURN / STOP / MOVE(pixel goal) turned into VLN-CE primitive actions on a [`SimEnv`].
+//!
+//! * [`Executor`] with [`ExecutorConfig`] and [`PoseSource`]; [`ExecutorCommand`] in,
+//!   [`ExecutedMotion`] (distance, signed heading change, collisions, steps, [`StopReason`]) out.
+//! * [`LocalMap`]: the occupancy grid accumulated from every observed depth frame, and its A*.
+//! * [`SimEnv`]: the simulated robot (true pose, physics, rendering with depth noise, step log).
+#[allow(clippy::module_inception)]
+mod executor;
+mod local_map;
+mod sim_env;
+#[cfg(test)]
+mod tests;
+
+pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
+pub use local_map::{CellState, LocalMap};
+pub use sim_env::SimEnv;

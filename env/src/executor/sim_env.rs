@@ -1,0 +1,140 @@
+//! [`SimEnv`]: the simulated robot the executor drives — true pose, physics, rendering (with
+//! depth noise) after every primitive step, and the step log the metrics read.
+
+use rand_pcg::Pcg64Mcg;
+
+use gvln_sim::render::{RenderScratch, Renderer};
+use gvln_sim::robot::{PlanarPose, PrimitiveAction, StepOutcome};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
+use gvln_sim::world::World;
+
+use crate::error::Result;
+
+/// One episode's simulated robot. Every primitive step moves the TRUE agent, appends its position
+/// to `positions_m`, and renders a fresh observation (depth noise applied), so the executor and
+/// the policy always see the frame of the current pose.
+pub struct SimEnv<'a> {
+    /// The collision world and agent.
+    pub world: &'a mut World,
+    /// The house renderer.
+    pub renderer: &'a Renderer,
+    /// The camera rig.
+    pub rig: &'a CameraRig,
+    /// The current stitched observation (after the last step).
+    pub obs: &'a mut Observation,
+    /// Render scratch.
+    pub scratch: &'a mut RenderScratch,
+    /// Depth noise applied to every rendered frame (the policy's view and the executor's depth).
+    pub depth_noise: DepthNoise,
+    /// Seeded noise stream.
+    pub noise_rng: Pcg64Mcg,
+    /// Agent position after reset and after each primitive step (world, metres; z = the start's).
+    pub positions_m: Vec<[f32; 3]>,
+    /// Primitive steps that collided.
+    pub collisions: u32,
+    /// Primitive steps taken (STOP included once called).
+    pub steps: usize,
+    /// Step budget of the episode.
+    pub max_steps: usize,
+    /// Whether STOP was called.
+    pub stop_called: bool,
+    /// Incremented at every render, so consumers can tell a new frame from one already used.
+    pub frame: u64,
+    z_m: f32,
+}
+
+impl<'a> SimEnv<'a> {
+    /// Wrap a world whose agent is already at the start pose and render the first frame.
+    /// `z_m` is the height recorded in `positions_m` (the episode start's z).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        world: &'a mut World,
+        renderer: &'a Renderer,
+        rig: &'a CameraRig,
+        obs: &'a mut Observation,
+        scratch: &'a mut RenderScratch,
+        depth_noise: DepthNoise,
+        noise_rng: Pcg64Mcg,
+        max_steps: usize,
+        z_m: f32,
+    ) -> Result<Self> {
+        let p = world.agent_pose();
+        let mut env = SimEnv {
+            world,
+            renderer,
+            rig,
+            obs,
+            scratch,
+            depth_noise,
+            noise_rng,
+            positions_m: vec![[p.x_m, p.y_m, z_m]],
+            collisions: 0,
+            steps: 0,
+            max_steps,
+            stop_called: false,
+            frame: 0,
+            z_m,
+        };
+        env.render()?;
+        Ok(env)
+    }
+
+    /// Re-render the observation at the current true pose.
+    pub fn render(&mut self) -> Result<()> {
+        let pose = self.world.agent_pose();
+        self.rig
+            .render(self.renderer, &pose.world_from_base(), self.obs, self.scratch)?;
+        self.depth_noise
+            .apply_to_observation(self.rig, self.obs, &mut self.noise_rng)?;
+        self.frame += 1;
+        Ok(())
+    }
+
+    /// The true agent pose.
+    pub fn true_pose(&self) -> PlanarPose {
+        self.world.agent_pose()
+    }
+
+    /// Primitive steps left in the episode's budget (0 once STOP was called).
+    pub fn steps_left(&self) -> usize {
+        if self.stop_called {
+            0
+        } else {
+            self.max_steps.saturating_sub(self.steps)
+        }
+    }
+
+    /// Execute one primitive action and render the new frame. `Stop` ends the episode (the
+    /// position repeats). Errors if the budget is spent.
+    pub fn step(&mut self, action: PrimitiveAction) -> Result<StepOutcome> {
+        if self.steps_left() == 0 {
+            return Err(crate::EnvError::Invalid(
+                "primitive step after the episode ended".into(),
+            ));
+        }
+        self.steps += 1;
+        if action == PrimitiveAction::Stop {
+            self.stop_called = true;
+            let last = *self.positions_m.last().expect("non-empty");
+            self.positions_m.push(last);
+            return Ok(StepOutcome::default());
+        }
+        let out = self.world.step_primitive(action);
+        self.collisions += out.collided as u32;
+        let p = self.world.agent_pose();
+        self.positions_m.push([p.x_m, p.y_m, self.z_m]);
+        self.render()?;
+        Ok(out)
+    }
+
+    /// Consume one step without moving (an invalid decision): the position repeats, no render.
+    pub fn idle(&mut self) -> Result<()> {
+        if self.steps_left() == 0 {
+            return Err(crate::EnvError::Invalid("idle step after the episode ended".into()));
+        }
+        self.steps += 1;
+        let last = *self.positions_m.last().expect("non-empty");
+        self.positions_m.push(last);
+        Ok(())
+    }
+}
