@@ -8,3 +8,6 @@ mod strict_json;
 pub use decision::{parse_decision, Action, Decision, Grounding, GroundingKind, Target, TurnDirection, COORD_MAX};
 pub use nu::nu;
 pub use protocol_error::ProtocolError;
+
+#[cfg(test)]
+mod decision_tests;

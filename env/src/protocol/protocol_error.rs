@@ -186,6 +186,24 @@ pub enum ProtocolError {
 }
 
 impl ProtocolError {
+    /// The byte offset the error points at, when it has one.
+    pub fn pos(&self) -> Option<usize> {
+        match self {
+            Self::LeadingText { pos }
+            | Self::UnclosedThink { pos }
+            | Self::MultipleThink { pos }
+            | Self::NestedTag { pos, .. }
+            | Self::UnclosedTag { pos, .. }
+            | Self::UnexpectedClosingTag { pos, .. }
+            | Self::MissingSeparator { pos, .. }
+            | Self::NotJsonObject { pos }
+            | Self::InvalidJson { pos, .. }
+            | Self::MultipleJson { pos }
+            | Self::TrailingText { pos } => Some(*pos),
+            _ => None,
+        }
+    }
+
     /// A stable snake_case name of the variant, for counting invalid decisions by reason.
     pub fn code(&self) -> &'static str {
         match self {
