@@ -1,0 +1,333 @@
+//! [`VecEnv`]: `N` environments stepped in parallel on an owned rayon pool, writing into
+//! preallocated structure-of-arrays batch buffers, with gymnasium's NEXT_STEP autoreset.
+
+use rayon::prelude::*;
+
+use crate::error::{EnvError, Result};
+use crate::rl::{NavEnv, NavEnvConfig, ObsSlot, ObsSpec, PointNavEnv, PointNavEnvConfig, RlEnv};
+
+/// Per-env scalars of one batch step, gathered in parallel and scattered into the SoA arrays.
+#[derive(Clone, Copy, Debug, Default)]
+struct SlotOut {
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+    was_reset: bool,
+}
+
+/// A batch of environments. Buffers are allocated once and rewritten by every `step`/`reset`:
+/// `rgb[N, H, W, 3]` u8, `depth_m[N, H, W]` f32, `tokens[N, T]` i64, `goal[N, G]` f32,
+/// `rewards[N]`, `terminated[N]`, `truncated[N]`, `env_ids[N]`, plus per-env info arrays.
+///
+/// Autoreset is gymnasium's NEXT_STEP: the step after an env's episode ended resets that env,
+/// writes its reset observation, reports reward 0 and both flags false, and ignores its action
+/// (`was_reset()[i]` is then true). Results do not depend on `num_threads`: every env is stepped
+/// by exactly one task and owns all its state and randomness.
+pub struct VecEnv<E: RlEnv> {
+    envs: Vec<E>,
+    pool: rayon::ThreadPool,
+    spec: ObsSpec,
+    rgb: Vec<u8>,
+    depth_m: Vec<f32>,
+    tokens: Vec<i64>,
+    goal: Vec<f32>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    needs_reset: Vec<bool>,
+    was_reset: Vec<bool>,
+    env_ids: Vec<i64>,
+    geodesic_m: Vec<f32>,
+    collisions: Vec<u32>,
+    success: Vec<bool>,
+    spl: Vec<f32>,
+    slot_out: Vec<SlotOut>,
+    started: bool,
+}
+
+/// Buffer length of a part of `len` elements per env: zero-sized parts keep one padding element
+/// per env so rayon chunking (which needs a chunk size > 0) works for every part alike.
+fn padded(len: usize) -> usize {
+    len.max(1)
+}
+
+impl VecEnv<NavEnv> {
+    /// `num_envs` VLN environments with ids `env_id_offset..env_id_offset + num_envs`, sharing one
+    /// vocabulary, on a pool of `num_threads` threads (0 = all cores).
+    pub fn nav(cfg: &NavEnvConfig, num_envs: usize, num_threads: usize, env_id_offset: u64) -> Result<Self> {
+        let vocab = crate::rl::nav_env::vocabulary_for(cfg)?;
+        let envs = (0..num_envs as u64)
+            .map(|i| NavEnv::with_vocabulary(cfg.clone(), env_id_offset + i, vocab.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        VecEnv::new(envs, num_threads)
+    }
+}
+
+impl VecEnv<PointNavEnv> {
+    /// `num_envs` point-goal environments with ids `env_id_offset..`, on `num_threads` threads.
+    pub fn point_nav(cfg: &PointNavEnvConfig, num_envs: usize, num_threads: usize, env_id_offset: u64) -> Result<Self> {
+        let envs = (0..num_envs as u64)
+            .map(|i| PointNavEnv::new(cfg.clone(), env_id_offset + i))
+            .collect::<Result<Vec<_>>>()?;
+        VecEnv::new(envs, num_threads)
+    }
+}
+
+impl<E: RlEnv> VecEnv<E> {
+    /// A batch over `envs` (at least one, all with the same observation spec) on a pool of
+    /// `num_threads` threads (0 = all cores).
+    pub fn new(envs: Vec<E>, num_threads: usize) -> Result<Self> {
+        let Some(first) = envs.first() else {
+            return Err(EnvError::Config {
+                field: "num_envs".into(),
+                reason: "must be >= 1".into(),
+            });
+        };
+        let spec = first.obs_spec();
+        if let Some(i) = envs.iter().position(|e| e.obs_spec() != spec) {
+            return Err(EnvError::Config {
+                field: "envs".into(),
+                reason: format!("env {i} has a different observation spec than env 0"),
+            });
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(num_threads)
+            .build()
+            .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))?;
+        let n = envs.len();
+        let env_ids = envs.iter().map(|e| e.nav().env_id() as i64).collect();
+        Ok(VecEnv {
+            pool,
+            rgb: vec![0; n * padded(spec.rgb_len())],
+            depth_m: vec![0.0; n * padded(spec.depth_len())],
+            tokens: vec![0; n * padded(spec.tokens)],
+            goal: vec![0.0; n * padded(spec.goal)],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            needs_reset: vec![false; n],
+            was_reset: vec![false; n],
+            env_ids,
+            geodesic_m: vec![f32::NAN; n],
+            collisions: vec![0; n],
+            success: vec![false; n],
+            spl: vec![f32::NAN; n],
+            slot_out: vec![SlotOut::default(); n],
+            started: false,
+            spec,
+            envs,
+        })
+    }
+
+    /// Number of environments `N`.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// The observation spec of one env.
+    pub fn obs_spec(&self) -> ObsSpec {
+        self.spec
+    }
+
+    /// The environments.
+    pub fn envs(&self) -> &[E] {
+        &self.envs
+    }
+
+    /// Reset the envs where `mask` is true (`None`: all); `seeds[i]` reseeds env `i` (`None`:
+    /// continue each env's episode sequence). Errors on a mask or seed list of the wrong length.
+    pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u64]>) -> Result<()> {
+        let n = self.envs.len();
+        if let Some(m) = mask {
+            if m.len() != n {
+                return Err(EnvError::Invalid(format!(
+                    "reset_mask has {} elements, expected num_envs = {n}",
+                    m.len()
+                )));
+            }
+        }
+        if let Some(s) = seeds {
+            if s.len() != n {
+                return Err(EnvError::Invalid(format!(
+                    "seed list has {} elements, expected num_envs = {n}",
+                    s.len()
+                )));
+            }
+        }
+        if !self.started && mask.is_some_and(|m| m.iter().any(|&b| !b)) {
+            return Err(EnvError::Invalid(
+                "the first reset must reset every env (reset_mask all true)".into(),
+            ));
+        }
+        let spec = self.spec;
+        let envs = &mut self.envs;
+        let slots = &mut self.slot_out;
+        let (rgb, depth, tokens, goal) = (&mut self.rgb, &mut self.depth_m, &mut self.tokens, &mut self.goal);
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
+                .zip(depth.par_chunks_mut(padded(spec.depth_len())))
+                .zip(tokens.par_chunks_mut(padded(spec.tokens)))
+                .zip(goal.par_chunks_mut(padded(spec.goal)))
+                .zip(slots.par_iter_mut())
+                .enumerate()
+                .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| -> Result<()> {
+                    *out = SlotOut::default();
+                    if mask.is_some_and(|m| !m[i]) {
+                        return Ok(());
+                    }
+                    let slot = ObsSlot {
+                        rgb: &mut rgb[..spec.rgb_len()],
+                        depth_m: &mut depth[..spec.depth_len()],
+                        tokens: &mut tokens[..spec.tokens],
+                        goal: &mut goal[..spec.goal],
+                    };
+                    env.reset(seeds.map(|s| s[i]), slot)?;
+                    out.was_reset = true;
+                    Ok(())
+                })
+        })?;
+        self.started = true;
+        self.scatter(true);
+        Ok(())
+    }
+
+    /// Step every env with `actions[i]` (0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT; ignored for an env
+    /// being autoreset). Every action is checked before any env moves.
+    pub fn step(&mut self, actions: &[u8]) -> Result<()> {
+        let n = self.envs.len();
+        if actions.len() != n {
+            return Err(EnvError::Invalid(format!(
+                "actions has {} elements, expected num_envs = {n}",
+                actions.len()
+            )));
+        }
+        if let Some((i, a)) = actions.iter().enumerate().find(|(_, &a)| a > 3) {
+            return Err(EnvError::Invalid(format!(
+                "actions[{i}] = {a} is not a primitive action (0..=3)"
+            )));
+        }
+        if !self.started {
+            return Err(EnvError::Invalid("step before reset: call reset first".into()));
+        }
+        let spec = self.spec;
+        let envs = &mut self.envs;
+        let slots = &mut self.slot_out;
+        let needs_reset = &self.needs_reset;
+        let (rgb, depth, tokens, goal) = (&mut self.rgb, &mut self.depth_m, &mut self.tokens, &mut self.goal);
+        self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
+                .zip(depth.par_chunks_mut(padded(spec.depth_len())))
+                .zip(tokens.par_chunks_mut(padded(spec.tokens)))
+                .zip(goal.par_chunks_mut(padded(spec.goal)))
+                .zip(slots.par_iter_mut())
+                .enumerate()
+                .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| -> Result<()> {
+                    let slot = ObsSlot {
+                        rgb: &mut rgb[..spec.rgb_len()],
+                        depth_m: &mut depth[..spec.depth_len()],
+                        tokens: &mut tokens[..spec.tokens],
+                        goal: &mut goal[..spec.goal],
+                    };
+                    *out = SlotOut::default();
+                    if needs_reset[i] {
+                        env.reset(None, slot)?;
+                        out.was_reset = true;
+                    } else {
+                        let r = env.step(actions[i], slot)?;
+                        out.reward = r.reward;
+                        out.terminated = r.terminated;
+                        out.truncated = r.truncated;
+                    }
+                    Ok(())
+                })
+        })?;
+        self.scatter(false);
+        Ok(())
+    }
+
+    fn scatter(&mut self, is_reset: bool) {
+        for (i, o) in self.slot_out.iter().enumerate() {
+            if is_reset && !o.was_reset {
+                continue; // masked out: keep its previous state
+            }
+            let nav = self.envs[i].nav();
+            self.rewards[i] = o.reward;
+            self.terminated[i] = o.terminated;
+            self.truncated[i] = o.truncated;
+            self.needs_reset[i] = o.terminated || o.truncated;
+            self.was_reset[i] = o.was_reset;
+            self.geodesic_m[i] = nav.geodesic_distance_m();
+            self.collisions[i] = nav.collisions();
+            let m = nav.metrics();
+            self.success[i] = m.is_some_and(|m| m.success);
+            self.spl[i] = m.map_or(f32::NAN, |m| m.spl as f32);
+        }
+        if is_reset {
+            for (i, o) in self.slot_out.iter().enumerate() {
+                if !o.was_reset {
+                    self.was_reset[i] = false;
+                }
+            }
+        }
+    }
+
+    /// `[N, H, W, 3]` RGB (empty `[N, 0]`-like padding when the spec has no RGB: use
+    /// [`VecEnv::obs_spec`]).
+    pub fn rgb(&self) -> &[u8] {
+        &self.rgb
+    }
+    /// `[N, H, W]` depth, metres.
+    pub fn depth_m(&self) -> &[f32] {
+        &self.depth_m
+    }
+    /// `[N, T]` instruction token ids.
+    pub fn tokens(&self) -> &[i64] {
+        &self.tokens
+    }
+    /// `[N, G]` goal vectors.
+    pub fn goal(&self) -> &[f32] {
+        &self.goal
+    }
+    /// `[N]` rewards of the last step.
+    pub fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+    /// `[N]` STOP flags of the last step.
+    pub fn terminated(&self) -> &[bool] {
+        &self.terminated
+    }
+    /// `[N]` step-limit flags of the last step.
+    pub fn truncated(&self) -> &[bool] {
+        &self.truncated
+    }
+    /// `[N]` whether the env was reset by the last call (autoreset or `reset`).
+    pub fn was_reset(&self) -> &[bool] {
+        &self.was_reset
+    }
+    /// `[N]` env ids.
+    pub fn env_ids(&self) -> &[i64] {
+        &self.env_ids
+    }
+    /// `[N]` geodesic distance to the goal, metres.
+    pub fn geodesic_m(&self) -> &[f32] {
+        &self.geodesic_m
+    }
+    /// `[N]` collisions in the current episode.
+    pub fn collisions(&self) -> &[u32] {
+        &self.collisions
+    }
+    /// `[N]` success of the episode that just ended (false while running).
+    pub fn success(&self) -> &[bool] {
+        &self.success
+    }
+    /// `[N]` SPL of the episode that just ended (NaN while running).
+    pub fn spl(&self) -> &[f32] {
+        &self.spl
+    }
+    /// `[N]` whether the next step autoresets the env.
+    pub fn needs_reset(&self) -> &[bool] {
+        &self.needs_reset
+    }
+}
