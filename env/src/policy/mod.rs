@@ -1,7 +1,11 @@
-//! Policies that plug into the evaluator, and the oracle follower they build on.
+//! Policies that plug into the evaluator (primitive-level [`Policy`] and high-level
+//! [`DecisionPolicy`]), the oracle follower and the pixel-goal oracle.
 #[allow(clippy::module_inception)]
 mod policy;
 mod shortest_path_follower;
 
-pub use policy::{BuiltinPolicy, Oracle, Policy, PolicyFactory, StepInput};
+pub use policy::{
+    BuiltinPolicy, DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, Oracle, Policy, PolicyFactory,
+    StepInput,
+};
 pub use shortest_path_follower::ShortestPathFollower;
