@@ -26,5 +26,8 @@ pub use scene::{
 
 /// Everything a consumer usually needs.
 pub mod prelude {
-    pub use crate::{Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, SceneError, Shape, TriMesh};
+    pub use crate::{
+        HouseGenerator, HouseSpec, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, SceneError, Shape,
+        TriMesh,
+    };
 }

@@ -717,3 +717,23 @@ fn door_openings_are_clear_below_a_lintel() {
         }
     }
 }
+
+#[test]
+fn living_rooms_are_large_and_bathrooms_small() {
+    let g = gen();
+    let mut area: HashMap<gvln_scenes::RoomKind, (f32, usize)> = HashMap::new();
+    for seed in 0..100u64 {
+        for r in g.generate(seed).unwrap().rooms {
+            let e = area.entry(r.kind).or_default();
+            e.0 += r.area_m2();
+            e.1 += 1;
+        }
+    }
+    let mean = |k| area.get(&k).map(|(a, n)| a / *n as f32).unwrap();
+    use gvln_scenes::RoomKind::*;
+    assert!(mean(LivingRoom) > 1.5 * mean(Bathroom), "{area:?}");
+    assert!(
+        mean(Bedroom) > mean(Bathroom) && mean(Kitchen) > mean(Laundry),
+        "{area:?}"
+    );
+}
