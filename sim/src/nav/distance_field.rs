@@ -28,8 +28,8 @@ pub struct DistanceField {
 /// the order is deterministic.
 type Trial = std::cmp::Reverse<u64>;
 
-fn trial(t: f64, k: usize) -> Trial {
-    std::cmp::Reverse(((t as f32).to_bits() as u64) << 32 | k as u64)
+fn trial(t: f32, k: usize) -> Trial {
+    std::cmp::Reverse((t.to_bits() as u64) << 32 | k as u64)
 }
 
 impl DistanceField {
@@ -70,7 +70,7 @@ impl DistanceField {
                 let in_reach = d <= INIT_RADIUS_CELLS * cell || (di, dj) == (0, 0);
                 if in_reach && grid.segment_clear(goal_xy, c) {
                     let k = fm.index(i as usize, j as usize);
-                    fm.known[k] = d;
+                    fm.known[k] = d as Real;
                     seeds.push(k);
                 }
             }
@@ -81,7 +81,7 @@ impl DistanceField {
         while let Some(std::cmp::Reverse(key)) = fm.heap.pop() {
             let k = (key & 0xffff_ffff) as usize;
             // Stale entries (the cell was accepted, or improved and pushed again) are skipped.
-            if fm.known[k].is_finite() || (key >> 32) as u32 != (fm.trial[k] as f32).to_bits() {
+            if fm.known[k].is_finite() || (key >> 32) as u32 != fm.trial[k].to_bits() {
                 continue;
             }
             fm.known[k] = fm.trial[k];
@@ -90,7 +90,7 @@ impl DistanceField {
         let mut dist_m = Vec::with_capacity(w * h);
         for j in 0..h {
             let row = fm.index(0, j);
-            dist_m.extend(fm.known[row..row + w].iter().map(|&v| v as f32));
+            dist_m.extend_from_slice(&fm.known[row..row + w]);
         }
         Ok(DistanceField {
             width: w,
@@ -246,14 +246,17 @@ fn string_pull(grid: &NavGrid, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
     out
 }
 
+/// Arithmetic type of the marcher (f32 halves memory traffic; the scheme's own error dominates).
+type Real = f32;
+
 /// Fast-marching state on a copy of the grid padded by two blocked cells on every side, so the
 /// stencils need no bounds checks. `known` is the accepted value (infinity until accepted).
 struct Marcher {
     stride: usize,
-    cell: f64,
+    cell: Real,
     nav: Vec<bool>,
-    known: Vec<f64>,
-    trial: Vec<f64>,
+    known: Vec<Real>,
+    trial: Vec<Real>,
     heap: BinaryHeap<Trial>,
 }
 
@@ -272,10 +275,10 @@ impl Marcher {
         }
         Marcher {
             stride,
-            cell: grid.cell_m() as f64,
+            cell: grid.cell_m(),
             nav,
-            known: vec![f64::INFINITY; n],
-            trial: vec![f64::INFINITY; n],
+            known: vec![Real::INFINITY; n],
+            trial: vec![Real::INFINITY; n],
             heap: BinaryHeap::new(),
         }
     }
@@ -300,7 +303,7 @@ impl Marcher {
     /// Upwind term along the axis with index step `d`: (first-order value t1, second-order
     /// (alpha, beta) where usable, else (1, t1)); `None` if neither neighbour is accepted.
     #[inline]
-    fn axis(&self, k: usize, d: usize) -> Option<(f64, (f64, f64))> {
+    fn axis(&self, k: usize, d: usize) -> Option<(Real, (Real, Real))> {
         let (a, b) = (self.known[k - d], self.known[k + d]);
         let (t1, t2) = if a <= b {
             (a, self.known[k - 2 * d])
@@ -320,9 +323,9 @@ impl Marcher {
     }
 
     /// Solve the discrete eikonal equation |∇T| = 1 at cell `k` from its accepted neighbours.
-    fn solve(&self, k: usize) -> f64 {
+    fn solve(&self, k: usize) -> Real {
         let h2 = self.cell * self.cell;
-        let two = |(ax, bx): (f64, f64), (ay, by): (f64, f64), lo: f64| -> Option<f64> {
+        let two = |(ax, bx): (Real, Real), (ay, by): (Real, Real), lo: Real| -> Option<Real> {
             let a = ax + ay;
             let b = -2.0 * (ax * bx + ay * by);
             let c = ax * bx * bx + ay * by * by - h2;
@@ -341,7 +344,7 @@ impl Marcher {
                     .unwrap_or_else(|| tx.min(ty) + self.cell)
             }
             (Some((_, (a, b))), None) | (None, Some((_, (a, b)))) => b + self.cell / a.sqrt(),
-            (None, None) => f64::INFINITY,
+            (None, None) => Real::INFINITY,
         }
     }
 }
