@@ -3,7 +3,8 @@
 //! against the pybullet / MuJoCo figures in `benches/peers/render/results/*.json` when present.
 //!
 //! `cargo bench --bench render` (env: `RENDER_BENCH_SECS` = seconds per run, default 0.4;
-//! `RENDER_BENCH_RUNS` = runs per case, default 5; the median run is reported).
+//! `RENDER_BENCH_RUNS` = runs per case, default 5; the median run is reported;
+//! `RENDER_BENCH_ONLY` = one resolution, e.g. `320x240`).
 
 use std::time::Instant;
 
@@ -222,7 +223,12 @@ fn main() {
             Rig::stitched(0.0),
         ),
     ];
+    // RENDER_BENCH_ONLY=320x240 (a resolution) runs only the matching cases
+    let only = std::env::var("RENDER_BENCH_ONLY").ok();
     for (name, res, unit, rig) in &cases {
+        if only.as_ref().is_some_and(|o| o != res) {
+            continue;
+        }
         let (one, one_cpu) = measure(&r, rig, &poses, 1);
         let (two, two_cpu) = measure(&r, rig, &poses, 2);
         let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));

@@ -139,69 +139,106 @@ pub(crate) mod avx2 {
         }
     }
 
-    /// Resolve 8 pixels `x..x+8` of a run: packed colours and depths (AVX2 [`super::shade_scalar`]).
+    /// Resolve pixels `x..e` of one row showing one triangle (AVX2 [`super::shade_scalar`]):
+    /// writes colour and depth; `rgb` and `depth` start at the row, which has `w` pixels.
     ///
     /// # Safety
-    /// The CPU must support AVX2; `inv_z` must hold 8 values from `x`; `tex` must hold 3 bytes past
-    /// every texel.
+    /// The CPU must support AVX2; `inv_z` (starting at the row) must hold 8 values past `e - 1`;
+    /// `tex` must hold 3 bytes past every texel.
     #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(crate) unsafe fn shade8(
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) unsafe fn resolve_run(
         s: &RunShade,
-        x: usize,
+        mut x: usize,
+        e: usize,
+        w: usize,
         inv_z: &[f32],
         tex: &[u8],
-        rgb: &mut [u32; 8],
-        z: &mut [f32; 8],
+        rgb: &mut [u8],
+        depth: &mut [f32],
     ) {
-        let iz = _mm256_loadu_ps(inv_z.as_ptr());
-        let zv = _mm256_div_ps(_mm256_set1_ps(1.0), iz);
-        let f = match s.tex {
-            None => _mm256_set1_ps(crate::render::shading::TEX_ONE),
-            Some(base) => {
-                let xf = _mm256_add_ps(
-                    _mm256_set1_ps(x as f32),
-                    _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
-                );
-                let u = _mm256_add_ps(
-                    _mm256_set1_ps(s.cu),
-                    _mm256_mul_ps(
-                        zv,
-                        _mm256_add_ps(_mm256_set1_ps(s.au), _mm256_mul_ps(xf, _mm256_set1_ps(s.bu))),
-                    ),
-                );
-                let v = _mm256_add_ps(
-                    _mm256_set1_ps(s.cv),
-                    _mm256_mul_ps(
-                        zv,
-                        _mm256_add_ps(_mm256_set1_ps(s.av), _mm256_mul_ps(xf, _mm256_set1_ps(s.bv))),
-                    ),
-                );
-                let mask = _mm256_set1_epi32(255);
-                let iu = _mm256_and_si256(_mm256_cvttps_epi32(u), mask);
-                let iv = _mm256_and_si256(_mm256_cvttps_epi32(v), mask);
-                let idx = _mm256_add_epi32(
-                    _mm256_set1_epi32(base as i32),
-                    _mm256_or_si256(_mm256_slli_epi32::<8>(iv), iu),
-                );
-                let t = _mm256_i32gather_epi32::<1>(tex.as_ptr() as *const i32, idx);
-                _mm256_cvtepi32_ps(_mm256_and_si256(t, mask))
-            }
-        };
+        assert!(e <= w && e + 7 <= inv_z.len() && rgb.len() >= 3 * w && depth.len() >= w);
+        let one = _mm256_set1_ps(1.0);
+        let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let (cu, au, bu) = (_mm256_set1_ps(s.cu), _mm256_set1_ps(s.au), _mm256_set1_ps(s.bu));
+        let (cv, av, bv) = (_mm256_set1_ps(s.cv), _mm256_set1_ps(s.av), _mm256_set1_ps(s.bv));
+        let mask = _mm256_set1_epi32(255);
+        let (k0, k1, k2) = (_mm256_set1_ps(s.k[0]), _mm256_set1_ps(s.k[1]), _mm256_set1_ps(s.k[2]));
         let half = _mm256_set1_ps(0.5);
         let max = _mm256_set1_ps(255.0);
-        let ch = |k: f32| {
-            _mm256_cvttps_epi32(_mm256_min_ps(
-                _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(k), f), half),
-                max,
-            ))
-        };
-        let (r, g, b) = (ch(s.k[0]), ch(s.k[1]), ch(s.k[2]));
-        let packed = _mm256_or_si256(
-            r,
-            _mm256_or_si256(_mm256_slli_epi32::<8>(g), _mm256_slli_epi32::<16>(b)),
+        let flat = _mm256_set1_ps(crate::render::shading::TEX_ONE);
+        // per 128-bit lane: 4 packed pixels (r g b 0) -> 12 contiguous bytes, then 4 zero bytes
+        let pack = _mm256_setr_epi8(
+            0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1,
+            -1,
         );
-        _mm256_storeu_si256(rgb.as_mut_ptr() as *mut __m256i, packed);
-        _mm256_storeu_ps(z.as_mut_ptr(), zv);
+        while x < e {
+            let iz = _mm256_loadu_ps(inv_z.as_ptr().add(x));
+            let zv = _mm256_div_ps(one, iz);
+            let f = match s.tex {
+                None => flat,
+                Some(base) => {
+                    let xf = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
+                    let u = _mm256_add_ps(cu, _mm256_mul_ps(zv, _mm256_add_ps(au, _mm256_mul_ps(xf, bu))));
+                    let v = _mm256_add_ps(cv, _mm256_mul_ps(zv, _mm256_add_ps(av, _mm256_mul_ps(xf, bv))));
+                    let iu = _mm256_and_si256(_mm256_cvttps_epi32(u), mask);
+                    let iv = _mm256_and_si256(_mm256_cvttps_epi32(v), mask);
+                    let idx = _mm256_add_epi32(
+                        _mm256_set1_epi32(base as i32),
+                        _mm256_or_si256(_mm256_slli_epi32::<8>(iv), iu),
+                    );
+                    let t = _mm256_i32gather_epi32::<1>(tex.as_ptr() as *const i32, idx);
+                    _mm256_cvtepi32_ps(_mm256_and_si256(t, mask))
+                }
+            };
+            let ch = |k: __m256| _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(k, f), half), max));
+            let packed = _mm256_or_si256(
+                ch(k0),
+                _mm256_or_si256(_mm256_slli_epi32::<8>(ch(k1)), _mm256_slli_epi32::<16>(ch(k2))),
+            );
+            let n = (e - x).min(8);
+            if n == 8 && x + 10 <= w {
+                // two 16-byte stores; the 4 spare bytes land on pixels x+8, x+9 of this row,
+                // which are written later (runs go left to right)
+                let bytes = _mm256_shuffle_epi8(packed, pack);
+                let p = rgb.as_mut_ptr().add(3 * x);
+                _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
+                _mm_storeu_si128(p.add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(bytes));
+                _mm256_storeu_ps(depth.as_mut_ptr().add(x), zv);
+            } else {
+                let mut c = [0u32; 8];
+                let mut z = [0f32; 8];
+                _mm256_storeu_si256(c.as_mut_ptr() as *mut __m256i, packed);
+                _mm256_storeu_ps(z.as_mut_ptr(), zv);
+                for (k, ck) in c.iter().enumerate().take(n) {
+                    let o = 3 * (x + k);
+                    rgb[o..o + 3].copy_from_slice(&ck.to_le_bytes()[..3]);
+                }
+                depth[x..x + n].copy_from_slice(&z[..n]);
+            }
+            x += n;
+        }
+    }
+
+    /// End of the run of equal ids starting at `x` (at most `w`); `ids` starts at the row and
+    /// holds 8 values past `w - 1`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(crate) unsafe fn run_end(ids: &[u32], x: usize, w: usize) -> usize {
+        assert!(w + 7 <= ids.len());
+        let t = _mm256_set1_epi32(ids[x] as i32);
+        let mut e = x + 1;
+        while e < w {
+            let v = _mm256_loadu_si256(ids.as_ptr().add(e) as *const __m256i);
+            let m = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(v, t))) as u32;
+            if m != 0xff {
+                return (e + (!m).trailing_zeros() as usize).min(w);
+            }
+            e += 8;
+        }
+        w
     }
 }

@@ -284,13 +284,11 @@ impl Renderer {
         let x0 = target.x_offset_px as usize;
         let tex = self.textures;
         let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
-        let mut px_rgb = [0u32; 8];
-        let mut px_z = [0f32; 8];
         for y in 0..f.h as usize {
             // world direction of the ray (z = 1) through pixel (x, y): row_dir + x * step
             let yn = (y as f32 + 0.5 - f.cy) / f.fy;
             let row_dir = f.rot * Vec3::new((0.5 - f.cx) / f.fx, yn, 1.0);
-            let ids = &scratch.tri[y * w..y * w + w];
+            let ids = &scratch.tri[y * w..];
             let inv_z = &scratch.inv_z[y * w..];
             let o = y * iw + x0;
             let rgb = &mut target.rgb[3 * o..3 * (o + w)];
@@ -299,10 +297,15 @@ impl Renderer {
             let mut x = 0;
             while x < w {
                 let t = ids[x];
-                let mut e = x + 1;
-                while e < w && ids[e] == t {
-                    e += 1;
-                }
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: AVX2 was detected; ids has PAD elements past every row.
+                let e = if self.simd {
+                    unsafe { raster::avx2::run_end(ids, x, w) }
+                } else {
+                    run_end(ids, x, w)
+                };
+                #[cfg(not(target_arch = "x86_64"))]
+                let e = run_end(ids, x, w);
                 if t == NO_TRIANGLE {
                     for p in x..e {
                         rgb[3 * p..3 * p + 3].copy_from_slice(&BACKGROUND_RGB);
@@ -326,13 +329,10 @@ impl Renderer {
                 };
                 #[cfg(target_arch = "x86_64")]
                 if self.simd {
-                    while x + 8 <= e {
-                        // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
-                        unsafe { raster::avx2::shade8(&run, x, &inv_z[x..x + 8], tex, &mut px_rgb, &mut px_z) };
-                        depth[x..x + 8].copy_from_slice(&px_z);
-                        put_rgb8(rgb, x, &px_rgb, w);
-                        x += 8;
-                    }
+                    // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
+                    unsafe { raster::avx2::resolve_run(&run, x, e, w, inv_z, tex, rgb, depth) };
+                    x = e;
+                    continue;
                 }
                 while x < e {
                     let (c, z) = raster::shade_scalar(&run, x, inv_z[x], tex);
@@ -420,19 +420,15 @@ impl Renderer {
     }
 }
 
-/// Write 8 packed pixels at `x..x+8` of an RGB row of `w` pixels: 4-byte stores whose spare byte
-/// the next pixel overwrites, except for the row's last pixel (the next bytes are not ours).
+/// End of the run of equal ids starting at `x` (at most `w`).
 #[inline(always)]
-fn put_rgb8(rgb: &mut [u8], x: usize, px: &[u32; 8], w: usize) {
-    let n = if x + 8 == w { 7 } else { 8 };
-    for (k, c) in px.iter().enumerate().take(n) {
-        let o = 3 * (x + k);
-        rgb[o..o + 4].copy_from_slice(&c.to_le_bytes());
+fn run_end(ids: &[u32], x: usize, w: usize) -> usize {
+    let t = ids[x];
+    let mut e = x + 1;
+    while e < w && ids[e] == t {
+        e += 1;
     }
-    if n == 7 {
-        let o = 3 * (x + 7);
-        rgb[o..o + 3].copy_from_slice(&px[7].to_le_bytes()[..3]);
-    }
+    e
 }
 
 /// Per-frame camera constants.
