@@ -143,14 +143,45 @@ impl Canvas {
             return;
         }
         let hw = 0.5 * width_px.max(0.0);
+        // Clip the box to the image, then mark each segment's pixels in a mask over it (work is
+        // proportional to the segments' own boxes, not segments x whole box).
         let (bu0, bv0, bu1, bv1) = bbox(pts, hw);
-        self.scan(bu0, bv0, bu1, bv1, |c, x, y, u, v| {
-            let near = pts.windows(2).any(|w| seg_dist2([u, v], w[0], w[1]) <= hw * hw)
-                || (pts.len() == 1 && seg_dist2([u, v], pts[0], pts[0]) <= hw * hw);
-            if near {
-                c.blend(x, y, rgb, alpha);
+        if !(bu0.is_finite() && bv0.is_finite() && bu1.is_finite() && bv1.is_finite()) {
+            return;
+        }
+        let x0 = (bu0 - 0.5).ceil().max(0.0) as i64;
+        let y0 = (bv0 - 0.5).ceil().max(0.0) as i64;
+        let x1 = ((bu1 - 0.5).floor() as i64).min(self.width as i64 - 1);
+        let y1 = ((bv1 - 0.5).floor() as i64).min(self.height as i64 - 1);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        let mw = (x1 - x0 + 1) as usize;
+        let mut mask = vec![false; mw * (y1 - y0 + 1) as usize];
+        let single = [pts[0], pts[0]];
+        let segs: Vec<&[[f32; 2]]> = if pts.len() == 1 {
+            vec![&single[..]]
+        } else {
+            pts.windows(2).collect()
+        };
+        for w in segs {
+            let (a, b) = (w[0], w[1]);
+            let (su0, sv0, su1, sv1) = bbox(&[a, b], hw);
+            let sx0 = ((su0 - 0.5).ceil() as i64).max(x0);
+            let sy0 = ((sv0 - 0.5).ceil() as i64).max(y0);
+            let sx1 = ((su1 - 0.5).floor() as i64).min(x1);
+            let sy1 = ((sv1 - 0.5).floor() as i64).min(y1);
+            for y in sy0..=sy1 {
+                for x in sx0..=sx1 {
+                    if seg_dist2([x as f32 + 0.5, y as f32 + 0.5], a, b) <= hw * hw {
+                        mask[(y - y0) as usize * mw + (x - x0) as usize] = true;
+                    }
+                }
             }
-        });
+        }
+        for (k, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
+            self.blend(x0 + (k % mw) as i64, y0 + (k / mw) as i64, rgb, alpha);
+        }
     }
 
     /// A filled disc of radius `r_px` centred at `c` (pixel centres at distance ≤ r).

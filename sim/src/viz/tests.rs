@@ -119,6 +119,13 @@ fn overlay_episode(map: &mut TopDownMap, grid: &crate::nav::NavGrid, a: [f32; 2]
     let big = grid.largest_component();
     let (a, b) = (grid.snap(a, big).unwrap(), grid.snap(b, big).unwrap());
     let path = grid.shortest_path(a, b).expect("connected");
+    let field = crate::nav::DistanceField::from_goal(grid, b).unwrap();
+    map.draw_distance_isolines(&field, 1.0, [90, 90, 160]).unwrap();
+    assert!(map
+        .draw_distance_isolines(&field, 0.0, [0, 0, 0])
+        .unwrap_err()
+        .to_string()
+        .contains("`step_m`"));
     map.draw_goal_circle(b, 1.0, [40, 110, 220]);
     map.draw_polyline(&path, [220, 40, 40], 3.0);
     map.draw_pose(a, 0.3, 0.5, [40, 170, 60]);

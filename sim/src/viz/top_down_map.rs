@@ -11,7 +11,7 @@ use super::canvas::Canvas;
 use super::font::text_size_px;
 use super::top_down_map_config::TopDownMapConfig;
 use crate::error::{Result, SimError};
-use crate::nav::NavGrid;
+use crate::nav::{DistanceField, NavGrid};
 
 /// Images larger than this on either side are refused.
 const MAX_SIDE_PX: u32 = 16384;
@@ -328,6 +328,37 @@ impl TopDownMap {
             (c[1] - h as f32 / 2.0).round() as i64,
         );
         self.canvas.draw_text_halo(x, y, text, scale, rgb, HALO);
+    }
+
+    /// Lines of equal geodesic distance to `field`'s goal every `step_m` metres (one pixel wide,
+    /// where the distance band changes between a pixel and its right or lower neighbour).
+    /// Errors on a `step_m` that is not finite and positive.
+    pub fn draw_distance_isolines(&mut self, field: &DistanceField, step_m: f32, rgb: [u8; 3]) -> Result<()> {
+        if !(step_m.is_finite() && step_m > 0.0) {
+            return Err(SimError::config(
+                "step_m",
+                format!("must be finite and > 0, found {step_m}"),
+            ));
+        }
+        let (w, h) = (self.canvas.width() as usize, self.canvas.height() as usize);
+        let band: Vec<i64> = (0..w * h)
+            .map(|k| {
+                let p = self.px_to_world([(k % w) as f32 + 0.5, (k / w) as f32 + 0.5]);
+                field.distance_m(p).map_or(-1, |d| (d / step_m).floor() as i64)
+            })
+            .collect();
+        for y in 0..h {
+            for x in 0..w {
+                let b = band[y * w + x];
+                let edge = |o: i64| o >= 0 && b >= 0 && o != b;
+                let right = if x + 1 < w { band[y * w + x + 1] } else { -1 };
+                let down = if y + 1 < h { band[(y + 1) * w + x] } else { -1 };
+                if edge(right) || edge(down) {
+                    self.canvas.blend(x as i64, y as i64, rgb, 0.8);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A legend in the top margin, right-aligned: a colour swatch and a label per entry.
