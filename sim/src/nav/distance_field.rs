@@ -132,7 +132,9 @@ impl DistanceField {
     /// Interpolated so a moving agent sees a continuous field: the straight-line distance to the
     /// goal plus the bilinear interpolation of the "detour" (field minus straight-line distance)
     /// over the four surrounding cell centres that are reachable. Exact in open space, including
-    /// next to the goal. `None` when `xy` is off the grid or none of those four centres (with a
+    /// next to the goal. Continuous in `xy`; cell-centre values are 1-Lipschitz like the true
+    /// geodesic, but next to obstacles (where corners drop out of the interpolation) the
+    /// interpolated slope can reach about 1.8. `None` when `xy` is off the grid or none of those four centres (with a
     /// non-zero weight) is reachable.
     pub fn distance_m(&self, xy: [f32; 2]) -> Option<f32> {
         if !(xy[0].is_finite() && xy[1].is_finite()) {

@@ -400,10 +400,15 @@ impl NavGrid {
     /// Whether the straight segment from `a` to `b` (world metres) crosses only navigable cells
     /// (every cell the segment touches, including both cells beside a corner it passes through).
     pub fn segment_clear(&self, a: [f32; 2], b: [f32; 2]) -> bool {
-        let cell = self.cfg.cell_m as f64;
-        let (ox, oy) = (self.origin_m[0] as f64, self.origin_m[1] as f64);
-        let (ux, uy) = ((a[0] as f64 - ox) / cell, (a[1] as f64 - oy) / cell);
-        let (vx, vy) = ((b[0] as f64 - ox) / cell, (b[1] as f64 - oy) / cell);
+        // Continuous cell coordinates computed in f32 exactly as `cell_of` does, so the end cells
+        // agree with `is_navigable` to the last bit; the walk itself runs in f64.
+        let cont = |p: [f32; 2]| {
+            (
+                ((p[0] - self.origin_m[0]) / self.cfg.cell_m) as f64,
+                ((p[1] - self.origin_m[1]) / self.cfg.cell_m) as f64,
+            )
+        };
+        let ((ux, uy), (vx, vy)) = (cont(a), cont(b));
         let inside = |x: f64, y: f64| x >= 0.0 && y >= 0.0 && x < self.width as f64 && y < self.height as f64;
         if !(inside(ux, uy) && inside(vx, vy)) {
             return false;

@@ -608,3 +608,88 @@ fn generated_houses_have_every_room_in_the_largest_component() {
     eprintln!("{checked} rooms checked");
     assert!(checked >= 25 * 3);
 }
+
+fn cluttered(seed: u64) -> Scene {
+    use rand::Rng;
+    let mut s = open_floor(8.0, 8.0);
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    for _ in 0..30 {
+        let c = [rng.random_range(0.5..7.5), rng.random_range(0.5..7.5), 0.4];
+        let half = [rng.random_range(0.05..0.6), rng.random_range(0.05..0.4), 0.4];
+        let yaw = rng.random_range(0.0..3.0);
+        add(&mut s, "box", true, vec![part_box(c, half, yaw)]);
+    }
+    s
+}
+
+#[test]
+fn clear_segments_only_touch_navigable_cells() {
+    use rand::Rng;
+    let g = NavGrid::build(&cluttered(11), &cfg(0.1)).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(12);
+    let mut clear = 0;
+    for _ in 0..400 {
+        let a = [rng.random_range(0.0..8.0), rng.random_range(0.0..8.0)];
+        let len = rng.random_range(0.01..3.0f32);
+        let t = rng.random_range(0.0..std::f32::consts::TAU);
+        let b = [a[0] + len * t.cos(), a[1] + len * t.sin()];
+        if g.segment_clear(a, b) {
+            clear += 1;
+            assert_path_navigable(&g, &[a, b]);
+        }
+    }
+    assert!(clear > 50, "{clear}");
+    // Axis-aligned and exactly diagonal segments through cell corners.
+    let c = g.cell_m();
+    for k in 0..40 {
+        let a = [1.0 + k as f32 * 0.1, 1.0];
+        for b in [[a[0], 6.0], [a[0] + 3.0 * c * 10.0, 1.0 + 3.0 * c * 10.0]] {
+            if g.segment_clear(a, b) {
+                assert_path_navigable(&g, &[a, b]);
+            }
+        }
+    }
+    assert!(
+        !g.segment_clear([1.0, 1.0], [9.0, 1.0]),
+        "leaving the grid is not clear"
+    );
+}
+
+#[test]
+fn field_is_continuous_along_a_walk() {
+    // The geodesic distance is 1-Lipschitz; the interpolated field may be steeper next to obstacles
+    // (first-order fast marching there) but an agent stepping 1 cm never sees a jump.
+    let g = NavGrid::build(&cluttered(5), &cfg(0.1)).unwrap();
+    let big = g.largest_component();
+    let goal = g.snap([4.0, 4.0], big).unwrap();
+    let f = DistanceField::from_goal(&g, goal).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(6);
+    let mut worst: f32 = 0.0;
+    for _ in 0..10 {
+        let a = g.sample_navigable(&mut rng, big).unwrap();
+        let path = f.path_from(&g, a).unwrap();
+        let mut prev: Option<f32> = None;
+        let mut last = a;
+        let step = 0.01;
+        for w in path.windows(2) {
+            let n = (dist(w[0], w[1]) / step).ceil().max(1.0) as usize;
+            for s in 0..=n {
+                let t = s as f32 / n as f32;
+                let p = [w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])];
+                let d = f.distance_m(p).expect("points on the path are reachable");
+                if let Some(q) = prev {
+                    let dt = dist(p, last);
+                    if dt > 1e-4 {
+                        worst = worst.max((d - q).abs() / dt);
+                    }
+                    assert!((d - q).abs() <= 2.0 * dt + 1e-4, "jump {q} -> {d} over {dt} m at {p:?}");
+                }
+                last = p;
+                prev = Some(d);
+            }
+        }
+        // Walking the path ends at the goal with distance ~0.
+        assert!(prev.unwrap() < 1e-3);
+    }
+    eprintln!("walk: steepest field slope {worst:.3} (true geodesic: <= 1)");
+}
