@@ -167,7 +167,7 @@ fn generated_house_map() {
     let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
     // One house always; more when a person asked for pictures.
     let seeds: Vec<u64> = if out_dir().is_some() {
-        vec![3, 0, 11, 42]
+        vec![3, 0, 11, 42, 7, 19]
     } else {
         vec![3]
     };
