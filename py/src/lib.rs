@@ -1,0 +1,22 @@
+//! `gvln._core`: the native module of the `gvln` Python package. Thin by construction: every
+//! method extracts its arguments, then runs the Rust core through [`engine::enter_engine`]
+//! (GIL released, panics caught, errors mapped by [`errors::map_env_error`]).
+#![warn(missing_docs)]
+
+pub mod convert;
+pub mod engine;
+pub mod errors;
+pub mod evaluate;
+pub mod vec_env;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule(gil_used = false)]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<vec_env::PyVecEnv>()?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,75 @@
+"""Bad arguments raise the right class of the gvln exception tree with a useful message."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+import gvln
+
+
+def test_tree() -> None:
+    for cls in (gvln.ConfigError, gvln.ShapeError, gvln.InvalidInputError):
+        assert issubclass(cls, gvln.GvlnError) and issubclass(cls, ValueError)
+    assert issubclass(gvln.GvlnIOError, OSError)
+    assert issubclass(gvln.SimulationError, gvln.GvlnError) and not issubclass(gvln.SimulationError, ValueError)
+    assert issubclass(gvln.GvlnError, Exception)
+
+
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        ({"task": "r2r"}, "task"),
+        ({"rig": "fisheye"}, "rig"),
+        ({"split": "valunseen"}, "val_unseen"),
+        ({"depth_noise": "kinect"}, "depth_noise"),
+        ({"houses": 0}, "houses"),
+        ({"max_episode_steps": -1}, "max_episode_steps"),
+        ({"no_such_field": 1}, "no_such_field"),
+        ({"reward": {"success_bonus": "big"}}, "reward.success_bonus"),
+    ],
+)
+def test_config_errors(kw: dict[str, Any], field: str) -> None:
+    with pytest.raises(gvln.ConfigError, match=field):
+        gvln.PointNavEnv(**kw)
+
+
+def test_action_errors(point_kw: dict[str, Any]) -> None:
+    venv = gvln.PointNavVectorEnv(num_envs=2, **point_kw)
+    venv.reset(seed=0)
+    with pytest.raises(gvln.ShapeError, match=r"shape \(3,\), expected \(2,\)"):
+        venv.step(np.array([1, 1, 1]))
+    with pytest.raises(gvln.ShapeError, match="dtype float64"):
+        venv.step(np.array([1.0, 1.0]))
+    with pytest.raises(gvln.InvalidInputError, match=r"actions\[1\] = 7"):
+        venv.step(np.array([1, 7]))
+    with pytest.raises(gvln.ShapeError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.array([True])})
+    env = gvln.PointNavEnv(**point_kw)
+    with pytest.raises(gvln.InvalidInputError, match="reset"):
+        env.step(1)  # before reset
+    env.reset(seed=0)
+    with pytest.raises(gvln.ShapeError):
+        env.step(np.array([1, 2]))
+    with pytest.raises(ValueError):  # plain `except ValueError` catches it too
+        env.step(9)
+
+
+def test_evaluate_errors() -> None:
+    with pytest.raises(gvln.ConfigError, match="policy"):
+        gvln.evaluate("teleport", episodes=1)
+    with pytest.raises(gvln.ConfigError, match="split"):
+        gvln.evaluate("random", split="dev", episodes=1)
+
+
+def test_python_policy_exception_propagates() -> None:
+    class Boom(RuntimeError):
+        pass
+
+    def policy(obs: dict[str, Any]) -> int:
+        raise Boom("from the policy")
+
+    with pytest.raises(Boom, match="from the policy"):
+        gvln.evaluate(policy, episodes=1, rig="r2r_ce")
