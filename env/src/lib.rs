@@ -14,5 +14,6 @@ pub mod protocol;
 pub mod rl;
 pub mod route;
 pub mod task;
+pub mod vlm;
 
 pub use error::{EnvError, Result};
