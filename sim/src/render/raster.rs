@@ -11,30 +11,63 @@ pub(crate) const PAD: usize = 8;
 /// multiple of the texture size, so it does not shift the pattern.
 pub(crate) const TEX_OFFSET: f32 = 65536.0;
 
-/// One triangle's per-pixel tests in one row: edge functions `A x + rb >= thr` (thr = 0 for the
-/// edge's owner, the smallest positive float otherwise, i.e. `> 0`) and 1/z = `pa x + zrow`.
+/// One projected triangle, ready for the row loop: edge functions `A x + B y + C >= thr` (thr =
+/// 0 for the edge's owner, the smallest positive float otherwise, i.e. `> 0`), 1/z = plane · (x,
+/// y, 1), and per-edge conservative row-span bounds `x(y) = bx + y bs` (plus offsets; infinite
+/// offsets disable an edge's bound).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct RowSpan {
+pub(crate) struct TriSetup {
     pub a: [f32; 3],
-    pub rb: [f32; 3],
+    pub b: [f32; 3],
+    pub c: [f32; 3],
     pub thr: [f32; 3],
-    pub pa: f32,
-    pub zrow: f32,
+    pub plane: [f32; 3],
+    pub bx: [f32; 3],
+    pub bs: [f32; 3],
+    pub lo_off: [f32; 3],
+    pub hi_off: [f32; 3],
+    /// Clamped bounding box: columns `x0..=x1` (as floats), rows `y0..=y1`.
+    pub x0: f32,
+    pub x1: f32,
+    pub y0: usize,
+    pub y1: usize,
     pub tri: u32,
+    /// Row stride of the visibility buffer.
+    pub w: usize,
 }
 
-/// Depth-test and write pixels `xs..=xe` of one row (slices start at the row).
+/// Candidate columns `xs..=xe` of the row at pixel-centre height `py`; the exact test decides.
 #[inline(always)]
-pub(crate) fn span_scalar(s: &RowSpan, xs: usize, xe: usize, inv_z: &mut [f32], tri: &mut [u32]) {
-    for x in xs..=xe {
-        let px = x as f32 + 0.5;
-        let e0 = s.a[0] * px + s.rb[0];
-        let e1 = s.a[1] * px + s.rb[1];
-        let e2 = s.a[2] * px + s.rb[2];
-        let iz = s.pa * px + s.zrow;
-        if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && iz > inv_z[x] {
-            inv_z[x] = iz;
-            tri[x] = s.tri;
+pub(crate) fn row_bounds(s: &TriSetup, py: f32) -> Option<(usize, usize)> {
+    let (mut lo, mut hi) = (s.x0, s.x1);
+    for k in 0..3 {
+        let xb = s.bx[k] + py * s.bs[k];
+        lo = lo.max((xb + s.lo_off[k]).ceil());
+        hi = hi.min((xb + s.hi_off[k]).floor());
+    }
+    (lo <= hi).then_some((lo as usize, hi as usize))
+}
+
+/// Rasterize one triangle into the visibility buffer (scalar).
+#[inline(always)]
+pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32]) {
+    for y in s.y0..=s.y1 {
+        let py = y as f32 + 0.5;
+        let Some((xs, xe)) = row_bounds(s, py) else { continue };
+        let rb = [0, 1, 2].map(|k| s.b[k] * py + s.c[k]);
+        let zrow = s.plane[1] * py + s.plane[2];
+        let row = y * s.w;
+        for x in xs..=xe {
+            let px = x as f32 + 0.5;
+            let e0 = s.a[0] * px + rb[0];
+            let e1 = s.a[1] * px + rb[1];
+            let e2 = s.a[2] * px + rb[2];
+            let iz = s.plane[0] * px + zrow;
+            let i = row + x;
+            if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && iz > inv_z[i] {
+                inv_z[i] = iz;
+                tri[i] = s.tri;
+            }
         }
     }
 }
@@ -88,54 +121,58 @@ pub(crate) fn avx2_available() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
-    use super::{RowSpan, RunShade};
+    use super::{row_bounds, RunShade, TriSetup};
     use std::arch::x86_64::*;
 
-    /// AVX2 [`super::span_scalar`]. `inv_z` and `tri` must extend at least 7 elements past `xe`.
+    /// AVX2 [`super::raster_scalar`]. The buffers must extend 8 elements past the last row.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn span(s: &RowSpan, xs: usize, xe: usize, inv_z: &mut [f32], tri: &mut [u32]) {
-        assert!(xe + 8 <= inv_z.len() && xe + 8 <= tri.len());
+    pub(crate) unsafe fn raster(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32]) {
+        assert!(s.y1 * s.w + s.w + 8 <= inv_z.len() && inv_z.len() == tri.len() && (s.x1 as usize) < s.w);
         let lanes = _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
         let lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let (a0, a1, a2) = (_mm256_set1_ps(s.a[0]), _mm256_set1_ps(s.a[1]), _mm256_set1_ps(s.a[2]));
-        let (r0, r1, r2) = (
-            _mm256_set1_ps(s.rb[0]),
-            _mm256_set1_ps(s.rb[1]),
-            _mm256_set1_ps(s.rb[2]),
-        );
         let (t0, t1, t2) = (
             _mm256_set1_ps(s.thr[0]),
             _mm256_set1_ps(s.thr[1]),
             _mm256_set1_ps(s.thr[2]),
         );
-        let (pa, zr) = (_mm256_set1_ps(s.pa), _mm256_set1_ps(s.zrow));
+        let pa = _mm256_set1_ps(s.plane[0]);
         let id = _mm256_set1_epi32(s.tri as i32);
-        let last = _mm256_set1_epi32(xe as i32);
-        let mut x = xs;
-        while x <= xe {
-            // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
-            let px = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
-            let e0 = _mm256_add_ps(_mm256_mul_ps(a0, px), r0);
-            let e1 = _mm256_add_ps(_mm256_mul_ps(a1, px), r1);
-            let e2 = _mm256_add_ps(_mm256_mul_ps(a2, px), r2);
-            let iz = _mm256_add_ps(_mm256_mul_ps(pa, px), zr);
-            let p = inv_z.as_mut_ptr().add(x);
-            let q = tri.as_mut_ptr().add(x) as *mut __m256i;
-            let old = _mm256_loadu_ps(p);
-            let mut m = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(e0, t0), _mm256_cmp_ps::<_CMP_GE_OQ>(e1, t1));
-            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, t2));
-            m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
-            let in_span = _mm256_cmpgt_epi32(_mm256_add_epi32(last, _mm256_set1_epi32(1 - x as i32)), lane_i);
-            let m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
-            if _mm256_movemask_ps(m) != 0 {
-                _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
-                let old_t = _mm256_loadu_si256(q);
-                _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
+        for y in s.y0..=s.y1 {
+            let py = y as f32 + 0.5;
+            let Some((xs, xe)) = row_bounds(s, py) else { continue };
+            let r0 = _mm256_set1_ps(s.b[0] * py + s.c[0]);
+            let r1 = _mm256_set1_ps(s.b[1] * py + s.c[1]);
+            let r2 = _mm256_set1_ps(s.b[2] * py + s.c[2]);
+            let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
+            let row = y * s.w;
+            let last = _mm256_set1_epi32(xe as i32 + 1);
+            let mut x = xs;
+            while x <= xe {
+                // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
+                let px = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
+                let e0 = _mm256_add_ps(_mm256_mul_ps(a0, px), r0);
+                let e1 = _mm256_add_ps(_mm256_mul_ps(a1, px), r1);
+                let e2 = _mm256_add_ps(_mm256_mul_ps(a2, px), r2);
+                let iz = _mm256_add_ps(_mm256_mul_ps(pa, px), zr);
+                let p = inv_z.as_mut_ptr().add(row + x);
+                let q = tri.as_mut_ptr().add(row + x) as *mut __m256i;
+                let old = _mm256_loadu_ps(p);
+                let mut m = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(e0, t0), _mm256_cmp_ps::<_CMP_GE_OQ>(e1, t1));
+                m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, t2));
+                m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
+                let in_span = _mm256_cmpgt_epi32(_mm256_sub_epi32(last, _mm256_set1_epi32(x as i32)), lane_i);
+                let m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
+                if _mm256_movemask_ps(m) != 0 {
+                    _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
+                    let old_t = _mm256_loadu_si256(q);
+                    _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
+                }
+                x += 8;
             }
-            x += 8;
         }
     }
 

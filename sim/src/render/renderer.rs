@@ -17,7 +17,7 @@ use gvln_scenes::{InstanceId, Pattern, Scene, TriMesh};
 use crate::error::{Result, SimError};
 use crate::math::{Mat3, Pose, Vec3};
 use crate::render::camera_spec::CameraSpec;
-use crate::render::raster::{self, RowSpan, RunShade, TEX_OFFSET};
+use crate::render::raster::{self, RunShade, TriSetup, TEX_OFFSET};
 use crate::render::render_scratch::{RenderScratch, NO_TRIANGLE};
 use crate::render::rgbd_target::RgbdTarget;
 use crate::render::shading::{self, BACKGROUND_RGB};
@@ -365,58 +365,50 @@ impl Renderer {
         if x0 > x1 || y0 > y1 {
             return;
         }
-        let (x0, x1, y0, y1) = (x0 as usize, x1 as usize, y0 as usize, y1 as usize);
         let ends = [(s[1], s[2]), (s[2], s[0]), (s[0], s[1])];
         let edges = ends.map(|(a, b)| edge(a, b));
-        // row span bounds from each edge line x(y) = p.x + (y - p.y) * slope, used only where the
-        // edge is steep enough for the estimate to be accurate; the margin covers rounding, and
-        // the exact per-pixel test decides coverage
-        let bounds = ends.map(|(a, b)| {
-            let dy = b.y - a.y;
-            (dy.abs() >= 1.0).then(|| (a.x, a.y, (b.x - a.x) / dy))
-        });
-        let span_base = RowSpan {
+        let mut setup = TriSetup {
             a: edges.map(|(e, _)| e[0]),
-            rb: [0.0; 3],
+            b: edges.map(|(e, _)| e[1]),
+            c: edges.map(|(e, _)| e[2]),
             thr: edges.map(|(_, owner)| if owner { 0.0 } else { f32::from_bits(1) }),
-            pa: plane[0],
-            zrow: 0.0,
+            plane,
+            bx: [0.0; 3],
+            bs: [0.0; 3],
+            lo_off: [f32::NEG_INFINITY; 3],
+            hi_off: [f32::INFINITY; 3],
+            x0,
+            x1,
+            y0: y0 as usize,
+            y1: y1 as usize,
             tri: t,
+            w: f.w as usize,
         };
-        let w = f.w as usize;
-        for y in y0..=y1 {
-            let py = y as f32 + 0.5;
-            let (mut xl, mut xr) = (x0 as f32, x1 as f32);
-            for (k, bound) in bounds.iter().enumerate() {
-                if let Some((ax, ay, slope)) = *bound {
-                    let dx = (py - ay) * slope;
-                    let xb = ax + dx;
-                    let margin = 1.0 + 1e-5 * (ax.abs() + dx.abs());
-                    if span_base.a[k] > 0.0 {
-                        xl = xl.max((xb - margin - 0.5).ceil());
-                    } else {
-                        xr = xr.min((xb + margin - 0.5).floor());
-                    }
-                }
-            }
-            if xl > xr {
+        // row span bounds from each edge line x(y) = bx + y * slope, used only where the edge is
+        // steep enough for the estimate to be accurate; the margin covers rounding, and the exact
+        // per-pixel test decides coverage
+        for (k, (a, b)) in ends.iter().enumerate() {
+            let dy = b.y - a.y;
+            if dy.abs() < 1.0 || setup.a[k] == 0.0 {
                 continue;
             }
-            let span = RowSpan {
-                rb: edges.map(|(e, _)| e[1] * py + e[2]),
-                zrow: plane[1] * py + plane[2],
-                ..span_base
-            };
-            let (xs, xe) = (xl as usize, xr as usize);
-            let row = y * w;
-            #[cfg(target_arch = "x86_64")]
-            if self.simd {
-                // SAFETY: AVX2 was detected; the buffers extend PAD elements past the last row.
-                unsafe { raster::avx2::span(&span, xs, xe, &mut scratch.inv_z[row..], &mut scratch.tri[row..]) };
-                continue;
+            let slope = (b.x - a.x) / dy;
+            setup.bx[k] = a.x - a.y * slope;
+            setup.bs[k] = slope;
+            let margin = 1.0 + 1e-5 * (a.x.abs() + slope.abs() * (a.y.abs() + y1 + 1.0) + setup.bx[k].abs());
+            if setup.a[k] > 0.0 {
+                setup.lo_off[k] = -margin - 0.5;
+            } else {
+                setup.hi_off[k] = margin - 0.5;
             }
-            raster::span_scalar(&span, xs, xe, &mut scratch.inv_z[row..], &mut scratch.tri[row..]);
         }
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: AVX2 was detected; the buffers extend PAD elements past the last row.
+            unsafe { raster::avx2::raster(&setup, &mut scratch.inv_z, &mut scratch.tri) };
+            return;
+        }
+        raster::raster_scalar(&setup, &mut scratch.inv_z, &mut scratch.tri);
     }
 }
 
