@@ -2,6 +2,7 @@
 //! normalisation ν, the motion sentence, the prompt builder and grounding diagnostics.
 mod chat_message;
 mod decision;
+mod grounding_metrics;
 mod motion;
 mod nu;
 mod prompt;
@@ -12,6 +13,9 @@ mod strict_json;
 
 pub use chat_message::{ChatMessage, ContentPart, ImageUrl, Role};
 pub use decision::{parse_decision, Action, Decision, Grounding, GroundingKind, Target, TurnDirection, COORD_MAX};
+pub use grounding_metrics::{
+    grounding_metrics, instance_at, pixel_goal_metrics, GroundingMetrics, PixelGoalMetrics, HIT_RADIUS_NORM,
+};
 pub use motion::{
     claim_from_think, first_sentence, motion_consistent, motion_sentence, parse_motion_sentence, MotionClaim,
     MotionError, MotionSummary, MotionTolerances, TurnClaim,
