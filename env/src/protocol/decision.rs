@@ -232,6 +232,17 @@ const KINDS: [GroundingKind; 3] = [GroundingKind::Obj, GroundingKind::PrevObj, G
 
 /// Parses one model output under the strict protocol (module docs). Never panics; the error names the first
 /// violation in reading order.
+///
+/// ```
+/// use gvln_env::protocol::{parse_decision, ProtocolError};
+/// let text = "<think>I have not moved yet. The <target>door|[500,620]</target> is ahead.</think>\n\
+///             {\"subtask\": \"go to the door\", \"action\": \"MOVE\", \
+///             \"target\": {\"label\": \"Door\", \"point\": [500, 620]}}";
+/// let d = parse_decision(text).unwrap();
+/// assert_eq!(d.target().unwrap().point, [500, 620]);
+/// assert_eq!(parse_decision(&d.to_text()).unwrap(), d);
+/// assert_eq!(parse_decision("<think>x</think>"), Err(ProtocolError::MissingJson));
+/// ```
 pub fn parse_decision(text: &str) -> Result<Decision, ProtocolError> {
     let start = text.len() - text.trim_start().len();
     if start == text.len() {

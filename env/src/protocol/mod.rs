@@ -17,8 +17,8 @@ pub use grounding_metrics::{
     grounding_metrics, instance_at, pixel_goal_metrics, GroundingMetrics, PixelGoalMetrics, HIT_RADIUS_NORM,
 };
 pub use motion::{
-    claim_from_think, first_sentence, motion_consistent, motion_sentence, parse_motion_sentence, MotionClaim,
-    MotionError, MotionSummary, MotionTolerances, TurnClaim,
+    claim_from_think, first_sentence, motion_consistent, motion_penalty_applies, motion_sentence,
+    parse_motion_sentence, MotionClaim, MotionError, MotionSummary, MotionTolerances, TurnClaim,
 };
 pub use nu::nu;
 pub use prompt::{

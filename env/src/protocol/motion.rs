@@ -15,6 +15,8 @@
 //! ANGLE      := ASCII digits                                    (whole degrees: the writer rounds)
 //! COUNT      := ASCII digits
 //! ```
+//! In a think block ([`claim_from_think`]) the sentence may be preceded by whitespace and the stage label
+//! `History Recall:`.
 //! The parser compares ASCII case-insensitively and treats any run of whitespace as one space; the
 //! sentence ends at its first `.` that is followed by whitespace or the end of text ([`first_sentence`]).
 //!
@@ -138,6 +140,14 @@ fn wrap_pi(a: f64) -> f64 {
 
 /// Writes the motion sentence for `summary` (grammar and thresholds in the module docs).
 /// Errors on a negative or non-finite distance or a non-finite heading.
+///
+/// ```
+/// use gvln_env::protocol::{motion_consistent, motion_sentence, parse_motion_sentence, MotionSummary, MotionTolerances};
+/// let actual = MotionSummary { distance_m: 2.31, heading_change_rad: std::f64::consts::FRAC_PI_2, collisions: 0 };
+/// let s = motion_sentence(&actual).unwrap();
+/// assert_eq!(s, "I moved forward about 2.3 meters and turned left about 90 degrees.");
+/// assert!(motion_consistent(&parse_motion_sentence(&s).unwrap(), &actual, &MotionTolerances::default()));
+/// ```
 pub fn motion_sentence(summary: &MotionSummary) -> Result<String, MotionError> {
     if !summary.distance_m.is_finite() || summary.distance_m < 0.0 {
         return Err(MotionError::InvalidSummary(format!(
@@ -200,9 +210,22 @@ pub fn first_sentence(text: &str) -> &str {
     t.trim_end()
 }
 
-/// Reads the motion claim of the first sentence of a think block (markup-free text expected at its start).
+/// Reads the motion claim of the first sentence of a think block. An optional stage label
+/// `History Recall:` (ASCII case-insensitive) before the sentence is skipped.
 pub fn claim_from_think(think: &str) -> Result<MotionClaim, MotionError> {
-    parse_motion_sentence(first_sentence(think))
+    let t = think.trim_start();
+    let label = "history recall:";
+    let t = match t.get(..label.len()) {
+        Some(head) if head.eq_ignore_ascii_case(label) => &t[label.len()..],
+        _ => t,
+    };
+    parse_motion_sentence(first_sentence(t))
+}
+
+/// The P_motion condition: `true` when the first reasoning sentence of `think` omits, cannot express, or
+/// contradicts the recorded motion (it does not parse, or its claim is not [`motion_consistent`]).
+pub fn motion_penalty_applies(think: &str, actual: &MotionSummary, tol: &MotionTolerances) -> bool {
+    !claim_from_think(think).is_ok_and(|claim| motion_consistent(&claim, actual, tol))
 }
 
 /// Parses one motion sentence (grammar in the module docs).
@@ -437,6 +460,23 @@ mod tests {
         ] {
             assert!(parse_motion_sentence(bad).is_err(), "{bad}");
         }
+        assert_eq!(
+            claim_from_think("History recall:  I have not moved yet. I see a bed.").unwrap(),
+            MotionClaim::NotMoved
+        );
+        let tol = MotionTolerances::default();
+        let still = MotionSummary {
+            distance_m: 0.0,
+            heading_change_rad: 0.0,
+            collisions: 0,
+        };
+        assert!(!motion_penalty_applies(
+            "I have not moved yet. Bed ahead.",
+            &still,
+            &tol
+        ));
+        assert!(motion_penalty_applies("Bed ahead. I have not moved yet.", &still, &tol));
+        assert!(motion_penalty_applies("I turned left about 90 degrees.", &still, &tol));
         assert_eq!(
             first_sentence("I moved forward about 2.3 meters. Then"),
             "I moved forward about 2.3 meters."

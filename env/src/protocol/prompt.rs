@@ -121,6 +121,23 @@ fn text_part(s: impl Into<String>) -> ContentPart {
 
 /// Builds the chat messages for one decision (layout in the module docs). Errors on an empty instruction,
 /// subtask or history turn, on more than 3 turns or 3 context images, and on an image that fails to encode.
+///
+/// ```
+/// use gvln_env::protocol::{build_messages, PromptInput, RgbImage, Role};
+/// let pixels = vec![128u8; 6 * 2 * 3];
+/// let subtasks = vec!["leave the room".to_owned()];
+/// let input = PromptInput {
+///     instruction: "Leave the room.",
+///     subtasks: &subtasks,
+///     history: &[],
+///     context_images: &[],
+///     current: RgbImage::new(6, 2, &pixels).unwrap(),
+/// };
+/// let messages = build_messages(&input).unwrap();
+/// assert_eq!(messages[0].role, Role::System);
+/// let wire = serde_json::to_value(&messages).unwrap();
+/// assert_eq!(wire[1]["content"][2]["type"], "image_url");
+/// ```
 pub fn build_messages(input: &PromptInput<'_>) -> Result<Vec<ChatMessage>, PromptError> {
     if input.history.len() > MAX_HISTORY_TURNS {
         return Err(PromptError::TooManyHistoryTurns {
