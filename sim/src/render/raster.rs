@@ -177,7 +177,8 @@ pub(crate) mod avx2 {
     }
 
     /// Resolve pixels `x..e` of one row showing one triangle (AVX2 [`super::shade_scalar`]):
-    /// writes colour and depth; `rgb` and `depth` start at the row, which has `w` pixels.
+    /// writes colour, depth and instance id; `rgb`, `depth` and `inst` start at the row, which has
+    /// `w` pixels.
     ///
     /// # Safety
     /// The CPU must support AVX2; `inv_z` (starting at the row) must hold 8 values past `e - 1`;
@@ -193,8 +194,11 @@ pub(crate) mod avx2 {
         tex: &[u8],
         rgb: &mut [u8],
         depth: &mut [f32],
+        inst: &mut [u16],
+        instance: u16,
     ) {
-        assert!(e <= w && e + 7 <= inv_z.len() && rgb.len() >= 3 * w && depth.len() >= w);
+        assert!(e <= w && e + 7 <= inv_z.len() && rgb.len() >= 3 * w && depth.len() >= w && inst.len() >= w);
+        let id8 = _mm_set1_epi16(instance as i16);
         let one = _mm256_set1_ps(1.0);
         let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
         let (cu, au, bu) = (_mm256_set1_ps(s.cu), _mm256_set1_ps(s.au), _mm256_set1_ps(s.bu));
@@ -242,6 +246,7 @@ pub(crate) mod avx2 {
                 _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
                 _mm_storeu_si128(p.add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(bytes));
                 _mm256_storeu_ps(depth.as_mut_ptr().add(x), zv);
+                _mm_storeu_si128(inst.as_mut_ptr().add(x) as *mut __m128i, id8);
             } else {
                 let mut c = [0u32; 8];
                 let mut z = [0f32; 8];
@@ -252,6 +257,7 @@ pub(crate) mod avx2 {
                     rgb[o..o + 3].copy_from_slice(&ck.to_le_bytes()[..3]);
                 }
                 depth[x..x + n].copy_from_slice(&z[..n]);
+                inst[x..x + n].fill(instance);
             }
             x += n;
         }

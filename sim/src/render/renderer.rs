@@ -316,7 +316,6 @@ impl Renderer {
                     continue;
                 }
                 let s = &self.shade[t as usize];
-                inst[x..e].fill(s.instance);
                 let run = RunShade {
                     k: s.k,
                     cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
@@ -330,10 +329,11 @@ impl Renderer {
                 #[cfg(target_arch = "x86_64")]
                 if self.simd {
                     // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
-                    unsafe { raster::avx2::resolve_run(&run, x, e, w, inv_z, tex, rgb, depth) };
+                    unsafe { raster::avx2::resolve_run(&run, x, e, w, inv_z, tex, rgb, depth, inst, s.instance) };
                     x = e;
                     continue;
                 }
+                inst[x..e].fill(s.instance);
                 while x < e {
                     let (c, z) = raster::shade_scalar(&run, x, inv_z[x], tex);
                     depth[x] = z;
