@@ -25,7 +25,11 @@ where
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic payload".into());
-            Err(err(py, Kind::Panic, format!("gvln panicked (a bug, please report it): {msg}")))
+            Err(err(
+                py,
+                Kind::Panic,
+                format!("gvln panicked (a bug, please report it): {msg}"),
+            ))
         }
     }
 }

@@ -42,9 +42,21 @@ pub enum Kind {
 impl Kind {
     /// Every kind with its class name, extra builtin base and docstring.
     pub const ALL: [(Kind, &'static str, &'static str); 6] = [
-        (Kind::Config, "ConfigError", "A configuration value is invalid (unknown preset, split, out-of-range field)."),
-        (Kind::Shape, "ShapeError", "An array has the wrong shape, dtype or length."),
-        (Kind::Invalid, "InvalidInputError", "An input is malformed, out of range, or a call came in the wrong order."),
+        (
+            Kind::Config,
+            "ConfigError",
+            "A configuration value is invalid (unknown preset, split, out-of-range field).",
+        ),
+        (
+            Kind::Shape,
+            "ShapeError",
+            "An array has the wrong shape, dtype or length.",
+        ),
+        (
+            Kind::Invalid,
+            "InvalidInputError",
+            "An input is malformed, out of range, or a call came in the wrong order.",
+        ),
         (Kind::Simulation, "SimulationError", "The simulator failed."),
         (Kind::Io, "GvlnIOError", "Reading or writing a file failed."),
         (Kind::Panic, "PanicError", "A Rust panic was caught (a bug in gvln)."),
@@ -64,7 +76,9 @@ pub fn class(py: Python<'_>, kind: Kind) -> PyResult<&Bound<'_, PyType>> {
         let (_, name, doc) = Kind::ALL[i];
         let root = py.get_type::<GvlnError>();
         let bases = match kind {
-            Kind::Config | Kind::Shape | Kind::Invalid => PyTuple::new(py, [root.into_any(), py.get_type::<PyValueError>().into_any()])?,
+            Kind::Config | Kind::Shape | Kind::Invalid => {
+                PyTuple::new(py, [root.into_any(), py.get_type::<PyValueError>().into_any()])?
+            }
             Kind::Io => PyTuple::new(py, [root.into_any(), py.get_type::<PyOSError>().into_any()])?,
             Kind::Simulation | Kind::Panic => PyTuple::new(py, [root.into_any()])?,
         };

@@ -43,14 +43,20 @@ impl PolicyFactory for PyPolicyFactory {
 
     fn make(&self, _episode: &Episode, _agent: &AgentConfig, _seed: u64) -> gvln_env::Result<Box<dyn Policy>> {
         let callable = Python::attach(|py| self.callable.clone_ref(py));
-        Ok(Box::new(PyPolicy { callable, error: self.error.clone(), decisions: 0 }))
+        Ok(Box::new(PyPolicy {
+            callable,
+            error: self.error.clone(),
+            decisions: 0,
+        }))
     }
 }
 
 impl Policy for PyPolicy {
     fn act(&mut self, input: &StepInput) -> gvln_env::Result<PrimitiveAction> {
         self.decisions += 1;
-        let obs = input.observation.ok_or_else(|| EnvError::Invalid("python policy needs observations".into()))?;
+        let obs = input
+            .observation
+            .ok_or_else(|| EnvError::Invalid("python policy needs observations".into()))?;
         let (h, w) = (obs.height_px as usize, obs.width_px as usize);
         let result = Python::attach(|py| -> PyResult<i64> {
             let d = PyDict::new(py);
@@ -63,7 +69,9 @@ impl Policy for PyPolicy {
         });
         match result {
             Ok(a) if (0..=3).contains(&a) => PrimitiveAction::from_index(a as u8).map_err(EnvError::from),
-            Ok(a) => Err(EnvError::Invalid(format!("policy returned {a}, expected an action in 0..=3"))),
+            Ok(a) => Err(EnvError::Invalid(format!(
+                "policy returned {a}, expected an action in 0..=3"
+            ))),
             Err(e) => {
                 let msg = e.to_string();
                 let mut slot = self.error.lock().unwrap_or_else(|p| p.into_inner());
@@ -102,27 +110,50 @@ pub fn evaluate<'py>(
             return Err(crate::errors::err(
                 py,
                 crate::errors::Kind::Config,
-                format!("policy must be a built-in name or a callable, got {}", p.get_type().name()?),
+                format!(
+                    "policy must be a built-in name or a callable, got {}",
+                    p.get_type().name()?
+                ),
             ))
         }
         None => None,
     };
-    let (split, task, style, rig, depth_noise, name) =
-        (split.to_string(), task.to_string(), style.to_string(), rig.to_string(), depth_noise.to_string(), policy_name.to_string());
-    let factory = callable.map(|c| PyPolicyFactory { callable: c, error: Arc::new(Mutex::new(None)) });
+    let (split, task, style, rig, depth_noise, name) = (
+        split.to_string(),
+        task.to_string(),
+        style.to_string(),
+        rig.to_string(),
+        depth_noise.to_string(),
+        policy_name.to_string(),
+    );
+    let factory = callable.map(|c| PyPolicyFactory {
+        callable: c,
+        error: Arc::new(Mutex::new(None)),
+    });
     let fref = factory.as_ref();
     let json = enter_engine(py, move || -> gvln_env::Result<String> {
         let agent = AgentConfig::preset(&task)?;
         let style = match style.as_str() {
             "r2r" => InstructionStyle::R2r,
             "rxr" => InstructionStyle::Rxr,
-            s => return Err(EnvError::Config { field: "style".into(), reason: format!("unknown style {s:?}; expected r2r or rxr") }),
+            s => {
+                return Err(EnvError::Config {
+                    field: "style".into(),
+                    reason: format!("unknown style {s:?}; expected r2r or rxr"),
+                })
+            }
         };
         let split = Split::parse(&split)?;
         if episodes == 0 {
-            return Err(EnvError::Config { field: "episodes".into(), reason: "must be >= 1".into() });
+            return Err(EnvError::Config {
+                field: "episodes".into(),
+                reason: "must be >= 1".into(),
+            });
         }
-        let gen = EpisodeGenerator::new(EpisodeGenConfig { agent: agent.clone(), ..Default::default() })?;
+        let gen = EpisodeGenerator::new(EpisodeGenConfig {
+            agent: agent.clone(),
+            ..Default::default()
+        })?;
         let set = gen.generate(split, episodes, style, seed)?;
         let cfg = EvalConfig {
             agent,

@@ -53,7 +53,11 @@ pub struct PyVecEnv {
     config_json: String,
 }
 
-fn view<'py, T: Element>(owner: &Bound<'py, PyVecEnv>, data: &[T], shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+fn view<'py, T: Element>(
+    owner: &Bound<'py, PyVecEnv>,
+    data: &[T],
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let len: usize = shape.iter().product();
     let v = ArrayViewD::from_shape(IxDyn(shape), &data[..len])
         .map_err(|e| err(owner.py(), Kind::Shape, format!("view of shape {shape:?}: {e}")))?;
@@ -66,7 +70,14 @@ fn view<'py, T: Element>(owner: &Bound<'py, PyVecEnv>, data: &[T], shape: &[usiz
 impl PyVecEnv {
     #[new]
     #[pyo3(signature = (kind, num_envs = 1, num_threads = 0, env_id_offset = 0, config_json = "{}"))]
-    fn new(py: Python<'_>, kind: &str, num_envs: usize, num_threads: usize, env_id_offset: u64, config_json: &str) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        kind: &str,
+        num_envs: usize,
+        num_threads: usize,
+        env_id_offset: u64,
+        config_json: &str,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(err(py, Kind::Config, "num_envs must be >= 1"));
         }
@@ -91,21 +102,40 @@ impl PyVecEnv {
             })
         })?;
         let spec = with_engine!(&engine, v => v.obs_spec());
-        Ok(PyVecEnv { engine, spec, num_envs, actions: vec![0; num_envs], kind: kind.to_string(), config_json: config_json.to_string() })
+        Ok(PyVecEnv {
+            engine,
+            spec,
+            num_envs,
+            actions: vec![0; num_envs],
+            kind: kind.to_string(),
+            config_json: config_json.to_string(),
+        })
     }
 
     /// Reset the envs where `reset_mask` is true (all when None); `seeds` (one int per env)
     /// restarts their episode sequences.
     #[pyo3(signature = (reset_mask = None, seeds = None))]
-    fn reset(&mut self, py: Python<'_>, reset_mask: Option<&Bound<'_, PyAny>>, seeds: Option<Vec<u64>>) -> PyResult<()> {
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        reset_mask: Option<&Bound<'_, PyAny>>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<()> {
         let mask = reset_mask.map(|m| read_mask(m, self.num_envs)).transpose()?;
         if let Some(s) = &seeds {
             if s.len() != self.num_envs {
-                return Err(err(py, Kind::Shape, format!("seeds has {} elements, expected {}", s.len(), self.num_envs)));
+                return Err(err(
+                    py,
+                    Kind::Shape,
+                    format!("seeds has {} elements, expected {}", s.len(), self.num_envs),
+                ));
             }
         }
         let engine = &mut self.engine;
-        enter_engine(py, move || with_engine!(engine, v => v.reset(mask.as_deref(), seeds.as_deref())))
+        enter_engine(
+            py,
+            move || with_engine!(engine, v => v.reset(mask.as_deref(), seeds.as_deref())),
+        )
     }
 
     /// Step every env; `actions` is an integer array of shape `(num_envs,)`.
@@ -160,7 +190,9 @@ impl PyVecEnv {
     /// `ne`, `ndtw`, `sdtw`, `tl`, `os`, `collisions`, `steps`.
     fn episode_metrics<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<Bound<'py, PyDict>>> {
         self.check_index(py, i)?;
-        let Some(m) = self.engine.nav(i).metrics() else { return Ok(None) };
+        let Some(m) = self.engine.nav(i).metrics() else {
+            return Ok(None);
+        };
         let d = PyDict::new(py);
         d.set_item("success", m.success)?;
         d.set_item("spl", m.spl)?;
@@ -177,7 +209,12 @@ impl PyVecEnv {
     /// The oracle's primitive actions for env `i`'s current episode (ends with STOP).
     fn ground_truth_actions(&self, py: Python<'_>, i: usize) -> PyResult<Vec<u8>> {
         self.check_index(py, i)?;
-        Ok(self.engine.nav(i).ground_truth().map(|g| g.actions.clone()).unwrap_or_default())
+        Ok(self
+            .engine
+            .nav(i)
+            .ground_truth()
+            .map(|g| g.actions.clone())
+            .unwrap_or_default())
     }
 
     /// Number of environments.
@@ -244,7 +281,11 @@ impl PyVecEnv {
 impl PyVecEnv {
     fn check_index(&self, py: Python<'_>, i: usize) -> PyResult<()> {
         if i >= self.num_envs {
-            return Err(err(py, Kind::Invalid, format!("env index {i} out of range (num_envs = {})", self.num_envs)));
+            return Err(err(
+                py,
+                Kind::Invalid,
+                format!("env index {i} out of range (num_envs = {})", self.num_envs),
+            ));
         }
         Ok(())
     }

@@ -16,9 +16,10 @@ import gvln
 from conftest import NAV_KW, POINT_KW
 
 
-@pytest.mark.parametrize("cls,kw", [(gvln.NavEnv, NAV_KW), (gvln.PointNavEnv, POINT_KW)])
-def test_gymnasium_check_env(cls: type, kw: dict[str, Any]) -> None:
-    env = cls(**kw)
+@pytest.mark.parametrize("env_id,kw", [("gvln/Nav-v0", NAV_KW), ("gvln/PointNav-v0", POINT_KW)])
+def test_gymnasium_check_env(env_id: str, kw: dict[str, Any]) -> None:
+    # through make() so the env has a spec and every render mode is checked too
+    env = gymnasium.make(env_id, disable_env_checker=True, render_mode="rgb_array", **kw).unwrapped
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env, skip_render_check=False)

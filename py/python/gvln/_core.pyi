@@ -1,9 +1,22 @@
 """Type stubs of the native module ``gvln._core`` (checked by ``python -m mypy.stubtest gvln._core``)."""
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, final
 
 import numpy as np
+
+__all__ = [
+    "ConfigError",
+    "GvlnError",
+    "GvlnIOError",
+    "InvalidInputError",
+    "PanicError",
+    "ShapeError",
+    "SimulationError",
+    "VecEnv",
+    "__version__",
+    "evaluate",
+]
 
 __version__: str
 
@@ -28,6 +41,7 @@ class GvlnIOError(GvlnError, OSError):
 class PanicError(GvlnError):
     """A Rust panic was caught (a bug in gvln)."""
 
+@final
 class VecEnv:
     """``num_envs`` Rust environments of ``kind`` ("nav" or "point_nav") stepped in parallel."""
 

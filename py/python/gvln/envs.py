@@ -18,6 +18,9 @@ from gvln import _core
 #: Actions of ``Discrete(4)``, in VLN-CE's order.
 ACTIONS = ("STOP", "FORWARD", "LEFT", "RIGHT")
 
+#: Upper bound of the PointNav goal distance in the observation space, metres.
+MAX_GOAL_DISTANCE_M = 1000.0
+
 _POINT_NAV_CAMERA_KEYS = ("depth_width_px", "depth_height_px", "depth_hfov_rad", "depth_far_m")
 
 
@@ -43,13 +46,14 @@ def _single_spaces(core: _core.VecEnv) -> spaces.Dict:
                 "instruction": spaces.Box(0, len(vocab) - 1, shape=(core.num_tokens,), dtype=np.int64),
             }
         )
-    # PointNav: depth as a 2-D (non-image) Box, so SB3 flattens it without image warnings.
+    # PointNav: depth flattened to a 1-D vector (row-major HxW) so SB3 takes it without remarks;
+    # the goal distance bound is a generous 1 km (no house is that large), never clamped.
     return spaces.Dict(
         {
-            "depth": spaces.Box(0.0, core.max_depth_m, shape=(h, w), dtype=np.float32),
+            "depth": spaces.Box(0.0, core.max_depth_m, shape=(h * w,), dtype=np.float32),
             "goal": spaces.Box(
                 np.array([0.0, -np.pi], dtype=np.float32),
-                np.array([np.inf, np.pi], dtype=np.float32),
+                np.array([MAX_GOAL_DISTANCE_M, np.pi], dtype=np.float32),
                 dtype=np.float32,
             ),
         }
@@ -60,7 +64,8 @@ def _obs_views(core: _core.VecEnv, views: dict[str, np.ndarray]) -> dict[str, np
     """Batched observation views keyed like the observation space."""
     if core.kind == "nav":
         return {"rgb": views["rgb"], "depth": views["depth"], "instruction": views["instruction"]}
-    return {"depth": views["depth"][..., 0], "goal": views["goal"]}
+    n = views["depth"].shape[0]
+    return {"depth": views["depth"].reshape(n, -1), "goal": views["goal"]}
 
 
 class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
@@ -145,8 +150,8 @@ class NavEnv(_GvlnEnvBase):
 
 
 class PointNavEnv(_GvlnEnvBase):
-    """``gvln/PointNav-v0``: the same world and reward with observations ``depth`` (float32 HxW,
-    metres, one forward camera, default 128x128) and ``goal`` (``[distance_m, heading_rad]`` to the
+    """``gvln/PointNav-v0``: the same world and reward with observations ``depth`` (float32, the
+    row-major flattened HxW depth image in metres of one forward camera, default 128x128) and ``goal`` (``[distance_m, heading_rad]`` to the
     goal, relative to the agent)."""
 
     _kind = "point_nav"

@@ -1,0 +1,74 @@
+"""Steps/s of the native vector env next to gymnasium's AsyncVectorEnv and SyncVectorEnv over the
+single env, measured in the same run (ratios are what matter; absolute numbers depend on the host).
+
+    .venv-ci/bin/python py/benches/bench_vec_env.py [--steps 200] [--envs 1,2,4,8]
+
+Actions are uniform over FORWARD/LEFT/RIGHT (no STOP), so episodes run to the step limit and
+resets (which may build a house) stay rare; every env uses the same 8 houses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+import gvln
+
+KW: dict[str, Any] = {"houses": 8}
+
+
+def rate(step: Callable[[np.ndarray], Any], n: int, steps: int, rng: np.random.Generator) -> float:
+    warm = max(5, steps // 10)
+    acts = rng.integers(1, 4, size=(warm + steps, n))
+    for t in range(warm):
+        step(acts[t])
+    t0 = time.perf_counter()
+    for t in range(warm, warm + steps):
+        step(acts[t])
+    return n * steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--envs", default="1,2,4,8")
+    ap.add_argument("--no-peers", action="store_true", help="skip AsyncVectorEnv/SyncVectorEnv")
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    print("gvln/Nav-v0, groundingvln rig (960x256 stitched RGB-D), env steps/s")
+    print(f"{'envs':>4} {'native':>9} {'async':>9} {'sync':>9} {'native/async':>12} {'native/sync':>11}")
+    for n in (int(x) for x in args.envs.split(",")):
+        native = gymnasium.make_vec("gvln/Nav-v0", num_envs=n, **KW)
+        native.reset(seed=0)
+        r_native = rate(lambda a, e=native: e.step(a), n, args.steps, rng)
+        native.close()
+        r_async = r_sync = float("nan")
+        if not args.no_peers:
+            fns = [lambda i=i: gvln.NavEnv(env_id=i, copy=False, **KW) for i in range(n)]
+            a_env = gymnasium.vector.AsyncVectorEnv(fns)
+            a_env.reset(seed=0)
+            r_async = rate(lambda a, e=a_env: e.step(a), n, max(20, args.steps // 2), rng)
+            a_env.close()
+            s_env = gymnasium.vector.SyncVectorEnv(fns)
+            s_env.reset(seed=0)
+            r_sync = rate(lambda a, e=s_env: e.step(a), n, max(20, args.steps // 2), rng)
+            s_env.close()
+        print(
+            f"{n:>4} {r_native:>9.0f} {r_async:>9.0f} {r_sync:>9.0f}",
+            f"{r_native / r_async:>12.2f} {r_native / r_sync:>11.2f}",
+        )
+    print("gvln/PointNav-v0, 128x128 depth, native vector env steps/s")
+    for n in (int(x) for x in args.envs.split(",")):
+        env = gymnasium.make_vec("gvln/PointNav-v0", num_envs=n, **KW)
+        env.reset(seed=0)
+        print(f"{n:>4} {rate(lambda a, e=env: e.step(a), n, args.steps * 5, rng):>9.0f}")
+        env.close()
+
+
+if __name__ == "__main__":
+    main()
