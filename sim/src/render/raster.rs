@@ -34,12 +34,17 @@ pub(crate) struct TriSetup {
     pub tri: u32,
     /// Row stride of the visibility buffer.
     pub w: usize,
+    /// Whether the per-edge row bounds are worth computing (not for narrow triangles).
+    pub bounded: bool,
 }
 
 /// Candidate columns `xs..=xe` of the row at pixel-centre height `py`; the exact test decides.
 #[inline(always)]
 pub(crate) fn row_bounds(s: &TriSetup, py: f32) -> Option<(usize, usize)> {
     let (mut lo, mut hi) = (s.x0, s.x1);
+    if !s.bounded {
+        return Some((lo as usize, hi as usize));
+    }
     for k in 0..3 {
         let xb = s.bx[k] + py * s.bs[k];
         lo = lo.max((xb + s.lo_off[k]).ceil());

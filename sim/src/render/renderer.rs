@@ -383,6 +383,8 @@ impl Renderer {
             y1: y1 as usize,
             tri: t,
             w: f.w as usize,
+            // a bounding box at most two 8-pixel chunks wide is cheaper to test whole
+            bounded: x1 - x0 >= 16.0,
         };
         // row span bounds from each edge line x(y) = bx + y * slope, used only where the edge is
         // steep enough for the estimate to be accurate; the margin covers rounding, and the exact

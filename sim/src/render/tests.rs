@@ -406,39 +406,6 @@ fn renderer_is_send_and_sync() {
 }
 
 #[test]
-#[ignore]
-fn dump_png_tmp() {
-    let (scene, bh) = box_house();
-    let r = Renderer::new(&scene);
-    let cam = CameraSpec::from_hfov(320, 256, 60f32.to_radians(), 0.05, 20.0).unwrap();
-    let (iw, ih) = (960usize, 256usize);
-    let n = iw * ih;
-    let (mut rgb, mut depth, mut id) = (vec![0u8; 3 * n], vec![0f32; n], vec![0u16; n]);
-    let mut s = RenderScratch::default();
-    for k in [0usize, 5, 12] {
-        let p = bh.camera_poses[k];
-        let eye = Vec3::new(p.x, p.y, p.z);
-        {
-            let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut id, iw as u32, ih as u32).unwrap();
-            for (j, yaw) in [1.047f32, 0.0, -1.047].iter().enumerate() {
-                t.set_x_offset(320 * j as u32);
-                r.render(&cam, &optical_pose(eye, p.yaw_rad() + yaw, 0.26), &mut t, &mut s)
-                    .unwrap();
-            }
-        }
-        let f = std::fs::File::create(format!("/tmp/r/view{k}.png")).unwrap();
-        let mut e = png::Encoder::new(std::io::BufWriter::new(f), iw as u32, ih as u32);
-        e.set_color(png::ColorType::Rgb);
-        e.write_header().unwrap().write_image_data(&rgb).unwrap();
-        let dimg: Vec<u8> = depth.iter().map(|d| (d * 40.0).min(255.0) as u8).collect();
-        let f = std::fs::File::create(format!("/tmp/r/depth{k}.png")).unwrap();
-        let mut e = png::Encoder::new(std::io::BufWriter::new(f), iw as u32, ih as u32);
-        e.set_color(png::ColorType::Grayscale);
-        e.write_header().unwrap().write_image_data(&dimg).unwrap();
-    }
-}
-
-#[test]
 fn simd_and_scalar_kernels_give_identical_images() {
     let (scene, bh) = box_house();
     let fast = Renderer::new(&scene);
