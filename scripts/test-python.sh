@@ -27,6 +27,9 @@ echo "== ruff"
 echo "== mypy.stubtest gvln._core"
 "$PY" -m mypy.stubtest gvln._core --allowlist py/stubtest-allowlist.txt
 
+echo "== mypy (package sources)"
+"$PY" -m mypy py/python/gvln --ignore-missing-imports
+
 echo "== pytest"
 # Run from a directory without a `gvln` folder so the installed package is imported.
 cd py && "$PY" -m pytest tests -q -p no:cacheprovider

@@ -80,8 +80,8 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
         self._core = _core.VecEnv(self._kind, 1, 1, env_id, config_json(self._kind, config))
         self._views = self._core.views()
         self._obs = {k: v[0] for k, v in _obs_views(self._core, self._views).items()}
-        self.observation_space = _single_spaces(self._core)
-        self.action_space = spaces.Discrete(4)
+        self.observation_space = _single_spaces(self._core)  # type: ignore[assignment]
+        self.action_space = spaces.Discrete(4)  # type: ignore[assignment]
         self.vocabulary: list[str] | None = self._core.vocabulary
         self._actions = np.zeros(1, dtype=np.int64)
         self._has_reset = False
@@ -151,8 +151,8 @@ class NavEnv(_GvlnEnvBase):
 
 class PointNavEnv(_GvlnEnvBase):
     """``gvln/PointNav-v0``: the same world and reward with observations ``depth`` (float32, the
-    row-major flattened HxW depth image in metres of one forward camera, default 128x128) and ``goal`` (``[distance_m, heading_rad]`` to the
-    goal, relative to the agent)."""
+    row-major flattened HxW depth image in metres of one forward camera, default 128x128) and
+    ``goal`` (``[distance_m, heading_rad]`` to the goal, relative to the agent)."""
 
     _kind = "point_nav"
 
@@ -225,7 +225,7 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed)
+        super().reset(seed=seed if seed is None or isinstance(seed, int) else int(seed[0]))
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:

@@ -72,8 +72,8 @@ class GvlnSB3VecEnv(VecEnv):
         if dones.any():
             # same-step reset: the returned observation of a finished env is its reset observation
             self._core.reset(dones, None)
-            for i in np.flatnonzero(dones):
-                self.reset_infos[i] = dict(self._core.episode_info(int(i)))
+            for i in (int(j) for j in np.flatnonzero(dones)):
+                self.reset_infos[i] = dict(self._core.episode_info(i))
                 for k, x in self._obs.items():
                     obs[k][i] = x[i]
         return obs, rewards, dones, infos
