@@ -97,7 +97,7 @@ fn env_f(name: &str, default: f64) -> f64 {
 
 /// Median observations/s over runs, with `threads` independent renderers-in-use on a shared scene:
 /// (per wall-clock second, all threads; per CPU-second of one thread, if measurable).
-fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> (f64, Option<f64>) {
+fn measure(rs: &[Renderer], rig: &Rig, poses: &[(usize, Vec3, f32)], threads: usize) -> (f64, Option<f64>) {
     let secs = env_f("RENDER_BENCH_SECS", 0.4);
     let runs = env_f("RENDER_BENCH_RUNS", 5.0) as usize;
     let mut bufs: Vec<Buffers> = (0..threads).map(|_| Buffers::new(rig)).collect();
@@ -105,8 +105,8 @@ fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> (f
     let t0 = Instant::now();
     let mut n = 0usize;
     while t0.elapsed().as_secs_f64() < 0.1 {
-        let (e, y) = poses[n % poses.len()];
-        bufs[0].observe(r, rig, e, y);
+        let (h, e, y) = poses[n % poses.len()];
+        bufs[0].observe(&rs[h], rig, e, y);
         n += 1;
     }
     let per_run = ((n as f64 / t0.elapsed().as_secs_f64()) * secs).max(10.0) as usize;
@@ -122,8 +122,8 @@ fn measure(r: &Renderer, rig: &Rig, poses: &[(Vec3, f32)], threads: usize) -> (f
                     s.spawn(move || {
                         let c0 = thread_cpu_ns();
                         for i in 0..per_run {
-                            let (e, y) = poses[(i + 17 * k) % poses.len()];
-                            b.observe(r, rig, e, y);
+                            let (h, e, y) = poses[(i + 17 * k) % poses.len()];
+                            b.observe(&rs[h], rig, e, y);
                         }
                         Some(thread_cpu_ns()? - c0?)
                     })
@@ -180,57 +180,93 @@ fn main() {
     let bh = gvln_scenes::BoxHouse::load(bh_path).expect("peer box house");
     let scene = bh.to_scene();
     let r = Renderer::new(&scene);
-    let poses: Vec<(Vec3, f32)> = bh
+    let poses: Vec<(usize, Vec3, f32)> = bh
         .camera_poses
         .iter()
-        .map(|p| (Vec3::new(p.x, p.y, p.z), p.yaw_rad()))
+        .map(|p| (0, Vec3::new(p.x, p.y, p.z), p.yaw_rad()))
         .collect();
+    let box_house = [r];
+    let r = &box_house[0];
+    // generated houses: 20 seeds, an eye at each room's centre, 1.25 m high, facing 4 ways
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).expect("default house spec");
+    let houses: Vec<gvln_scenes::Scene> = (0..20).map(|s| gen.generate(s).expect("house")).collect();
+    let house_rs: Vec<Renderer> = houses.iter().map(Renderer::new).collect();
+    let house_poses: Vec<(usize, Vec3, f32)> = houses
+        .iter()
+        .enumerate()
+        .flat_map(|(h, sc)| {
+            sc.rooms.iter().flat_map(move |room| {
+                let c = room.rects[0].center_m();
+                (0..4).map(move |k| {
+                    (
+                        h,
+                        Vec3::new(c[0], c[1], 1.25),
+                        k as f32 * std::f32::consts::FRAC_PI_2 + 0.3,
+                    )
+                })
+            })
+        })
+        .collect();
+    let mean_tris = house_rs.iter().map(|r| r.triangle_count()).sum::<usize>() / house_rs.len();
     let peers = peer_rows();
     println!(
         "render bench: box house ({} triangles), {} camera poses, RGB+depth+instance, textures on",
         r.triangle_count(),
         poses.len()
     );
-    let cases: Vec<(String, String, &str, Rig)> = vec![
-        (
-            "single HFOV 90".into(),
-            "128x128".into(),
-            "frames/s",
-            Rig::single(128, 128),
-        ),
-        (
-            "single HFOV 90".into(),
-            "256x256".into(),
-            "frames/s",
-            Rig::single(256, 256),
-        ),
-        (
-            "single HFOV 90".into(),
-            "320x240".into(),
-            "frames/s",
-            Rig::single(320, 240),
-        ),
-        (
-            "stitched groundingvln, pitch 15 deg".into(),
-            "3x320x256".into(),
+    let case = |name: &str, res: &str, unit: &'static str, rig: Rig, generated: bool| {
+        (name.to_string(), res.to_string(), unit, rig, generated)
+    };
+    let cases = vec![
+        case("single HFOV 90", "128x128", "frames/s", Rig::single(128, 128), false),
+        case("single HFOV 90", "256x256", "frames/s", Rig::single(256, 256), false),
+        case("single HFOV 90", "320x240", "frames/s", Rig::single(320, 240), false),
+        case(
+            "stitched groundingvln, pitch 15 deg",
+            "3x320x256",
             "obs/s",
             Rig::stitched(15.0),
+            false,
         ),
-        (
-            "stitched groundingvln, pitch 0 deg".into(),
-            "3x320x256".into(),
+        case(
+            "stitched groundingvln, pitch 0 deg",
+            "3x320x256",
             "obs/s",
             Rig::stitched(0.0),
+            false,
+        ),
+        case(
+            "GENERATED houses: single HFOV 90",
+            "320x240",
+            "frames/s",
+            Rig::single(320, 240),
+            true,
+        ),
+        case(
+            "GENERATED houses: stitched, pitch 15 deg",
+            "3x320x256",
+            "obs/s",
+            Rig::stitched(15.0),
+            true,
         ),
     ];
     // RENDER_BENCH_ONLY=320x240 (a resolution) runs only the matching cases
     let only = std::env::var("RENDER_BENCH_ONLY").ok();
-    for (name, res, unit, rig) in &cases {
+    println!(
+        "generated houses: 20 (HouseSpec::default, seeds 0..20), mean {mean_tris} triangles, {} eye poses",
+        house_poses.len()
+    );
+    for (name, res, unit, rig, generated) in &cases {
+        let (rs, ps) = if *generated {
+            (&house_rs[..], &house_poses[..])
+        } else {
+            (&box_house[..], &poses[..])
+        };
         if only.as_ref().is_some_and(|o| o != res) {
             continue;
         }
-        let (one, one_cpu) = measure(&r, rig, &poses, 1);
-        let (two, two_cpu) = measure(&r, rig, &poses, 2);
+        let (one, one_cpu) = measure(rs, rig, ps, 1);
+        let (two, two_cpu) = measure(rs, rig, ps, 2);
         let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));
         println!(
             "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   2 threads {two:>8.1} {unit} ({} per CPU-s per thread)",
@@ -238,7 +274,7 @@ fn main() {
             cpu(two_cpu)
         );
         for (label, pres, punit, med) in &peers {
-            if pres == res && punit == unit && comparable(label) {
+            if pres == res && punit == unit && comparable(label) && !generated {
                 println!("        vs {label:<90} {med:>8.1}  ratio x{:.1}", one / med);
             }
         }

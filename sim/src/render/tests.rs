@@ -257,6 +257,7 @@ fn box_house_ids_and_depth_match_parry_ray_casts() {
     let mut poses = box_house_poses(&bh, 0.0);
     poses.extend(box_house_poses(&bh, 0.35).into_iter().step_by(5));
     let (agree, total) = ray_cast_agreement(&scene, &poses, &cam, 300, 11);
+    eprintln!("box house: {agree}/{total} samples agree");
     assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
 }
 
@@ -425,4 +426,34 @@ fn simd_and_scalar_kernels_give_identical_images() {
             assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
     }
+}
+
+/// Eye poses in a generated house: the centre of each room's first rectangle, 1.25 m high.
+fn room_poses(scene: &Scene, pitch_down: f32) -> Vec<Pose> {
+    scene
+        .rooms
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let c = r.rects[0].center_m();
+            optical_pose(Vec3::new(c[0], c[1], 1.25), 0.9 * k as f32, pitch_down)
+        })
+        .collect()
+}
+
+#[test]
+fn generated_houses_match_parry_ray_casts() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let cam = CameraSpec::from_hfov(96, 72, 90f32.to_radians(), 0.05, 20.0).unwrap();
+    let (mut agree, mut total) = (0, 0);
+    for seed in 0..20u64 {
+        let scene = gen.generate(seed).unwrap();
+        let poses: Vec<Pose> = room_poses(&scene, 0.26).into_iter().take(3).collect();
+        let (a, t) = ray_cast_agreement(&scene, &poses, &cam, 120, seed);
+        agree += a;
+        total += t;
+    }
+    eprintln!("generated houses: {agree}/{total} samples agree");
+    assert!(total > 20 * 120, "too few samples: {total}");
+    assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
 }
