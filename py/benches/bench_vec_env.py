@@ -4,7 +4,7 @@ single env, measured in the same run (ratios are what matter; absolute numbers d
     .venv-ci/bin/python py/benches/bench_vec_env.py [--steps 200] [--envs 1,2,4,8]
 
 Actions are uniform over FORWARD/LEFT/RIGHT (no STOP), so episodes run to the step limit and
-resets (which may build a house) stay rare; every env uses the same 8 houses.
+resets (which may build a house) stay rare; every env uses the same 4 houses (the default per-env cache size).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 import gvln
 
-KW: dict[str, Any] = {"houses": 8}
+KW: dict[str, Any] = {"houses": 4}  # <= house_cache_size (4): after warm-up no house is rebuilt
 
 
 def rate(step: Callable[[np.ndarray], Any], n: int, steps: int, rng: np.random.Generator) -> float:
