@@ -16,16 +16,26 @@ use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
 const PAPER_SECONDS_PER_EPISODE: f64 = 37.0;
 
 fn main() {
-    let n: usize = std::env::var("GVLN_BENCH_EPISODES").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let n: usize = std::env::var("GVLN_BENCH_EPISODES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let gen = EpisodeGenerator::new(EpisodeGenConfig::default()).unwrap();
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let t0 = Instant::now();
         let set = pool.install(|| gen.generate(Split::ValUnseen, n, InstructionStyle::R2r, 0).unwrap());
         let gen_s = t0.elapsed().as_secs_f64();
-        println!("episode generation, {threads} thread(s): {n} episodes in {gen_s:.2} s = {:.1} episodes/s", n as f64 / gen_s);
+        println!(
+            "episode generation, {threads} thread(s): {n} episodes in {gen_s:.2} s = {:.1} episodes/s",
+            n as f64 / gen_s
+        );
         for render in [false, true] {
-            let ev = Evaluator::new(EvalConfig { always_render: render, ..Default::default() }).unwrap();
+            let ev = Evaluator::new(EvalConfig {
+                always_render: render,
+                ..Default::default()
+            })
+            .unwrap();
             let report = pool.install(|| ev.run(&set, &BuiltinPolicy::ShortestPath, None).unwrap());
             let per_ep = report.seconds / n as f64;
             println!(

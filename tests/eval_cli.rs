@@ -4,8 +4,15 @@
 use std::process::Command;
 
 fn gvln(args: &[&str]) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_gvln")).args(args).output().expect("run gvln");
-    assert!(out.status.success(), "gvln {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(env!("CARGO_BIN_EXE_gvln"))
+        .args(args)
+        .output()
+        .expect("run gvln");
+    assert!(
+        out.status.success(),
+        "gvln {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     out
 }
 
@@ -15,14 +22,45 @@ fn eval_summary_and_episode_lines_are_consistent() {
     std::fs::create_dir_all(&dir).unwrap();
     let (json, lines, plots) = (dir.join("summary.json"), dir.join("episodes.jsonl"), dir.join("plots"));
     let out = gvln(&[
-        "eval", "--policy", "shortest-path", "--split", "val_unseen", "--episodes", "6", "--seed", "0", "--quiet",
-        "--json", json.to_str().unwrap(), "--episodes-out", lines.to_str().unwrap(), "--plots", plots.to_str().unwrap(),
+        "eval",
+        "--policy",
+        "shortest-path",
+        "--split",
+        "val_unseen",
+        "--episodes",
+        "6",
+        "--seed",
+        "0",
+        "--quiet",
+        "--json",
+        json.to_str().unwrap(),
+        "--episodes-out",
+        lines.to_str().unwrap(),
+        "--plots",
+        plots.to_str().unwrap(),
     ]);
     let table = String::from_utf8_lossy(&out.stdout);
-    assert!(table.contains("NE") && table.contains("SPL") && table.contains("nDTW"), "{table}");
+    assert!(
+        table.contains("NE") && table.contains("SPL") && table.contains("nDTW"),
+        "{table}"
+    );
 
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    for key in ["policy", "episodes", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "TL", "collisions", "steps", "decisions", "seconds"] {
+    for key in [
+        "policy",
+        "episodes",
+        "NE",
+        "OS",
+        "SR",
+        "SPL",
+        "nDTW",
+        "SDTW",
+        "TL",
+        "collisions",
+        "steps",
+        "decisions",
+        "seconds",
+    ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
     }
     assert_eq!(summary["policy"], "shortest-path");
@@ -32,24 +70,49 @@ fn eval_summary_and_episode_lines_are_consistent() {
         assert!((0.0..=1.0).contains(&v), "{rate} = {v}");
     }
 
-    let records: Vec<serde_json::Value> =
-        std::fs::read_to_string(&lines).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&lines)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(records.len(), 6);
     let (mut sr, mut tl_sum) = (0.0, 0.0);
     for r in &records {
-        for key in ["episode_id", "success", "stop_called", "d0_m", "ne_m", "positions_m", "reference_locations_m"] {
+        for key in [
+            "episode_id",
+            "success",
+            "stop_called",
+            "d0_m",
+            "ne_m",
+            "positions_m",
+            "reference_locations_m",
+        ] {
             assert!(r.get(key).is_some(), "record lacks {key}");
         }
         // recompute TL and SPL from the positions, independently of the evaluator
         let pos: Vec<[f64; 3]> = serde_json::from_value(r["positions_m"].clone()).unwrap();
-        let tl: f64 = pos.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum();
-        assert!((tl - r["tl_m"].as_f64().unwrap()).abs() < 1e-3, "TL {tl} vs {}", r["tl_m"]);
+        let tl: f64 = pos
+            .windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .sum();
+        assert!(
+            (tl - r["tl_m"].as_f64().unwrap()).abs() < 1e-3,
+            "TL {tl} vs {}",
+            r["tl_m"]
+        );
         let success = r["success"].as_bool().unwrap();
         let d0 = r["d0_m"].as_f64().unwrap();
         let spl = if success { d0 / d0.max(tl) } else { 0.0 };
-        assert!((spl - r["spl"].as_f64().unwrap()).abs() < 1e-3, "SPL {spl} vs {}", r["spl"]);
+        assert!(
+            (spl - r["spl"].as_f64().unwrap()).abs() < 1e-3,
+            "SPL {spl} vs {}",
+            r["spl"]
+        );
         // success = STOP called and final geodesic < 3 m
-        assert_eq!(success, r["stop_called"].as_bool().unwrap() && r["ne_m"].as_f64().unwrap() < 3.0);
+        assert_eq!(
+            success,
+            r["stop_called"].as_bool().unwrap() && r["ne_m"].as_f64().unwrap() < 3.0
+        );
         sr += success as u8 as f64;
         tl_sum += tl;
     }
@@ -78,10 +141,23 @@ fn bad_arguments_are_clear_errors() {
 fn episodes_command_writes_vlnce_files_that_load_back() {
     let dir = std::env::temp_dir().join(format!("gvln-episodes-cli-{}", std::process::id()));
     let out = dir.join("val_unseen.json.gz");
-    gvln(&["episodes", "--split", "val_unseen", "--style", "rxr", "--count", "5", "--out", out.to_str().unwrap()]);
+    gvln(&[
+        "episodes",
+        "--split",
+        "val_unseen",
+        "--style",
+        "rxr",
+        "--count",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let set = gvln_env::episode::EpisodeSet::load(&out, Some(&dir.join("val_unseen_gt.json.gz"))).unwrap();
     assert_eq!(set.episodes.len(), 5);
-    assert!(set.episodes.iter().all(|e| !e.instruction.subtasks.is_empty() && e.house_seed.is_some()));
+    assert!(set
+        .episodes
+        .iter()
+        .all(|e| !e.instruction.subtasks.is_empty() && e.house_seed.is_some()));
     // and the evaluator runs the saved file
     gvln(&["eval", "--episodes-file", out.to_str().unwrap(), "--quiet"]);
     std::fs::remove_dir_all(&dir).ok();

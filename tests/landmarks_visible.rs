@@ -11,11 +11,19 @@ use gvln_sim::sensor::{CameraMount, MountedCamera};
 
 #[test]
 fn named_landmarks_appear_in_renders_from_their_leg() {
-    let cfg = EpisodeGenConfig { episodes_per_house: 3, ..Default::default() };
+    let cfg = EpisodeGenConfig {
+        episodes_per_house: 3,
+        ..Default::default()
+    };
     let gen = EpisodeGenerator::new(cfg.clone()).unwrap();
     let set = gen.generate(Split::ValUnseen, 18, InstructionStyle::Rxr, 1).unwrap();
     let spec = CameraSpec::from_hfov(96, 96, 100f32.to_radians(), 0.05, 20.0).unwrap();
-    let mount = CameraMount { yaw_rad: 0.0, pitch_down_rad: 0.0, height_m: route_analysis::EYE_HEIGHT_M, forward_m: 0.0 };
+    let mount = CameraMount {
+        yaw_rad: 0.0,
+        pitch_down_rad: 0.0,
+        height_m: route_analysis::EYE_HEIGHT_M,
+        forward_m: 0.0,
+    };
     let cam = MountedCamera::new("probe", mount, spec).unwrap();
     let (mut rgb, mut depth, mut inst) = (vec![0u8; 96 * 96 * 3], vec![0f32; 96 * 96], vec![0u16; 96 * 96]);
     let mut scratch = RenderScratch::default();
@@ -35,16 +43,24 @@ fn named_landmarks_appear_in_renders_from_their_leg() {
                     let yaw = polyline::heading(*s, target);
                     let base = PlanarPose::new(s[0], s[1], yaw).world_from_base();
                     let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut inst, 96, 96).unwrap();
-                    renderer.render(&spec, &(base * *cam.base_from_camera()), &mut t, &mut scratch).unwrap();
+                    renderer
+                        .render(&spec, &(base * *cam.base_from_camera()), &mut t, &mut scratch)
+                        .unwrap();
                     inst.iter().filter(|&&i| i == lm.instance).count() >= 3
                 });
                 seen += visible as u32;
                 if !visible {
-                    eprintln!("episode {}: {} ({}) not rendered from its leg", ep.episode_id, lm.category, lm.instance);
+                    eprintln!(
+                        "episode {}: {} ({}) not rendered from its leg",
+                        ep.episode_id, lm.category, lm.instance
+                    );
                 }
             }
         }
     }
     assert!(named >= 20, "only {named} landmarks named");
-    assert!(seen as f64 >= 0.95 * named as f64, "{seen}/{named} named landmarks visible in renders");
+    assert!(
+        seen as f64 >= 0.95 * named as f64,
+        "{seen}/{named} named landmarks visible in renders"
+    );
 }

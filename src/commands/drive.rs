@@ -60,7 +60,9 @@ pub fn run(args: DriveArgs) -> Result<()> {
         Some(s) => parse_pose(s)?,
         None => {
             let comp = grid.largest_component().context("the house has no navigable area")?;
-            let p = grid.sample_navigable(&mut Pcg64Mcg::seed_from_u64(args.seed), Some(comp)).context("no navigable cell")?;
+            let p = grid
+                .sample_navigable(&mut Pcg64Mcg::seed_from_u64(args.seed), Some(comp))
+                .context("no navigable cell")?;
             (p[0], p[1], 0.0)
         }
     };
@@ -86,8 +88,14 @@ pub fn run(args: DriveArgs) -> Result<()> {
     map.draw_pose([end.x_m, end.y_m], end.yaw_rad, 0.5, [200, 30, 30]);
     ensure_dir(&args.out)?;
     write_file(&args.out.join("trajectory.png"), &map.encode_png()?)?;
-    write_file(&args.out.join("trajectory.json"), serde_json::to_string_pretty(&log)?.as_bytes())?;
-    let travelled: f32 = path.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum();
+    write_file(
+        &args.out.join("trajectory.json"),
+        serde_json::to_string_pretty(&log)?.as_bytes(),
+    )?;
+    let travelled: f32 = path
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum();
     println!(
         "{} actions, {:.2} m travelled, {} collisions, end pose ({:.2}, {:.2}, {:.1} deg) -> {}",
         log.len(),

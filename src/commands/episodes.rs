@@ -45,18 +45,33 @@ pub fn parse_style(s: &str) -> Result<InstructionStyle> {
 pub fn run(args: EpisodesArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
     let style = parse_style(&args.style)?;
-    let cfg = EpisodeGenConfig { agent: AgentConfig::preset(&args.agent)?, ..Default::default() };
+    let cfg = EpisodeGenConfig {
+        agent: AgentConfig::preset(&args.agent)?,
+        ..Default::default()
+    };
     let t0 = std::time::Instant::now();
     let set = EpisodeGenerator::new(cfg)?.generate(split, args.count, style, args.seed)?;
     let secs = t0.elapsed().as_secs_f64();
-    let name = args.out.file_name().and_then(|n| n.to_str()).context("--out needs a file name")?;
+    let name = args
+        .out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("--out needs a file name")?;
     let Some(stem) = name.strip_suffix(".json.gz") else {
         bail!("--out {} must end in .json.gz (VLN-CE's format)", args.out.display());
     };
-    let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = args
+        .out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let (ep_path, gt_path) = set.save(dir, stem)?;
-    let words: usize = set.episodes.iter().map(|e| e.instruction.text.split_whitespace().count()).sum();
+    let words: usize = set
+        .episodes
+        .iter()
+        .map(|e| e.instruction.text.split_whitespace().count())
+        .sum();
     println!(
         "{} {} episodes ({} style, {:.1} words/instruction) in {:.2} s -> {} and {}",
         set.episodes.len(),

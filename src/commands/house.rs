@@ -42,10 +42,17 @@ pub fn run(args: HouseArgs) -> Result<()> {
     ensure_dir(&args.out)?;
     scene.save(args.out.join("scene.json"))?;
     write_file(&args.out.join("scene.glb"), &gvln_scenes::export::to_glb(&scene))?;
-    write_file(&args.out.join("scene.xml"), gvln_scenes::export::to_mjcf(&scene).as_bytes())?;
+    write_file(
+        &args.out.join("scene.xml"),
+        gvln_scenes::export::to_mjcf(&scene).as_bytes(),
+    )?;
     let (map, grid) = map_of(&scene, &agent)?;
     write_file(&args.out.join("map.png"), &map.encode_png()?).context("map.png")?;
-    let furniture = scene.objects.iter().filter(|o| !gvln_scenes::category::STRUCTURE.contains(&o.category.as_str())).count();
+    let furniture = scene
+        .objects
+        .iter()
+        .filter(|o| !gvln_scenes::category::STRUCTURE.contains(&o.category.as_str()))
+        .count();
     println!(
         "house {}: {} rooms, {} doors, {} objects ({} furniture and wall features), {:.1} m2 navigable for {} -> {}",
         args.seed,

@@ -62,7 +62,12 @@ pub struct RenderArgs {
 fn rig_of(args: &RenderArgs) -> Result<CameraRig> {
     if let (Some(w), Some(h), Some(hfov)) = (args.width, args.height, args.hfov_deg) {
         let spec = CameraSpec::from_hfov(w, h, hfov.to_radians(), 0.05, 20.0)?;
-        let mount = CameraMount { yaw_rad: 0.0, pitch_down_rad: args.pitch_deg.unwrap_or(0.0).to_radians(), height_m: 1.25, forward_m: 0.0 };
+        let mount = CameraMount {
+            yaw_rad: 0.0,
+            pitch_down_rad: args.pitch_deg.unwrap_or(0.0).to_radians(),
+            height_m: 1.25,
+            forward_m: 0.0,
+        };
         return Ok(CameraRig::new(vec![MountedCamera::new("front", mount, spec)?])?);
     }
     Ok(match (args.rig.as_str(), args.pitch_deg) {
@@ -74,12 +79,18 @@ fn rig_of(args: &RenderArgs) -> Result<CameraRig> {
 fn default_pose(scene: &Scene, seed: u64) -> Result<PlanarPose> {
     let (_, grid) = map_of(scene, &AgentConfig::r2r_ce())?;
     let comp = grid.largest_component().context("the scene has no navigable area")?;
-    let p = grid.sample_navigable(&mut Pcg64Mcg::seed_from_u64(seed), Some(comp)).context("no navigable cell")?;
+    let p = grid
+        .sample_navigable(&mut Pcg64Mcg::seed_from_u64(seed), Some(comp))
+        .context("no navigable cell")?;
     // face the centre of the room we stand in, which usually shows the most of it
     let yaw = scene
         .room_at(p)
         .map(|r| {
-            let big = r.rects.iter().max_by(|a, b| a.area_m2().total_cmp(&b.area_m2())).expect("rooms have rects");
+            let big = r
+                .rects
+                .iter()
+                .max_by(|a, b| a.area_m2().total_cmp(&b.area_m2()))
+                .expect("rooms have rects");
             let c = big.center_m();
             (c[1] - p[1]).atan2(c[0] - p[0])
         })
@@ -114,12 +125,22 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let renderer = Renderer::new(&scene);
     let mut obs = Observation::for_rig(&rig);
-    rig.render(&renderer, &pose.world_from_base(), &mut obs, &mut RenderScratch::default())?;
+    rig.render(
+        &renderer,
+        &pose.world_from_base(),
+        &mut obs,
+        &mut RenderScratch::default(),
+    )?;
     noise.apply_to_observation(&rig, &mut obs, &mut Pcg64Mcg::seed_from_u64(args.seed))?;
     let (w, h) = (obs.width_px, obs.height_px);
     ensure_dir(&args.out)?;
     write_png_rgb(args.out.join("rgb.png"), &obs.rgb, w, h)?;
-    write_png_rgb(args.out.join("depth.png"), &depth_colormap(&obs.depth_m, w, h, DEPTH_VIS_MAX_M)?, w, h)?;
+    write_png_rgb(
+        args.out.join("depth.png"),
+        &depth_colormap(&obs.depth_m, w, h, DEPTH_VIS_MAX_M)?,
+        w,
+        h,
+    )?;
     write_png_rgb(args.out.join("instance.png"), &instance_colors(&obs.instance), w, h)?;
     let (strip, sw, sh) = observation_strip(&obs, DEPTH_VIS_MAX_M)?;
     write_png_rgb(args.out.join("strip.png"), &strip, sw, sh)?;

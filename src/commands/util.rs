@@ -24,7 +24,9 @@ pub fn parse_pose(s: &str) -> Result<(f32, f32, f32)> {
     }
     let mut v = [0f32; 3];
     for (i, p) in parts.iter().enumerate() {
-        v[i] = p.parse::<f32>().with_context(|| format!("pose {s:?}: {p:?} is not a number"))?;
+        v[i] = p
+            .parse::<f32>()
+            .with_context(|| format!("pose {s:?}: {p:?} is not a number"))?;
         if !v[i].is_finite() {
             bail!("pose {s:?}: {p:?} is not finite");
         }

@@ -58,7 +58,10 @@ pub struct InstructionWriter {
 impl InstructionWriter {
     /// A writer for a style with the default R2R budget of 20-40 words.
     pub fn new(style: InstructionStyle) -> Self {
-        InstructionWriter { style, r2r_words: (20, 40) }
+        InstructionWriter {
+            style,
+            r2r_words: (20, 40),
+        }
     }
 
     /// Write an instruction for the route. Errors when the route has no legs.
@@ -74,7 +77,13 @@ impl InstructionWriter {
                 // Try the normal detail level first; trim or enrich to land in the word budget.
                 let (lo, hi) = self.r2r_words;
                 let mut best: Option<WrittenInstruction> = None;
-                for detail in [Detail::Normal, Detail::Terse, Detail::Normal, Detail::Full, Detail::Full] {
+                for detail in [
+                    Detail::Normal,
+                    Detail::Terse,
+                    Detail::Normal,
+                    Detail::Full,
+                    Detail::Full,
+                ] {
                     let g = if detail == Detail::Terse { &few_groups } else { &groups };
                     let w = self.compose(facts, g, detail, rng);
                     let n = w.word_count();
@@ -91,7 +100,13 @@ impl InstructionWriter {
         }
     }
 
-    fn compose(&self, facts: &RouteFacts, groups: &[(usize, usize)], detail: Detail, rng: &mut Pcg64Mcg) -> WrittenInstruction {
+    fn compose(
+        &self,
+        facts: &RouteFacts,
+        groups: &[(usize, usize)],
+        detail: Detail,
+        rng: &mut Pcg64Mcg,
+    ) -> WrittenInstruction {
         let mut text = String::new();
         let mut subtasks = Vec::new();
         for (gi, &(a, b)) in groups.iter().enumerate() {
@@ -120,7 +135,10 @@ impl InstructionWriter {
             }
             if checklist.len() < 2 {
                 let len: f32 = facts.legs[a..=b].iter().map(|l| l.length_m).sum();
-                checklist.push(format!("walk about {} meters", number_word(len.round().max(1.0) as u32)));
+                checklist.push(format!(
+                    "walk about {} meters",
+                    number_word(len.round().max(1.0) as u32)
+                ));
             }
             checklist.truncate(3);
             let sub_text = sentences.iter().map(|s| sentence_case(s)).collect::<Vec<_>>().join(" ");
@@ -129,7 +147,13 @@ impl InstructionWriter {
             }
             let start = text.len();
             text.push_str(&sub_text);
-            subtasks.push(WrittenSubtask { char_start: start, char_end: text.len(), checklist, leg_start: a, leg_end: b });
+            subtasks.push(WrittenSubtask {
+                char_start: start,
+                char_end: text.len(),
+                checklist,
+                leg_start: a,
+                leg_end: b,
+            });
         }
         WrittenInstruction { text, subtasks }
     }
@@ -201,18 +225,46 @@ fn turn_phrase(turn: Turn, detail: Detail, rng: &mut Pcg64Mcg) -> Option<String>
     let pick = |rng: &mut Pcg64Mcg, o: &[&'static str]| pick_d(rng, detail, o);
     let s = match turn {
         Turn::Straight => return None,
-        Turn::Left => pick(rng, &["turn left", "make a left", "take a left", "go left", "turn to your left"]),
-        Turn::Right => pick(rng, &["turn right", "make a right", "take a right", "go right", "turn to your right"]),
-        Turn::SlightLeft => pick(rng, &["bear left", "veer slightly left", "curve left", "go slightly left"]),
-        Turn::SlightRight => pick(rng, &["bear right", "veer slightly right", "curve right", "go slightly right"]),
+        Turn::Left => pick(
+            rng,
+            &[
+                "turn left",
+                "make a left",
+                "take a left",
+                "go left",
+                "turn to your left",
+            ],
+        ),
+        Turn::Right => pick(
+            rng,
+            &[
+                "turn right",
+                "make a right",
+                "take a right",
+                "go right",
+                "turn to your right",
+            ],
+        ),
+        Turn::SlightLeft => pick(
+            rng,
+            &["bear left", "veer slightly left", "curve left", "go slightly left"],
+        ),
+        Turn::SlightRight => pick(
+            rng,
+            &["bear right", "veer slightly right", "curve right", "go slightly right"],
+        ),
         Turn::Around => pick(rng, &["turn around", "turn all the way around", "make a u-turn"]),
     };
     Some(s.to_string())
 }
 
 fn number_word(n: u32) -> String {
-    const W: [&str; 11] = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten"];
-    W.get(n as usize).map(|s| s.to_string()).unwrap_or_else(|| n.to_string())
+    const W: [&str; 11] = [
+        "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+    ];
+    W.get(n as usize)
+        .map(|s| s.to_string())
+        .unwrap_or_else(|| n.to_string())
 }
 
 fn leg_clauses(
@@ -226,7 +278,11 @@ fn leg_clauses(
     // Leaving the start room is the most natural first instruction when the route does so.
     if first_leg_of_route && leg.enters_room.is_some() {
         if let Some(room) = &leg.from_room {
-            let verb = pick_d(rng, detail, &["exit", "leave", "walk out of", "go out of", "head out of"]);
+            let verb = pick_d(
+                rng,
+                detail,
+                &["exit", "leave", "walk out of", "go out of", "head out of"],
+            );
             clauses.push(format!("{verb} {}", article(room)));
             checklist.push(format!("exit {}", article(room)));
         }
@@ -259,7 +315,11 @@ fn leg_clauses(
         clauses.push(s);
     }
     if let Some(room) = &leg.enters_room {
-        let verb = pick_d(rng, detail, &["enter", "go into", "walk into", "step into", "head into"]);
+        let verb = pick_d(
+            rng,
+            detail,
+            &["enter", "go into", "walk into", "step into", "head into"],
+        );
         let mut c = format!("{verb} {}", article(room));
         if detail == Detail::Rich {
             c.push_str(pick(rng, &["", " ahead", " in front of you"]));
@@ -273,7 +333,11 @@ fn motion_with_landmarks(lms: &[&Landmark], detail: Detail, length_m: f32, rng: 
     let first = lms[0];
     let verb = pick(rng, &["walk past", "go past", "pass", "move past", "continue past"]);
     let mut s = if first.side == Side::Ahead {
-        format!("{} {}", pick(rng, &["walk toward", "head toward", "go toward", "move toward"]), article(&first.category))
+        format!(
+            "{} {}",
+            pick(rng, &["walk toward", "head toward", "go toward", "move toward"]),
+            article(&first.category)
+        )
     } else if detail == Detail::Rich || detail == Detail::Full {
         format!("{verb} {} on your {}", article(&first.category), side_word(first.side))
     } else {
@@ -300,11 +364,26 @@ fn motion_with_landmarks(lms: &[&Landmark], detail: Detail, length_m: f32, rng: 
 }
 
 fn rich_observation(legs: &[Leg], rng: &mut Pcg64Mcg) -> Option<String> {
-    let lm = legs.iter().flat_map(|l| l.landmarks.iter()).nth(rng.random_range(0..2usize))?;
+    let lm = legs
+        .iter()
+        .flat_map(|l| l.landmarks.iter())
+        .nth(rng.random_range(0..2usize))?;
     let s = match lm.side {
-        Side::Left => format!("{} {} on your left", pick(rng, &["you will see", "you should notice", "there will be"]), article(&lm.category)),
-        Side::Right => format!("{} {} on your right", pick(rng, &["you will see", "you should notice", "there will be"]), article(&lm.category)),
-        Side::Ahead => format!("{} {} ahead of you", pick(rng, &["you will see", "you should be facing", "look for"]), article(&lm.category)),
+        Side::Left => format!(
+            "{} {} on your left",
+            pick(rng, &["you will see", "you should notice", "there will be"]),
+            article(&lm.category)
+        ),
+        Side::Right => format!(
+            "{} {} on your right",
+            pick(rng, &["you will see", "you should notice", "there will be"]),
+            article(&lm.category)
+        ),
+        Side::Ahead => format!(
+            "{} {} ahead of you",
+            pick(rng, &["you will see", "you should be facing", "look for"]),
+            article(&lm.category)
+        ),
     };
     Some(format!("{s}."))
 }
@@ -312,17 +391,37 @@ fn rich_observation(legs: &[Leg], rng: &mut Pcg64Mcg) -> Option<String> {
 fn stop_sentence(facts: &RouteFacts, detail: Detail, rng: &mut Pcg64Mcg) -> (String, String) {
     match (&facts.goal_landmark, &facts.goal_room) {
         (Some(lm), room) => {
-            let verb = pick_d(rng, detail, &["stop by", "stop next to", "wait next to", "stop in front of", "stop near", "come to a stop beside"]);
+            let verb = pick_d(
+                rng,
+                detail,
+                &[
+                    "stop by",
+                    "stop next to",
+                    "wait next to",
+                    "stop in front of",
+                    "stop near",
+                    "come to a stop beside",
+                ],
+            );
             let mut s = format!("{verb} {}", article(&lm.category));
-            if let (Some(room), true) = (room, detail == Detail::Rich || (detail != Detail::Terse && rng.random_bool(0.3))) {
+            if let (Some(room), true) = (
+                room,
+                detail == Detail::Rich || (detail != Detail::Terse && rng.random_bool(0.3)),
+            ) {
                 s.push_str(&format!(" in {}", article(room)));
             }
             s.push('.');
             (s, format!("stop at {}", article(&lm.category)))
         }
         (None, Some(room)) => {
-            let verb = pick(rng, &["stop in", "wait in", "stop once you are inside", "come to a stop in"]);
-            (format!("{verb} {}.", article(room)), format!("stop in {}", article(room)))
+            let verb = pick(
+                rng,
+                &["stop in", "wait in", "stop once you are inside", "come to a stop in"],
+            );
+            (
+                format!("{verb} {}.", article(room)),
+                format!("stop in {}", article(room)),
+            )
         }
         (None, None) => {
             let s = pick(rng, &["stop there.", "wait there.", "stop when you get there."]);
@@ -373,7 +472,11 @@ mod tests {
     use rand::SeedableRng;
 
     fn lm(c: &str, side: Side) -> Landmark {
-        Landmark { category: c.into(), side, instance: 1 }
+        Landmark {
+            category: c.into(),
+            side,
+            instance: 1,
+        }
     }
 
     fn route(seed: u64) -> RouteFacts {
@@ -397,13 +500,22 @@ mod tests {
                     from_room: Some(from),
                     enters_room: enters.then(|| rooms[room % rooms.len()].to_string()),
                     landmarks: (0..rng.random_range(0..4))
-                        .map(|_| lm(cats.choose(&mut rng).unwrap(), *[Side::Left, Side::Right, Side::Ahead].choose(&mut rng).unwrap()))
+                        .map(|_| {
+                            lm(
+                                cats.choose(&mut rng).unwrap(),
+                                *[Side::Left, Side::Right, Side::Ahead].choose(&mut rng).unwrap(),
+                            )
+                        })
                         .collect(),
                     length_m: rng.random_range(1.0..6.0),
                 }
             })
             .collect();
-        RouteFacts { legs, goal_landmark: Some(lm("oven", Side::Ahead)), goal_room: Some("kitchen".into()) }
+        RouteFacts {
+            legs,
+            goal_landmark: Some(lm("oven", Side::Ahead)),
+            goal_room: Some("kitchen".into()),
+        }
     }
 
     fn check_structure(facts: &RouteFacts, w: &WrittenInstruction) {
@@ -457,7 +569,10 @@ mod tests {
 
     #[test]
     fn rxr_is_at_least_twice_as_long_and_richer() {
-        let (r2r, rxr) = (InstructionWriter::new(InstructionStyle::R2r), InstructionWriter::new(InstructionStyle::Rxr));
+        let (r2r, rxr) = (
+            InstructionWriter::new(InstructionStyle::R2r),
+            InstructionWriter::new(InstructionStyle::Rxr),
+        );
         let (mut a, mut b) = (0usize, 0usize);
         for seed in 0..200 {
             let facts = route(seed);
@@ -477,9 +592,14 @@ mod tests {
         let a = writer.write(&facts, &mut Pcg64Mcg::seed_from_u64(1)).unwrap();
         let b = writer.write(&facts, &mut Pcg64Mcg::seed_from_u64(1)).unwrap();
         assert_eq!(a, b);
-        let texts: std::collections::HashSet<String> =
-            (0..30).map(|s| writer.write(&facts, &mut Pcg64Mcg::seed_from_u64(s)).unwrap().text).collect();
-        assert!(texts.len() >= 20, "only {} distinct phrasings of one route", texts.len());
+        let texts: std::collections::HashSet<String> = (0..30)
+            .map(|s| writer.write(&facts, &mut Pcg64Mcg::seed_from_u64(s)).unwrap().text)
+            .collect();
+        assert!(
+            texts.len() >= 20,
+            "only {} distinct phrasings of one route",
+            texts.len()
+        );
         // and openings vary across routes: not one sentence pattern
         let firsts: std::collections::HashSet<String> = (0..60)
             .map(|s| writer.write(&route(s), &mut Pcg64Mcg::seed_from_u64(s)).unwrap().text)
@@ -502,7 +622,13 @@ mod tests {
 
     #[test]
     fn no_legs_is_an_error() {
-        let facts = RouteFacts { legs: vec![], goal_landmark: None, goal_room: None };
-        assert!(InstructionWriter::new(InstructionStyle::R2r).write(&facts, &mut Pcg64Mcg::seed_from_u64(0)).is_err());
+        let facts = RouteFacts {
+            legs: vec![],
+            goal_landmark: None,
+            goal_room: None,
+        };
+        assert!(InstructionWriter::new(InstructionStyle::R2r)
+            .write(&facts, &mut Pcg64Mcg::seed_from_u64(0))
+            .is_err());
     }
 }

@@ -17,7 +17,12 @@ pub fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
 /// endpoints only).
 pub fn resample(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
     if path.len() < 2 || spacing_m <= 0.0 || !spacing_m.is_finite() {
-        return path.first().into_iter().chain(path.last().filter(|_| path.len() > 1)).copied().collect();
+        return path
+            .first()
+            .into_iter()
+            .chain(path.last().filter(|_| path.len() > 1))
+            .copied()
+            .collect();
     }
     let mut out = vec![path[0]];
     let mut next_s = spacing_m; // arc length of the next sample
@@ -146,7 +151,9 @@ mod tests {
         let idx = simplify_indices(&path, 0.05, &[4]);
         assert_eq!(idx, vec![0, 4, 10, 20]);
         // a bumpy line: every dropped point lies within tolerance of the simplified polyline
-        let bumpy: Vec<[f32; 2]> = (0..50).map(|i| [i as f32 * 0.2, 0.3 * (i as f32 * 0.7).sin()]).collect();
+        let bumpy: Vec<[f32; 2]> = (0..50)
+            .map(|i| [i as f32 * 0.2, 0.3 * (i as f32 * 0.7).sin()])
+            .collect();
         for tol in [0.05f32, 0.2, 0.5] {
             let idx = simplify_indices(&bumpy, tol, &[]);
             for w in idx.windows(2) {

@@ -85,7 +85,12 @@ impl Default for EpisodeGenConfig {
 impl EpisodeGenConfig {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &str, reason: String| Err(EnvError::Config { field: field.into(), reason });
+        let bad = |field: &str, reason: String| {
+            Err(EnvError::Config {
+                field: field.into(),
+                reason,
+            })
+        };
         self.agent.validate()?;
         self.house.validate()?;
         if self.train_houses == 0 || self.val_unseen_houses == 0 || self.test_houses == 0 {
@@ -94,20 +99,30 @@ impl EpisodeGenConfig {
         if self.episodes_per_house == 0 {
             return bad("episodes_per_house", "must be > 0".into());
         }
-        if !(self.min_geodesic_m.is_finite() && self.min_geodesic_m > 0.0 && self.max_geodesic_m > self.min_geodesic_m) {
+        if !(self.min_geodesic_m.is_finite() && self.min_geodesic_m > 0.0 && self.max_geodesic_m > self.min_geodesic_m)
+        {
             return bad(
                 "min_geodesic_m/max_geodesic_m",
-                format!("need 0 < min < max, found {} and {}", self.min_geodesic_m, self.max_geodesic_m),
+                format!(
+                    "need 0 < min < max, found {} and {}",
+                    self.min_geodesic_m, self.max_geodesic_m
+                ),
             );
         }
         if self.min_waypoints < 2 || self.max_waypoints < self.min_waypoints {
             return bad(
                 "min_waypoints/max_waypoints",
-                format!("need 2 <= min <= max, found {} and {}", self.min_waypoints, self.max_waypoints),
+                format!(
+                    "need 2 <= min <= max, found {} and {}",
+                    self.min_waypoints, self.max_waypoints
+                ),
             );
         }
         if !(self.dense_spacing_m.is_finite() && self.dense_spacing_m > 0.0) {
-            return bad("dense_spacing_m", format!("must be > 0, found {}", self.dense_spacing_m));
+            return bad(
+                "dense_spacing_m",
+                format!("must be > 0, found {}", self.dense_spacing_m),
+            );
         }
         if !(self.goal_radius_m.is_finite() && self.goal_radius_m > 0.0) {
             return bad("goal_radius_m", format!("must be > 0, found {}", self.goal_radius_m));
@@ -152,7 +167,12 @@ impl HouseContext {
         grid_cfg.max_climb_m = agent.max_climb_m;
         let grid = NavGrid::build(&scene, &grid_cfg)?;
         let world = World::new(&scene, agent.clone())?;
-        Ok(HouseContext { seed, scene, grid, world })
+        Ok(HouseContext {
+            seed,
+            scene,
+            grid,
+            world,
+        })
     }
 }
 
@@ -195,8 +215,10 @@ impl EpisodeGenerator {
             let need_houses = (count - out.len()).div_ceil(per) as u64 + 1;
             let batch: Vec<u64> = (next_house..(next_house + need_houses).min(houses_in_split)).collect();
             next_house += batch.len() as u64;
-            let results: Vec<Result<Vec<(Episode, GroundTruth)>>> =
-                batch.par_iter().map(|&h| self.house_episodes(split, h, style, seed)).collect();
+            let results: Vec<Result<Vec<(Episode, GroundTruth)>>> = batch
+                .par_iter()
+                .map(|&h| self.house_episodes(split, h, style, seed))
+                .collect();
             for r in results {
                 match r {
                     Ok(eps) => out.extend(eps),
@@ -222,7 +244,13 @@ impl EpisodeGenerator {
     }
 
     /// The episodes of one house of a split (house `index` within the split's range).
-    pub fn house_episodes(&self, split: Split, index: u64, style: InstructionStyle, seed: u64) -> Result<Vec<(Episode, GroundTruth)>> {
+    pub fn house_episodes(
+        &self,
+        split: Split,
+        index: u64,
+        style: InstructionStyle,
+        seed: u64,
+    ) -> Result<Vec<(Episode, GroundTruth)>> {
         let house_seed = split.house_seed(index, self.cfg.houses_in(split));
         let mut ctx = HouseContext::build(&self.cfg.house, &self.cfg.agent, house_seed)?;
         let comp = ctx
@@ -251,9 +279,10 @@ impl EpisodeGenerator {
     ) -> Result<(Episode, GroundTruth)> {
         let cfg = &self.cfg;
         for _ in 0..cfg.max_tries {
-            let (Some(start), Some(goal)) =
-                (ctx.grid.sample_navigable(rng, Some(comp)), ctx.grid.sample_navigable(rng, Some(comp)))
-            else {
+            let (Some(start), Some(goal)) = (
+                ctx.grid.sample_navigable(rng, Some(comp)),
+                ctx.grid.sample_navigable(rng, Some(comp)),
+            ) else {
                 break;
             };
             let straight = polyline::dist(start, goal);
@@ -265,10 +294,14 @@ impl EpisodeGenerator {
             if d0 < cfg.min_geodesic_m || d0 > cfg.max_geodesic_m {
                 continue;
             }
-            let Some(path) = field.path_from(&ctx.grid, start) else { continue };
+            let Some(path) = field.path_from(&ctx.grid, start) else {
+                continue;
+            };
             let heading: f32 = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
             // The ground truth must be executable with the real physics; otherwise draw again.
-            let Some(actions) = self.oracle_actions(ctx, &field, start, heading) else { continue };
+            let Some(actions) = self.oracle_actions(ctx, &field, start, heading) else {
+                continue;
+            };
             let dense = polyline::resample(&path, cfg.dense_spacing_m);
             let wp_idx = self.waypoint_indices(&ctx.scene, &dense);
             let waypoints: Vec<[f32; 2]> = wp_idx.iter().map(|&i| dense[i]).collect();
@@ -303,7 +336,10 @@ impl EpisodeGenerator {
                 geodesic_distance_m: Some(d0),
                 instruction,
             };
-            let gt = GroundTruth { locations_m: dense.iter().map(|p| [p[0], p[1], 0.0]).collect(), actions };
+            let gt = GroundTruth {
+                locations_m: dense.iter().map(|p| [p[0], p[1], 0.0]).collect(),
+                actions,
+            };
             return Ok((ep, gt));
         }
         Err(EnvError::Invalid(format!(
@@ -314,7 +350,13 @@ impl EpisodeGenerator {
 
     /// The follower's actions from `start` with the real physics, ending with STOP within the
     /// success radius; `None` when it fails (the pair is then redrawn).
-    fn oracle_actions(&self, ctx: &mut HouseContext, field: &DistanceField, start: [f32; 2], heading: f32) -> Option<Vec<u8>> {
+    fn oracle_actions(
+        &self,
+        ctx: &mut HouseContext,
+        field: &DistanceField,
+        start: [f32; 2],
+        heading: f32,
+    ) -> Option<Vec<u8>> {
         ctx.world.set_agent_pose(start[0], start[1], heading).ok()?;
         let follower = ShortestPathFollower::new(self.cfg.agent.turn_angle_rad, self.cfg.agent.forward_step_m);
         let mut actions = Vec::new();
@@ -364,7 +406,9 @@ impl EpisodeGenerator {
         }
         while idx.len() < lo && n > idx.len() {
             // split the longest gap (in dense steps) at its middle
-            let Some((k, _)) = idx.windows(2).enumerate().max_by_key(|(_, w)| w[1] - w[0]) else { break };
+            let Some((k, _)) = idx.windows(2).enumerate().max_by_key(|(_, w)| w[1] - w[0]) else {
+                break;
+            };
             if idx[k + 1] - idx[k] < 2 {
                 break;
             }
@@ -389,7 +433,10 @@ pub fn house_seed_of_scene_id(scene_id: &str) -> Option<u64> {
 pub fn mix(words: &[u64]) -> u64 {
     let mut h = 0x9E37_79B9_7F4A_7C15u64;
     for &w in words {
-        h ^= w.wrapping_add(0x9E37_79B9_7F4A_7C15).wrapping_add(h << 6).wrapping_add(h >> 2);
+        h ^= w
+            .wrapping_add(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(h << 6)
+            .wrapping_add(h >> 2);
         h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         h ^= h >> 31;
@@ -402,7 +449,10 @@ mod tests {
     use super::*;
 
     fn small_cfg() -> EpisodeGenConfig {
-        EpisodeGenConfig { episodes_per_house: 3, ..EpisodeGenConfig::default() }
+        EpisodeGenConfig {
+            episodes_per_house: 3,
+            ..EpisodeGenConfig::default()
+        }
     }
 
     #[test]
@@ -411,10 +461,20 @@ mod tests {
         let set = gen.generate(Split::ValUnseen, 9, InstructionStyle::R2r, 0).unwrap();
         assert_eq!(set.episodes.len(), 9);
         for ep in &set.episodes {
-            println!("{} {:.1}m {} wp: {}", ep.episode_id, ep.geodesic_distance_m.unwrap(), ep.reference_path_m.len(), ep.instruction.text);
+            println!(
+                "{} {:.1}m {} wp: {}",
+                ep.episode_id,
+                ep.geodesic_distance_m.unwrap(),
+                ep.reference_path_m.len(),
+                ep.instruction.text
+            );
             let d0 = ep.geodesic_distance_m.unwrap();
             assert!((5.0..=20.0).contains(&d0), "{d0}");
-            assert!((4..=7).contains(&ep.reference_path_m.len()), "{}", ep.reference_path_m.len());
+            assert!(
+                (4..=7).contains(&ep.reference_path_m.len()),
+                "{}",
+                ep.reference_path_m.len()
+            );
             let seed = ep.house_seed.unwrap();
             assert!(seed >= crate::task::VAL_UNSEEN_HOUSE_BASE);
             assert_eq!(house_seed_of_scene_id(&ep.scene_id), Some(seed));

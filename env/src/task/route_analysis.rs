@@ -21,7 +21,12 @@ const UNNAMEABLE: [&str; 3] = ["box", "bin", "vase"];
 
 /// Analyse a route. `waypoints_m` are the sparse reference waypoints (at least two),
 /// `start_heading_rad` the agent's initial heading.
-pub fn route_facts(scene: &Scene, physics: &PhysicsWorld, waypoints_m: &[[f32; 2]], start_heading_rad: f32) -> RouteFacts {
+pub fn route_facts(
+    scene: &Scene,
+    physics: &PhysicsWorld,
+    waypoints_m: &[[f32; 2]],
+    start_heading_rad: f32,
+) -> RouteFacts {
     let room_noun = |p: [f32; 2]| scene.room_at(p).map(|r| (r.id, r.kind.noun().to_string()));
     let mut legs = Vec::new();
     let mut heading = start_heading_rad;
@@ -58,7 +63,11 @@ pub fn route_facts(scene: &Scene, physics: &PhysicsWorld, waypoints_m: &[[f32; 2
     let goal = *waypoints_m.last().expect("at least two waypoints");
     let goal_room = room_noun(goal).map(|x| x.1);
     let goal_landmark = goal_landmark(scene, physics, goal, waypoints_m);
-    RouteFacts { legs, goal_landmark, goal_room }
+    RouteFacts {
+        legs,
+        goal_landmark,
+        goal_room,
+    }
 }
 
 fn nameable(o: &Object) -> bool {
@@ -117,7 +126,11 @@ pub fn is_visible(physics: &PhysicsWorld, eye: Vec3, o: &Object) -> bool {
 /// Visible, nameable objects within range of the leg `a`-`b`, with their distance to the leg.
 fn visible_landmarks(scene: &Scene, physics: &PhysicsWorld, a: [f32; 2], b: [f32; 2]) -> Vec<(Landmark, f32)> {
     let len = polyline::dist(a, b);
-    let dir = if len > 1e-6 { [(b[0] - a[0]) / len, (b[1] - a[1]) / len] } else { [1.0, 0.0] };
+    let dir = if len > 1e-6 {
+        [(b[0] - a[0]) / len, (b[1] - a[1]) / len]
+    } else {
+        [1.0, 0.0]
+    };
     let samples: Vec<[f32; 2]> = polyline::resample(&[a, b], 0.75);
     let mut out = Vec::new();
     for o in scene.objects.iter().filter(|o| nameable(o)) {
@@ -126,9 +139,9 @@ fn visible_landmarks(scene: &Scene, physics: &PhysicsWorld, a: [f32; 2], b: [f32
         if d > LANDMARK_RANGE_M {
             continue;
         }
-        let visible = samples
-            .iter()
-            .any(|s| polyline::dist(*s, p) <= LANDMARK_RANGE_M && is_visible(physics, Vec3::new(s[0], s[1], EYE_HEIGHT_M), o));
+        let visible = samples.iter().any(|s| {
+            polyline::dist(*s, p) <= LANDMARK_RANGE_M && is_visible(physics, Vec3::new(s[0], s[1], EYE_HEIGHT_M), o)
+        });
         if !visible {
             continue;
         }
@@ -144,7 +157,14 @@ fn visible_landmarks(scene: &Scene, physics: &PhysicsWorld, a: [f32; 2], b: [f32
         } else {
             Side::Right
         };
-        out.push((Landmark { category: o.category.clone(), side, instance: o.id }, d));
+        out.push((
+            Landmark {
+                category: o.category.clone(),
+                side,
+                instance: o.id,
+            },
+            d,
+        ));
     }
     out
 }
@@ -175,6 +195,10 @@ fn goal_landmark(scene: &Scene, physics: &PhysicsWorld, goal: [f32; 2], waypoint
             } else {
                 Side::Right
             };
-            Landmark { category: o.category.clone(), side, instance: o.id }
+            Landmark {
+                category: o.category.clone(),
+                side,
+                instance: o.id,
+            }
         })
 }

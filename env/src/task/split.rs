@@ -40,10 +40,13 @@ impl Split {
 
     /// Parse a split name; the error lists the valid names.
     pub fn parse(name: &str) -> Result<Split> {
-        Split::ALL.into_iter().find(|s| s.name() == name).ok_or_else(|| EnvError::Config {
-            field: "split".into(),
-            reason: format!("unknown split {name:?}; expected one of train, val_seen, val_unseen, test"),
-        })
+        Split::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| EnvError::Config {
+                field: "split".into(),
+                reason: format!("unknown split {name:?}; expected one of train, val_seen, val_unseen, test"),
+            })
     }
 
     /// A tag mixed into episode sampling seeds so `train` and `val_seen` draw different episodes
@@ -82,7 +85,10 @@ mod tests {
     fn house_ranges_are_disjoint() {
         let train: std::collections::HashSet<u64> = (0..5000).map(|i| Split::Train.house_seed(i, 5000)).collect();
         for s in [Split::ValUnseen, Split::Test] {
-            assert!((0..5000).all(|i| !train.contains(&s.house_seed(i, 5000))), "{s} overlaps train");
+            assert!(
+                (0..5000).all(|i| !train.contains(&s.house_seed(i, 5000))),
+                "{s} overlaps train"
+            );
         }
         assert_eq!(Split::ValSeen.house_seed(3, 10), Split::Train.house_seed(3, 10));
         assert_ne!(Split::ValSeen.stream_tag(), Split::Train.stream_tag());
