@@ -441,6 +441,8 @@ struct Frame {
     h: u32,
     /// Frustum planes in the optical frame, `n · p + o >= 0` inside.
     planes: [(Vec3, f32); 6],
+    /// Component-wise |world-frame plane normal|, for box radii.
+    planes_world_abs: [Vec3; 6],
 }
 
 impl Frame {
@@ -466,6 +468,7 @@ impl Frame {
             near: c.near_m,
             w: c.width_px,
             h: c.height_px,
+            planes_world_abs: planes.map(|(n, _)| (rot * n).abs()),
             planes,
         }
     }
@@ -486,17 +489,15 @@ impl Frame {
     /// Whether a world AABB lies entirely outside one frustum plane.
     fn box_outside(&self, center: Vec3, half: Vec3) -> bool {
         let c = self.to_camera(center);
-        self.planes.iter().any(|(n, o)| {
-            let nw = self.rot * *n;
-            let r = nw.x.abs() * half.x + nw.y.abs() * half.y + nw.z.abs() * half.z;
-            n.dot(c) + o + r < 0.0
-        })
+        self.planes.iter().zip(&self.planes_world_abs).any(|((n, o), nw)| n.dot(c) + o + nw.dot(half) < 0.0)
     }
 
     /// Whether all three optical-frame vertices lie outside one frustum plane.
     #[inline(always)]
     fn triangle_outside(&self, p: &[Vec3; 3]) -> bool {
-        self.planes.iter().any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
+        // only near and far: triangles beside the image are rejected by their clamped pixel
+        // bounding box after projection, more cheaply than by four more plane tests
+        self.planes[..2].iter().any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
     }
 }
 
