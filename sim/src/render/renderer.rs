@@ -54,6 +54,9 @@ struct ObjectBounds {
     tris: std::ops::Range<u32>,
 }
 
+/// Triangles per frustum-culling group (a box has 12).
+const CULL_GROUP_TRIANGLES: u32 = 12;
+
 /// Immutable scene geometry prepared for rasterization; `Send + Sync`, share it between threads.
 #[derive(Clone, Debug)]
 pub struct Renderer {
@@ -135,13 +138,23 @@ impl Renderer {
         };
         let mut covered = 0u32;
         let ranges = mesh.object_triangles.clone();
+        // Cull groups of at most one box's worth of consecutive triangles (a part, or a run of a
+        // cylinder's facets): a house-sized wall object would otherwise pass the frustum test
+        // whole. Triangles outside any object range (hand-built meshes) form groups too.
+        let mut chunked = |r: std::ops::Range<u32>, geom: &mut Vec<TriGeom>, shade: &mut Vec<TriShade>| {
+            let mut s = r.start;
+            while s < r.end {
+                let e = (s + CULL_GROUP_TRIANGLES).min(r.end);
+                push_group(s..e, geom, shade);
+                s = e;
+            }
+        };
         for r in ranges {
-            // triangles outside any object range (hand-built meshes) form their own groups below
             covered = covered.max(r.end);
-            push_group(r, &mut geom, &mut shade);
+            chunked(r, &mut geom, &mut shade);
         }
         if (covered as usize) < mesh.len() {
-            push_group(covered..mesh.len() as u32, &mut geom, &mut shade);
+            chunked(covered..mesh.len() as u32, &mut geom, &mut shade);
         }
         Renderer {
             geom,
@@ -489,7 +502,10 @@ impl Frame {
     /// Whether a world AABB lies entirely outside one frustum plane.
     fn box_outside(&self, center: Vec3, half: Vec3) -> bool {
         let c = self.to_camera(center);
-        self.planes.iter().zip(&self.planes_world_abs).any(|((n, o), nw)| n.dot(c) + o + nw.dot(half) < 0.0)
+        self.planes
+            .iter()
+            .zip(&self.planes_world_abs)
+            .any(|((n, o), nw)| n.dot(c) + o + nw.dot(half) < 0.0)
     }
 
     /// Whether all three optical-frame vertices lie outside one frustum plane.
@@ -497,7 +513,9 @@ impl Frame {
     fn triangle_outside(&self, p: &[Vec3; 3]) -> bool {
         // only near and far: triangles beside the image are rejected by their clamped pixel
         // bounding box after projection, more cheaply than by four more plane tests
-        self.planes[..2].iter().any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
+        self.planes[..2]
+            .iter()
+            .any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
     }
 }
 
