@@ -3,26 +3,28 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gvln_env::episode::EpisodeSet;
 use gvln_env::eval::{EvalConfig, EvalReport, Evaluator};
+use gvln_env::executor::{ExecutorConfig, PoseSource};
 use gvln_env::metrics::{MetricsConfig, NdtwMode};
-use gvln_env::policy::BuiltinPolicy;
+use gvln_env::policy::{BuiltinPolicy, PixelOracleFactory};
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
 use gvln_sim::robot::AgentConfig;
 use gvln_sim::sensor::DepthNoise;
 use gvln_sim::viz::{Marker, TopDownMap, TopDownMapConfig};
 
 use super::episodes::parse_style;
-use super::util::{ensure_dir, write_file};
+use super::util::{ensure_dir, write_file, ExitCode};
 
 /// Arguments of `gvln eval`.
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// Policy: shortest-path (oracle), random, forward.
+    /// Policy: shortest-path (oracle), random, forward (primitive-level), or pixel-oracle (the
+    /// paper's gold grounded decisions as protocol text, run through the parser and the executor).
     #[arg(long, default_value = "shortest-path")]
     pub policy: String,
     /// Split to generate episodes from: train, val_seen, val_unseen, test.
@@ -46,9 +48,19 @@ pub struct EvalArgs {
     /// Camera rig preset: groundingvln, vlm_ce, r2r_ce.
     #[arg(long, default_value = "groundingvln")]
     pub rig: String,
-    /// Depth noise model for the policy's observations: none, d435.
+    /// Depth noise model for the policy's observations and the executor's depth: none, d435. A
+    /// comma-separated list (`none,d435`) runs every condition on the same episodes and prints a
+    /// side-by-side table with the deltas against the first.
     #[arg(long, default_value = "none")]
     pub depth_noise: String,
+    /// With several depth-noise conditions: exit with status 1 when the SR of a later condition
+    /// is more than this below the first's (a fraction: 0.05 = 5 points).
+    #[arg(long)]
+    pub max_sr_drop: Option<f64>,
+    /// Pose the executor uses (decision policies): gt, or noisy_odometry (≈1% drift of distance
+    /// travelled plus heading noise, standing in for RTAB-Map).
+    #[arg(long, default_value = "gt")]
+    pub pose: String,
     /// Use VLN-CE's FastDTW (radius 1) for nDTW instead of exact DTW.
     #[arg(long)]
     pub fastdtw: bool,
@@ -72,53 +84,152 @@ pub struct EvalArgs {
     pub quiet: bool,
 }
 
+/// The policy named by `--policy`.
+enum ChosenPolicy {
+    Builtin(BuiltinPolicy),
+    PixelOracle(PixelOracleFactory),
+}
+
+fn parse_policy(name: &str) -> Result<ChosenPolicy> {
+    if name == "pixel-oracle" {
+        return Ok(ChosenPolicy::PixelOracle(PixelOracleFactory::default()));
+    }
+    BuiltinPolicy::parse(name).map(ChosenPolicy::Builtin).map_err(|_| {
+        anyhow::anyhow!("unknown policy {name:?}; expected one of shortest-path, random, forward, pixel-oracle")
+    })
+}
+
 /// Run `gvln eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
     let agent = AgentConfig::preset(&args.task)?;
-    let policy = BuiltinPolicy::parse(&args.policy)?;
+    let policy = parse_policy(&args.policy)?;
+    let pose = PoseSource::parse(&args.pose)?;
+    let mut conditions: Vec<(String, DepthNoise)> = Vec::new();
+    for name in args.depth_noise.split(',').map(str::trim) {
+        conditions.push((name.to_string(), DepthNoise::preset(name)?));
+    }
+    if args.max_sr_drop.is_some() && conditions.len() < 2 {
+        bail!("--max-sr-drop needs at least two --depth-noise conditions (e.g. --depth-noise none,d435)");
+    }
+    if let Some(d) = args.max_sr_drop {
+        if !(d.is_finite() && (0.0..=1.0).contains(&d)) {
+            bail!("--max-sr-drop {d} must be a fraction in [0, 1]");
+        }
+    }
     let set = match &args.episodes_file {
         Some(path) => EpisodeSet::load(path, None)?,
         None => {
             let split = Split::parse(&args.split)?;
-            let gen = EpisodeGenerator::new(EpisodeGenConfig { agent: agent.clone(), ..Default::default() })?;
+            let gen = EpisodeGenerator::new(EpisodeGenConfig {
+                agent: agent.clone(),
+                ..Default::default()
+            })?;
             gen.generate(split, args.episodes, parse_style(&args.style)?, args.seed)?
         }
     };
-    let cfg = EvalConfig {
-        agent,
-        rig: args.rig.clone(),
-        depth_noise: DepthNoise::preset(&args.depth_noise)?,
-        metrics: MetricsConfig {
-            ndtw_mode: if args.fastdtw { NdtwMode::FastDtw } else { NdtwMode::Exact },
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    let mut reports: Vec<(String, EvalReport, Evaluator)> = Vec::new();
+    for (name, noise) in &conditions {
+        let cfg = EvalConfig {
+            agent: agent.clone(),
+            rig: args.rig.clone(),
+            depth_noise: *noise,
+            metrics: MetricsConfig {
+                ndtw_mode: if args.fastdtw {
+                    NdtwMode::FastDtw
+                } else {
+                    NdtwMode::Exact
+                },
+                ..Default::default()
+            },
+            seed: args.seed,
+            always_render: args.render,
+            executor: ExecutorConfig {
+                pose,
+                ..Default::default()
+            },
             ..Default::default()
-        },
-        seed: args.seed,
-        always_render: args.render,
-        ..Default::default()
-    };
-    let evaluator = Evaluator::new(cfg)?;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(set.episodes.len() as u64) };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} episodes ({per_sec}, eta {eta})")
+        };
+        let evaluator = Evaluator::new(cfg)?;
+        let bar = if args.quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(set.episodes.len() as u64)
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} episodes ({per_sec}, eta {eta})",
+            )
             .expect("valid template"),
-    );
-    let progress = |n: usize| bar.set_position(n as u64);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
-    let report = pool.install(|| evaluator.run(&set, &policy, Some(&progress)))?;
-    bar.finish_and_clear();
-    let title = format!("{} on {}", report.policy, args.episodes_file.as_ref().map(|p| p.display().to_string()).unwrap_or(args.split.clone()));
-    print!("{}", report.summary.table(&title));
-    println!(
-        "{:.2} s, {:.1} episodes/s, {:.0} primitive steps/s",
-        report.seconds,
-        report.records.len() as f64 / report.seconds.max(1e-9),
-        report.total_steps as f64 / report.seconds.max(1e-9)
-    );
+        );
+        let progress = |n: usize| bar.set_position(n as u64);
+        let report = pool.install(|| match &policy {
+            ChosenPolicy::Builtin(p) => evaluator.run(&set, p, Some(&progress)),
+            ChosenPolicy::PixelOracle(f) => evaluator.run_decisions(&set, f, Some(&progress)),
+        })?;
+        bar.finish_and_clear();
+        let mut title = format!(
+            "{} on {}",
+            report.policy,
+            args.episodes_file
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or(args.split.clone())
+        );
+        if conditions.len() > 1 || name != "none" {
+            title += &format!(", depth noise {name}");
+        }
+        if pose != PoseSource::Gt {
+            title += &format!(", pose {}", args.pose);
+        }
+        print!("{}", report.summary.table(&title));
+        println!(
+            "{:.2} s, {:.1} episodes/s, {:.0} primitive steps/s; decisions per episode {:.2} ({:.1}% of steps), invalid {:.2}",
+            report.seconds,
+            report.records.len() as f64 / report.seconds.max(1e-9),
+            report.total_steps as f64 / report.seconds.max(1e-9),
+            report.summary.decisions,
+            100.0 * report.summary.decisions / report.summary.steps.max(1e-9),
+            report.invalid_decisions,
+        );
+        reports.push((name.clone(), report, evaluator));
+    }
+    let mut exceeded = None;
+    if reports.len() > 1 {
+        print!("{}", comparison_table(&reports));
+        let base = reports[0].1.summary.sr;
+        for (name, r, _) in &reports[1..] {
+            let drop = base - r.summary.sr;
+            if let Some(bound) = args.max_sr_drop {
+                if drop > bound + 1e-12 {
+                    exceeded = Some(format!(
+                        "SR drop {:.1} points under depth noise {name} exceeds --max-sr-drop {:.1} points",
+                        100.0 * drop,
+                        100.0 * bound
+                    ));
+                }
+            }
+        }
+    }
+    let (_, report, evaluator) = &reports[0];
     if let Some(path) = &args.json {
-        write_file(path, serde_json::to_string_pretty(&report.summary_json()?)?.as_bytes())?;
+        let value = if reports.len() == 1 {
+            report.summary_json()?
+        } else {
+            let mut conds = serde_json::Map::new();
+            for (name, r, _) in &reports {
+                conds.insert(name.clone(), r.summary_json()?);
+            }
+            serde_json::json!({ "conditions": conds, "sr_drop": reports[0].1.summary.sr - reports[1..].iter().map(|r| r.1.summary.sr).fold(f64::INFINITY, f64::min) })
+        };
+        write_file(path, serde_json::to_string_pretty(&value)?.as_bytes())?;
     }
     if let Some(path) = &args.episodes_out {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?);
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?,
+        );
         for r in &report.records {
             serde_json::to_writer(&mut f, r)?;
             f.write_all(b"\n")?;
@@ -126,9 +237,36 @@ pub fn run(args: EvalArgs) -> Result<()> {
         f.flush()?;
     }
     if let Some(dir) = &args.plots {
-        plot_episodes(&report, &set, &evaluator, dir)?;
+        plot_episodes(report, &set, evaluator, dir)?;
+    }
+    if let Some(msg) = exceeded {
+        eprintln!("{msg}");
+        return Err(ExitCode(1).into());
     }
     Ok(())
+}
+
+/// Side-by-side NE / OS / SR / SPL per condition, with deltas against the first.
+fn comparison_table(reports: &[(String, EvalReport, Evaluator)]) -> String {
+    let mut out =
+        String::from("| depth noise | NE↓ (m) | OS↑ (%) | SR↑ (%) | SPL↑ (%) | ΔNE (m) | ΔOS | ΔSR | ΔSPL |\n");
+    out += "| :-- | --: | --: | --: | --: | --: | --: | --: | --: |\n";
+    let b = reports[0].1.summary;
+    for (name, r, _) in reports {
+        let s = r.summary;
+        out += &format!(
+            "| {name} | {:.2} | {:.1} | {:.1} | {:.1} | {:+.2} | {:+.1} | {:+.1} | {:+.1} |\n",
+            s.ne_m,
+            100.0 * s.os,
+            100.0 * s.sr,
+            100.0 * s.spl,
+            s.ne_m - b.ne_m,
+            100.0 * (s.os - b.os),
+            100.0 * (s.sr - b.sr),
+            100.0 * (s.spl - b.spl)
+        );
+    }
+    out
 }
 
 /// One top-down PNG per episode: map, reference path, agent path, goal circle, STOP point.
@@ -138,7 +276,10 @@ fn plot_episodes(report: &EvalReport, set: &EpisodeSet, evaluator: &Evaluator, d
     let mut cache: Option<(u64, gvln_env::task::HouseContext)> = None;
     for (rec, ep) in report.records.iter().zip(&set.episodes) {
         if cache.as_ref().map(|c| c.0) != Some(rec.house_seed) {
-            cache = Some((rec.house_seed, gvln_env::task::HouseContext::build(&cfg.house, &cfg.agent, rec.house_seed)?));
+            cache = Some((
+                rec.house_seed,
+                gvln_env::task::HouseContext::build(&cfg.house, &cfg.agent, rec.house_seed)?,
+            ));
         }
         let ctx = &cache.as_ref().expect("just filled").1;
         let mut map = TopDownMap::new(&ctx.scene, Some(&ctx.grid), &TopDownMapConfig::default())?;
@@ -154,7 +295,15 @@ fn plot_episodes(report: &EvalReport, set: &EpisodeSet, evaluator: &Evaluator, d
         map.draw_polyline(&agent, [220, 50, 40], 2.5);
         map.draw_marker(agent[0], Marker::Start, [40, 160, 40]);
         let end = *agent.last().expect("positions start with the reset position");
-        map.draw_marker(end, if rec.metrics.stop_called { Marker::Stop } else { Marker::Cross }, [200, 30, 30]);
+        map.draw_marker(
+            end,
+            if rec.metrics.stop_called {
+                Marker::Stop
+            } else {
+                Marker::Cross
+            },
+            [200, 30, 30],
+        );
         let caption = format!(
             "ep {} {} NE {:.2}m SPL {:.2}",
             rec.episode_id,
@@ -163,7 +312,8 @@ fn plot_episodes(report: &EvalReport, set: &EpisodeSet, evaluator: &Evaluator, d
             rec.metrics.spl
         );
         let h = map.height_px() as i64;
-        map.canvas_mut().draw_text_halo(100, h - 14, &caption, 1, [20, 20, 20], [255, 255, 255]);
+        map.canvas_mut()
+            .draw_text_halo(100, h - 14, &caption, 1, [20, 20, 20], [255, 255, 255]);
         write_file(&dir.join(format!("episode_{}.png", rec.episode_id)), &map.encode_png()?)?;
     }
     Ok(())

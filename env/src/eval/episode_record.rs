@@ -16,6 +16,9 @@ pub struct EpisodeRecord {
     /// Every metric (`stop_called`, `d0_m`, `ne_m` = final geodesic distance, ...).
     #[serde(flatten)]
     pub metrics: EpisodeMetrics,
+    /// Decisions whose reply did not parse (each consumed one idle step); 0 for primitive policies.
+    #[serde(default)]
+    pub invalid_decisions: u32,
     /// Agent position (world, metres) after reset and after each primitive step (STOP repeats
     /// the last one).
     pub positions_m: Vec<[f32; 3]>,

@@ -13,13 +13,15 @@ use gvln_scenes::HouseSpec;
 use gvln_sim::nav::DistanceField;
 use gvln_sim::render::{RenderScratch, Renderer};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
-use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
+use gvln_sim::sensor::{CameraRig, DepthNoise, NormalizedPoint, Observation};
 
 use crate::episode::{Episode, EpisodeSet};
 use crate::error::{EnvError, Result};
 use crate::eval::EpisodeRecord;
+use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, SimEnv};
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
-use crate::policy::{Oracle, PolicyFactory, StepInput};
+use crate::policy::{DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PolicyFactory, StepInput};
+use crate::protocol::{parse_decision, Action, TurnDirection};
 use crate::task::{house_seed_of_scene_id, mix, HouseContext};
 
 /// How an evaluation runs. Defaults: the `r2r_ce` task (500 steps, 3.0 m success) with the
@@ -45,6 +47,9 @@ pub struct EvalConfig {
     pub seed: u64,
     /// Render observations even for policies that do not read them (to measure the full loop).
     pub always_render: bool,
+    /// The low-level executor of decision policies (its `pose` is the pose source: `gt` or
+    /// `noisy_odometry`).
+    pub executor: ExecutorConfig,
 }
 
 impl Default for EvalConfig {
@@ -59,6 +64,7 @@ impl Default for EvalConfig {
             metrics: MetricsConfig::default(),
             seed: 0,
             always_render: false,
+            executor: ExecutorConfig::default(),
         }
     }
 }
@@ -71,8 +77,12 @@ impl EvalConfig {
         self.rig()?;
         self.depth_noise.validate()?;
         self.metrics.validate()?;
+        self.executor.validate()?;
         if self.max_steps == 0 {
-            return Err(EnvError::Config { field: "max_steps".into(), reason: "must be > 0".into() });
+            return Err(EnvError::Config {
+                field: "max_steps".into(),
+                reason: "must be > 0".into(),
+            });
         }
         Ok(())
     }
@@ -99,6 +109,8 @@ pub struct EvalReport {
     pub seconds: f64,
     /// Primitive steps simulated in total.
     pub total_steps: u64,
+    /// Mean invalid (unparseable) decisions per episode (0 for primitive policies).
+    pub invalid_decisions: f64,
 }
 
 impl EvalReport {
@@ -108,6 +120,17 @@ impl EvalReport {
         self.summary.to_json(&self.policy, self.seconds)
     }
 }
+
+type EpisodeFn<'a> = dyn Fn(
+        &mut HouseContext,
+        &Renderer,
+        &mut Observation,
+        &mut RenderScratch,
+        &Episode,
+        Option<&[[f32; 3]]>,
+    ) -> Result<EpisodeRecord>
+    + Sync
+    + 'a;
 
 /// Runs policies over episode sets.
 #[derive(Clone, Debug)]
@@ -129,13 +152,44 @@ impl Evaluator {
         &self.cfg
     }
 
-    /// Evaluate `factory`'s policy on every episode of `set` (on the current rayon pool).
-    /// `progress` is called with the number of finished episodes after each one.
+    /// Evaluate `factory`'s primitive-level policy on every episode of `set` (on the current
+    /// rayon pool). `progress` is called with the number of finished episodes after each one.
     pub fn run(
         &self,
         set: &EpisodeSet,
         factory: &dyn PolicyFactory,
         progress: Option<&(dyn Fn(usize) + Sync)>,
+    ) -> Result<EvalReport> {
+        self.run_with(set, factory.name(), progress, &|ctx, renderer, obs, scratch, ep, gt| {
+            self.run_episode(ctx, renderer, obs, scratch, ep, gt, factory)
+        })
+    }
+
+    /// Evaluate a high-level [`crate::policy::DecisionPolicy`]: per decision, the policy's reply is
+    /// parsed ([`parse_decision`]; structured replies are used as they are), executed by the
+    /// [`Executor`] (TURN / STOP / MOVE to the pixel goal) and measured. A reply that does not parse
+    /// is an INVALID decision: it is counted (`invalid_decisions`), the agent does nothing, and one
+    /// primitive step of the budget is consumed (so a policy that never answers validly still
+    /// ends, at `max_steps`, as a failure — the paper counts malformed replies as invalid
+    /// decisions, not crashes). A valid decision that moves nothing (a MOVE with no depth and no
+    /// floor under its pixel) also consumes one idle step, for the same reason.
+    pub fn run_decisions(
+        &self,
+        set: &EpisodeSet,
+        factory: &dyn DecisionPolicyFactory,
+        progress: Option<&(dyn Fn(usize) + Sync)>,
+    ) -> Result<EvalReport> {
+        self.run_with(set, factory.name(), progress, &|ctx, renderer, obs, scratch, ep, gt| {
+            self.run_decision_episode(ctx, renderer, obs, scratch, ep, gt, factory)
+        })
+    }
+
+    fn run_with(
+        &self,
+        set: &EpisodeSet,
+        name: String,
+        progress: Option<&(dyn Fn(usize) + Sync)>,
+        episode_fn: &EpisodeFn,
     ) -> Result<EvalReport> {
         let t0 = std::time::Instant::now();
         // Episodes of one house run in sequence on one house context; houses run in parallel.
@@ -163,7 +217,7 @@ impl Evaluator {
                     .map(|&i| {
                         let ep = &set.episodes[i];
                         let gt = set.ground_truth_of(&ep.episode_id).map(|g| g.locations_m.as_slice());
-                        let r = self.run_episode(&mut ctx, &renderer, &mut obs, &mut scratch, ep, gt, factory);
+                        let r = episode_fn(&mut ctx, &renderer, &mut obs, &mut scratch, ep, gt);
                         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                         if let Some(p) = progress {
                             p(n);
@@ -181,11 +235,19 @@ impl Evaluator {
         let metrics: Vec<EpisodeMetrics> = records.iter().map(|r| r.metrics).collect();
         let summary = summarize(&metrics)?;
         let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
-        Ok(EvalReport { policy: factory.name(), records, summary, seconds: t0.elapsed().as_secs_f64(), total_steps })
+        let invalid_decisions = records.iter().map(|r| r.invalid_decisions as f64).sum::<f64>() / records.len() as f64;
+        Ok(EvalReport {
+            policy: name,
+            records,
+            summary,
+            seconds: t0.elapsed().as_secs_f64(),
+            total_steps,
+            invalid_decisions,
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn run_episode(
+    fn run_decision_episode(
         &self,
         ctx: &mut HouseContext,
         renderer: &Renderer,
@@ -193,14 +255,10 @@ impl Evaluator {
         scratch: &mut RenderScratch,
         ep: &Episode,
         gt_locations: Option<&[[f32; 3]]>,
-        factory: &dyn PolicyFactory,
+        factory: &dyn DecisionPolicyFactory,
     ) -> Result<EpisodeRecord> {
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        let goal_comp = ctx
-            .grid
-            .component_of(goal)
-            .ok_or_else(|| fail(format!("goal {goal:?} is not on the navigable grid")))?;
         let field = DistanceField::from_goal(&ctx.grid, goal)?;
         let start = ep.start_position_m;
         ctx.world
@@ -208,38 +266,130 @@ impl Evaluator {
             .map_err(|e| fail(format!("start pose: {e}")))?;
         let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
         let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
-        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
-        let render = policy.needs_observation() || self.cfg.always_render;
-        let mut positions = vec![start];
-        let mut collisions = 0u32;
-        let mut stop_called = false;
-        let mut steps = 0usize;
-        while steps < self.cfg.max_steps {
-            let pose = ctx.world.agent_pose();
-            if render {
-                self.rig.render(renderer, &pose.world_from_base(), obs, scratch)?;
-                self.cfg.depth_noise.apply_to_observation(&self.rig, obs, &mut noise_rng)?;
-            }
-            let input = StepInput {
+        let noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
+        let start_pose = ctx.world.agent_pose();
+        let HouseContext { scene, grid, world, .. } = ctx;
+        let mut env = SimEnv::new(
+            world,
+            renderer,
+            &self.rig,
+            obs,
+            scratch,
+            self.cfg.depth_noise,
+            noise_rng,
+            self.cfg.max_steps,
+            start[2],
+        )?;
+        let mut exec = Executor::new(
+            self.cfg.executor.clone(),
+            &self.cfg.agent,
+            &self.rig,
+            start_pose,
+            mix(&[ep_seed, 0x6f64_6f6d]),
+        )?;
+        let mut history: Vec<String> = Vec::new();
+        let mut last_motion: Option<ExecutedMotion> = None;
+        let (mut decisions, mut invalid) = (0u32, 0u32);
+        while env.steps_left() > 0 {
+            exec.sync(&env)?;
+            let input = DecisionInput {
                 episode: ep,
-                step: steps,
-                pose,
-                observation: render.then_some(&*obs),
+                decision_index: decisions,
+                step: env.steps,
+                pose: exec.estimated_pose(),
+                observation: env.obs,
                 rig: &self.rig,
-                oracle: Oracle { scene: &ctx.scene, grid: &ctx.grid, goal_field: &field },
+                history: &history,
+                last_motion: last_motion.as_ref(),
+                true_pose: env.true_pose(),
+                oracle: Oracle {
+                    scene,
+                    grid,
+                    goal_field: &field,
+                },
             };
-            let action = policy.act(&input)?;
-            steps += 1;
-            if action == PrimitiveAction::Stop {
-                stop_called = true;
-                positions.push(*positions.last().expect("non-empty"));
+            let reply = policy.decide(&input)?;
+            decisions += 1;
+            let decision = match reply {
+                DecisionReply::Text(t) => parse_decision(&t).ok(),
+                DecisionReply::Structured(d) => Some(d),
+            };
+            let Some(decision) = decision else {
+                invalid += 1;
+                env.idle()?;
+                continue;
+            };
+            let cmd = match &decision.action {
+                Action::Stop => ExecutorCommand::Stop,
+                Action::Turn {
+                    direction: TurnDirection::Left,
+                    ..
+                } => ExecutorCommand::TurnLeft,
+                Action::Turn {
+                    direction: TurnDirection::Right,
+                    ..
+                } => ExecutorCommand::TurnRight,
+                Action::Turn {
+                    direction: TurnDirection::Around,
+                    ..
+                } => ExecutorCommand::TurnAround,
+                Action::Move { target } => match NormalizedPoint::new(target.point[0] as i64, target.point[1] as i64) {
+                    Ok(point) => ExecutorCommand::Move { point },
+                    Err(_) => {
+                        invalid += 1;
+                        env.idle()?;
+                        continue;
+                    }
+                },
+            };
+            let motion = exec.execute(cmd, &mut env)?;
+            if cmd == ExecutorCommand::Stop {
                 break;
             }
-            let out = ctx.world.step_primitive(action);
-            collisions += out.collided as u32;
-            let p = ctx.world.agent_pose();
-            positions.push([p.x_m, p.y_m, start[2]]);
+            if motion.steps == 0 && env.steps_left() > 0 {
+                env.idle()?;
+            }
+            history.push(decision.think.clone());
+            if history.len() > 3 {
+                history.remove(0);
+            }
+            last_motion = Some(motion);
         }
+        let (positions, stop_called, collisions) =
+            (std::mem::take(&mut env.positions_m), env.stop_called, env.collisions);
+        drop(env);
+        self.finish_record(
+            ctx,
+            ep,
+            &field,
+            gt_locations,
+            positions,
+            stop_called,
+            collisions,
+            decisions,
+            invalid,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn finish_record(
+        &self,
+        ctx: &HouseContext,
+        ep: &Episode,
+        field: &DistanceField,
+        gt_locations: Option<&[[f32; 3]]>,
+        positions: Vec<[f32; 3]>,
+        stop_called: bool,
+        collisions: u32,
+        decisions: u32,
+        invalid_decisions: u32,
+    ) -> Result<EpisodeRecord> {
+        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
+        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
+        let goal_comp = ctx
+            .grid
+            .component_of(goal)
+            .ok_or_else(|| fail(format!("goal {goal:?} is not on the navigable grid")))?;
         let reference: Vec<[f32; 3]> = match gt_locations {
             Some(l) if !l.is_empty() => l.to_vec(),
             _ => ep.reference_path_m.clone(),
@@ -258,7 +408,7 @@ impl Evaluator {
             positions_m: &positions,
             stop_called,
             collisions,
-            decisions: policy.decisions(),
+            decisions,
             reference_locations_m: &reference,
         };
         let metrics = episode_metrics(&trace, &geodesic, &self.cfg.metrics).map_err(|e| fail(e.to_string()))?;
@@ -267,25 +417,105 @@ impl Evaluator {
             scene_id: ep.scene_id.clone(),
             house_seed: ctx.seed,
             metrics,
+            invalid_decisions,
             positions_m: positions,
             reference_locations_m: reference,
         })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_episode(
+        &self,
+        ctx: &mut HouseContext,
+        renderer: &Renderer,
+        obs: &mut Observation,
+        scratch: &mut RenderScratch,
+        ep: &Episode,
+        gt_locations: Option<&[[f32; 3]]>,
+        factory: &dyn PolicyFactory,
+    ) -> Result<EpisodeRecord> {
+        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
+        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
+        if ctx.grid.component_of(goal).is_none() {
+            return Err(fail(format!("goal {goal:?} is not on the navigable grid")));
+        }
+        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let start = ep.start_position_m;
+        ctx.world
+            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
+            .map_err(|e| fail(format!("start pose: {e}")))?;
+        let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
+        let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
+        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
+        let render = policy.needs_observation() || self.cfg.always_render;
+        let mut positions = vec![start];
+        let mut collisions = 0u32;
+        let mut stop_called = false;
+        let mut steps = 0usize;
+        while steps < self.cfg.max_steps {
+            let pose = ctx.world.agent_pose();
+            if render {
+                self.rig.render(renderer, &pose.world_from_base(), obs, scratch)?;
+                self.cfg
+                    .depth_noise
+                    .apply_to_observation(&self.rig, obs, &mut noise_rng)?;
+            }
+            let input = StepInput {
+                episode: ep,
+                step: steps,
+                pose,
+                observation: render.then_some(&*obs),
+                rig: &self.rig,
+                oracle: Oracle {
+                    scene: &ctx.scene,
+                    grid: &ctx.grid,
+                    goal_field: &field,
+                },
+            };
+            let action = policy.act(&input)?;
+            steps += 1;
+            if action == PrimitiveAction::Stop {
+                stop_called = true;
+                positions.push(*positions.last().expect("non-empty"));
+                break;
+            }
+            let out = ctx.world.step_primitive(action);
+            collisions += out.collided as u32;
+            let p = ctx.world.agent_pose();
+            positions.push([p.x_m, p.y_m, start[2]]);
+        }
+        let decisions = policy.decisions();
+        self.finish_record(
+            ctx,
+            ep,
+            &field,
+            gt_locations,
+            positions,
+            stop_called,
+            collisions,
+            decisions,
+            0,
+        )
     }
 }
 
 /// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
 pub fn episode_house_seed(ep: &Episode) -> Result<u64> {
-    ep.house_seed.or_else(|| house_seed_of_scene_id(&ep.scene_id)).ok_or_else(|| {
-        EnvError::Invalid(format!(
+    ep.house_seed
+        .or_else(|| house_seed_of_scene_id(&ep.scene_id))
+        .ok_or_else(|| {
+            EnvError::Invalid(format!(
             "episode {}: scene `{}` is not a generated gvln house (scanned scenes need --scene-dir, not yet supported)",
             ep.episode_id, ep.scene_id
         ))
-    })
+        })
 }
 
 fn hash_str(s: &str) -> u64 {
     // FNV-1a: stable across runs and platforms, unlike std's RandomState.
-    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+    })
 }
 
 #[cfg(test)]
@@ -296,7 +526,11 @@ mod tests {
     use crate::task::{EpisodeGenConfig, EpisodeGenerator, Split};
 
     fn episodes(n: usize) -> EpisodeSet {
-        let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 4, ..Default::default() }).unwrap();
+        let gen = EpisodeGenerator::new(EpisodeGenConfig {
+            episodes_per_house: 4,
+            ..Default::default()
+        })
+        .unwrap();
         gen.generate(Split::ValUnseen, n, InstructionStyle::R2r, 0).unwrap()
     }
 
@@ -311,7 +545,12 @@ mod tests {
         for r in &report.records {
             // the oracle's path length is close to the geodesic (turning in place adds nothing)
             if r.metrics.success {
-                assert!(r.metrics.tl_m <= r.metrics.d0_m * 1.25 + 0.5, "{} vs {}", r.metrics.tl_m, r.metrics.d0_m);
+                assert!(
+                    r.metrics.tl_m <= r.metrics.d0_m * 1.25 + 0.5,
+                    "{} vs {}",
+                    r.metrics.tl_m,
+                    r.metrics.d0_m
+                );
             }
             assert!(r.metrics.ndtw > 0.5 && r.metrics.ndtw <= 1.0);
             assert_eq!(r.positions_m.len(), r.metrics.steps as usize + 1);
@@ -321,13 +560,38 @@ mod tests {
     #[test]
     fn results_do_not_depend_on_thread_count() {
         let set = episodes(8);
-        let ev = Evaluator::new(EvalConfig { seed: 3, ..Default::default() }).unwrap();
+        let ev = Evaluator::new(EvalConfig {
+            seed: 3,
+            ..Default::default()
+        })
+        .unwrap();
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| ev.run(&set, &BuiltinPolicy::Random, None).unwrap())
         };
         let (a, b) = (run(1), run(2));
         assert_eq!(a.records, b.records);
+    }
+
+    /// The whole decision pipeline (oracle text -> parse -> executor -> metrics) succeeds on most
+    /// episodes with clean and with D435 depth (issue 5's regression test; the full 200-episode
+    /// figures are a release run).
+    #[test]
+    fn pixel_oracle_succeeds_with_clean_and_d435_depth() {
+        let set = episodes(6);
+        let oracle = crate::policy::PixelOracleFactory::default();
+        for noise in [DepthNoise::None, DepthNoise::d435()] {
+            let ev = Evaluator::new(EvalConfig {
+                depth_noise: noise,
+                ..Default::default()
+            })
+            .unwrap();
+            let report = ev.run_decisions(&set, &oracle, None).unwrap();
+            println!("{}", report.summary.table(&format!("pixel-oracle {noise:?}")));
+            assert!(report.summary.sr >= 0.8, "{noise:?}: SR {}", report.summary.sr);
+            assert_eq!(report.invalid_decisions, 0.0, "oracle text always parses");
+            assert!(report.summary.decisions >= 2.0 && report.summary.decisions < report.summary.steps);
+        }
     }
 
     #[test]

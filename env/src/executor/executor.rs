@@ -348,6 +348,14 @@ impl Executor {
         }
     }
 
+    /// Bring the estimate up to the env's current pose and integrate its current frame (the
+    /// evaluator calls this before each decision; [`Executor::execute`] does it too).
+    pub fn sync(&mut self, env: &SimEnv) -> Result<()> {
+        self.track(env)?;
+        self.observe(env);
+        Ok(())
+    }
+
     /// Update the estimate from the true motion since the last call (through the odometry model).
     fn track(&mut self, env: &SimEnv) -> Result<()> {
         let now = env.true_pose();
@@ -476,17 +484,26 @@ impl Executor {
         Ok(out.collided)
     }
 
+    /// A* on the map inflated by the radius plus the margin; failing that (a passage narrower
+    /// than the margin allows: furniture gaps the agent fits through), by the bare radius less
+    /// half a cell (the cell quantization), relying on contact sliding for the last centimetres.
     fn plan(&self, goal: [f32; 2]) -> Option<Vec<[f32; 2]>> {
-        let blocked = self.map.inflated(self.agent.radius_m + self.cfg.inflation_margin_m);
         let here = [self.estimate.x_m, self.estimate.y_m];
-        self.map.plan(
-            &blocked,
-            here,
-            goal,
-            self.cfg.unknown_cost,
-            self.agent.radius_m + 0.5 * self.cfg.cell_m,
-            self.cfg.goal_snap_m,
-        )
+        let free_radius_m = self.agent.radius_m + self.cfg.inflation_margin_m + self.cfg.cell_m;
+        let tight = (self.agent.radius_m - 0.5 * self.cfg.cell_m).max(0.5 * self.cfg.cell_m);
+        [self.agent.radius_m + self.cfg.inflation_margin_m, tight]
+            .into_iter()
+            .find_map(|r| {
+                let blocked = self.map.inflated(r);
+                self.map.plan(
+                    &blocked,
+                    here,
+                    goal,
+                    self.cfg.unknown_cost,
+                    free_radius_m,
+                    self.cfg.goal_snap_m,
+                )
+            })
     }
 
     /// Whether an obstacle (inflated by the radius) now lies on the next `replan_check_m` of

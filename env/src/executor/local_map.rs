@@ -210,9 +210,9 @@ impl LocalMap {
     }
 
     /// A* from world `start` to world `goal` over 8-connected cells: obstacle-inflated cells are
-    /// impassable, free cells cost their length, unknown cells `unknown_cost` times it. Cells
-    /// within `free_radius_m` of the start count as free whatever the map says (the agent
-    /// stands there, and noise or its own inflation must not wall it in). The goal is moved to
+    /// impassable, free cells cost their length, unknown cells `unknown_cost` times it. Within
+    /// `free_radius_m` of the start only obstacle cells themselves block (not their inflation: the
+    /// agent stands there, and its own inflation must not wall it in). The goal is moved to
     /// the nearest passable cell within `goal_snap_m` if it is blocked. Returns the path as world
     /// cell centres from start to goal, or `None` if none exists.
     pub fn plan(
@@ -231,7 +231,11 @@ impl LocalMap {
             let c = self.cell_center(i, j);
             (c[0] - start[0]).hypot(c[1] - start[1]) <= free_radius_m
         };
-        let passable = |i: usize, j: usize| !blocked[j * w + i] || near_start(i, j);
+        // Near the start only the obstacle cells themselves block (the agent may stand closer to
+        // a wall than the inflation radius and must be able to leave).
+        let passable = |i: usize, j: usize| {
+            !blocked[j * w + i] || (near_start(i, j) && (self.obstacle_hits[j * w + i] == 0 || (i, j) == s))
+        };
         let g = if passable(g0.0, g0.1) {
             g0
         } else {

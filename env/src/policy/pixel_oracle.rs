@@ -1,0 +1,677 @@
+//! [`PixelOracle`]: the paper's gold decisions computed online (§3.3 "Progress-Aligned Pixel-Goal
+//! Decision", appendix "Geometry-owned action and pixel-goal labels"), emitted as full protocol
+//! text so the evaluator runs parse -> execute -> measure.
+//!
+//! At each decision:
+//! 1. The reference path is densified to ≤ `spacing_m` along the navigation grid's geodesic
+//!    between consecutive waypoints (so every route point is navigable); each subtask's segment
+//!    ends at the dense index of its `waypoint_end`.
+//! 2. Progress = the farthest route point within `reach_m` of the agent with a clear straight
+//!    line on the grid (searched a bounded window ahead, never backwards); the current subtask
+//!    advances when progress reaches its segment's end.
+//! 3. Candidates are the route points after progress up to the segment end. Walking forward, a
+//!    point counts as visible when its ground contact (z = 0) projects into the stitched view and
+//!    the rendered depth at its pixel agrees with its camera depth within
+//!    `depth_tolerance_m + depth_tolerance_quadratic · d²` (not occluded; the quadratic term
+//!    absorbs stereo noise, which grows with d²) and it is navigable. Points nearer than
+//!    `blind_radius_m` before the first visible one are exempt (a pitched camera cannot see the
+//!    floor at its feet); the first other invisible point ends the walk. The farthest visible
+//!    point, if at least `min_target_m` away, is the MOVE target.
+//! 4. Otherwise: a segment whose end lies under the camera (within `blind_radius_m`, clear line)
+//!    counts as reached and the next subtask is tried; STOP if on the final subtask within
+//!    `stop_radius_m` of the goal (or within `blind_radius_m` geodesically: the goal is too close
+//!    to be seen); else a MOVE to the farthest visible point of the grid geodesic towards the
+//!    route point `far_probe_m` ahead (the route bends out of sight); else TURN left / right /
+//!    around by the bearing of the route point `turn_probe_m` ahead (|bearing| ≥ 135° = around),
+//!    never undoing the previous turn (which would oscillate).
+//!
+//! Groundings come from the instance buffer: up to `max_objects` visible non-structure objects
+//! within `object_range_m` of the route ahead, largest mask first (≥ `min_mask_px` pixels), each at
+//! the mask pixel nearest its centroid; `<prev_obj>` when the object was grounded at an earlier
+//! decision, else `<obj>`.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+use gvln_scenes::{category, Scene};
+use gvln_sim::frames::wrap_angle;
+use gvln_sim::math::Vec3;
+use gvln_sim::nav::{DistanceField, NavGrid};
+use gvln_sim::robot::{AgentConfig, PlanarPose};
+use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
+
+use crate::episode::Episode;
+use crate::error::{EnvError, Result};
+use crate::executor::ExecutedMotion;
+use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply};
+use crate::protocol::{Action, Decision, Target, TurnDirection};
+
+/// Pixel-oracle settings (metres, radians, pixels). Defaults in the field docs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PixelOracleConfig {
+    /// Route densification spacing, metres (0.25).
+    pub spacing_m: f32,
+    /// Constant part of the depth-agreement tolerance, metres (0.15).
+    pub depth_tolerance_m: f32,
+    /// Quadratic part, metres per metre² of depth (0.02).
+    pub depth_tolerance_quadratic: f32,
+    /// Route points this close count as reached, metres (1.0).
+    pub reach_m: f32,
+    /// Floor nearer than this may be unseen (under the camera), metres (2.0).
+    pub blind_radius_m: f32,
+    /// A MOVE target nearer than this is not worth a decision, metres (0.5).
+    pub min_target_m: f32,
+    /// STOP within this of the goal on the final subtask, metres (0.75).
+    pub stop_radius_m: f32,
+    /// The TURN direction is the bearing of the route point this far ahead, metres (1.5).
+    pub turn_probe_m: f32,
+    /// When the route ahead is hidden, aim along the geodesic at the route point this far on,
+    /// metres (4.0).
+    pub far_probe_m: f32,
+    /// When nothing else works, STOP on the final subtask within this geodesic distance of the
+    /// goal, metres (2.5; success needs < 3).
+    pub give_up_radius_m: f32,
+    /// Objects grounded per decision (3).
+    pub max_objects: usize,
+    /// Smallest mask grounded, pixels (64, the paper's SAM 3 minimum).
+    pub min_mask_px: u32,
+    /// Objects farther than this from the route ahead are not grounded, metres (3.0).
+    pub object_range_m: f32,
+}
+
+impl Default for PixelOracleConfig {
+    fn default() -> Self {
+        PixelOracleConfig {
+            spacing_m: 0.25,
+            depth_tolerance_m: 0.15,
+            depth_tolerance_quadratic: 0.02,
+            reach_m: 1.0,
+            blind_radius_m: 2.0,
+            min_target_m: 0.5,
+            stop_radius_m: 0.75,
+            turn_probe_m: 1.5,
+            far_probe_m: 4.0,
+            give_up_radius_m: 2.5,
+            max_objects: 3,
+            min_mask_px: 64,
+            object_range_m: 3.0,
+        }
+    }
+}
+
+/// The densified route and the subtask segments on it.
+#[derive(Clone, Debug)]
+struct Route {
+    points: Vec<[f32; 2]>,
+    /// Dense index of each subtask's last point (inclusive); one entry when there are no subtasks.
+    segment_end: Vec<usize>,
+}
+
+/// One visible grounded object.
+#[derive(Clone, Debug)]
+struct SeenObject {
+    id: u16,
+    label: String,
+    point: [u16; 2],
+}
+
+/// The pixel-goal oracle of one episode.
+pub struct PixelOracle {
+    cfg: PixelOracleConfig,
+    episode: Episode,
+    route: Option<Route>,
+    subtask: usize,
+    progress: usize,
+    grounded: BTreeSet<u16>,
+    last_turn: Option<TurnDirection>,
+}
+
+impl PixelOracle {
+    /// The oracle for `episode` (its reference path and subtasks).
+    pub fn new(episode: &Episode, cfg: PixelOracleConfig) -> Result<Self> {
+        for (name, v) in [
+            ("spacing_m", cfg.spacing_m),
+            ("reach_m", cfg.reach_m),
+            ("stop_radius_m", cfg.stop_radius_m),
+            ("turn_probe_m", cfg.turn_probe_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(EnvError::Config {
+                    field: format!("pixel_oracle.{name}"),
+                    reason: format!("must be finite and > 0, found {v}"),
+                });
+            }
+        }
+        if episode.reference_path_m.is_empty() {
+            return Err(EnvError::Invalid(format!(
+                "episode {}: empty reference path",
+                episode.episode_id
+            )));
+        }
+        Ok(PixelOracle {
+            cfg,
+            episode: episode.clone(),
+            route: None,
+            subtask: 0,
+            progress: 0,
+            grounded: BTreeSet::new(),
+            last_turn: None,
+        })
+    }
+
+    /// Index of the current subtask (0-based).
+    pub fn subtask_index(&self) -> usize {
+        self.subtask
+    }
+
+    fn build_route(&self, grid: &NavGrid) -> Route {
+        let wps: Vec<[f32; 2]> = self.episode.reference_path_m.iter().map(|p| [p[0], p[1]]).collect();
+        let mut points = vec![wps[0]];
+        let mut wp_dense = vec![0usize];
+        for w in wps.windows(2) {
+            let leg = grid
+                .shortest_path(w[0], w[1])
+                .filter(|p| p.len() >= 2)
+                .unwrap_or_else(|| vec![w[0], w[1]]);
+            for s in leg.windows(2) {
+                let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
+                let n = (len / self.cfg.spacing_m).ceil().max(1.0) as usize;
+                for k in 1..=n {
+                    let t = k as f32 / n as f32;
+                    points.push([s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])]);
+                }
+            }
+            // the waypoint itself ends the leg exactly
+            *points.last_mut().expect("non-empty") = w[1];
+            wp_dense.push(points.len() - 1);
+        }
+        let subtasks = &self.episode.instruction.subtasks;
+        let segment_end = if subtasks.is_empty() {
+            vec![points.len() - 1]
+        } else {
+            subtasks
+                .iter()
+                .map(|s| wp_dense[s.waypoint_end.min(wp_dense.len() - 1)])
+                .collect()
+        };
+        Route { points, segment_end }
+    }
+
+    fn subtask_text(&self) -> String {
+        let subtasks = &self.episode.instruction.subtasks;
+        match subtasks.get(self.subtask) {
+            Some(s) => s.text.clone(),
+            None if self.episode.instruction.text.trim().is_empty() => "reach the goal".into(),
+            None => self.episode.instruction.text.clone(),
+        }
+    }
+
+    /// Whether the ground point `p` (z = 0) is seen unoccluded from `pose` in `obs`; its normalized
+    /// point if so.
+    fn visible(
+        &self,
+        rig: &CameraRig,
+        pose: &PlanarPose,
+        obs: &Observation,
+        p: [f32; 2],
+    ) -> Result<Option<NormalizedPoint>> {
+        let Some(proj) = rig.project_world_point(&pose.world_from_base(), Vec3::new(p[0], p[1], 0.0))? else {
+            return Ok(None);
+        };
+        let (col, row) = rig.layout().stitched_from_panel_pixel(proj.pixel)?;
+        let d = obs.depth_m[obs.index(col, row)];
+        let tol = self.cfg.depth_tolerance_m + self.cfg.depth_tolerance_quadratic * proj.depth_m * proj.depth_m;
+        Ok((d > 0.0 && (d - proj.depth_m).abs() <= tol).then_some(proj.normalized))
+    }
+
+    /// The farthest continuously visible navigable point of `points` (walking from the start);
+    /// its index and normalized point.
+    fn farthest_visible(
+        &self,
+        rig: &CameraRig,
+        pose: &PlanarPose,
+        obs: &Observation,
+        grid: &NavGrid,
+        points: &[[f32; 2]],
+    ) -> Result<Option<(usize, NormalizedPoint)>> {
+        let here = [pose.x_m, pose.y_m];
+        let mut best = None;
+        for (i, &p) in points.iter().enumerate() {
+            let d = (p[0] - here[0]).hypot(p[1] - here[1]);
+            let seen = if grid.is_navigable(p) {
+                self.visible(rig, pose, obs, p)?
+            } else {
+                None
+            };
+            match seen {
+                Some(n) => {
+                    if d >= self.cfg.min_target_m {
+                        best = Some((i, n));
+                    }
+                }
+                None if best.is_none() && d < self.cfg.blind_radius_m => {}
+                None => break,
+            }
+        }
+        Ok(best)
+    }
+
+    fn update_progress(&mut self, grid: &NavGrid, here: [f32; 2]) {
+        let route = self.route.as_ref().expect("built");
+        let last = route.points.len() - 1;
+        let window_end = (self.progress + (12.0 / self.cfg.spacing_m) as usize).min(last);
+        for i in self.progress..=window_end {
+            let p = route.points[i];
+            if (p[0] - here[0]).hypot(p[1] - here[1]) <= self.cfg.reach_m && grid.segment_clear(here, p) {
+                self.progress = i;
+            }
+        }
+        while self.subtask + 1 < route.segment_end.len() && self.progress >= route.segment_end[self.subtask] {
+            self.subtask += 1;
+        }
+    }
+
+    /// The gold decision at the true `pose` for the rendered `obs` (whose depth may be noisy).
+    #[allow(clippy::too_many_arguments)]
+    pub fn gold(
+        &mut self,
+        pose: PlanarPose,
+        obs: &Observation,
+        rig: &CameraRig,
+        scene: &Scene,
+        grid: &NavGrid,
+        last_motion: Option<&ExecutedMotion>,
+    ) -> Result<Decision> {
+        if self.route.is_none() {
+            self.route = Some(self.build_route(grid));
+        }
+        let here = [pose.x_m, pose.y_m];
+        self.update_progress(grid, here);
+        let route = self.route.clone().expect("built");
+        let last = route.points.len() - 1;
+        let final_subtask = self.subtask + 1 >= route.segment_end.len();
+        let seg_end = route.segment_end[self.subtask].max(self.progress);
+        let goal = route.points[last];
+        let goal_d = (goal[0] - here[0]).hypot(goal[1] - here[1]);
+        let ahead: Vec<[f32; 2]> = route.points[self.progress..=seg_end.min(last)].to_vec();
+        let objects = self.ground_objects(obs, rig, scene, &route.points[self.progress..])?;
+        let recall = recall_sentence(last_motion);
+        let perception = perception_sentence(&objects, &self.grounded);
+        let subtask = self.subtask_text();
+        let n_sub = route.segment_end.len();
+        let progress_txt = format!(
+            "Progress Estimation: I am on subtask {} of {n_sub}, \"{subtask}\"; {:.1} m of the route remain.",
+            self.subtask + 1,
+            route_remaining(&route.points[self.progress..])
+        );
+        let mut action = None;
+        let mut plan_txt = String::new();
+        if final_subtask
+            && (goal_d <= self.cfg.stop_radius_m || (self.progress == last && goal_d <= self.cfg.blind_radius_m))
+        {
+            action = Some(Action::Stop);
+            plan_txt =
+                "Future Planning: every instruction condition is satisfied and the goal is here, so I stop.".into();
+        }
+        if action.is_none() && !final_subtask {
+            // The segment ends under the camera (unseeable): it counts as reached.
+            let end = route.points[seg_end.min(last)];
+            if (end[0] - here[0]).hypot(end[1] - here[1]) < self.cfg.blind_radius_m && grid.segment_clear(here, end) {
+                self.progress = self.progress.max(seg_end.min(last));
+                self.subtask += 1;
+                return self.gold(pose, obs, rig, scene, grid, last_motion);
+            }
+        }
+        // The executor could not act on the previous MOVE (no path from here): look elsewhere.
+        let stuck = last_motion.is_some_and(|m| m.steps == 0 && m.goal_m.is_some());
+        if action.is_none() && !stuck {
+            let from = 1.min(ahead.len() - 1);
+            if let Some((i, n)) = self.farthest_visible(rig, &pose, obs, grid, &ahead[from..])? {
+                let label = floor_label(scene, ahead[from + i]);
+                let target = Target {
+                    label: label.clone(),
+                    point: [n.x(), n.y()],
+                };
+                plan_txt = format!(
+                    "Future Planning: the route of this subtask stays in view up to <target>{label}|[{},{}]</target>, so I move there.",
+                    n.x(),
+                    n.y()
+                );
+                action = Some(Action::Move { target });
+            }
+        }
+        if action.is_none() {
+            // the route point to look for
+            let probe = route.points[self.progress..]
+                .iter()
+                .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.turn_probe_m)
+                .copied()
+                .unwrap_or(goal);
+            let bearing = wrap_angle((probe[1] - here[1]).atan2(probe[0] - here[0]) - pose.yaw_rad);
+            let goal_geo = grid.geodesic_distance(here, goal).unwrap_or(goal_d);
+            if final_subtask && goal_geo <= self.cfg.blind_radius_m {
+                action = Some(Action::Stop);
+                plan_txt =
+                    "Future Planning: the goal is right in front of me and every condition is satisfied, so I stop."
+                        .into();
+            } else if !stuck {
+                // Hidden ahead (a corner, a door jamb, or the segment ends under the camera): the
+                // farthest visible point of the grid geodesic towards the route `far_probe_m` on.
+                let far = route.points[self.progress..]
+                    .iter()
+                    .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.far_probe_m)
+                    .copied()
+                    .unwrap_or(goal);
+                if let Some(path) = grid.shortest_path(here, far) {
+                    let dense = densify(&path, self.cfg.spacing_m);
+                    if let Some((i, n)) =
+                        self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])?
+                    {
+                        let label = floor_label(scene, dense[1.min(dense.len() - 1) + i]);
+                        plan_txt = format!(
+                            "Future Planning: the route bends out of sight ahead; I move on towards it to <target>{label}|[{},{}]</target>.",
+                            n.x(),
+                            n.y()
+                        );
+                        action = Some(Action::Move {
+                            target: Target {
+                                label,
+                                point: [n.x(), n.y()],
+                            },
+                        });
+                    }
+                }
+            }
+            if action.is_none() {
+                // Still nothing (the view is blocked by a jamb beside the camera, say): the visible
+                // floor point that brings the agent geodesically closest to the route ahead.
+                let far = route.points[self.progress..]
+                    .iter()
+                    .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.far_probe_m)
+                    .copied()
+                    .unwrap_or(goal);
+                let found = if stuck {
+                    None
+                } else {
+                    best_visible_floor(rig, &pose, obs, grid, far, self.cfg.min_target_m)?
+                };
+                if let Some((n, p)) = found {
+                    let label = floor_label(scene, p);
+                    plan_txt = format!(
+                        "Future Planning: the route is hidden from here; I move to open floor towards it at <target>{label}|[{},{}]</target>.",
+                        n.x(),
+                        n.y()
+                    );
+                    action = Some(Action::Move {
+                        target: Target {
+                            label,
+                            point: [n.x(), n.y()],
+                        },
+                    });
+                }
+            }
+            if action.is_none() && final_subtask && goal_geo <= self.cfg.give_up_radius_m {
+                action = Some(Action::Stop);
+                plan_txt =
+                    "Future Planning: the goal is close but out of sight from everywhere I can look, so I stop here."
+                        .into();
+            }
+            if action.is_none() {
+                let mut direction = if bearing.abs() >= 0.75 * std::f32::consts::PI {
+                    TurnDirection::Around
+                } else if bearing >= 0.0 {
+                    TurnDirection::Left
+                } else {
+                    TurnDirection::Right
+                };
+                // Never undo the previous turn (that oscillates): keep sweeping the same way.
+                match (self.last_turn, direction) {
+                    (Some(TurnDirection::Left), TurnDirection::Right) => direction = TurnDirection::Left,
+                    (Some(TurnDirection::Right), TurnDirection::Left) => direction = TurnDirection::Right,
+                    _ => {}
+                }
+                plan_txt = format!(
+                    "Future Planning: the route continues {} and is not in view, so I turn {}.",
+                    match direction {
+                        TurnDirection::Around => "behind me",
+                        TurnDirection::Left => "to my left",
+                        TurnDirection::Right => "to my right",
+                    },
+                    direction.as_str()
+                );
+                action = Some(Action::Turn {
+                    direction,
+                    target: None,
+                });
+            }
+        }
+        let action = action.expect("one branch decided");
+        self.last_turn = match &action {
+            Action::Turn { direction, .. } => Some(*direction),
+            _ => None,
+        };
+        let think = format!("History Recall: {recall} Current Perception: {perception} {progress_txt} {plan_txt}");
+        for o in &objects {
+            self.grounded.insert(o.id);
+        }
+        Decision::new(subtask, action, think)
+            .map_err(|e| EnvError::Invalid(format!("pixel-oracle built an invalid decision: {e}")))
+    }
+
+    /// Visible non-structure objects near the route ahead, largest first.
+    fn ground_objects(
+        &self,
+        obs: &Observation,
+        rig: &CameraRig,
+        scene: &Scene,
+        ahead: &[[f32; 2]],
+    ) -> Result<Vec<SeenObject>> {
+        let lut = scene.instance_lookup();
+        let (w, h) = (obs.width_px as usize, obs.height_px as usize);
+        // per instance: pixel count and coordinate sums (every 2nd pixel, so counts are x4)
+        let mut stats: Vec<(u32, u64, u64)> = vec![(0, 0, 0); lut.len()];
+        for y in (0..h).step_by(2) {
+            for x in (0..w).step_by(2) {
+                let id = obs.instance[y * w + x] as usize;
+                if id == 0 || id >= lut.len() || lut[id] == 0 {
+                    continue;
+                }
+                let s = &mut stats[id];
+                s.0 += 1;
+                s.1 += x as u64;
+                s.2 += y as u64;
+            }
+        }
+        let mut cands: Vec<(u32, u16)> = Vec::new();
+        for (id, s) in stats.iter().enumerate() {
+            if s.0 * 4 < self.cfg.min_mask_px {
+                continue;
+            }
+            let o = &scene.objects[lut[id] as usize - 1];
+            if category::STRUCTURE.contains(&o.category.as_str())
+                || o.category.trim().is_empty()
+                || o.category.contains('|')
+            {
+                continue;
+            }
+            let near = ahead
+                .iter()
+                .step_by(2)
+                .any(|p| (p[0] - o.position_m[0]).hypot(p[1] - o.position_m[1]) <= self.cfg.object_range_m);
+            if near {
+                cands.push((s.0, id as u16));
+            }
+        }
+        cands.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        cands.truncate(self.cfg.max_objects);
+        let mut out = Vec::new();
+        for (_, id) in cands {
+            let s = stats[id as usize];
+            let (cx, cy) = (s.1 as f64 / s.0 as f64, s.2 as f64 / s.0 as f64);
+            let mut best: Option<(f64, usize, usize)> = None;
+            for y in 0..h {
+                for x in 0..w {
+                    if obs.instance[y * w + x] == id {
+                        let d = (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2);
+                        if best.is_none_or(|b| d < b.0) {
+                            best = Some((d, x, y));
+                        }
+                    }
+                }
+            }
+            let Some((_, x, y)) = best else { continue };
+            let px = rig.layout().panel_pixel_from_stitched(x as u32, y as u32)?;
+            let n = rig.layout().normalized_from_pixel(px)?;
+            let o = &scene.objects[lut[id as usize] as usize - 1];
+            out.push(SeenObject {
+                id,
+                label: o.category.clone(),
+                point: [n.x(), n.y()],
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
+/// to `toward`, at least `min_m` away and closer to `toward` than the agent by 0.3 m.
+fn best_visible_floor(
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+    toward: [f32; 2],
+    min_m: f32,
+) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
+    let Ok(field) = DistanceField::from_goal(grid, toward) else {
+        return Ok(None);
+    };
+    let here = [pose.x_m, pose.y_m];
+    let Some(d_here) = field
+        .distance_m(here)
+        .or_else(|| grid.snap(here, None).and_then(|s| field.distance_m(s)))
+    else {
+        return Ok(None);
+    };
+    let l = rig.layout();
+    let world_from_base = pose.world_from_base();
+    let mut best: Option<(f32, NormalizedPoint, [f32; 2])> = None;
+    for row in (0..l.height_px()).step_by(4) {
+        for col in (0..l.width_px()).step_by(4) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let Some(p) = rig.point_from_pixel_depth(&world_from_base, obs, px)? else {
+                continue;
+            };
+            let xy = [p.x, p.y];
+            if p.z.abs() > 0.06 || (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m || !grid.is_navigable(xy) {
+                continue;
+            }
+            let Some(d) = field.distance_m(xy) else { continue };
+            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
+                best = Some((d, l.normalized_from_pixel(px)?, xy));
+            }
+        }
+    }
+    Ok(best.map(|(_, n, xy)| (n, xy)))
+}
+
+fn densify(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
+    let mut out = vec![path[0]];
+    for s in path.windows(2) {
+        let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
+        let n = (len / spacing_m).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let t = k as f32 / n as f32;
+            out.push([s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])]);
+        }
+    }
+    out
+}
+
+fn route_remaining(points: &[[f32; 2]]) -> f32 {
+    points
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
+fn recall_sentence(m: Option<&ExecutedMotion>) -> String {
+    match m {
+        None => "This is the first step; I have not moved yet.".into(),
+        Some(m) => {
+            let deg = m.heading_change_rad.to_degrees();
+            let turn = if deg.abs() < 1.0 {
+                "without turning".to_string()
+            } else {
+                format!(
+                    "turning {:.0} degrees {}",
+                    deg.abs(),
+                    if deg > 0.0 { "left" } else { "right" }
+                )
+            };
+            format!("I moved {:.1} m {turn}.", m.distance_m)
+        }
+    }
+}
+
+fn perception_sentence(objects: &[SeenObject], grounded: &BTreeSet<u16>) -> String {
+    if objects.is_empty() {
+        return "I see no instruction-relevant landmark near the route.".into();
+    }
+    let parts: Vec<String> = objects
+        .iter()
+        .map(|o| {
+            let tag = if grounded.contains(&o.id) { "prev_obj" } else { "obj" };
+            format!("<{tag}>{}|[{},{}]</{tag}>", o.label, o.point[0], o.point[1])
+        })
+        .collect();
+    format!("I see {}.", parts.join(", "))
+}
+
+/// The target label: the floor of the room the target point lies in.
+fn floor_label(scene: &Scene, p: [f32; 2]) -> String {
+    match scene.room_at(p) {
+        Some(room) => format!("{} floor", room.kind.noun()),
+        None => "floor".into(),
+    }
+}
+
+/// The `pixel-oracle` policy: [`PixelOracle::gold`] as protocol text.
+pub struct PixelOraclePolicy {
+    oracle: PixelOracle,
+}
+
+impl DecisionPolicy for PixelOraclePolicy {
+    fn decide(&mut self, input: &DecisionInput) -> Result<DecisionReply> {
+        let d = self.oracle.gold(
+            input.true_pose,
+            input.observation,
+            input.rig,
+            input.oracle.scene,
+            input.oracle.grid,
+            input.last_motion,
+        )?;
+        Ok(DecisionReply::Text(d.to_text()))
+    }
+}
+
+/// Factory of [`PixelOraclePolicy`] (`gvln eval --policy pixel-oracle`).
+#[derive(Clone, Debug, Default)]
+pub struct PixelOracleFactory {
+    /// Oracle settings.
+    pub config: PixelOracleConfig,
+}
+
+impl DecisionPolicyFactory for PixelOracleFactory {
+    fn name(&self) -> String {
+        "pixel-oracle".into()
+    }
+
+    fn make(&self, episode: &Episode, _agent: &AgentConfig, _seed: u64) -> Result<Box<dyn DecisionPolicy>> {
+        Ok(Box::new(PixelOraclePolicy {
+            oracle: PixelOracle::new(episode, self.config.clone())?,
+        }))
+    }
+}
