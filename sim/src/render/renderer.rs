@@ -58,6 +58,34 @@ struct ObjectBounds {
 const CULL_GROUP_TRIANGLES: u32 = 12;
 
 /// Immutable scene geometry prepared for rasterization; `Send + Sync`, share it between threads.
+///
+/// ```
+/// use gvln_scenes::{Material, Object, Part, Pattern, Rect, Scene, Shape};
+/// use gvln_sim::math::{Mat3, Pose, Rot3, Vec3};
+/// use gvln_sim::render::{CameraSpec, RenderScratch, Renderer, RgbdTarget};
+///
+/// // a wall whose face x = 2 m faces a camera at the origin looking along world +x
+/// let mut scene = Scene::empty("demo", Rect::new([-5.0, -5.0], [5.0, 5.0]), 2.6);
+/// scene.objects.push(Object {
+///     id: 7, category: "wall".into(), room: None, position_m: [2.1, 0.0, 0.0], yaw_rad: 0.0,
+///     collides: true,
+///     parts: vec![Part {
+///         shape: Shape::Box { half_extents_m: [0.1, 5.0, 5.0] }, center_m: [2.1, 0.0, 0.0],
+///         yaw_rad: 0.0, material: Material::new([200, 180, 160], Pattern::Paint),
+///     }],
+/// });
+/// let renderer = Renderer::new(&scene);
+/// let cam = CameraSpec::from_hfov(32, 24, 1.2, 0.05, 20.0)?;
+/// // optical x (right) = world -y, optical y (down) = world -z, optical z (forward) = world +x
+/// let rot = Rot3::from_mat3(&Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X));
+/// let world_from_camera = Pose::from_parts(Vec3::ZERO, rot);
+/// let (mut rgb, mut depth, mut id) = (vec![0u8; 32 * 24 * 3], vec![0f32; 32 * 24], vec![0u16; 32 * 24]);
+/// let mut target = RgbdTarget::new(&mut rgb, &mut depth, &mut id, 32, 24)?;
+/// renderer.render(&cam, &world_from_camera, &mut target, &mut RenderScratch::default())?;
+/// assert!(depth.iter().all(|d| (d - 2.0).abs() < 1e-4)); // z-distance, not ray length
+/// assert!(id.iter().all(|&i| i == 7));
+/// # Ok::<(), gvln_sim::SimError>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Renderer {
     geom: Vec<TriGeom>,
