@@ -594,6 +594,42 @@ mod tests {
         }
     }
 
+    /// A policy whose replies never parse: every decision is invalid, each consumes one idle
+    /// step, the episode ends at the step budget as a failure, and nothing panics.
+    #[test]
+    fn unparseable_replies_are_invalid_decisions() {
+        struct Garbage;
+        impl crate::policy::DecisionPolicy for Garbage {
+            fn decide(&mut self, _: &DecisionInput) -> Result<DecisionReply> {
+                Ok(DecisionReply::Text("MOVE to the sofa please".into()))
+            }
+        }
+        struct Factory;
+        impl DecisionPolicyFactory for Factory {
+            fn name(&self) -> String {
+                "garbage".into()
+            }
+            fn make(&self, _: &Episode, _: &AgentConfig, _: u64) -> Result<Box<dyn crate::policy::DecisionPolicy>> {
+                Ok(Box::new(Garbage))
+            }
+        }
+        let set = episodes(2);
+        let ev = Evaluator::new(EvalConfig {
+            max_steps: 20,
+            ..Default::default()
+        })
+        .unwrap();
+        let report = ev.run_decisions(&set, &Factory, None).unwrap();
+        for r in &report.records {
+            assert_eq!(
+                (r.metrics.steps, r.metrics.decisions, r.invalid_decisions),
+                (20, 20, 20)
+            );
+            assert!(!r.metrics.success && !r.metrics.stop_called && r.metrics.tl_m == 0.0);
+        }
+        assert_eq!(report.invalid_decisions, 20.0);
+    }
+
     #[test]
     fn baselines_are_worse_than_the_oracle() {
         let set = episodes(8);

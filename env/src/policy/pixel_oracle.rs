@@ -675,3 +675,80 @@ impl DecisionPolicyFactory for PixelOracleFactory {
         }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::InstructionStyle;
+    use crate::protocol::{parse_decision, GroundingKind};
+    use crate::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
+    use gvln_sim::render::{RenderScratch, Renderer};
+
+    /// Every `<obj>` / `<prev_obj>` point lies on a pixel of an instance whose category is its
+    /// label (the renderer's instance buffer is the independent truth), the `<target>` of a MOVE
+    /// is a floor pixel whose depth agrees with the route point, and the text parses.
+    #[test]
+    fn groundings_land_in_their_masks_and_targets_on_the_floor() {
+        let gen = EpisodeGenerator::new(EpisodeGenConfig {
+            episodes_per_house: 2,
+            ..Default::default()
+        })
+        .unwrap();
+        let set = gen.generate(Split::ValUnseen, 4, InstructionStyle::R2r, 7).unwrap();
+        let agent = AgentConfig::r2r_ce();
+        let rig = CameraRig::preset("groundingvln").unwrap();
+        let (mut objects, mut moves) = (0, 0);
+        for ep in &set.episodes {
+            let ctx = HouseContext::build(&Default::default(), &agent, ep.house_seed.unwrap()).unwrap();
+            let renderer = Renderer::new(&ctx.scene);
+            let mut obs = Observation::for_rig(&rig);
+            let mut oracle = PixelOracle::new(ep, PixelOracleConfig::default()).unwrap();
+            // the start pose and three headings around it
+            for k in 0..4 {
+                let s = ep.start_position_m;
+                let pose = PlanarPose::new(
+                    s[0],
+                    s[1],
+                    ep.start_heading_rad + k as f32 * std::f32::consts::FRAC_PI_2,
+                );
+                rig.render(
+                    &renderer,
+                    &pose.world_from_base(),
+                    &mut obs,
+                    &mut RenderScratch::default(),
+                )
+                .unwrap();
+                let d = oracle.gold(pose, &obs, &rig, &ctx.scene, &ctx.grid, None).unwrap();
+                let parsed = parse_decision(&d.to_text()).unwrap();
+                assert_eq!(parsed, d);
+                for g in &d.groundings {
+                    let n = NormalizedPoint::new(g.point[0] as i64, g.point[1] as i64).unwrap();
+                    let px = rig.layout().pixel_from_normalized(n);
+                    let (c, r) = rig.layout().stitched_from_panel_pixel(px).unwrap();
+                    let i = obs.index(c, r);
+                    match g.kind {
+                        GroundingKind::Target => {
+                            let p = rig
+                                .point_from_pixel_depth(&pose.world_from_base(), &obs, px)
+                                .unwrap()
+                                .unwrap();
+                            assert!(p.z.abs() < 0.05, "target off the floor: {p:?}");
+                            assert!(ctx.grid.is_navigable([p.x, p.y]) || ctx.grid.snap([p.x, p.y], None).is_some());
+                            moves += 1;
+                        }
+                        _ => {
+                            let id = obs.instance[i];
+                            let o = ctx.scene.object(id).unwrap_or_else(|| panic!("{g:?} is on background"));
+                            assert_eq!(o.category, g.label, "{g:?}");
+                            objects += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            objects >= 4 && moves >= 2,
+            "objects {objects}, moves {moves}: the test must exercise both"
+        );
+    }
+}
