@@ -13,7 +13,7 @@ use gvln_scenes::HouseSpec;
 use gvln_sim::nav::DistanceField;
 use gvln_sim::render::{RenderScratch, Renderer};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
-use gvln_sim::sensor::{CameraRig, DepthNoise, NormalizedPoint, Observation};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
 
 use crate::episode::{Episode, EpisodeSet};
 use crate::error::{EnvError, Result};
@@ -21,7 +21,7 @@ use crate::eval::EpisodeRecord;
 use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, SimEnv};
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
 use crate::policy::{DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PolicyFactory, StepInput};
-use crate::protocol::{parse_decision, Action, TurnDirection};
+use crate::protocol::parse_decision;
 use crate::task::{house_seed_of_scene_id, mix, HouseContext};
 
 /// How an evaluation runs. Defaults: the `r2r_ce` task (500 steps, 3.0 m success) with the
@@ -319,28 +319,10 @@ impl Evaluator {
                 env.idle()?;
                 continue;
             };
-            let cmd = match &decision.action {
-                Action::Stop => ExecutorCommand::Stop,
-                Action::Turn {
-                    direction: TurnDirection::Left,
-                    ..
-                } => ExecutorCommand::TurnLeft,
-                Action::Turn {
-                    direction: TurnDirection::Right,
-                    ..
-                } => ExecutorCommand::TurnRight,
-                Action::Turn {
-                    direction: TurnDirection::Around,
-                    ..
-                } => ExecutorCommand::TurnAround,
-                Action::Move { target } => match NormalizedPoint::new(target.point[0] as i64, target.point[1] as i64) {
-                    Ok(point) => ExecutorCommand::Move { point },
-                    Err(_) => {
-                        invalid += 1;
-                        env.idle()?;
-                        continue;
-                    }
-                },
+            let Ok(cmd) = ExecutorCommand::from_action(&decision.action) else {
+                invalid += 1;
+                env.idle()?;
+                continue;
             };
             let motion = exec.execute(cmd, &mut env)?;
             if cmd == ExecutorCommand::Stop {
@@ -628,6 +610,35 @@ mod tests {
             assert!(!r.metrics.success && !r.metrics.stop_called && r.metrics.tl_m == 0.0);
         }
         assert_eq!(report.invalid_decisions, 20.0);
+    }
+
+    /// Depth and odometry noise are seeded per episode: same bits on 1 and 2 threads, and the noisy
+    /// pose really changes trajectories.
+    #[test]
+    fn noisy_decision_runs_are_deterministic() {
+        let set = episodes(4);
+        let oracle = crate::policy::PixelOracleFactory::default();
+        let cfg = |pose| EvalConfig {
+            depth_noise: DepthNoise::d435(),
+            executor: ExecutorConfig {
+                pose,
+                ..Default::default()
+            },
+            seed: 11,
+            ..Default::default()
+        };
+        let ev = Evaluator::new(cfg(crate::executor::PoseSource::NoisyOdometry)).unwrap();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| ev.run_decisions(&set, &oracle, None).unwrap())
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.records, b.records);
+        let gt = Evaluator::new(cfg(crate::executor::PoseSource::Gt))
+            .unwrap()
+            .run_decisions(&set, &oracle, None)
+            .unwrap();
+        assert_ne!(a.records, gt.records, "odometry noise must change something");
     }
 
     #[test]

@@ -25,6 +25,7 @@ use gvln_sim::sensor::{CameraRig, NoisyOdometry, NormalizedPoint, Observation, O
 
 use crate::error::{EnvError, Result};
 use crate::executor::{LocalMap, SimEnv};
+use crate::protocol::{Action, TurnDirection};
 
 /// Where the executor's pose comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -183,6 +184,32 @@ pub enum ExecutorCommand {
     TurnAround,
     /// End the episode.
     Stop,
+}
+
+impl ExecutorCommand {
+    /// The command of a protocol action (MOVE's target point, TURN's direction; a TURN's optional
+    /// target is not used: the turn is a fixed in-place rotation). Errors only on a point outside
+    /// `[0, 1000]²`, which the parser already rejects.
+    pub fn from_action(action: &Action) -> Result<Self> {
+        Ok(match action {
+            Action::Stop => ExecutorCommand::Stop,
+            Action::Turn {
+                direction: TurnDirection::Left,
+                ..
+            } => ExecutorCommand::TurnLeft,
+            Action::Turn {
+                direction: TurnDirection::Right,
+                ..
+            } => ExecutorCommand::TurnRight,
+            Action::Turn {
+                direction: TurnDirection::Around,
+                ..
+            } => ExecutorCommand::TurnAround,
+            Action::Move { target } => ExecutorCommand::Move {
+                point: NormalizedPoint::new(target.point[0] as i64, target.point[1] as i64)?,
+            },
+        })
+    }
 }
 
 /// Why a command's execution ended.

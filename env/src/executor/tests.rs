@@ -269,3 +269,40 @@ fn odometry_noise_changes_the_outcome_but_stays_bounded() {
     }
     assert!(differ >= 4, "noise must change where the agent ends ({differ}/5)");
 }
+
+#[test]
+fn protocol_actions_map_to_commands() {
+    use crate::protocol::{parse_decision, Action, Target, TurnDirection};
+    let d = parse_decision(
+        "<think>go to <target>door|[512,700]</target></think>\n{\"subtask\": \"s\", \"action\": \"MOVE\", \"target\": {\"label\": \"door\", \"point\": [512, 700]}}",
+    )
+    .unwrap();
+    let ExecutorCommand::Move { point } = ExecutorCommand::from_action(&d.action).unwrap() else {
+        panic!("{d:?}")
+    };
+    assert_eq!((point.x(), point.y()), (512, 700));
+    let turn = |direction| {
+        ExecutorCommand::from_action(&Action::Turn {
+            direction,
+            target: None,
+        })
+        .unwrap()
+    };
+    assert_eq!(turn(TurnDirection::Left), ExecutorCommand::TurnLeft);
+    assert_eq!(turn(TurnDirection::Right), ExecutorCommand::TurnRight);
+    assert_eq!(turn(TurnDirection::Around), ExecutorCommand::TurnAround);
+    assert_eq!(
+        ExecutorCommand::from_action(&Action::Stop).unwrap(),
+        ExecutorCommand::Stop
+    );
+    let bad = Action::Move {
+        target: Target {
+            label: "x".into(),
+            point: [1001, 0],
+        },
+    };
+    assert!(ExecutorCommand::from_action(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("1001"));
+}
