@@ -56,7 +56,9 @@ struct Running {
 /// let spec = env.obs_spec();
 /// let (mut rgb, mut depth) = (vec![0u8; spec.rgb_len()], vec![0f32; spec.depth_len()]);
 /// let mut tokens = vec![0i64; spec.tokens];
-/// let slot = |rgb: &mut Vec<u8>, d: &mut Vec<f32>, t: &mut Vec<i64>| ObsSlot { rgb, depth_m: d, tokens: t, goal: &mut [] };
+/// fn slot<'a>(rgb: &'a mut [u8], depth_m: &'a mut [f32], tokens: &'a mut [i64]) -> ObsSlot<'a> {
+///     ObsSlot { rgb, depth_m, tokens, goal: &mut [] }
+/// }
 /// env.reset(Some(7), slot(&mut rgb, &mut depth, &mut tokens))?;
 /// let r = env.step(1, slot(&mut rgb, &mut depth, &mut tokens))?; // FORWARD
 /// assert!(!r.terminated);
