@@ -11,7 +11,8 @@ use gvln_env::episode::EpisodeSet;
 use gvln_env::eval::{EvalConfig, EvalReport, Evaluator};
 use gvln_env::executor::{ExecutorConfig, PoseSource};
 use gvln_env::metrics::{MetricsConfig, NdtwMode};
-use gvln_env::policy::{BuiltinPolicy, PixelOracleFactory};
+use gvln_env::policy::{BuiltinPolicy, HttpPolicyFactory, PixelOracleFactory};
+use gvln_env::vlm::HttpVlmClient;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
 use gvln_sim::robot::AgentConfig;
 use gvln_sim::sensor::DepthNoise;
@@ -24,7 +25,8 @@ use super::util::{ensure_dir, write_file, ExitCode};
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// Policy: shortest-path (oracle), random, forward (primitive-level), or pixel-oracle (the
-    /// paper's gold grounded decisions as protocol text, run through the parser and the executor).
+    /// paper's gold grounded decisions as protocol text, run through the parser and the executor), or
+    /// http (a VLM behind an OpenAI-compatible server: --endpoint, --model).
     #[arg(long, default_value = "shortest-path")]
     pub policy: String,
     /// Split to generate episodes from: train, val_seen, val_unseen, test.
@@ -39,6 +41,18 @@ pub struct EvalArgs {
     /// Instruction style of generated episodes: r2r, rxr.
     #[arg(long, default_value = "r2r")]
     pub style: String,
+    /// `--policy http`: base URL of an OpenAI-compatible server (`http://127.0.0.1:8000`).
+    #[arg(long)]
+    pub endpoint: Option<String>,
+    /// `--policy http`: the served model's name.
+    #[arg(long)]
+    pub model: Option<String>,
+    /// `--policy http`: per-request timeout, seconds.
+    #[arg(long, default_value_t = 120.0)]
+    pub vlm_timeout_s: f64,
+    /// `--policy http`: retries after a failed request (connection errors, 5xx, 429).
+    #[arg(long, default_value_t = 3)]
+    pub vlm_retries: u32,
     /// Seed for episode sampling and policy randomness.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -88,21 +102,33 @@ pub struct EvalArgs {
 enum ChosenPolicy {
     Builtin(BuiltinPolicy),
     PixelOracle(PixelOracleFactory),
+    Http(HttpPolicyFactory),
 }
 
-fn parse_policy(name: &str) -> Result<ChosenPolicy> {
+fn parse_policy(args: &EvalArgs) -> Result<ChosenPolicy> {
+    let name = args.policy.as_str();
     if name == "pixel-oracle" {
         return Ok(ChosenPolicy::PixelOracle(PixelOracleFactory::default()));
     }
+    if name == "http" {
+        let (Some(endpoint), Some(model)) = (&args.endpoint, &args.model) else {
+            anyhow::bail!("--policy http needs --endpoint URL (an OpenAI-compatible server) and --model NAME");
+        };
+        let mut client = HttpVlmClient::new(endpoint.clone(), model.clone());
+        client.timeout = std::time::Duration::from_secs_f64(args.vlm_timeout_s);
+        client.retries = args.vlm_retries;
+        client.validate()?;
+        return Ok(ChosenPolicy::Http(HttpPolicyFactory::new(std::sync::Arc::new(client), format!("http:{model}"))));
+    }
     BuiltinPolicy::parse(name).map(ChosenPolicy::Builtin).map_err(|_| {
-        anyhow::anyhow!("unknown policy {name:?}; expected one of shortest-path, random, forward, pixel-oracle")
+        anyhow::anyhow!("unknown policy {name:?}; expected one of shortest-path, random, forward, pixel-oracle, http")
     })
 }
 
 /// Run `gvln eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
     let agent = AgentConfig::preset(&args.task)?;
-    let policy = parse_policy(&args.policy)?;
+    let policy = parse_policy(&args)?;
     let pose = PoseSource::parse(&args.pose)?;
     let mut conditions: Vec<(String, DepthNoise)> = Vec::new();
     for name in args.depth_noise.split(',').map(str::trim) {
@@ -168,6 +194,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         let report = pool.install(|| match &policy {
             ChosenPolicy::Builtin(p) => evaluator.run(&set, p, Some(&progress)),
             ChosenPolicy::PixelOracle(f) => evaluator.run_decisions(&set, f, Some(&progress)),
+            ChosenPolicy::Http(f) => evaluator.run_decisions(&set, f, Some(&progress)),
         })?;
         bar.finish_and_clear();
         let mut title = format!(

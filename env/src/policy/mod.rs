@@ -1,10 +1,12 @@
 //! Policies that plug into the evaluator (primitive-level [`Policy`] and high-level
 //! [`DecisionPolicy`]), the oracle follower and the pixel-goal oracle.
+mod http_policy;
 mod pixel_oracle;
 #[allow(clippy::module_inception)]
 mod policy;
 mod shortest_path_follower;
 
+pub use http_policy::HttpPolicyFactory;
 pub use pixel_oracle::{PixelOracle, PixelOracleConfig, PixelOracleFactory, PixelOraclePolicy};
 pub use policy::{
     BuiltinPolicy, DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, Oracle, Policy, PolicyFactory,
