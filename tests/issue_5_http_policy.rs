@@ -133,3 +133,45 @@ fn garbage_replies_are_invalid_decisions_not_crashes() {
     let r = &report.records[0];
     assert!(!r.metrics.success && r.invalid_decisions >= 1, "{r:?}");
 }
+
+/// The pixel oracle with every `<obj>` label corrupted: its actions stay right, its groundings
+/// become wrong, and the diagnostics must say exactly that.
+struct Mislabel(PixelOracleFactory);
+
+struct MislabelPolicy(Box<dyn DecisionPolicy>);
+
+impl DecisionPolicy for MislabelPolicy {
+    fn decide(&mut self, input: &DecisionInput) -> gvln_env::Result<DecisionReply> {
+        let text = match self.0.decide(input)? {
+            DecisionReply::Text(t) => t,
+            DecisionReply::Structured(d) => d.to_text(),
+        };
+        Ok(DecisionReply::Text(text.replace("<obj>", "<obj>unicorn ")))
+    }
+}
+
+impl DecisionPolicyFactory for Mislabel {
+    fn name(&self) -> String {
+        "mislabel".into()
+    }
+    fn make(&self, ep: &Episode, agent: &AgentConfig, seed: u64) -> gvln_env::Result<Box<dyn DecisionPolicy>> {
+        Ok(Box::new(MislabelPolicy(self.0.make(ep, agent, seed)?)))
+    }
+}
+
+#[test]
+fn grounding_diagnostics_separate_right_actions_from_wrong_groundings() {
+    let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 2, ..Default::default() }).unwrap();
+    let set = gen.generate(Split::ValUnseen, 2, InstructionStyle::R2r, 7).unwrap();
+    let ev = Evaluator::new(EvalConfig::default()).unwrap();
+    let good = ev.run_decisions(&set, &PixelOracleFactory::default(), None).unwrap().grounding.unwrap();
+    let bad = ev.run_decisions(&set, &Mislabel(PixelOracleFactory::default()), None).unwrap().grounding.unwrap();
+    // the oracle's tags sit on instances of their label (checked against the instance buffer)
+    assert_eq!(good.precision, Some(1.0), "{good:?}");
+    assert_eq!(good.action_accuracy, Some(1.0));
+    assert_eq!(good.hit_at_10, Some(1.0));
+    // mislabelled <obj> tags are wrong (a trajectory identical to the oracle's: same actions)
+    assert!(bad.precision.unwrap() < 1.0, "{bad:?}");
+    assert_eq!(bad.action_accuracy, Some(1.0));
+    assert!(bad.action_accuracy_misgrounded.is_some());
+}

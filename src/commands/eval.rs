@@ -221,6 +221,24 @@ pub fn run(args: EvalArgs) -> Result<()> {
             100.0 * report.summary.decisions / report.summary.steps.max(1e-9),
             report.invalid_decisions,
         );
+        if let Some(g) = &report.grounding {
+            let pct = |x: Option<f64>| x.map(|v| format!("{:.1}", 100.0 * v)).unwrap_or_else(|| "-".into());
+            let num = |x: Option<f64>| x.map(|v| format!("{v:.1}")).unwrap_or_else(|| "-".into());
+            println!(
+                "grounding over {} decisions: P {} R {} F1 {} (%), action acc {}% (grounded {}%, misgrounded {}%), \
+                 pixel goal Hit@10% {}%, loc error mean {} / p90 {} (of 1000)",
+                g.decisions,
+                pct(g.precision),
+                pct(g.recall),
+                pct(g.f1),
+                pct(g.action_accuracy),
+                pct(g.action_accuracy_grounded),
+                pct(g.action_accuracy_misgrounded),
+                pct(g.hit_at_10),
+                num(g.loc_error_mean),
+                num(g.loc_error_p90)
+            );
+        }
         reports.push((name.clone(), report, evaluator));
     }
     let mut exceeded = None;

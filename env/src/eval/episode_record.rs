@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::eval::GroundingDiagnostics;
 use crate::metrics::EpisodeMetrics;
 
 /// One line of the per-episode JSON-lines file (`--episodes-out`).
@@ -19,6 +20,9 @@ pub struct EpisodeRecord {
     /// Decisions whose reply did not parse (each consumed one idle step); 0 for primitive policies.
     #[serde(default)]
     pub invalid_decisions: u32,
+    /// Grounding diagnostics of every valid decision (decision policies only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grounding: Option<GroundingDiagnostics>,
     /// Agent position (world, metres) after reset and after each primitive step (STOP repeats
     /// the last one).
     pub positions_m: Vec<[f32; 3]>,

@@ -17,10 +17,12 @@ use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
 
 use crate::episode::{Episode, EpisodeSet};
 use crate::error::{EnvError, Result};
-use crate::eval::EpisodeRecord;
+use crate::eval::{DiagnosticsSummary, EpisodeRecord, GroundingDiagnostics};
 use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, SimEnv};
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
-use crate::policy::{DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PolicyFactory, StepInput};
+use crate::policy::{
+    DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PixelOracle, PixelOracleConfig, PolicyFactory, StepInput,
+};
 use crate::protocol::parse_decision;
 use crate::task::{house_seed_of_scene_id, mix, HouseContext};
 
@@ -50,6 +52,9 @@ pub struct EvalConfig {
     /// The low-level executor of decision policies (its `pose` is the pose source: `gt` or
     /// `noisy_odometry`).
     pub executor: ExecutorConfig,
+    /// Score every decision of a decision policy against a shadow pixel oracle (grounding
+    /// precision / recall, action accuracy, pixel-goal Hit@10%); costs one oracle query per decision.
+    pub grounding_diagnostics: bool,
 }
 
 impl Default for EvalConfig {
@@ -65,6 +70,7 @@ impl Default for EvalConfig {
             seed: 0,
             always_render: false,
             executor: ExecutorConfig::default(),
+            grounding_diagnostics: true,
         }
     }
 }
@@ -111,13 +117,21 @@ pub struct EvalReport {
     pub total_steps: u64,
     /// Mean invalid (unparseable) decisions per episode (0 for primitive policies).
     pub invalid_decisions: f64,
+    /// Grounding diagnostics over every decision (decision policies only).
+    pub grounding: Option<DiagnosticsSummary>,
 }
 
 impl EvalReport {
     /// The summary JSON (`policy`, `episodes`, `NE`, `OS`, `SR`, `SPL`, `nDTW`, `SDTW`, `TL`,
     /// `collisions`, `steps`, `decisions`, `seconds`).
+    /// Decision policies add `invalid_decisions` and a `grounding` object (the diagnostics).
     pub fn summary_json(&self) -> Result<serde_json::Value> {
-        self.summary.to_json(&self.policy, self.seconds)
+        let mut v = self.summary.to_json(&self.policy, self.seconds)?;
+        if let (Some(g), Some(obj)) = (&self.grounding, v.as_object_mut()) {
+            obj.insert("invalid_decisions".into(), self.invalid_decisions.into());
+            obj.insert("grounding".into(), serde_json::to_value(g).map_err(|e| EnvError::Invalid(e.to_string()))?);
+        }
+        Ok(v)
     }
 }
 
@@ -236,6 +250,11 @@ impl Evaluator {
         let summary = summarize(&metrics)?;
         let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
         let invalid_decisions = records.iter().map(|r| r.invalid_decisions as f64).sum::<f64>() / records.len() as f64;
+        let grounding = records.iter().filter_map(|r| r.grounding.as_ref()).fold(None, |acc: Option<GroundingDiagnostics>, g| {
+            let mut a = acc.unwrap_or_default();
+            a.merge(g);
+            Some(a)
+        });
         Ok(EvalReport {
             policy: name,
             records,
@@ -243,6 +262,7 @@ impl Evaluator {
             seconds: t0.elapsed().as_secs_f64(),
             total_steps,
             invalid_decisions,
+            grounding: grounding.map(|g| g.summary()),
         })
     }
 
@@ -290,6 +310,12 @@ impl Evaluator {
         let mut history: Vec<String> = Vec::new();
         let mut last_motion: Option<ExecutedMotion> = None;
         let (mut decisions, mut invalid) = (0u32, 0u32);
+        // A shadow pixel oracle supplies the gold decision at every state for the diagnostics.
+        let mut shadow = match self.cfg.grounding_diagnostics {
+            true => Some(PixelOracle::new(ep, PixelOracleConfig::default())?),
+            false => None,
+        };
+        let mut diagnostics = GroundingDiagnostics::default();
         while env.steps_left() > 0 {
             exec.sync(&env)?;
             let input = DecisionInput {
@@ -319,6 +345,10 @@ impl Evaluator {
                 env.idle()?;
                 continue;
             };
+            if let Some(shadow) = shadow.as_mut() {
+                let gold = shadow.gold(env.true_pose(), env.obs, &self.rig, scene, grid, last_motion.as_ref())?;
+                diagnostics.score(&decision, &gold, self.rig.layout(), &env.obs.instance, scene, &ep.instruction.text)?;
+            }
             let Ok(cmd) = ExecutorCommand::from_action(&decision.action) else {
                 invalid += 1;
                 env.idle()?;
@@ -340,7 +370,7 @@ impl Evaluator {
         let (positions, stop_called, collisions) =
             (std::mem::take(&mut env.positions_m), env.stop_called, env.collisions);
         drop(env);
-        self.finish_record(
+        let mut record = self.finish_record(
             ctx,
             ep,
             &field,
@@ -350,7 +380,9 @@ impl Evaluator {
             collisions,
             decisions,
             invalid,
-        )
+        )?;
+        record.grounding = shadow.is_some().then_some(diagnostics);
+        Ok(record)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -400,6 +432,7 @@ impl Evaluator {
             house_seed: ctx.seed,
             metrics,
             invalid_decisions,
+            grounding: None,
             positions_m: positions,
             reference_locations_m: reference,
         })

@@ -1,6 +1,8 @@
 //! Closed-loop evaluation: run a policy over an episode set and measure it.
 mod episode_record;
 mod evaluator;
+mod grounding_diagnostics;
 
 pub use episode_record::EpisodeRecord;
+pub use grounding_diagnostics::{DiagnosticsSummary, GroundingDiagnostics};
 pub use evaluator::{episode_house_seed, EvalConfig, EvalReport, Evaluator};

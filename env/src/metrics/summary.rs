@@ -177,7 +177,9 @@ impl Summary {
                 "collisions": nonneg("mean collisions per episode"),
                 "steps": nonneg("mean primitive actions per episode, STOP included"),
                 "decisions": nonneg("mean high-level decisions per episode"),
-                "seconds": nonneg("wall-clock evaluation time (s)")
+                "seconds": nonneg("wall-clock evaluation time (s)"),
+                "invalid_decisions": nonneg("mean unparseable decisions per episode (decision policies only)"),
+                "grounding": {"type": "object", "description": "grounding diagnostics (decision policies only)"}
             }
         })
     }
