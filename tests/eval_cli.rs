@@ -162,3 +162,16 @@ fn episodes_command_writes_vlnce_files_that_load_back() {
     gvln(&["eval", "--episodes-file", out.to_str().unwrap(), "--quiet"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn video_writes_one_animated_gif_per_episode() {
+    let dir = std::env::temp_dir().join(format!("gvln-video-cli-{}", std::process::id()));
+    gvln(&["eval", "--policy", "pixel-oracle", "--episodes", "1", "--quiet", "--video", dir.to_str().unwrap()]);
+    let gifs: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(gifs.len(), 1, "{gifs:?}");
+    let bytes = std::fs::read(&gifs[0]).unwrap();
+    assert!(bytes.starts_with(b"GIF89a"), "not a GIF");
+    // more than one frame: the graphic-control extension introduces each frame
+    assert!(bytes.windows(2).filter(|w| w == &[0x21, 0xF9]).count() >= 2);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -93,6 +93,10 @@ pub struct EvalArgs {
     /// Write one top-down PNG per episode into this directory.
     #[arg(long)]
     pub plots: Option<PathBuf>,
+    /// Decision policies: write one animated GIF per episode here (the stitched view with the
+    /// groundings and pixel goal of each decision, beside the top-down map).
+    #[arg(long)]
+    pub video: Option<PathBuf>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -157,7 +161,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
     let mut reports: Vec<(String, EvalReport, Evaluator)> = Vec::new();
-    for (name, noise) in &conditions {
+    for (i, (name, noise)) in conditions.iter().enumerate() {
         let cfg = EvalConfig {
             agent: agent.clone(),
             rig: args.rig.clone(),
@@ -172,6 +176,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
             },
             seed: args.seed,
             always_render: args.render,
+            // videos of the first depth-noise condition only, like --plots
+            video_dir: if i == 0 { args.video.clone() } else { None },
             executor: ExecutorConfig {
                 pose,
                 ..Default::default()

@@ -14,10 +14,11 @@ use gvln_sim::nav::DistanceField;
 use gvln_sim::render::{RenderScratch, Renderer};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
 use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
+use gvln_sim::viz::{TopDownMap, TopDownMapConfig};
 
 use crate::episode::{Episode, EpisodeSet};
 use crate::error::{EnvError, Result};
-use crate::eval::{DiagnosticsSummary, EpisodeRecord, GroundingDiagnostics};
+use crate::eval::{DiagnosticsSummary, EpisodeRecord, EpisodeVideo, GroundingDiagnostics};
 use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, SimEnv};
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
 use crate::policy::{
@@ -55,6 +56,8 @@ pub struct EvalConfig {
     /// Score every decision of a decision policy against a shadow pixel oracle (grounding
     /// precision / recall, action accuracy, pixel-goal Hit@10%); costs one oracle query per decision.
     pub grounding_diagnostics: bool,
+    /// Write one animated GIF per episode of a decision policy here (`gvln eval --video DIR`).
+    pub video_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for EvalConfig {
@@ -71,6 +74,7 @@ impl Default for EvalConfig {
             always_render: false,
             executor: ExecutorConfig::default(),
             grounding_diagnostics: true,
+            video_dir: None,
         }
     }
 }
@@ -316,6 +320,14 @@ impl Evaluator {
             false => None,
         };
         let mut diagnostics = GroundingDiagnostics::default();
+        let mut video = match &self.cfg.video_dir {
+            Some(_) => {
+                let cfg = TopDownMapConfig { m_per_px: 0.04, label_text_scale: 0, room_text_scale: 1, ..Default::default() };
+                let map = TopDownMap::new(scene, Some(grid), &cfg)?;
+                Some(EpisodeVideo::new(map, goal, self.cfg.metrics.success_distance_m))
+            }
+            None => None,
+        };
         while env.steps_left() > 0 {
             exec.sync(&env)?;
             let input = DecisionInput {
@@ -340,6 +352,16 @@ impl Evaluator {
                 DecisionReply::Text(t) => parse_decision(&t).ok(),
                 DecisionReply::Structured(d) => Some(d),
             };
+            if let Some(v) = video.as_mut() {
+                let path: Vec<[f32; 2]> = env.positions_m.iter().map(|p| [p[0], p[1]]).collect();
+                let caption = format!(
+                    "episode {} decision {}: {}",
+                    ep.episode_id,
+                    decisions,
+                    decision.as_ref().map(|d| d.action.name()).unwrap_or("INVALID")
+                );
+                v.add_frame(env.obs, self.rig.layout(), decision.as_ref(), &path, env.true_pose(), &caption)?;
+            }
             let Some(decision) = decision else {
                 invalid += 1;
                 env.idle()?;
@@ -366,6 +388,13 @@ impl Evaluator {
                 history.remove(0);
             }
             last_motion = Some(motion);
+        }
+        if let (Some(v), Some(dir)) = (&video, &self.cfg.video_dir) {
+            if !v.is_empty() {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| EnvError::Io { path: dir.display().to_string(), message: e.to_string() })?;
+                v.write_gif(&dir.join(format!("episode_{}.gif", ep.episode_id)), 80)?;
+            }
         }
         let (positions, stop_called, collisions) =
             (std::mem::take(&mut env.positions_m), env.stop_called, env.collisions);

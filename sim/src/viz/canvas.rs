@@ -31,6 +31,23 @@ impl Canvas {
         }
         Canvas { width, height, rgb }
     }
+    /// A canvas over existing row-major RGB8 pixels; errors when the length is not `width·height·3`.
+    pub fn from_rgb(width: u32, height: u32, rgb: Vec<u8>) -> crate::Result<Canvas> {
+        let expected = width as usize * height as usize * 3;
+        if rgb.len() != expected {
+            return Err(crate::SimError::BufferSize { name: "rgb", got: rgb.len(), expected });
+        }
+        Ok(Canvas { width, height, rgb })
+    }
+    /// Copy `other` into this canvas with its top-left corner at pixel `(x, y)` (clipped).
+    pub fn paste(&mut self, other: &Canvas, x: u32, y: u32) {
+        for row in 0..other.height.min(self.height.saturating_sub(y)) {
+            let w = other.width.min(self.width.saturating_sub(x)) as usize;
+            let src = (row as usize * other.width as usize) * 3;
+            let dst = ((y + row) as usize * self.width as usize + x as usize) * 3;
+            self.rgb[dst..dst + 3 * w].copy_from_slice(&other.rgb[src..src + 3 * w]);
+        }
+    }
     /// Width, pixels.
     pub fn width(&self) -> u32 {
         self.width
