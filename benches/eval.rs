@@ -3,13 +3,20 @@
 //! The reference is the paper's agent: 37 s of VLM time per episode on an RTX 4090, so the
 //! simulator's share per episode is reported as a fraction of that.
 //!
-//! Run: `cargo bench --bench eval` (set `GVLN_BENCH_EPISODES` to change the count, default 100).
+//! It also runs the full depth-noise robustness check of issue 5: the `pixel-oracle` grounded policy
+//! (protocol text -> parser -> executor) on the same episodes with clean and D435-like depth, and
+//! with noisy odometry, printing SR/SPL and the SR drop (the paper: 69.9 -> 65.5 for its VLM).
+//!
+//! Run: `cargo bench --bench eval` (`GVLN_BENCH_EPISODES` sets the count, default 100;
+//! `GVLN_BENCH_ORACLE_EPISODES` the pixel-oracle count, default 200).
 
 use std::time::Instant;
 
 use gvln_env::episode::InstructionStyle;
 use gvln_env::eval::{EvalConfig, Evaluator};
-use gvln_env::policy::BuiltinPolicy;
+use gvln_env::executor::{ExecutorConfig, PoseSource};
+use gvln_env::policy::{BuiltinPolicy, PixelOracleFactory};
+use gvln_sim::sensor::DepthNoise;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
 
 /// Seconds of VLM inference per episode reported by the paper (appendix "Inference Efficiency").
@@ -49,5 +56,32 @@ fn main() {
                 report.summary.sr
             );
         }
+    }
+    let n_oracle: usize = std::env::var("GVLN_BENCH_ORACLE_EPISODES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
+    let set = gen.generate(Split::ValUnseen, n_oracle, InstructionStyle::R2r, 0).unwrap();
+    let mut base_sr = None;
+    for (name, noise, pose) in [
+        ("clean depth, gt pose", DepthNoise::None, PoseSource::Gt),
+        ("d435 depth, gt pose", DepthNoise::d435(), PoseSource::Gt),
+        ("clean depth, noisy odometry", DepthNoise::None, PoseSource::NoisyOdometry),
+    ] {
+        let cfg = EvalConfig {
+            depth_noise: noise,
+            executor: ExecutorConfig { pose, ..Default::default() },
+            ..Default::default()
+        };
+        let report = Evaluator::new(cfg).unwrap().run_decisions(&set, &PixelOracleFactory::default(), None).unwrap();
+        let s = &report.summary;
+        let drop = base_sr.map(|b: f64| format!(", SR drop {:.1} points", 100.0 * (b - s.sr))).unwrap_or_default();
+        base_sr.get_or_insert(s.sr);
+        println!(
+            "pixel-oracle, {n_oracle} val_unseen episodes, {name}: SR {:.1} SPL {:.1} NE {:.2} m, {:.2} decisions/episode, \
+             {:.1} s{drop}",
+            100.0 * s.sr,
+            100.0 * s.spl,
+            s.ne_m,
+            s.decisions,
+            report.seconds
+        );
     }
 }
