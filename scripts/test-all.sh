@@ -19,7 +19,7 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "tests (cargo test: every default member; the py crate is tested through pytest below)"
 cargo test --no-fail-fast 2>&1 | tee target/cargo-test.log
 # cargo exits non-zero on failure above (pipefail); print the totals for the log reader
-grep -E '^test result:' target/cargo-test.log | awk '{p+=$4; f+=$6; i+=$8} END {printf "\nrust: %d passed, %d failed, %d ignored\n", p, f, i}'
+grep -E '^test result:' target/cargo-test.log | awk '{p+=$4; f+=$6; i+=$8} END {printf "\nrust: %d passed, %d failed, %d skipped\n", p, f, i}'
 
 if [ -f scripts/test-python.sh ]; then
   step "python package (maturin build, ruff, stubtest, pytest)"
