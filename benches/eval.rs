@@ -16,8 +16,8 @@ use gvln_env::episode::InstructionStyle;
 use gvln_env::eval::{EvalConfig, Evaluator};
 use gvln_env::executor::{ExecutorConfig, PoseSource};
 use gvln_env::policy::{BuiltinPolicy, PixelOracleFactory};
-use gvln_sim::sensor::DepthNoise;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
+use gvln_sim::sensor::DepthNoise;
 
 /// Seconds of VLM inference per episode reported by the paper (appendix "Inference Efficiency").
 const PAPER_SECONDS_PER_EPISODE: f64 = 37.0;
@@ -57,22 +57,39 @@ fn main() {
             );
         }
     }
-    let n_oracle: usize = std::env::var("GVLN_BENCH_ORACLE_EPISODES").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
-    let set = gen.generate(Split::ValUnseen, n_oracle, InstructionStyle::R2r, 0).unwrap();
+    let n_oracle: usize = std::env::var("GVLN_BENCH_ORACLE_EPISODES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let set = gen
+        .generate(Split::ValUnseen, n_oracle, InstructionStyle::R2r, 0)
+        .unwrap();
     let mut base_sr = None;
     for (name, noise, pose) in [
         ("clean depth, gt pose", DepthNoise::None, PoseSource::Gt),
         ("d435 depth, gt pose", DepthNoise::d435(), PoseSource::Gt),
-        ("clean depth, noisy odometry", DepthNoise::None, PoseSource::NoisyOdometry),
+        (
+            "clean depth, noisy odometry",
+            DepthNoise::None,
+            PoseSource::NoisyOdometry,
+        ),
     ] {
         let cfg = EvalConfig {
             depth_noise: noise,
-            executor: ExecutorConfig { pose, ..Default::default() },
+            executor: ExecutorConfig {
+                pose,
+                ..Default::default()
+            },
             ..Default::default()
         };
-        let report = Evaluator::new(cfg).unwrap().run_decisions(&set, &PixelOracleFactory::default(), None).unwrap();
+        let report = Evaluator::new(cfg)
+            .unwrap()
+            .run_decisions(&set, &PixelOracleFactory::default(), None)
+            .unwrap();
         let s = &report.summary;
-        let drop = base_sr.map(|b: f64| format!(", SR drop {:.1} points", 100.0 * (b - s.sr))).unwrap_or_default();
+        let drop = base_sr
+            .map(|b: f64| format!(", SR drop {:.1} points", 100.0 * (b - s.sr)))
+            .unwrap_or_default();
         base_sr.get_or_insert(s.sr);
         println!(
             "pixel-oracle, {n_oracle} val_unseen episodes, {name}: SR {:.1} SPL {:.1} NE {:.2} m, {:.2} decisions/episode, \

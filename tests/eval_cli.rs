@@ -166,7 +166,16 @@ fn episodes_command_writes_vlnce_files_that_load_back() {
 #[test]
 fn video_writes_one_animated_gif_per_episode() {
     let dir = std::env::temp_dir().join(format!("gvln-video-cli-{}", std::process::id()));
-    gvln(&["eval", "--policy", "pixel-oracle", "--episodes", "1", "--quiet", "--video", dir.to_str().unwrap()]);
+    gvln(&[
+        "eval",
+        "--policy",
+        "pixel-oracle",
+        "--episodes",
+        "1",
+        "--quiet",
+        "--video",
+        dir.to_str().unwrap(),
+    ]);
     let gifs: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(gifs.len(), 1, "{gifs:?}");
     let bytes = std::fs::read(&gifs[0]).unwrap();

@@ -44,7 +44,10 @@ impl DecisionPolicyFactory for Recording {
         "recording".into()
     }
     fn make(&self, ep: &Episode, agent: &AgentConfig, seed: u64) -> gvln_env::Result<Box<dyn DecisionPolicy>> {
-        Ok(Box::new(RecordingPolicy { inner: self.inner.make(ep, agent, seed)?, texts: self.texts.clone() }))
+        Ok(Box::new(RecordingPolicy {
+            inner: self.inner.make(ep, agent, seed)?,
+            texts: self.texts.clone(),
+        }))
     }
 }
 
@@ -73,7 +76,9 @@ fn serve(replies: Vec<String>) -> (String, Arc<Mutex<Vec<usize>>>) {
             let mut body = vec![0u8; len];
             reader.read_exact(&mut body).unwrap();
             let body = String::from_utf8(body).unwrap();
-            seen.lock().unwrap().push(body.matches("data:image/png;base64,").count());
+            seen.lock()
+                .unwrap()
+                .push(body.matches("data:image/png;base64,").count());
             let text = queue.pop_front().unwrap_or_else(|| "no more replies".into());
             let reply = serde_json::json!({
                 "id": "x", "object": "chat.completion",
@@ -92,26 +97,49 @@ fn serve(replies: Vec<String>) -> (String, Arc<Mutex<Vec<usize>>>) {
 }
 
 fn one_thread<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 #[test]
 fn http_policy_replaying_oracle_text_reproduces_the_oracle() {
-    let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 2, ..Default::default() }).unwrap();
+    let gen = EpisodeGenerator::new(EpisodeGenConfig {
+        episodes_per_house: 2,
+        ..Default::default()
+    })
+    .unwrap();
     let set = gen.generate(Split::ValUnseen, 2, InstructionStyle::R2r, 5).unwrap();
     let ev = Evaluator::new(EvalConfig::default()).unwrap();
     let texts = Arc::new(Mutex::new(Vec::new()));
     let oracle = one_thread(|| {
-        ev.run_decisions(&set, &Recording { inner: PixelOracleFactory::default(), texts: texts.clone() }, None).unwrap()
+        ev.run_decisions(
+            &set,
+            &Recording {
+                inner: PixelOracleFactory::default(),
+                texts: texts.clone(),
+            },
+            None,
+        )
+        .unwrap()
     });
     let texts = texts.lock().unwrap().clone();
     assert!(texts.len() >= 4, "the oracle made only {} decisions", texts.len());
 
     let (url, images) = serve(texts.clone());
     let client = HttpVlmClient::new(url, "replay");
-    let http = one_thread(|| ev.run_decisions(&set, &HttpPolicyFactory::new(Arc::new(client), "http:replay"), None).unwrap());
+    let http = one_thread(|| {
+        ev.run_decisions(&set, &HttpPolicyFactory::new(Arc::new(client), "http:replay"), None)
+            .unwrap()
+    });
     for (a, b) in oracle.records.iter().zip(&http.records) {
-        assert_eq!(a.positions_m, b.positions_m, "episode {}: trajectories differ", a.episode_id);
+        assert_eq!(
+            a.positions_m, b.positions_m,
+            "episode {}: trajectories differ",
+            a.episode_id
+        );
         assert_eq!(a.metrics, b.metrics);
     }
     let images = images.lock().unwrap().clone();
@@ -123,12 +151,24 @@ fn http_policy_replaying_oracle_text_reproduces_the_oracle() {
 
 #[test]
 fn garbage_replies_are_invalid_decisions_not_crashes() {
-    let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 1, ..Default::default() }).unwrap();
+    let gen = EpisodeGenerator::new(EpisodeGenConfig {
+        episodes_per_house: 1,
+        ..Default::default()
+    })
+    .unwrap();
     let set = gen.generate(Split::ValUnseen, 1, InstructionStyle::R2r, 6).unwrap();
-    let ev = Evaluator::new(EvalConfig { max_steps: 12, ..Default::default() }).unwrap();
+    let ev = Evaluator::new(EvalConfig {
+        max_steps: 12,
+        ..Default::default()
+    })
+    .unwrap();
     let (url, _) = serve(vec!["I think we should go left.".into(); 20]);
     let report = ev
-        .run_decisions(&set, &HttpPolicyFactory::new(Arc::new(HttpVlmClient::new(url, "junk")), "http:junk"), None)
+        .run_decisions(
+            &set,
+            &HttpPolicyFactory::new(Arc::new(HttpVlmClient::new(url, "junk")), "http:junk"),
+            None,
+        )
         .unwrap();
     let r = &report.records[0];
     assert!(!r.metrics.success && r.invalid_decisions >= 1, "{r:?}");
@@ -161,11 +201,23 @@ impl DecisionPolicyFactory for Mislabel {
 
 #[test]
 fn grounding_diagnostics_separate_right_actions_from_wrong_groundings() {
-    let gen = EpisodeGenerator::new(EpisodeGenConfig { episodes_per_house: 2, ..Default::default() }).unwrap();
+    let gen = EpisodeGenerator::new(EpisodeGenConfig {
+        episodes_per_house: 2,
+        ..Default::default()
+    })
+    .unwrap();
     let set = gen.generate(Split::ValUnseen, 2, InstructionStyle::R2r, 7).unwrap();
     let ev = Evaluator::new(EvalConfig::default()).unwrap();
-    let good = ev.run_decisions(&set, &PixelOracleFactory::default(), None).unwrap().grounding.unwrap();
-    let bad = ev.run_decisions(&set, &Mislabel(PixelOracleFactory::default()), None).unwrap().grounding.unwrap();
+    let good = ev
+        .run_decisions(&set, &PixelOracleFactory::default(), None)
+        .unwrap()
+        .grounding
+        .unwrap();
+    let bad = ev
+        .run_decisions(&set, &Mislabel(PixelOracleFactory::default()), None)
+        .unwrap()
+        .grounding
+        .unwrap();
     // the oracle's tags sit on instances of their label (checked against the instance buffer)
     assert_eq!(good.precision, Some(1.0), "{good:?}");
     assert_eq!(good.action_accuracy, Some(1.0));

@@ -12,8 +12,8 @@ use gvln_env::eval::{EvalConfig, EvalReport, Evaluator};
 use gvln_env::executor::{ExecutorConfig, PoseSource};
 use gvln_env::metrics::{MetricsConfig, NdtwMode};
 use gvln_env::policy::{BuiltinPolicy, HttpPolicyFactory, PixelOracleFactory};
-use gvln_env::vlm::HttpVlmClient;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
+use gvln_env::vlm::HttpVlmClient;
 use gvln_sim::robot::AgentConfig;
 use gvln_sim::sensor::DepthNoise;
 use gvln_sim::viz::{Marker, TopDownMap, TopDownMapConfig};
@@ -122,7 +122,10 @@ fn parse_policy(args: &EvalArgs) -> Result<ChosenPolicy> {
         client.timeout = std::time::Duration::from_secs_f64(args.vlm_timeout_s);
         client.retries = args.vlm_retries;
         client.validate()?;
-        return Ok(ChosenPolicy::Http(HttpPolicyFactory::new(std::sync::Arc::new(client), format!("http:{model}"))));
+        return Ok(ChosenPolicy::Http(HttpPolicyFactory::new(
+            std::sync::Arc::new(client),
+            format!("http:{model}"),
+        )));
     }
     BuiltinPolicy::parse(name).map(ChosenPolicy::Builtin).map_err(|_| {
         anyhow::anyhow!("unknown policy {name:?}; expected one of shortest-path, random, forward, pixel-oracle, http")

@@ -29,7 +29,12 @@ pub struct EpisodeVideo {
 impl EpisodeVideo {
     /// A video over `base_map` (the house map) for a goal at `goal_m`.
     pub fn new(base_map: TopDownMap, goal_m: [f32; 2], success_radius_m: f32) -> Self {
-        EpisodeVideo { base_map, goal_m, success_radius_m, frames: Vec::new() }
+        EpisodeVideo {
+            base_map,
+            goal_m,
+            success_radius_m,
+            frames: Vec::new(),
+        }
     }
 
     /// Number of frames so far.
@@ -88,7 +93,10 @@ impl EpisodeVideo {
 
     /// Write the frames as an animated GIF (`delay_cs` hundredths of a second per frame).
     pub fn write_gif(&self, path: &Path, delay_cs: u16) -> Result<()> {
-        let io = |e: String| EnvError::Io { path: path.display().to_string(), message: e };
+        let io = |e: String| EnvError::Io {
+            path: path.display().to_string(),
+            message: e,
+        };
         let Some(first) = self.frames.first() else {
             return Err(io("no frames to write".into()));
         };
@@ -135,7 +143,14 @@ mod tests {
         .unwrap();
         for k in 0..3 {
             video
-                .add_frame(&obs, &layout, (k != 1).then_some(&d), &[[0.5, 0.5], [1.0, 1.0]], PlanarPose::new(1.0, 1.0, 0.3), "t")
+                .add_frame(
+                    &obs,
+                    &layout,
+                    (k != 1).then_some(&d),
+                    &[[0.5, 0.5], [1.0, 1.0]],
+                    PlanarPose::new(1.0, 1.0, 0.3),
+                    "t",
+                )
                 .unwrap();
         }
         let path = std::env::temp_dir().join(format!("gvln-video-{}.gif", std::process::id()));

@@ -22,7 +22,8 @@ use crate::eval::{DiagnosticsSummary, EpisodeRecord, EpisodeVideo, GroundingDiag
 use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, SimEnv};
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
 use crate::policy::{
-    DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PixelOracle, PixelOracleConfig, PolicyFactory, StepInput,
+    DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PixelOracle, PixelOracleConfig, PolicyFactory,
+    StepInput,
 };
 use crate::protocol::parse_decision;
 use crate::task::{house_seed_of_scene_id, mix, HouseContext};
@@ -133,7 +134,10 @@ impl EvalReport {
         let mut v = self.summary.to_json(&self.policy, self.seconds)?;
         if let (Some(g), Some(obj)) = (&self.grounding, v.as_object_mut()) {
             obj.insert("invalid_decisions".into(), self.invalid_decisions.into());
-            obj.insert("grounding".into(), serde_json::to_value(g).map_err(|e| EnvError::Invalid(e.to_string()))?);
+            obj.insert(
+                "grounding".into(),
+                serde_json::to_value(g).map_err(|e| EnvError::Invalid(e.to_string()))?,
+            );
         }
         Ok(v)
     }
@@ -254,11 +258,15 @@ impl Evaluator {
         let summary = summarize(&metrics)?;
         let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
         let invalid_decisions = records.iter().map(|r| r.invalid_decisions as f64).sum::<f64>() / records.len() as f64;
-        let grounding = records.iter().filter_map(|r| r.grounding.as_ref()).fold(None, |acc: Option<GroundingDiagnostics>, g| {
-            let mut a = acc.unwrap_or_default();
-            a.merge(g);
-            Some(a)
-        });
+        let grounding =
+            records
+                .iter()
+                .filter_map(|r| r.grounding.as_ref())
+                .fold(None, |acc: Option<GroundingDiagnostics>, g| {
+                    let mut a = acc.unwrap_or_default();
+                    a.merge(g);
+                    Some(a)
+                });
         Ok(EvalReport {
             policy: name,
             records,
@@ -322,7 +330,12 @@ impl Evaluator {
         let mut diagnostics = GroundingDiagnostics::default();
         let mut video = match &self.cfg.video_dir {
             Some(_) => {
-                let cfg = TopDownMapConfig { m_per_px: 0.04, label_text_scale: 0, room_text_scale: 1, ..Default::default() };
+                let cfg = TopDownMapConfig {
+                    m_per_px: 0.04,
+                    label_text_scale: 0,
+                    room_text_scale: 1,
+                    ..Default::default()
+                };
                 let map = TopDownMap::new(scene, Some(grid), &cfg)?;
                 Some(EpisodeVideo::new(map, goal, self.cfg.metrics.success_distance_m))
             }
@@ -360,7 +373,14 @@ impl Evaluator {
                     decisions,
                     decision.as_ref().map(|d| d.action.name()).unwrap_or("INVALID")
                 );
-                v.add_frame(env.obs, self.rig.layout(), decision.as_ref(), &path, env.true_pose(), &caption)?;
+                v.add_frame(
+                    env.obs,
+                    self.rig.layout(),
+                    decision.as_ref(),
+                    &path,
+                    env.true_pose(),
+                    &caption,
+                )?;
             }
             let Some(decision) = decision else {
                 invalid += 1;
@@ -369,7 +389,14 @@ impl Evaluator {
             };
             if let Some(shadow) = shadow.as_mut() {
                 let gold = shadow.gold(env.true_pose(), env.obs, &self.rig, scene, grid, last_motion.as_ref())?;
-                diagnostics.score(&decision, &gold, self.rig.layout(), &env.obs.instance, scene, &ep.instruction.text)?;
+                diagnostics.score(
+                    &decision,
+                    &gold,
+                    self.rig.layout(),
+                    &env.obs.instance,
+                    scene,
+                    &ep.instruction.text,
+                )?;
             }
             let Ok(cmd) = ExecutorCommand::from_action(&decision.action) else {
                 invalid += 1;
@@ -391,8 +418,10 @@ impl Evaluator {
         }
         if let (Some(v), Some(dir)) = (&video, &self.cfg.video_dir) {
             if !v.is_empty() {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| EnvError::Io { path: dir.display().to_string(), message: e.to_string() })?;
+                std::fs::create_dir_all(dir).map_err(|e| EnvError::Io {
+                    path: dir.display().to_string(),
+                    message: e.to_string(),
+                })?;
                 v.write_gif(&dir.join(format!("episode_{}.gif", ep.episode_id)), 80)?;
             }
         }

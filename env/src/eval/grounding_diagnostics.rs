@@ -217,14 +217,23 @@ mod tests {
         assert_eq!(s.action_accuracy_grounded, Some(1.0));
         assert_eq!(s.action_accuracy_misgrounded, Some(0.0));
         let empty = GroundingDiagnostics::default().summary();
-        assert_eq!((empty.precision, empty.loc_error_p90, empty.action_accuracy), (None, None, None));
+        assert_eq!(
+            (empty.precision, empty.loc_error_p90, empty.action_accuracy),
+            (None, None, None)
+        );
     }
 
     #[test]
     fn turn_direction_matters_for_action_accuracy() {
         use crate::protocol::TurnDirection;
-        let l = Action::Turn { direction: TurnDirection::Left, target: None };
-        let r = Action::Turn { direction: TurnDirection::Right, target: None };
+        let l = Action::Turn {
+            direction: TurnDirection::Left,
+            target: None,
+        };
+        let r = Action::Turn {
+            direction: TurnDirection::Right,
+            target: None,
+        };
         assert!(same_action(&l, &l.clone()) && !same_action(&l, &r) && !same_action(&l, &Action::Stop));
     }
 }

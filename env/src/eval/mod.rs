@@ -6,5 +6,5 @@ mod grounding_diagnostics;
 
 pub use episode_record::EpisodeRecord;
 pub use episode_video::EpisodeVideo;
-pub use grounding_diagnostics::{DiagnosticsSummary, GroundingDiagnostics};
 pub use evaluator::{episode_house_seed, EvalConfig, EvalReport, Evaluator};
+pub use grounding_diagnostics::{DiagnosticsSummary, GroundingDiagnostics};

@@ -29,7 +29,10 @@ pub struct HttpPolicyFactory {
 impl HttpPolicyFactory {
     /// A factory for `client`, named `name` in summaries.
     pub fn new(client: Arc<dyn VlmClient>, name: impl Into<String>) -> Self {
-        HttpPolicyFactory { client, name: name.into() }
+        HttpPolicyFactory {
+            client,
+            name: name.into(),
+        }
     }
 }
 
@@ -81,7 +84,10 @@ impl DecisionPolicy for HttpPolicy {
             current,
         })
         .map_err(bad)?;
-        let text = self.client.complete(&messages).map_err(|e| EnvError::Invalid(format!("VLM request failed: {e}")))?;
+        let text = self
+            .client
+            .complete(&messages)
+            .map_err(|e| EnvError::Invalid(format!("VLM request failed: {e}")))?;
         // The current image joins the context only after its own prompt was built.
         if self.context.len() == MAX_CONTEXT_IMAGES {
             self.context.pop_front();

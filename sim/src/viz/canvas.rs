@@ -35,7 +35,11 @@ impl Canvas {
     pub fn from_rgb(width: u32, height: u32, rgb: Vec<u8>) -> crate::Result<Canvas> {
         let expected = width as usize * height as usize * 3;
         if rgb.len() != expected {
-            return Err(crate::SimError::BufferSize { name: "rgb", got: rgb.len(), expected });
+            return Err(crate::SimError::BufferSize {
+                name: "rgb",
+                got: rgb.len(),
+                expected,
+            });
         }
         Ok(Canvas { width, height, rgb })
     }
