@@ -18,7 +18,7 @@ fn navigable_cells_are_free_and_blocked_cells_collide_on_50_houses() {
         let mut cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
         cfg.max_climb_m = agent.max_climb_m;
         let (mut free_checked, mut blocked_checked) = (0, 0);
-        for seed in 0..25u64 {
+        for seed in 0..50u64 {
             let scene = gen.generate(seed).unwrap();
             let grid = NavGrid::build(&scene, &cfg).unwrap();
             let physics = PhysicsWorld::from_scene(&scene, &agent).unwrap();
