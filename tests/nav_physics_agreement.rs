@@ -61,7 +61,7 @@ fn navigable_cells_are_free_and_blocked_cells_collide_on_50_houses() {
             blocked_checked += blocked;
         }
         assert!(
-            free_checked >= 25 * 40 && blocked_checked >= 25 * 30,
+            free_checked >= 50 * 40 && blocked_checked >= 50 * 30,
             "{free_checked} free, {blocked_checked} blocked"
         );
     }
