@@ -191,6 +191,10 @@ fn main() {
     let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).expect("default house spec");
     let houses: Vec<gvln_scenes::Scene> = (0..20).map(|s| gen.generate(s).expect("house")).collect();
     let house_rs: Vec<Renderer> = houses.iter().map(Renderer::new).collect();
+    let house_rs_plain: Vec<Renderer> = houses
+        .iter()
+        .map(|h| Renderer::new(h).with_occlusion_culling(false))
+        .collect();
     let house_poses: Vec<(usize, Vec3, f32)> = houses
         .iter()
         .enumerate()
@@ -215,8 +219,9 @@ fn main() {
         poses.len()
     );
     let case = |name: &str, res: &str, unit: &'static str, rig: Rig, generated: bool| {
-        (name.to_string(), res.to_string(), unit, rig, generated)
+        (name.to_string(), res.to_string(), unit, rig, generated, false)
     };
+    // the third flag: occlusion culling off, the peer of the generated-house cases
     let cases = vec![
         case("single HFOV 90", "128x128", "frames/s", Rig::single(128, 128), false),
         case("single HFOV 90", "256x256", "frames/s", Rig::single(256, 256), false),
@@ -249,6 +254,22 @@ fn main() {
             Rig::stitched(15.0),
             true,
         ),
+        (
+            "GENERATED, no occlusion culling: single".to_string(),
+            "320x240".to_string(),
+            "frames/s",
+            Rig::single(320, 240),
+            true,
+            true,
+        ),
+        (
+            "GENERATED, no occlusion culling: stitched".to_string(),
+            "3x320x256".to_string(),
+            "obs/s",
+            Rig::stitched(15.0),
+            true,
+            true,
+        ),
     ];
     // RENDER_BENCH_ONLY=320x240 (a resolution) runs only the matching cases
     let only = std::env::var("RENDER_BENCH_ONLY").ok();
@@ -256,8 +277,10 @@ fn main() {
         "generated houses: 20 (HouseSpec::default, seeds 0..20), mean {mean_tris} triangles, {} eye poses",
         house_poses.len()
     );
-    for (name, res, unit, rig, generated) in &cases {
-        let (rs, ps) = if *generated {
+    for (name, res, unit, rig, generated, plain) in &cases {
+        let (rs, ps) = if *plain {
+            (&house_rs_plain[..], &house_poses[..])
+        } else if *generated {
             (&house_rs[..], &house_poses[..])
         } else {
             (&box_house[..], &poses[..])

@@ -7,6 +7,7 @@
 //! * [`RenderScratch`]: per-thread reusable buffers (no allocation per frame after warm-up).
 
 mod camera_spec;
+mod occlusion_tiles;
 mod raster;
 mod render_scratch;
 mod renderer;

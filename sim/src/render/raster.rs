@@ -7,6 +7,8 @@
 /// bounds (masked lanes are written back unchanged).
 pub(crate) const PAD: usize = 8;
 
+use crate::render::occlusion_tiles::OcclusionTiles;
+
 /// Texture coordinate offset (texels): keeps coordinates positive so truncation is floor; a
 /// multiple of the texture size, so it does not shift the pattern.
 pub(crate) const TEX_OFFSET: f32 = 65536.0;
@@ -53,9 +55,12 @@ pub(crate) fn row_bounds(s: &TriSetup, py: f32) -> Option<(usize, usize)> {
     (lo <= hi).then_some((lo as usize, hi as usize))
 }
 
-/// Rasterize one triangle into the visibility buffer (scalar).
+/// Rasterize one triangle into the visibility buffer (scalar), marking written tiles.
 #[inline(always)]
-pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32]) {
+pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], tiles: Option<&mut OcclusionTiles>) {
+    if let Some(t) = tiles {
+        t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
+    }
     for y in s.y0..=s.y1 {
         let py = y as f32 + 0.5;
         let Some((xs, xe)) = row_bounds(s, py) else { continue };
@@ -69,7 +74,11 @@ pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32]) {
             let e2 = s.a[2] * px + rb[2];
             let iz = s.plane[0] * px + zrow;
             let i = row + x;
-            if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && iz > inv_z[i] {
+            // depth ties go to the lower triangle id (never over the background's id), so the
+            // result does not depend on the drawing order
+            let old = inv_z[i];
+            let wins = iz > old || (iz == old && (s.tri as i32) < (tri[i] as i32));
+            if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && wins {
                 inv_z[i] = iz;
                 tri[i] = s.tri;
             }
@@ -126,56 +135,94 @@ pub(crate) fn avx2_available() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
-    use super::{row_bounds, RunShade, TriSetup};
+    use super::{row_bounds, OcclusionTiles, RunShade, TriSetup};
     use std::arch::x86_64::*;
+
+    /// Per-triangle constants of the AVX2 span fill.
+    struct Consts {
+        lanes: __m256,
+        lane_i: __m256i,
+        a: [__m256; 3],
+        t: [__m256; 3],
+        pa: __m256,
+        id: __m256i,
+    }
+
+    /// Per-row constants: edge functions and 1/z at x = 0.
+    struct Row {
+        r: [__m256; 3],
+        zr: __m256,
+    }
+
+    /// Depth-test and write the 8 pixels `x..x + 8` of a row, lanes `< hi` only.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn chunk(k: &Consts, r: &Row, p: *mut f32, q: *mut __m256i, x: usize, hi: i32) {
+        // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
+        let px = _mm256_add_ps(_mm256_set1_ps(x as f32), k.lanes);
+        let e0 = _mm256_add_ps(_mm256_mul_ps(k.a[0], px), r.r[0]);
+        let e1 = _mm256_add_ps(_mm256_mul_ps(k.a[1], px), r.r[1]);
+        let e2 = _mm256_add_ps(_mm256_mul_ps(k.a[2], px), r.r[2]);
+        let iz = _mm256_add_ps(_mm256_mul_ps(k.pa, px), r.zr);
+        let old = _mm256_loadu_ps(p);
+        let mut m = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GE_OQ>(e0, k.t[0]),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(e1, k.t[1]),
+        );
+        m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, k.t[2]));
+        let in_span = _mm256_cmpgt_epi32(_mm256_set1_epi32(hi), k.lane_i);
+        m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
+        let tie = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_EQ_OQ>(iz, old));
+        let mut m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
+        let old_t = if _mm256_movemask_ps(tie) != 0 {
+            // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
+            let old_t = _mm256_loadu_si256(q);
+            let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(old_t, k.id));
+            m = _mm256_or_ps(m, _mm256_and_ps(tie, lower));
+            Some(old_t)
+        } else {
+            None
+        };
+        if _mm256_movemask_ps(m) == 0 {
+            return;
+        }
+        _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
+        let old_t = old_t.unwrap_or_else(|| _mm256_loadu_si256(q));
+        _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, k.id, _mm256_castps_si256(m)));
+    }
 
     /// AVX2 [`super::raster_scalar`]. The buffers must extend 8 elements past the last row.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn raster(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32]) {
+    pub(crate) unsafe fn raster(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], tiles: Option<&mut OcclusionTiles>) {
         assert!(s.y1 * s.w + s.w + 8 <= inv_z.len() && inv_z.len() == tri.len() && (s.x1 as usize) < s.w);
-        let lanes = _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
-        let lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let (a0, a1, a2) = (_mm256_set1_ps(s.a[0]), _mm256_set1_ps(s.a[1]), _mm256_set1_ps(s.a[2]));
-        let (t0, t1, t2) = (
-            _mm256_set1_ps(s.thr[0]),
-            _mm256_set1_ps(s.thr[1]),
-            _mm256_set1_ps(s.thr[2]),
-        );
-        let pa = _mm256_set1_ps(s.plane[0]);
-        let id = _mm256_set1_epi32(s.tri as i32);
+        let k = Consts {
+            lanes: _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5),
+            lane_i: _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+            a: s.a.map(|v| _mm256_set1_ps(v)),
+            t: s.thr.map(|v| _mm256_set1_ps(v)),
+            pa: _mm256_set1_ps(s.plane[0]),
+            id: _mm256_set1_epi32(s.tri as i32),
+        };
+        let row_consts = |py: f32| Row {
+            r: [0, 1, 2].map(|e| _mm256_set1_ps(s.b[e] * py + s.c[e])),
+            zr: _mm256_set1_ps(s.plane[1] * py + s.plane[2]),
+        };
+        if let Some(t) = tiles {
+            t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
+        }
         for y in s.y0..=s.y1 {
             let py = y as f32 + 0.5;
             let Some((xs, xe)) = row_bounds(s, py) else { continue };
-            let r0 = _mm256_set1_ps(s.b[0] * py + s.c[0]);
-            let r1 = _mm256_set1_ps(s.b[1] * py + s.c[1]);
-            let r2 = _mm256_set1_ps(s.b[2] * py + s.c[2]);
-            let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
+            let r = row_consts(py);
             let row = y * s.w;
-            let last = _mm256_set1_epi32(xe as i32 + 1);
             let mut x = xs;
             while x <= xe {
-                // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
-                let px = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
-                let e0 = _mm256_add_ps(_mm256_mul_ps(a0, px), r0);
-                let e1 = _mm256_add_ps(_mm256_mul_ps(a1, px), r1);
-                let e2 = _mm256_add_ps(_mm256_mul_ps(a2, px), r2);
-                let iz = _mm256_add_ps(_mm256_mul_ps(pa, px), zr);
                 let p = inv_z.as_mut_ptr().add(row + x);
                 let q = tri.as_mut_ptr().add(row + x) as *mut __m256i;
-                let old = _mm256_loadu_ps(p);
-                let mut m = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(e0, t0), _mm256_cmp_ps::<_CMP_GE_OQ>(e1, t1));
-                m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, t2));
-                m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
-                let in_span = _mm256_cmpgt_epi32(_mm256_sub_epi32(last, _mm256_set1_epi32(x as i32)), lane_i);
-                let m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
-                if _mm256_movemask_ps(m) != 0 {
-                    _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
-                    let old_t = _mm256_loadu_si256(q);
-                    _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
-                }
+                chunk(&k, &r, p, q, x, (xe + 1 - x) as i32);
                 x += 8;
             }
         }

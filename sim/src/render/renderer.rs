@@ -93,6 +93,7 @@ pub struct Renderer {
     objects: Vec<ObjectBounds>,
     textures: &'static [u8],
     simd: bool,
+    occlusion: bool,
 }
 
 /// Camera-space triangle vertex after projection: pixel coordinates (camera band).
@@ -190,7 +191,22 @@ impl Renderer {
             objects,
             textures: shading::textures(),
             simd: raster::avx2_available(),
+            occlusion: true,
         }
+    }
+
+    /// Use (`true`, the default) or skip occlusion culling: groups drawn front to back, and a
+    /// triangle skipped when its largest possible 1/z is below every stored 1/z of the 8x8-pixel
+    /// tiles its bounding box meets. Depth ties go to the lower triangle index either way, so both
+    /// settings give bit-identical images; the switch exists for tests and benchmarks.
+    pub fn with_occlusion_culling(mut self, enabled: bool) -> Renderer {
+        self.occlusion = enabled;
+        self
+    }
+
+    /// Whether occlusion culling is in use.
+    pub fn occlusion_culling(&self) -> bool {
+        self.occlusion
     }
 
     /// Use (`true`, the default where the CPU has AVX2) or avoid the SIMD kernels. Both give
@@ -229,7 +245,7 @@ impl Renderer {
         }
         target.check_fits(camera.width_px, camera.height_px)?;
         let (w, h) = (camera.width_px as usize, camera.height_px as usize);
-        scratch.reset(w * h, 1.0 / camera.far_m);
+        scratch.reset(w, h, 1.0 / camera.far_m);
         let rot = Mat3::from_quat(world_from_camera.rotation.normalize());
         let frame = Frame::new(camera, rot, world_from_camera.translation);
         #[cfg(target_arch = "x86_64")]
@@ -254,14 +270,34 @@ impl Renderer {
 
     #[inline(always)]
     fn draw(&self, frame: &Frame, target: &mut RgbdTarget, scratch: &mut RenderScratch) {
-        for obj in &self.objects {
-            if frame.box_outside(obj.center, obj.half) {
-                continue;
+        if !self.occlusion {
+            for obj in &self.objects {
+                if frame.box_outside(obj.center, obj.half) {
+                    continue;
+                }
+                for t in obj.tris.clone() {
+                    self.raster_triangle(frame, t, scratch);
+                }
             }
-            for t in obj.tris.clone() {
+            self.resolve(frame, target, scratch);
+            return;
+        }
+        // front to back by the nearest camera z of each group's box, so near walls fill the
+        // occlusion tiles before the rooms behind them are reached
+        let mut order = std::mem::take(&mut scratch.order);
+        order.clear();
+        for (i, obj) in self.objects.iter().enumerate() {
+            if let Some(z) = frame.box_near_z(obj.center, obj.half) {
+                order.push((z, i as u32));
+            }
+        }
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for &(_, i) in &order {
+            for t in self.objects[i as usize].tris.clone() {
                 self.raster_triangle(frame, t, scratch);
             }
         }
+        scratch.order = order;
         self.resolve(frame, target, scratch);
     }
 
@@ -406,6 +442,20 @@ impl Renderer {
         if x0 > x1 || y0 > y1 {
             return;
         }
+        if self.occlusion {
+            // the largest 1/z the kernels can compute at a pixel centre of the box: the affine
+            // plane's maximum over the box corners, plus far more than the rounding of either
+            // evaluation (a few ulps of the terms' magnitudes)
+            let (xa, xb, ya, yb) = (x0 + 0.5, x1 + 0.5, y0 + 0.5, y1 + 0.5);
+            let [pa, pb, pc] = plane;
+            let at = |x: f32, y: f32| pa * x + (pb * y + pc);
+            let peak = at(xa, ya).max(at(xb, ya)).max(at(xa, yb)).max(at(xb, yb));
+            let slack = 1e-5 * (pa.abs() * xb + pb.abs() * yb + pc.abs());
+            let (bx, by) = ((x0 as usize, x1 as usize), (y0 as usize, y1 as usize));
+            if scratch.tiles.hides_box(&scratch.inv_z, bx, by, peak + slack) {
+                return;
+            }
+        }
         let ends = [(s[1], s[2]), (s[2], s[0]), (s[0], s[1])];
         let edges = ends.map(|(a, b)| edge(a, b));
         let mut setup = TriSetup {
@@ -448,10 +498,12 @@ impl Renderer {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: AVX2 was detected; the buffers extend PAD elements past the last row.
-            unsafe { raster::avx2::raster(&setup, &mut scratch.inv_z, &mut scratch.tri) };
+            let tiles = self.occlusion.then_some(&mut scratch.tiles);
+            unsafe { raster::avx2::raster(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles) };
             return;
         }
-        raster::raster_scalar(&setup, &mut scratch.inv_z, &mut scratch.tri);
+        let tiles = self.occlusion.then_some(&mut scratch.tiles);
+        raster::raster_scalar(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles);
     }
 }
 
@@ -534,6 +586,18 @@ impl Frame {
             .iter()
             .zip(&self.planes_world_abs)
             .any(|((n, o), nw)| n.dot(c) + o + nw.dot(half) < 0.0)
+    }
+
+    /// Nearest camera z of a world AABB, or `None` if it lies entirely outside one frustum plane.
+    fn box_near_z(&self, center: Vec3, half: Vec3) -> Option<f32> {
+        let c = self.to_camera(center);
+        let outside = self
+            .planes
+            .iter()
+            .zip(&self.planes_world_abs)
+            .any(|((n, o), nw)| n.dot(c) + o + nw.dot(half) < 0.0);
+        // planes[0] is z >= near: its world radius gives the box's z extent
+        (!outside).then(|| c.z - self.planes_world_abs[0].dot(half))
     }
 
     /// Whether all three optical-frame vertices lie outside one frustum plane.

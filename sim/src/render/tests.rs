@@ -457,3 +457,56 @@ fn generated_houses_match_parry_ray_casts() {
     assert!(total > 20 * 120, "too few samples: {total}");
     assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
 }
+
+#[test]
+fn occlusion_culling_changes_no_pixel_on_generated_houses() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    // odd sizes: partial 8x8 tiles and 8-pixel chunks at the right and bottom edges
+    let cams = [
+        CameraSpec::from_hfov(77, 53, 90f32.to_radians(), 0.05, 20.0).unwrap(),
+        CameraSpec::from_hfov(64, 48, 60f32.to_radians(), 0.05, 20.0).unwrap(),
+    ];
+    let mut scratch = RenderScratch::default();
+    let (mut culled, mut frames) = (0u64, 0u64);
+    for seed in 0..6u64 {
+        let scene = gen.generate(seed).unwrap();
+        let culling = Renderer::new(&scene);
+        assert!(culling.occlusion_culling());
+        let plain = Renderer::new(&scene).with_occlusion_culling(false);
+        let plain_scalar = Renderer::new(&scene).with_occlusion_culling(false).with_simd(false);
+        let culling_scalar = Renderer::new(&scene).with_simd(false);
+        for (k, base) in room_poses(&scene, 0.2).iter().enumerate().take(4) {
+            for turn in 0..3 {
+                let yaw = Rot3::from_rotation_z(2.1 * turn as f32);
+                let pose = Pose::from_parts(base.translation, yaw * base.rotation);
+                let cam = &cams[(k + turn) % 2];
+                let want = render_image(&plain, cam, &pose);
+                for r in [&culling, &culling_scalar, &plain_scalar] {
+                    let n = cam.pixel_count();
+                    let mut got = Image {
+                        rgb: vec![7; 3 * n],
+                        depth: vec![-1.0; n],
+                        id: vec![999; n],
+                    };
+                    let mut t = RgbdTarget::new(&mut got.rgb, &mut got.depth, &mut got.id, cam.width_px, cam.height_px)
+                        .unwrap();
+                    r.render(cam, &pose, &mut t, &mut scratch).unwrap();
+                    if r.occlusion_culling() && r.simd() == culling.simd() {
+                        culled += scratch.tiles.skipped;
+                        frames += 1;
+                    }
+                    assert_eq!(got.id, want.id, "seed {seed} pose {k} turn {turn}");
+                    assert_eq!(got.rgb, want.rgb, "seed {seed} pose {k} turn {turn}");
+                    assert!(got
+                        .depth
+                        .iter()
+                        .zip(&want.depth)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()));
+                }
+            }
+        }
+    }
+    // the comparison must not be vacuous: hidden rooms behind near walls are actually skipped
+    eprintln!("hidden screen triangles: {culled} over {frames} frames");
+    assert!(culled > 10 * frames, "{culled} occluded triangles in {frames} frames");
+}
