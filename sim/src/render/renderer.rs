@@ -292,13 +292,70 @@ impl Renderer {
             }
         }
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, i) in &order {
-            for t in self.objects[i as usize].tris.clone() {
+        for &(z, i) in &order {
+            let obj = &self.objects[i as usize];
+            if z > 1.01 * frame.near && self.group_hidden(frame, obj, scratch) {
+                continue;
+            }
+            for t in obj.tris.clone() {
                 self.raster_triangle(frame, t, scratch);
             }
         }
         scratch.order = order;
         self.resolve(frame, target, scratch);
+    }
+
+    /// Whether no triangle of a group entirely in front of the near plane can write a pixel: the
+    /// largest 1/z any of its front faces can get on the group's conservatively projected box is
+    /// below every stored 1/z there. Saves the triangles' setup; exact like the per-triangle test.
+    #[inline(always)]
+    fn group_hidden(&self, f: &Frame, obj: &ObjectBounds, scratch: &mut RenderScratch) -> bool {
+        let c = f.to_camera(obj.center);
+        let r = Vec3::new(
+            f.rot.x_axis.abs().dot(obj.half),
+            f.rot.y_axis.abs().dot(obj.half),
+            f.rot.z_axis.abs().dot(obj.half),
+        );
+        let (z0, z1) = (c.z - r.z, c.z + r.z);
+        // pixel range of the box's projection, widened by 2 px for the rounding of the
+        // triangles' own projections
+        let span = |lo: f32, hi: f32, focal: f32, centre: f32, size: u32| {
+            let a = if lo >= 0.0 { lo / z1 } else { lo / z0 };
+            let b = if hi >= 0.0 { hi / z0 } else { hi / z1 };
+            let p0 = (centre + focal * a - 2.0 - 0.5).ceil().max(0.0);
+            let p1 = (centre + focal * b + 2.0 - 0.5).floor().min(size as f32 - 1.0);
+            (p0 <= p1).then_some((p0, p1))
+        };
+        let Some((x0, x1)) = span(c.x - r.x, c.x + r.x, f.fx, f.cx, f.w) else {
+            return false;
+        };
+        let Some((y0, y1)) = span(c.y - r.y, c.y + r.y, f.fy, f.cy, f.h) else {
+            return false;
+        };
+        let (xa, xb, ya, yb) = (x0 + 0.5, x1 + 0.5, y0 + 0.5, y1 + 0.5);
+        let mut bound = 0.0f32;
+        for t in obj.tris.clone() {
+            let g = &self.geom[t as usize];
+            // the same plane arithmetic as raster_triangle
+            let d_c = g.d - g.n.dot(f.eye);
+            if d_c >= 0.0 {
+                continue;
+            }
+            let n_c = f.rot_t * g.n;
+            let inv_d = 1.0 / d_c;
+            let pa = n_c.x * inv_d / f.fx;
+            let pb = n_c.y * inv_d / f.fy;
+            let pc = (n_c.z - n_c.x * f.cx / f.fx - n_c.y * f.cy / f.fy) * inv_d;
+            let at = |x: f32, y: f32| pa * x + (pb * y + pc);
+            let peak = at(xa, ya).max(at(xb, ya)).max(at(xa, yb)).max(at(xb, yb));
+            let b = peak + 1e-5 * (pa.abs() * xb + pb.abs() * yb + pc.abs());
+            if b.is_nan() {
+                return false;
+            }
+            bound = bound.max(b);
+        }
+        let (bx, by) = ((x0 as usize, x1 as usize), (y0 as usize, y1 as usize));
+        scratch.tiles.hides_box(&scratch.inv_z, bx, by, bound)
     }
 
     #[inline(always)]
