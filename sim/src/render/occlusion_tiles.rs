@@ -1,8 +1,9 @@
-//! [`OcclusionTiles`]: the coarse depth buffer of the occlusion culling — per 8x8-pixel tile, the
+//! [`OcclusionTiles`]: the coarse depth buffer of the occlusion culling — per 16x16-pixel tile, the
 //! smallest 1/z stored in the visibility buffer (its farthest surface), recomputed lazily.
 
-/// Side of the square tiles, pixels.
-pub(crate) const TILE_PX: usize = 8;
+/// Side of the square tiles, pixels (16 measured faster than 8 on generated houses; at least 8,
+/// the raster kernels' padding).
+pub(crate) const TILE_PX: usize = 16;
 
 /// Per-tile farthest depth of the visibility buffer, for conservative occlusion tests.
 #[derive(Clone, Debug, Default)]
@@ -70,7 +71,7 @@ impl OcclusionTiles {
         }
     }
 
-    /// Smallest stored 1/z (bits) of one tile, or of a superset of it: 8 columns are read even
+    /// Smallest stored 1/z (bits) of one tile, or of a superset of it: whole tile rows are read even
     /// past the right image edge (the next row's values, or the buffer's padding), which can only
     /// lower the minimum, so the hiding test stays conservative.
     #[inline(always)]

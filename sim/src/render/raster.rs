@@ -4,8 +4,9 @@
 //! checks it.
 
 /// Extra elements past the end of the visibility buffers, so 8-wide loads at a row's end stay in
-/// bounds (masked lanes are written back unchanged).
-pub(crate) const PAD: usize = 8;
+/// bounds (masked lanes are written back unchanged), and so do the tile-wide reads of the
+/// occlusion tiles.
+pub(crate) const PAD: usize = crate::render::occlusion_tiles::TILE_PX;
 
 use crate::render::occlusion_tiles::OcclusionTiles;
 

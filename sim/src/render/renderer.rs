@@ -196,7 +196,7 @@ impl Renderer {
     }
 
     /// Use (`true`, the default) or skip occlusion culling: groups drawn front to back, and a
-    /// triangle skipped when its largest possible 1/z is below every stored 1/z of the 8x8-pixel
+    /// triangle skipped when its largest possible 1/z is below every stored 1/z of the 16x16-pixel
     /// tiles its bounding box meets. Depth ties go to the lower triangle index either way, so both
     /// settings give bit-identical images; the switch exists for tests and benchmarks.
     pub fn with_occlusion_culling(mut self, enabled: bool) -> Renderer {

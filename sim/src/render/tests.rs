@@ -461,10 +461,11 @@ fn generated_houses_match_parry_ray_casts() {
 #[test]
 fn occlusion_culling_changes_no_pixel_on_generated_houses() {
     let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
-    // odd sizes: partial 8x8 tiles and 8-pixel chunks at the right and bottom edges
+    // odd sizes: partial tiles and 8-pixel chunks at the right and bottom edges (65: tile reads
+    // past the last row end)
     let cams = [
         CameraSpec::from_hfov(77, 53, 90f32.to_radians(), 0.05, 20.0).unwrap(),
-        CameraSpec::from_hfov(64, 48, 60f32.to_radians(), 0.05, 20.0).unwrap(),
+        CameraSpec::from_hfov(65, 41, 60f32.to_radians(), 0.05, 20.0).unwrap(),
     ];
     let mut scratch = RenderScratch::default();
     let (mut culled, mut frames) = (0u64, 0u64);
