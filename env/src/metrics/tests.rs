@@ -382,7 +382,10 @@ fn summary_json_keys_and_schema() {
         .collect();
     required.sort();
     assert_eq!(required, want);
-    assert_eq!(props.len(), want.len());
+    // the required keys plus the two optional ones decision policies add
+    let mut optional: Vec<&str> = props.keys().map(String::as_str).filter(|k| !want.contains(k)).collect();
+    optional.sort();
+    assert_eq!(optional, vec!["grounding", "invalid_decisions"]);
     for (k, val) in obj {
         let p = &props[k.as_str()];
         match p["type"].as_str().unwrap() {

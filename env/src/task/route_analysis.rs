@@ -107,9 +107,8 @@ fn footprint_radius_m(o: &Object) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Whether `o` is visible from an eye at `eye`: the ray towards its look point hits it, or hits
-/// nothing before reaching it (non-colliding objects such as paintings are not in the collision
-/// world, so for them "not occluded" is the test).
+/// Whether `o` is visible from an eye at `eye`: the ray towards its look point hits it, or (for
+/// objects outside the collision world, such as paintings) hits nothing before reaching it.
 pub fn is_visible(physics: &PhysicsWorld, eye: Vec3, o: &Object) -> bool {
     let target = look_point(o);
     let dir = target - eye;
@@ -119,7 +118,10 @@ pub fn is_visible(physics: &PhysicsWorld, eye: Vec3, o: &Object) -> bool {
     }
     match physics.cast_ray(eye, dir, dist) {
         None => true,
-        Some((t, id, _)) => id == o.id || t >= dist - footprint_radius_m(o).min(0.6) && !o.collides,
+        // A non-colliding object (painting, mirror) is not in the collision world: it is visible only
+        // when nothing at all is hit before its look point (a wall hit just short of it means the
+        // object hangs on the wall's far side).
+        Some((t, id, _)) => id == o.id || (!o.collides && t >= dist - 0.01),
     }
 }
 
