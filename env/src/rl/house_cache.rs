@@ -1,5 +1,7 @@
-//! [`HouseCache`]: the few houses an environment has built lately (scene, grid, world, renderer and
-//! episodes), least recently used evicted.
+//! [`HouseCache`]: the houses a batch of environments has built lately (scene, grid, collision
+//! world, renderer and episodes), shared read-only by its envs, least recently used evicted.
+
+use std::sync::{Arc, Mutex};
 
 use gvln_sim::render::Renderer;
 
@@ -8,7 +10,8 @@ use crate::error::Result;
 use crate::rl::ResolvedNavConfig;
 use crate::task::{EpisodeGenerator, HouseContext};
 
-/// One built house of a split.
+/// One built house of a split. Read-only once built: envs hold it by `Arc` and keep their own
+/// agent state (the `ctx.world.agent` is never moved; only `ctx.world.physics` is queried).
 pub struct CachedHouse {
     /// Index of the house within its split's range.
     pub index: u64,
@@ -18,81 +21,116 @@ pub struct CachedHouse {
     pub renderer: Renderer,
     /// The house's episodes with their ground truth (fixed by the config seed).
     pub episodes: Vec<(Episode, GroundTruth)>,
-    last_used: u64,
 }
 
-/// An LRU of built houses.
-pub struct HouseCache {
-    houses: Vec<CachedHouse>,
-    capacity: usize,
+/// A house being built or built: envs wanting the same absent house wait on its lock instead of
+/// building it twice.
+type Slot = Arc<Mutex<Option<Arc<CachedHouse>>>>;
+
+struct Lru {
+    entries: Vec<(u64, Slot, u64)>,
     clock: u64,
+}
+
+/// A thread-safe LRU of built houses, shared by the envs of a [`crate::rl::VecEnv`] (or owned by
+/// one env). What an env observes does not depend on what is cached: a house is a pure function
+/// of its index and the config, so sharing changes speed only.
+pub struct HouseCache {
+    lru: Mutex<Lru>,
+    capacity: usize,
 }
 
 impl HouseCache {
     /// An empty cache holding at most `capacity` (>= 1) houses.
     pub fn new(capacity: usize) -> Self {
         HouseCache {
-            houses: Vec::with_capacity(capacity.max(1)),
+            lru: Mutex::new(Lru {
+                entries: Vec::with_capacity(capacity.max(1)),
+                clock: 0,
+            }),
             capacity: capacity.max(1),
-            clock: 0,
         }
     }
 
-    /// Number of houses held.
+    /// Most houses held.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Number of houses held (built or being built).
     pub fn len(&self) -> usize {
-        self.houses.len()
+        self.lock().entries.len()
     }
 
     /// Whether no house is held.
     pub fn is_empty(&self) -> bool {
-        self.houses.is_empty()
+        self.len() == 0
     }
 
-    /// The slot of house `index`, building it (and its episodes) if absent.
+    fn lock(&self) -> std::sync::MutexGuard<'_, Lru> {
+        self.lru.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// House `index`, building it (and its episodes) if absent. The cache lock is not held while
+    /// building, so other envs proceed with other houses.
     pub fn get_or_build(
-        &mut self,
+        &self,
         index: u64,
         cfg: &ResolvedNavConfig,
         gen: &EpisodeGenerator,
         seed: u64,
-    ) -> Result<usize> {
-        self.clock += 1;
-        if let Some(slot) = self.houses.iter().position(|h| h.index == index) {
-            self.houses[slot].last_used = self.clock;
-            return Ok(slot);
-        }
-        let episodes = gen.house_episodes(cfg.split, index, cfg.style, seed)?;
-        let house_seed = cfg.split.house_seed(index, gen_houses(gen, cfg));
-        let ctx = HouseContext::build(&cfg.gen.house, &cfg.agent, house_seed)?;
-        let renderer = Renderer::new(&ctx.scene);
-        let house = CachedHouse {
-            index,
-            ctx,
-            renderer,
-            episodes,
-            last_used: self.clock,
+    ) -> Result<Arc<CachedHouse>> {
+        let slot = {
+            let mut lru = self.lock();
+            lru.clock += 1;
+            let now = lru.clock;
+            if let Some(e) = lru.entries.iter_mut().find(|e| e.0 == index) {
+                e.2 = now;
+                e.1.clone()
+            } else {
+                let slot: Slot = Arc::new(Mutex::new(None));
+                if lru.entries.len() < self.capacity {
+                    lru.entries.push((index, slot.clone(), now));
+                } else {
+                    let oldest = (0..lru.entries.len())
+                        .min_by_key(|&i| lru.entries[i].2)
+                        .expect("capacity >= 1");
+                    lru.entries[oldest] = (index, slot.clone(), now);
+                }
+                slot
+            }
         };
-        if self.houses.len() < self.capacity {
-            self.houses.push(house);
-            Ok(self.houses.len() - 1)
-        } else {
-            let slot = (0..self.houses.len())
-                .min_by_key(|&i| self.houses[i].last_used)
-                .expect("capacity >= 1");
-            self.houses[slot] = house;
-            Ok(slot)
+        let mut built = slot.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(h) = built.as_ref() {
+            return Ok(h.clone());
+        }
+        match build_house(index, cfg, gen, seed) {
+            Ok(h) => {
+                let h = Arc::new(h);
+                *built = Some(h.clone());
+                Ok(h)
+            }
+            Err(e) => {
+                drop(built);
+                // Forget the failed slot so it does not take a place in the cache.
+                self.lock().entries.retain(|x| !Arc::ptr_eq(&x.1, &slot));
+                Err(e)
+            }
         }
     }
+}
 
-    /// The house in `slot`.
-    pub fn get_mut(&mut self, slot: usize) -> &mut CachedHouse {
-        &mut self.houses[slot]
-    }
-
-    /// The house in `slot`.
-    pub fn get(&self, slot: usize) -> &CachedHouse {
-        &self.houses[slot]
-    }
+fn build_house(index: u64, cfg: &ResolvedNavConfig, gen: &EpisodeGenerator, seed: u64) -> Result<CachedHouse> {
+    let episodes = gen.house_episodes(cfg.split, index, cfg.style, seed)?;
+    let house_seed = cfg.split.house_seed(index, gen_houses(gen, cfg));
+    let ctx = HouseContext::build(&cfg.gen.house, &cfg.agent, house_seed)?;
+    let renderer = Renderer::new(&ctx.scene);
+    Ok(CachedHouse {
+        index,
+        ctx,
+        renderer,
+        episodes,
+    })
 }
 
 fn gen_houses(gen: &EpisodeGenerator, cfg: &ResolvedNavConfig) -> u64 {

@@ -8,13 +8,13 @@ use rand_pcg::Pcg64Mcg;
 
 use gvln_sim::nav::DistanceField;
 use gvln_sim::render::RenderScratch;
-use gvln_sim::robot::PrimitiveAction;
+use gvln_sim::robot::{Agent, PlanarPose, PrimitiveAction};
 use gvln_sim::sensor::Observation;
 
 use crate::episode::{Episode, GroundTruth, Vocabulary};
 use crate::error::{EnvError, Result};
 use crate::metrics::{episode_metrics, EpisodeMetrics, EpisodeTrace};
-use crate::rl::{HouseCache, NavEnvConfig, ObsSlot, ObsSpec, ResolvedNavConfig, RlEnv, StepResult};
+use crate::rl::{CachedHouse, HouseCache, NavEnvConfig, ObsSlot, ObsSpec, ResolvedNavConfig, RlEnv, StepResult};
 use crate::task::{mix, EpisodeGenerator, Split};
 
 /// What the observation holds besides depth.
@@ -28,7 +28,7 @@ pub(crate) enum ObsKind {
 
 /// The episode in progress.
 struct Running {
-    slot: usize,
+    house: Arc<CachedHouse>,
     episode_index_in_house: usize,
     field: DistanceField,
     goal_component: u32,
@@ -71,7 +71,8 @@ pub struct NavEnv {
     env_id: u64,
     gen: EpisodeGenerator,
     vocab: Option<Arc<Vocabulary>>,
-    cache: HouseCache,
+    cache: Arc<HouseCache>,
+    agent: Agent,
     seed: u64,
     next_episode: u64,
     running: Option<Running>,
@@ -106,13 +107,26 @@ impl NavEnv {
     pub fn new(cfg: NavEnvConfig, env_id: u64) -> Result<Self> {
         let resolved = cfg.resolve()?;
         let vocab = vocabulary_for(&cfg)?;
-        Self::build(cfg, resolved, ObsKind::Vln, env_id, Some(vocab))
+        let cache = Arc::new(HouseCache::new(cfg.house_cache_size));
+        Self::build(cfg, resolved, ObsKind::Vln, env_id, Some(vocab), cache)
     }
 
     /// Like [`NavEnv::new`] with an existing vocabulary (shared by the envs of a batch).
     pub fn with_vocabulary(cfg: NavEnvConfig, env_id: u64, vocab: Arc<Vocabulary>) -> Result<Self> {
+        let cache = Arc::new(HouseCache::new(cfg.house_cache_size));
+        Self::with_shared(cfg, env_id, vocab, cache)
+    }
+
+    /// Like [`NavEnv::with_vocabulary`], taking houses from `cache`, which must only ever be
+    /// shared by envs of the same config (the envs of one [`crate::rl::VecEnv`]).
+    pub(crate) fn with_shared(
+        cfg: NavEnvConfig,
+        env_id: u64,
+        vocab: Arc<Vocabulary>,
+        cache: Arc<HouseCache>,
+    ) -> Result<Self> {
         let resolved = cfg.resolve()?;
-        Self::build(cfg, resolved, ObsKind::Vln, env_id, Some(vocab))
+        Self::build(cfg, resolved, ObsKind::Vln, env_id, Some(vocab), cache)
     }
 
     pub(crate) fn build(
@@ -121,7 +135,9 @@ impl NavEnv {
         kind: ObsKind,
         env_id: u64,
         vocab: Option<Arc<Vocabulary>>,
+        cache: Arc<HouseCache>,
     ) -> Result<Self> {
+        let agent = Agent::new(resolved.agent.clone())?;
         let gen = EpisodeGenerator::new(resolved.gen.clone())?;
         let obs = Observation::for_rig(&resolved.rig);
         let tokens = vec![
@@ -133,7 +149,8 @@ impl NavEnv {
             }
         ];
         Ok(NavEnv {
-            cache: HouseCache::new(cfg.house_cache_size),
+            cache,
+            agent,
             seed: cfg.seed,
             cfg,
             resolved,
@@ -172,13 +189,18 @@ impl NavEnv {
     /// The current episode (`None` before the first reset).
     pub fn episode(&self) -> Option<&Episode> {
         let r = self.running.as_ref()?;
-        Some(&self.cache.get(r.slot).episodes[r.episode_index_in_house].0)
+        Some(&r.house.episodes[r.episode_index_in_house].0)
     }
 
     /// The ground truth (dense locations, oracle actions) of the current episode.
     pub fn ground_truth(&self) -> Option<&GroundTruth> {
         let r = self.running.as_ref()?;
-        Some(&self.cache.get(r.slot).episodes[r.episode_index_in_house].1)
+        Some(&r.house.episodes[r.episode_index_in_house].1)
+    }
+
+    /// The cache this env takes its houses from (shared by the envs of a [`crate::rl::VecEnv`]).
+    pub fn house_cache(&self) -> &Arc<HouseCache> {
+        &self.cache
     }
 
     /// Episodes started since the last seeded reset (the `k` of the draw, plus one).
@@ -263,19 +285,18 @@ impl NavEnv {
         for t in 0..houses.min(8) {
             let index = (first + t) % houses;
             match self.cache.get_or_build(index, &self.resolved, &self.gen, self.cfg.seed) {
-                Ok(slot) => {
-                    found = Some(slot);
+                Ok(house) => {
+                    found = Some(house);
                     break;
                 }
                 Err(e) => last_err = Some(e),
             }
         }
-        let slot = match (found, last_err) {
+        let house = match (found, last_err) {
             (Some(s), _) => s,
             (None, Some(e)) => return Err(e),
             (None, None) => return Err(EnvError::Invalid("no house to draw an episode from".into())),
         };
-        let house = self.cache.get_mut(slot);
         let k_in_house = rng.random_range(0..house.episodes.len());
         let (ep, _) = &house.episodes[k_in_house];
         let goal_xy = [ep.goal_position_m[0], ep.goal_position_m[1]];
@@ -287,11 +308,17 @@ impl NavEnv {
             .component_of(goal_xy)
             .ok_or_else(|| fail("goal is not on the navigable grid".into()))?;
         let field = DistanceField::from_goal(&house.ctx.grid, goal_xy)?;
+        // As `World::set_agent_pose`, on this env's own agent: the house's world is shared.
+        let pose = PlanarPose::new(start[0], start[1], ep.start_heading_rad);
+        let mut probe = self.agent.clone();
+        probe.set_pose_unchecked(pose).map_err(|e| fail(e.to_string()))?;
         house
             .ctx
             .world
-            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
+            .physics
+            .check_agent_free(pose.xy())
             .map_err(|e| fail(e.to_string()))?;
+        self.agent = probe;
         if let Some(v) = &self.vocab {
             let ids = v
                 .encode_padded(&ep.instruction.text, self.tokens.len())
@@ -306,8 +333,9 @@ impl NavEnv {
         let mut positions = Vec::with_capacity(self.cfg.max_episode_steps + 1);
         positions.push(start);
         let noise_rng = Pcg64Mcg::seed_from_u64(mix(&[self.seed, self.env_id, k, 0x006e_6f69_7365]));
-        let mut running = Running {
-            slot,
+        let prev_geodesic_m = geodesic_parts(&field, goal_component, &house.ctx.grid, start);
+        self.running = Some(Running {
+            house,
             episode_index_in_house: k_in_house,
             field,
             goal_component,
@@ -315,20 +343,18 @@ impl NavEnv {
             positions,
             steps: 0,
             collisions: 0,
-            prev_geodesic_m: 0.0,
+            prev_geodesic_m,
             done: false,
             metrics: None,
             noise_rng,
-        };
-        running.prev_geodesic_m = geodesic(&running, &house.ctx.grid, start);
-        self.running = Some(running);
+        });
         Ok(())
     }
 
     fn write_obs(&mut self, out: ObsSlot<'_>) -> Result<()> {
         let r = self.running.as_mut().expect("episode running");
-        let house = self.cache.get(r.slot);
-        let pose = house.ctx.world.agent_pose();
+        let house = &r.house;
+        let pose = self.agent.pose();
         let rig = &self.resolved.rig;
         rig.render(
             &house.renderer,
@@ -381,7 +407,7 @@ impl NavEnv {
                 "step after the episode ended: call reset first".into(),
             ));
         }
-        let house = self.cache.get_mut(r.slot);
+        let house = Arc::clone(&r.house);
         r.steps += 1;
         let terminated = action == PrimitiveAction::Stop;
         let mut collided = false;
@@ -389,10 +415,10 @@ impl NavEnv {
             let last = *r.positions.last().expect("non-empty");
             r.positions.push(last);
         } else {
-            let outcome = house.ctx.world.step_primitive(action);
+            let outcome = self.agent.apply(&house.ctx.world.physics, action);
             collided = outcome.collided;
             r.collisions += collided as u32;
-            let p = house.ctx.world.agent_pose();
+            let p = self.agent.pose();
             let z = r.positions[0][2];
             r.positions.push([p.x_m, p.y_m, z]);
         }
@@ -438,13 +464,14 @@ impl NavEnv {
 /// Geodesic distance to the goal; off-grid points (sliding) are snapped to the goal's component
 /// first, as the evaluator does, so the value is finite.
 fn geodesic(r: &Running, grid: &gvln_sim::nav::NavGrid, p: [f32; 3]) -> f32 {
+    geodesic_parts(&r.field, r.goal_component, grid, p)
+}
+
+fn geodesic_parts(field: &DistanceField, goal_component: u32, grid: &gvln_sim::nav::NavGrid, p: [f32; 3]) -> f32 {
     let xy = [p[0], p[1]];
-    r.field
+    field
         .distance_m(xy)
-        .or_else(|| {
-            grid.snap(xy, Some(r.goal_component))
-                .and_then(|s| r.field.distance_m(s))
-        })
+        .or_else(|| grid.snap(xy, Some(goal_component)).and_then(|s| field.distance_m(s)))
         .unwrap_or(f32::NAN)
 }
 

@@ -69,7 +69,8 @@ pub struct NavEnvConfig {
     /// Use only the first `houses` houses of the split (`None` = the whole split). Small values
     /// make the house cache hit (building a house and its episodes costs tens of ms).
     pub houses: Option<u64>,
-    /// Houses kept built per environment (least recently used evicted), at least 1.
+    /// Houses kept built per environment (least recently used evicted), at least 1; the envs of a
+    /// [`crate::rl::VecEnv`] share one cache of `house_cache_size * num_envs` houses.
     pub house_cache_size: usize,
     /// Episodes generated per house.
     pub episodes_per_house: usize,

@@ -321,3 +321,68 @@ fn reset_mask_resets_only_masked_envs() {
     assert!(v.step(&[1]).is_err());
     assert!(v.step(&[1, 9]).unwrap_err().to_string().contains("actions[1]"));
 }
+
+/// Envs of a batch share one house cache: with many houses, a small cache and short episodes the
+/// shared cache evicts often, yet every env still replays bit for bit as a lone env with its own
+/// cache (a house is a pure function of its index), whatever the thread count.
+#[test]
+fn shared_house_cache_changes_nothing_but_speed() {
+    let cfg = PointNavEnvConfig {
+        nav: NavEnvConfig {
+            max_episode_steps: 2,
+            houses: Some(5),
+            house_cache_size: 1,
+            ..small_cfg()
+        },
+        ..point_cfg()
+    };
+    let n = 2;
+    let steps = 14;
+    let run = |threads| {
+        let mut v = VecEnv::point_nav(&cfg, n, threads, 0).unwrap();
+        let caches: Vec<_> = v.envs().iter().map(|e| e.nav().house_cache().clone()).collect();
+        assert!(
+            std::sync::Arc::ptr_eq(&caches[0], &caches[1]),
+            "envs of a batch share one cache"
+        );
+        assert_eq!(caches[0].capacity(), n, "house_cache_size houses per env");
+        v.reset(None, Some(&[9, 10])).unwrap();
+        let mut frames = vec![(v.goal().to_vec(), v.rewards().to_vec(), v.was_reset().to_vec())];
+        for s in 0..steps {
+            v.step(&actions_for(s, n)).unwrap();
+            frames.push((v.goal().to_vec(), v.rewards().to_vec(), v.was_reset().to_vec()));
+            assert!(caches[0].len() <= n);
+        }
+        frames
+    };
+    let frames = run(2);
+    assert_eq!(frames, run(1), "thread count changed the results");
+    let mut houses_seen = std::collections::HashSet::new();
+    for i in 0..n {
+        let mut env = PointNavEnv::new(cfg.clone(), i as u64).unwrap();
+        let mut b = Bufs::new(env.obs_spec());
+        env.reset(Some(9 + i as u64), b.slot()).unwrap();
+        assert_eq!(b.goal, frames[0].0[2 * i..2 * i + 2]);
+        let mut done = false;
+        for s in 0..steps {
+            let (reward, reset) = if done {
+                env.reset(None, b.slot()).unwrap();
+                done = false;
+                (0.0, true)
+            } else {
+                let r = env.step(actions_for(s, n)[i], b.slot()).unwrap();
+                done = r.terminated || r.truncated;
+                (r.reward, false)
+            };
+            houses_seen.insert(env.nav().episode().unwrap().scene_id.clone());
+            let f = &frames[s + 1];
+            assert_eq!(b.goal, f.0[2 * i..2 * i + 2], "env {i} step {s}");
+            assert_eq!(reward.to_bits(), f.1[i].to_bits(), "env {i} step {s}");
+            assert_eq!(reset, f.2[i]);
+        }
+    }
+    assert!(
+        houses_seen.len() > n,
+        "the schedule should visit more houses than the cache holds"
+    );
+}

@@ -1,10 +1,12 @@
 //! [`VecEnv`]: `N` environments stepped in parallel on an owned rayon pool, writing into
 //! preallocated structure-of-arrays batch buffers, with gymnasium's NEXT_STEP autoreset.
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::error::{EnvError, Result};
-use crate::rl::{NavEnv, NavEnvConfig, ObsSlot, ObsSpec, PointNavEnv, PointNavEnvConfig, RlEnv};
+use crate::rl::{HouseCache, NavEnv, NavEnvConfig, ObsSlot, ObsSpec, PointNavEnv, PointNavEnvConfig, RlEnv};
 
 /// Per-env scalars of one batch step, gathered in parallel and scattered into the SoA arrays.
 #[derive(Clone, Copy, Debug, Default)]
@@ -22,7 +24,9 @@ struct SlotOut {
 /// Autoreset is gymnasium's NEXT_STEP: the step after an env's episode ended resets that env,
 /// writes its reset observation, reports reward 0 and both flags false, and ignores its action
 /// (`was_reset()[i]` is then true). Results do not depend on `num_threads`: every env is stepped
-/// by exactly one task and owns all its state and randomness.
+/// by exactly one task and owns all its state and randomness; the only thing the envs share is a
+/// [`HouseCache`] of read-only built houses, which decides how often a house is built, never what
+/// an env observes.
 pub struct VecEnv<E: RlEnv> {
     envs: Vec<E>,
     pool: rayon::ThreadPool,
@@ -51,13 +55,20 @@ fn padded(len: usize) -> usize {
     len.max(1)
 }
 
+/// One house cache for a whole batch: `house_cache_size` houses per env, so a batch holds as
+/// many houses as its envs did with private caches, but a house built by one env serves all.
+fn shared_cache(house_cache_size: usize, num_envs: usize) -> Arc<HouseCache> {
+    Arc::new(HouseCache::new(house_cache_size.saturating_mul(num_envs.max(1))))
+}
+
 impl VecEnv<NavEnv> {
     /// `num_envs` VLN environments with ids `env_id_offset..env_id_offset + num_envs`, sharing one
     /// vocabulary, on a pool of `num_threads` threads (0 = all cores).
     pub fn nav(cfg: &NavEnvConfig, num_envs: usize, num_threads: usize, env_id_offset: u64) -> Result<Self> {
         let vocab = crate::rl::nav_env::vocabulary_for(cfg)?;
+        let cache = shared_cache(cfg.house_cache_size, num_envs);
         let envs = (0..num_envs as u64)
-            .map(|i| NavEnv::with_vocabulary(cfg.clone(), env_id_offset + i, vocab.clone()))
+            .map(|i| NavEnv::with_shared(cfg.clone(), env_id_offset + i, vocab.clone(), cache.clone()))
             .collect::<Result<Vec<_>>>()?;
         VecEnv::new(envs, num_threads)
     }
@@ -66,8 +77,9 @@ impl VecEnv<NavEnv> {
 impl VecEnv<PointNavEnv> {
     /// `num_envs` point-goal environments with ids `env_id_offset..`, on `num_threads` threads.
     pub fn point_nav(cfg: &PointNavEnvConfig, num_envs: usize, num_threads: usize, env_id_offset: u64) -> Result<Self> {
+        let cache = shared_cache(cfg.nav.house_cache_size, num_envs);
         let envs = (0..num_envs as u64)
-            .map(|i| PointNavEnv::new(cfg.clone(), env_id_offset + i))
+            .map(|i| PointNavEnv::with_shared(cfg.clone(), env_id_offset + i, cache.clone()))
             .collect::<Result<Vec<_>>>()?;
         VecEnv::new(envs, num_threads)
     }
