@@ -7,6 +7,7 @@ pub mod episode;
 pub mod error;
 pub mod eval;
 pub mod executor;
+pub mod gear;
 pub mod instruction;
 pub mod metrics;
 pub mod policy;

@@ -1,0 +1,19 @@
+//! GEAR (paper §3.5 and appendix): execution-aware goal reward maps, multi-level rewards and
+//! group-relative advantages, so sampled outputs can be scored at an anchor without a simulator loop.
+mod advantages;
+mod gear_config;
+mod goal_map;
+mod point_quality;
+mod reward;
+
+#[cfg(test)]
+mod tests;
+
+pub use advantages::{advantages, group_weight, kl_proxy, GroupSample};
+pub use gear_config::GearConfig;
+pub use goal_map::{GoalCell, GoalMap, MAP_H, MAP_W};
+pub use point_quality::{kappa, q_formula, score_point, v_score, PointGeometry, PointScore};
+pub use reward::{
+    action_reward, in_outer_quarter, rho_cross, score_decision, score_output, states_incomplete, task_reward,
+    RewardAnchor, RewardBreakdown,
+};
