@@ -1,15 +1,21 @@
 //! GEAR (paper §3.5 and appendix): execution-aware goal reward maps, multi-level rewards and
 //! group-relative advantages, so sampled outputs can be scored at an anchor without a simulator loop.
 mod advantages;
+mod anchor;
 mod gear_config;
 mod goal_map;
 mod point_quality;
 mod reward;
+mod route_projection;
+mod support_surface;
 
+#[cfg(test)]
+mod anchor_tests;
 #[cfg(test)]
 mod tests;
 
 pub use advantages::{advantages, group_weight, kl_proxy, GroupSample};
+pub use anchor::{Anchor, AnchorFrame, FRONT_PANEL};
 pub use gear_config::GearConfig;
 pub use goal_map::{GoalCell, GoalMap, MAP_H, MAP_W};
 pub use point_quality::{kappa, q_formula, score_point, v_score, PointGeometry, PointScore};
@@ -17,3 +23,5 @@ pub use reward::{
     action_reward, in_outer_quarter, rho_cross, score_decision, score_output, states_incomplete, task_reward,
     RewardAnchor, RewardBreakdown,
 };
+pub use route_projection::project_on_route;
+pub use support_surface::{SupportParams, SupportSurface};

@@ -1,0 +1,205 @@
+//! One GEAR anchor: a decision point with its stitched RGB-D, rig, pose, route and annotations, and the
+//! construction of its execution-aware goal reward map.
+
+use gvln_sim::math::{Pose, Vec3};
+use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
+
+use super::{
+    kappa, project_on_route, score_point, GearConfig, GoalMap, PointGeometry, PointScore, RewardAnchor, SupportParams,
+    SupportSurface,
+};
+use crate::protocol::{Action, MotionSummary, COORD_MAX};
+use crate::{EnvError, Result};
+
+/// The stitched panel index of the front camera (left | front | right).
+pub const FRONT_PANEL: usize = 1;
+
+/// A decision point (world frame, Z up, metres).
+#[derive(Debug, Clone)]
+pub struct Anchor {
+    /// The stitched observation (RGB, depth z-distance in m with 0 = invalid, instance ids).
+    pub obs: Observation,
+    /// The rig that rendered `obs` (intrinsics and mounts).
+    pub rig: CameraRig,
+    /// The agent base pose.
+    pub world_from_base: Pose,
+    /// The reference route in world XY (m), from its start.
+    pub route_xy_m: Vec<[f64; 2]>,
+    /// The annotated action ā_t, with d̄_t and the annotated pixel goal p̄_t where it has them.
+    pub gold_action: Action,
+    /// The annotated subtask c̄_t.
+    pub gold_subtask: String,
+    /// The teacher grounding labels L*_t.
+    pub teacher_labels: Vec<String>,
+    /// The previous decision's reasoning.
+    pub previous_reasoning: Option<String>,
+    /// The recorded recent motion.
+    pub recent_motion: Option<MotionSummary>,
+}
+
+/// The anchor-level quantities every point shares.
+#[derive(Debug, Clone)]
+pub struct AnchorFrame {
+    /// P_t^a, the agent position (base origin).
+    pub agent_m: Vec3,
+    /// P_t^*, the annotated endpoint.
+    pub target_m: Vec3,
+    /// s_t^a.
+    pub s_agent_m: f64,
+    /// s_t^*.
+    pub s_star_m: f64,
+    /// κ_t.
+    pub kappa: f64,
+    /// The reconstructed support surface.
+    pub support: SupportSurface,
+}
+
+fn dist(a: Vec3, b: Vec3) -> f64 {
+    f64::from((a - b).length())
+}
+
+impl Anchor {
+    /// The agent position P_t^a (the base origin in the world).
+    pub fn agent_m(&self) -> Vec3 {
+        self.world_from_base.translation
+    }
+
+    /// The endpoint P_t(p) of normalized point `p` by depth unprojection (`None` where depth is invalid).
+    pub fn endpoint(&self, p: [u16; 2]) -> Result<Option<Vec3>> {
+        let np = NormalizedPoint::new(i64::from(p[0]), i64::from(p[1]))?;
+        Ok(self.rig.point_from_normalized(&self.world_from_base, &self.obs, np)?)
+    }
+
+    /// The normalized x range `[x0, x1]` of the front panel (at mid-height).
+    pub fn front_x(&self) -> [u16; 2] {
+        let layout = self.rig.layout();
+        let in_front = |x: u16| {
+            NormalizedPoint::new(i64::from(x), 500)
+                .map(|p| layout.pixel_from_normalized(p).panel == FRONT_PANEL)
+                .unwrap_or(false)
+        };
+        let x0 = (0..=COORD_MAX).find(|&x| in_front(x)).unwrap_or(0);
+        let x1 = (0..=COORD_MAX).rev().find(|&x| in_front(x)).unwrap_or(COORD_MAX);
+        [x0, x1]
+    }
+
+    /// The reward-side view of this anchor.
+    pub fn reward_anchor(&self) -> RewardAnchor {
+        RewardAnchor {
+            gold_action: self.gold_action.clone(),
+            gold_subtask: self.gold_subtask.clone(),
+            teacher_labels: self.teacher_labels.clone(),
+            previous_reasoning: self.previous_reasoning.clone(),
+            recent_motion: self.recent_motion,
+            front_x: self.front_x(),
+        }
+    }
+
+    /// The support surface and P*, s^a, s*, κ. Errors when the gold action has no target, the gold point
+    /// has no valid depth, or the route has fewer than two points.
+    pub fn frame(&self, cfg: &GearConfig, support: &SupportParams) -> Result<AnchorFrame> {
+        let gold = self
+            .gold_action
+            .target()
+            .ok_or_else(|| EnvError::Invalid("gear anchor: the gold action has no pixel goal".into()))?;
+        let target_m = self.endpoint(gold.point)?.ok_or_else(|| {
+            EnvError::Invalid(format!(
+                "gear anchor: no valid depth at the gold pixel goal {:?}",
+                gold.point
+            ))
+        })?;
+        let agent_m = self.agent_m();
+        let proj = |v: Vec3| project_on_route(&self.route_xy_m, [f64::from(v.x), f64::from(v.y)]);
+        let (s_agent_m, _) =
+            proj(agent_m).ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
+        let (s_star_m, _) = proj(target_m).unwrap_or((s_agent_m, 0.0));
+        let layout = self.rig.layout();
+        let mut points = Vec::new();
+        for row in 0..layout.height_px() {
+            for col in 0..layout.width_px() {
+                let px = layout.panel_pixel_from_stitched(col, row)?;
+                if let Some(p) = self.rig.point_from_pixel_depth(&self.world_from_base, &self.obs, px)? {
+                    points.push(p);
+                }
+            }
+        }
+        let surface = SupportSurface::build(points, agent_m, support);
+        Ok(AnchorFrame {
+            agent_m,
+            target_m,
+            s_agent_m,
+            s_star_m,
+            kappa: kappa(dist(target_m, agent_m), cfg),
+            support: surface,
+        })
+    }
+
+    /// The per-point geometry of `p` (`None` where depth is invalid). F_t is the front panel for a gold
+    /// MOVE and the whole stitched view otherwise (a target-bearing TURN).
+    pub fn point_geometry(&self, frame: &AnchorFrame, p: [u16; 2]) -> Result<Option<PointGeometry>> {
+        let Some(e) = self.endpoint(p)? else { return Ok(None) };
+        let np = NormalizedPoint::new(i64::from(p[0]), i64::from(p[1]))?;
+        let in_score_region = match self.gold_action {
+            Action::Move { .. } => self.rig.layout().pixel_from_normalized(np).panel == FRONT_PANEL,
+            _ => true,
+        };
+        let (s_m, d_perp_m) = project_on_route(&self.route_xy_m, [f64::from(e.x), f64::from(e.y)])
+            .ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
+        let support_z = frame.support.height_at(e);
+        Ok(Some(PointGeometry {
+            v_nav: support_z.is_some(),
+            in_score_region,
+            d_a_m: dist(e, frame.agent_m),
+            s_m,
+            s_agent_m: frame.s_agent_m,
+            s_star_m: frame.s_star_m,
+            d_perp_m,
+            d_e_m: dist(e, frame.target_m),
+            dh_m: f64::from(e.z - support_z.unwrap_or(frame.agent_m.z)),
+        }))
+    }
+
+    /// Builds this anchor's goal reward map. Each stitched pixel is scored once (normalized points in the
+    /// same pixel share its depth sample).
+    pub fn goal_map(&self, cfg: &GearConfig, support: &SupportParams) -> Result<GoalMap> {
+        cfg.validate()?;
+        let frame = self.frame(cfg, support)?;
+        let layout = self.rig.layout();
+        let w = layout.width_px() as usize;
+        let mut cache: Vec<Option<PointScore>> = vec![None; w * layout.height_px() as usize];
+        let mut err = None;
+        let map = GoalMap::build(cfg, |x, y| {
+            let np = match NormalizedPoint::new(i64::from(x), i64::from(y)) {
+                Ok(p) => p,
+                Err(e) => {
+                    err.get_or_insert(EnvError::from(e));
+                    return PointScore::INVALID;
+                }
+            };
+            let idx = match layout.stitched_from_panel_pixel(layout.pixel_from_normalized(np)) {
+                Ok((c, r)) => r as usize * w + c as usize,
+                Err(e) => {
+                    err.get_or_insert(EnvError::from(e));
+                    return PointScore::INVALID;
+                }
+            };
+            if let Some(s) = cache[idx] {
+                return s;
+            }
+            let s = match self.point_geometry(&frame, [x, y]) {
+                Ok(Some(g)) => score_point(&g, frame.kappa, cfg),
+                Ok(None) => PointScore::INVALID,
+                Err(e) => {
+                    err.get_or_insert(e);
+                    PointScore::INVALID
+                }
+            };
+            cache[idx] = Some(s);
+            s
+        });
+        match err {
+            Some(e) => Err(e),
+            None => Ok(map),
+        }
+    }
+}

@@ -1,0 +1,143 @@
+//! Anchor geometry against analytic scenes: a floor plane z = 0 and a wall x = 4 m, depth synthesised by
+//! intersecting each pixel-centre ray with them.
+
+use gvln_sim::math::{Pose, Rot3, Vec3};
+use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation, GROUNDINGVLN_PITCH_DOWN_RAD};
+
+use super::*;
+use crate::protocol::{Action, Target};
+
+const WALL_X_M: f32 = 4.0;
+
+fn synth_obs(rig: &CameraRig, pose: &Pose, wall: bool) -> Observation {
+    let mut obs = Observation::for_rig(rig);
+    let layout = rig.layout();
+    for row in 0..layout.height_px() {
+        for col in 0..layout.width_px() {
+            let px = layout.panel_pixel_from_stitched(col, row).unwrap();
+            let ray = rig.ray_in_world(pose, px.centre()).unwrap();
+            let mut d = f32::INFINITY;
+            if ray.direction.z < 0.0 {
+                d = -ray.origin_m.z / ray.direction.z;
+            }
+            if wall && ray.direction.x > 0.0 {
+                d = d.min((WALL_X_M - ray.origin_m.x) / ray.direction.x);
+            }
+            let i = obs.index(col, row);
+            obs.depth_m[i] = if d.is_finite() && d < 10.0 { d } else { 0.0 };
+        }
+    }
+    obs
+}
+
+fn anchor_with(gold: [u16; 2], wall: bool) -> Anchor {
+    let rig = CameraRig::groundingvln(GROUNDINGVLN_PITCH_DOWN_RAD).unwrap();
+    let pose = Pose::from_parts(Vec3::new(0.0, 0.0, 0.0), Rot3::IDENTITY);
+    let obs = synth_obs(&rig, &pose, wall);
+    Anchor {
+        obs,
+        rig,
+        world_from_base: pose,
+        route_xy_m: vec![[-1.0, 0.0], [10.0, 0.0]],
+        gold_action: Action::Move {
+            target: Target {
+                label: "floor".into(),
+                point: gold,
+            },
+        },
+        gold_subtask: "walk ahead".into(),
+        teacher_labels: vec![],
+        previous_reasoning: None,
+        recent_motion: None,
+    }
+}
+
+#[test]
+fn route_projection_hand_values() {
+    let r = [[0.0, 0.0], [2.0, 0.0], [2.0, 3.0]];
+    let (s, d) = project_on_route(&r, [1.0, 0.5]).unwrap();
+    assert!((s - 1.0).abs() < 1e-12 && (d - 0.5).abs() < 1e-12);
+    let (s, d) = project_on_route(&r, [3.0, 2.0]).unwrap();
+    assert!((s - 4.0).abs() < 1e-12 && (d - 1.0).abs() < 1e-12);
+    let (s, d) = project_on_route(&r, [-3.0, -4.0]).unwrap();
+    assert!(s.abs() < 1e-12 && (d - 5.0).abs() < 1e-12);
+    assert!(project_on_route(&r[..1], [0.0, 0.0]).is_none());
+}
+
+#[test]
+fn support_surface_floor_stairs_and_obstacle() {
+    let p = SupportParams::default();
+    let mut pts = Vec::new();
+    for i in 0..60 {
+        for j in -10..10 {
+            let (x, y) = (i as f32 * 0.05 + 0.02, j as f32 * 0.05 + 0.02);
+            // Floor up to x = 1.5, then 0.15 m steps every 0.3 m (a stair), a box at y ∈ [-0.5, -0.3).
+            let z = if x < 1.5 {
+                0.0
+            } else {
+                0.15 * (((x - 1.5) / 0.3).floor() + 1.0)
+            };
+            pts.push(Vec3::new(x, y, z));
+            if (-0.5..-0.3).contains(&y) && x < 1.0 {
+                pts.push(Vec3::new(x, y, 0.6));
+            }
+        }
+    }
+    // An isolated platform 1 m up, not connected.
+    pts.push(Vec3::new(0.52, 2.02, 1.0));
+    let s = SupportSurface::build(pts, Vec3::ZERO, &p);
+    assert_eq!(s.height_at(Vec3::new(0.52, 0.02, 0.0)), Some(0.0));
+    assert!((s.height_at(Vec3::new(2.52, 0.02, 0.0)).unwrap() - 0.60).abs() < 1e-5);
+    assert_eq!(s.height_at(Vec3::new(0.52, -0.42, 0.0)), None, "occupied by the box");
+    assert_eq!(s.height_at(Vec3::new(0.52, 2.02, 1.0)), None, "not connected");
+}
+
+#[test]
+fn anchor_geometry_and_map_on_a_floor_with_a_wall() {
+    let cfg = GearConfig::default();
+    let sp = SupportParams::default();
+    let a = anchor_with([500, 800], true);
+    let frame = a.frame(&cfg, &sp).unwrap();
+    // P* lies on the floor ahead; d* its planar distance; κ = clip(d*/2).
+    assert!(frame.target_m.z.abs() < 1e-4 && frame.target_m.x > 0.3);
+    let d_star = f64::from(frame.target_m.length());
+    assert!((frame.kappa - (d_star / 2.0).clamp(0.33, 1.0)).abs() < 1e-9);
+    assert!((frame.s_agent_m - 1.0).abs() < 1e-9);
+    assert!((frame.s_star_m - (1.0 + f64::from(frame.target_m.x))).abs() < 1e-5);
+    let g = a.point_geometry(&frame, [500, 800]).unwrap().unwrap();
+    assert!(
+        g.v_nav && g.in_score_region && g.d_e_m == 0.0 && g.dh_m.abs() < 1e-4,
+        "{g:?} {} {:?}",
+        frame.support.len(),
+        frame.target_m
+    );
+    assert!((g.d_perp_m - f64::from(frame.target_m.y.abs())).abs() < 1e-6);
+    // A wall pixel (high in the front panel) has no support under it.
+    let wall = a.endpoint([500, 150]).unwrap().unwrap();
+    assert!((wall.x - WALL_X_M).abs() < 1e-3 && wall.z > 0.2);
+    assert!(!a.point_geometry(&frame, [500, 150]).unwrap().unwrap().v_nav);
+    let map = a.goal_map(&cfg, &sp).unwrap();
+    let gold = map.cell_at([500, 800]);
+    assert!(gold.valid && gold.nav && gold.q() >= 0.8, "{gold:?}");
+    assert!(map.retains([500, 800], &cfg));
+    let w = map.cell_at([500, 150]);
+    assert!(!w.valid && !w.nav);
+    // The left panel floor is walkable but outside F_t for a gold MOVE.
+    let side = map.cell_at([100, 900]);
+    assert!(!side.valid && side.nav, "{side:?}");
+    let front_x = a.front_x();
+    assert!(
+        front_x[0] > 300 && front_x[0] < 340 && front_x[1] > 660 && front_x[1] < 670,
+        "{front_x:?}"
+    );
+    // Gold pixel without depth is a clear error.
+    let mut sky = anchor_with([500, 800], false);
+    sky.gold_action = Action::Move {
+        target: Target {
+            label: "x".into(),
+            point: [500, 0],
+        },
+    };
+    assert!(sky.frame(&cfg, &sp).is_err());
+    let _ = NormalizedPoint::new(0, 0).unwrap();
+}
