@@ -8,8 +8,9 @@ use super::{
     kappa, project_on_route, score_point, GearConfig, GoalMap, PointGeometry, PointScore, RewardAnchor, SupportParams,
     SupportSurface,
 };
-use crate::protocol::{Action, MotionSummary, COORD_MAX};
+use crate::protocol::{instance_at, nu, Action, Decision, MotionSummary, COORD_MAX};
 use crate::{EnvError, Result};
+use gvln_sim::robot::PlanarPose;
 
 /// The stitched panel index of the front camera (left | front | right).
 pub const FRONT_PANEL: usize = 1;
@@ -59,6 +60,71 @@ fn dist(a: Vec3, b: Vec3) -> f64 {
 }
 
 impl Anchor {
+    /// The anchor at a live closed-loop state: the true `pose`, the rendered `obs` of `rig`, the episode's
+    /// `reference_path_m` (world, only x/y are used) and the gold decision there (e.g. from
+    /// [`crate::policy::PixelOracle::gold`]), whose action, subtask and evidence labels (the teacher
+    /// grounding labels, deduplicated after ν) are annotated. Errors on an observation not made for `rig`
+    /// or a reference path with fewer than two points.
+    pub fn from_live(
+        pose: PlanarPose,
+        obs: Observation,
+        rig: CameraRig,
+        reference_path_m: &[[f32; 3]],
+        gold: &Decision,
+        previous_reasoning: Option<String>,
+        recent_motion: Option<MotionSummary>,
+    ) -> Result<Anchor> {
+        let layout = rig.layout();
+        if (obs.width_px, obs.height_px) != (layout.width_px(), layout.height_px()) {
+            return Err(EnvError::Invalid(format!(
+                "gear anchor: observation is {}x{}, the rig's stitched view is {}x{}",
+                obs.width_px,
+                obs.height_px,
+                layout.width_px(),
+                layout.height_px()
+            )));
+        }
+        if reference_path_m.len() < 2 {
+            return Err(EnvError::Invalid(format!(
+                "gear anchor: the reference path has {} points, at least 2 are needed",
+                reference_path_m.len()
+            )));
+        }
+        let mut teacher_labels: Vec<String> = Vec::new();
+        for g in gold.evidence() {
+            if !teacher_labels.iter().any(|l| nu(l) == nu(&g.label)) {
+                teacher_labels.push(g.label.clone());
+            }
+        }
+        Ok(Anchor {
+            obs,
+            rig,
+            world_from_base: pose.world_from_base(),
+            route_xy_m: reference_path_m
+                .iter()
+                .map(|p| [f64::from(p[0]), f64::from(p[1])])
+                .collect(),
+            gold_action: gold.action.clone(),
+            gold_subtask: gold.subtask.clone(),
+            teacher_labels,
+            previous_reasoning,
+            recent_motion,
+        })
+    }
+
+    /// C_t's mask test: whether normalized `point` falls inside a visible instance whose category equals
+    /// `label` after ν (`category_of`: instance id → category, `None` for background / unknown). Errors on
+    /// a point outside [0, 1000]² or an instance buffer not of the rig's size.
+    pub fn mask_contains(
+        &self,
+        label: &str,
+        point: [u16; 2],
+        category_of: &dyn Fn(u16) -> Option<String>,
+    ) -> Result<bool> {
+        let id = instance_at(self.rig.layout(), &self.obs.instance, point)?;
+        Ok(id != 0 && category_of(id).is_some_and(|c| nu(&c) == nu(label)))
+    }
+
     /// The agent position P_t^a (the base origin in the world).
     pub fn agent_m(&self) -> Vec3 {
         self.world_from_base.translation

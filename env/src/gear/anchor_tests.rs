@@ -141,3 +141,64 @@ fn anchor_geometry_and_map_on_a_floor_with_a_wall() {
     assert!(sky.frame(&cfg, &sp).is_err());
     let _ = NormalizedPoint::new(0, 0).unwrap();
 }
+
+#[test]
+fn from_live_and_instance_masks() {
+    use crate::protocol::Decision;
+    use gvln_sim::robot::PlanarPose;
+    let rig = CameraRig::groundingvln(GROUNDINGVLN_PITCH_DOWN_RAD).unwrap();
+    let pose = PlanarPose {
+        x_m: 0.0,
+        y_m: 0.0,
+        yaw_rad: 0.0,
+    };
+    let mut obs = synth_obs(&rig, &pose.world_from_base(), true);
+    // Instance 7 ("Blue Sofa") covers the stitched pixel under normalized (500, 500).
+    let layout = rig.layout().clone();
+    let (c, r) = layout
+        .stitched_from_panel_pixel(layout.pixel_from_normalized(NormalizedPoint::new(500, 500).unwrap()))
+        .unwrap();
+    let i = obs.index(c, r);
+    obs.instance[i] = 7;
+    let think = "I have not moved. I see the <obj>Blue Sofa|[500,500]</obj> and the <obj>blue sofa.|[500,500]</obj>. \
+                 I will go to the <target>floor|[500,800]</target>.";
+    let gold = Decision::new(
+        "walk ahead",
+        Action::Move {
+            target: Target {
+                label: "floor".into(),
+                point: [500, 800],
+            },
+        },
+        think,
+    )
+    .unwrap();
+    let path = [[-1.0, 0.0, 0.0], [10.0, 0.0, 0.0]];
+    let a = Anchor::from_live(pose, obs.clone(), rig.clone(), &path, &gold, None, None).unwrap();
+    assert_eq!(a.teacher_labels, vec!["Blue Sofa".to_string()]);
+    assert_eq!(a.route_xy_m, vec![[-1.0, 0.0], [10.0, 0.0]]);
+    let cat = |id: u16| (id == 7).then(|| "blue sofa".to_string());
+    assert!(a.mask_contains("BLUE SOFA", [500, 500], &cat).unwrap());
+    assert!(!a.mask_contains("chair", [500, 500], &cat).unwrap());
+    assert!(!a.mask_contains("blue sofa", [100, 100], &cat).unwrap());
+    assert!(a.mask_contains("blue sofa", [1001, 0], &cat).is_err());
+    assert!(Anchor::from_live(pose, obs.clone(), rig.clone(), &path[..1], &gold, None, None).is_err());
+    let small = Observation::new(10, 10);
+    assert!(Anchor::from_live(pose, small, rig, &path, &gold, None, None).is_err());
+    // Scoring the gold decision itself at this anchor: a correct MOVE with the teacher label inside its mask.
+    let cfg = GearConfig::default();
+    let map = a.goal_map(&cfg, &SupportParams::default()).unwrap();
+    let ra = a.reward_anchor();
+    let masks = |l: &str, p: [u16; 2]| a.mask_contains(l, p, &cat).unwrap_or(false);
+    let b = score_decision(
+        &gold,
+        &ra,
+        &map,
+        &masks,
+        &crate::protocol::MotionTolerances::default(),
+        &cfg,
+    );
+    let q = map.cell_at([500, 800]).q();
+    assert!(b.c_t && b.decision_correct && b.b_grd == 0.1);
+    assert!((b.total - (0.3 + 0.2 + 0.5 * (2.0 * q - 1.0) + 0.1)).abs() < 1e-9);
+}
