@@ -5,6 +5,8 @@ single env, measured in the same run (ratios are what matter; absolute numbers d
 
 Actions are uniform over FORWARD/LEFT/RIGHT (no STOP), so episodes run to the step limit and
 resets (which may build a house) stay rare; every env uses the same 4 houses (the default per-env cache size).
+`--houses all --max-episode-steps 20` makes resets frequent over the whole split, where the native env's
+one house cache shared by all envs beats the peers' private per-env caches.
 """
 
 from __future__ import annotations
@@ -38,9 +40,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--envs", default="1,2,4,8")
     ap.add_argument("--no-peers", action="store_true", help="skip AsyncVectorEnv/SyncVectorEnv")
+    ap.add_argument("--houses", default="4", help="houses of the split to use, or 'all' (whole split)")
+    ap.add_argument("--max-episode-steps", type=int, default=None, help="small values make resets frequent")
+    ap.add_argument("--no-pointnav", action="store_true", help="skip the PointNav-v0 rows")
     args = ap.parse_args()
+    KW.clear()
+    if args.houses != "all":
+        KW["houses"] = int(args.houses)
+    if args.max_episode_steps is not None:
+        KW["max_episode_steps"] = args.max_episode_steps
     rng = np.random.default_rng(0)
-    print("gvln/Nav-v0, groundingvln rig (960x256 stitched RGB-D), env steps/s")
+    print(f"gvln/Nav-v0, groundingvln rig (960x256 stitched RGB-D), env steps/s, config {KW}")
     print(f"{'envs':>4} {'native':>9} {'async':>9} {'sync':>9} {'native/async':>12} {'native/sync':>11}")
     for n in (int(x) for x in args.envs.split(",")):
         native = gymnasium.make_vec("gvln/Nav-v0", num_envs=n, **KW)
@@ -62,6 +72,8 @@ def main() -> None:
             f"{n:>4} {r_native:>9.0f} {r_async:>9.0f} {r_sync:>9.0f}",
             f"{r_native / r_async:>12.2f} {r_native / r_sync:>11.2f}",
         )
+    if args.no_pointnav:
+        return
     print("gvln/PointNav-v0, 128x128 depth, native vector env steps/s")
     for n in (int(x) for x in args.envs.split(",")):
         env = gymnasium.make_vec("gvln/PointNav-v0", num_envs=n, **KW)

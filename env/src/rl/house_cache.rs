@@ -1,8 +1,9 @@
 //! [`HouseCache`]: the houses a batch of environments has built lately (scene, grid, collision
 //! world, renderer and episodes), shared read-only by its envs, least recently used evicted.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
+use gvln_sim::nav::DistanceField;
 use gvln_sim::render::Renderer;
 
 use crate::episode::{Episode, GroundTruth};
@@ -21,6 +22,23 @@ pub struct CachedHouse {
     pub renderer: Renderer,
     /// The house's episodes with their ground truth (fixed by the config seed).
     pub episodes: Vec<(Episode, GroundTruth)>,
+    /// Geodesic distance fields to each episode's goal, computed on first use (a few ms each,
+    /// which would otherwise be paid on every reset).
+    goal_fields: Vec<OnceLock<Arc<DistanceField>>>,
+}
+
+impl CachedHouse {
+    /// The distance field to the goal of episode `k` (index into `episodes`), computed once.
+    pub fn goal_field(&self, k: usize) -> Result<Arc<DistanceField>> {
+        let cell = &self.goal_fields[k];
+        if let Some(f) = cell.get() {
+            return Ok(f.clone());
+        }
+        let g = self.episodes[k].0.goal_position_m;
+        let f = Arc::new(DistanceField::from_goal(&self.ctx.grid, [g[0], g[1]])?);
+        // Another env may have set it meanwhile: both are the same pure function of the grid.
+        Ok(cell.get_or_init(|| f).clone())
+    }
 }
 
 /// A house being built or built: envs wanting the same absent house wait on its lock instead of
@@ -125,11 +143,13 @@ fn build_house(index: u64, cfg: &ResolvedNavConfig, gen: &EpisodeGenerator, seed
     let house_seed = cfg.split.house_seed(index, gen_houses(gen, cfg));
     let ctx = HouseContext::build(&cfg.gen.house, &cfg.agent, house_seed)?;
     let renderer = Renderer::new(&ctx.scene);
+    let goal_fields = episodes.iter().map(|_| OnceLock::new()).collect();
     Ok(CachedHouse {
         index,
         ctx,
         renderer,
         episodes,
+        goal_fields,
     })
 }
 

@@ -30,7 +30,7 @@ pub(crate) enum ObsKind {
 struct Running {
     house: Arc<CachedHouse>,
     episode_index_in_house: usize,
-    field: DistanceField,
+    field: Arc<DistanceField>,
     goal_component: u32,
     goal_xy: [f32; 2],
     positions: Vec<[f32; 3]>,
@@ -307,7 +307,7 @@ impl NavEnv {
             .grid
             .component_of(goal_xy)
             .ok_or_else(|| fail("goal is not on the navigable grid".into()))?;
-        let field = DistanceField::from_goal(&house.ctx.grid, goal_xy)?;
+        let field = house.goal_field(k_in_house)?;
         // As `World::set_agent_pose`, on this env's own agent: the house's world is shared.
         let pose = PlanarPose::new(start[0], start[1], ep.start_heading_rad);
         let mut probe = self.agent.clone();
