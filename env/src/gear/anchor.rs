@@ -53,6 +53,8 @@ pub struct AnchorFrame {
     pub kappa: f64,
     /// The reconstructed support surface.
     pub support: SupportSurface,
+    /// P_t of every stitched pixel (row-major `[H, W]`), `None` where depth is invalid.
+    pub endpoints_m: Vec<Option<Vec3>>,
 }
 
 fn dist(a: Vec3, b: Vec3) -> f64 {
@@ -180,16 +182,14 @@ impl Anchor {
             proj(agent_m).ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
         let (s_star_m, _) = proj(target_m).unwrap_or((s_agent_m, 0.0));
         let layout = self.rig.layout();
-        let mut points = Vec::new();
+        let mut endpoints_m = Vec::with_capacity((layout.width_px() * layout.height_px()) as usize);
         for row in 0..layout.height_px() {
             for col in 0..layout.width_px() {
                 let px = layout.panel_pixel_from_stitched(col, row)?;
-                if let Some(p) = self.rig.point_from_pixel_depth(&self.world_from_base, &self.obs, px)? {
-                    points.push(p);
-                }
+                endpoints_m.push(self.rig.point_from_pixel_depth(&self.world_from_base, &self.obs, px)?);
             }
         }
-        let surface = SupportSurface::build(points, agent_m, support);
+        let surface = SupportSurface::build(endpoints_m.iter().flatten().copied(), agent_m, support);
         Ok(AnchorFrame {
             agent_m,
             target_m,
@@ -197,6 +197,7 @@ impl Anchor {
             s_star_m,
             kappa: kappa(dist(target_m, agent_m), cfg),
             support: surface,
+            endpoints_m,
         })
     }
 
@@ -205,14 +206,20 @@ impl Anchor {
     pub fn point_geometry(&self, frame: &AnchorFrame, p: [u16; 2]) -> Result<Option<PointGeometry>> {
         let Some(e) = self.endpoint(p)? else { return Ok(None) };
         let np = NormalizedPoint::new(i64::from(p[0]), i64::from(p[1]))?;
+        let panel = self.rig.layout().pixel_from_normalized(np).panel;
+        self.geometry_of(frame, e, panel).map(Some)
+    }
+
+    /// The geometry of endpoint `e` seen in stitched panel `panel`.
+    fn geometry_of(&self, frame: &AnchorFrame, e: Vec3, panel: usize) -> Result<PointGeometry> {
         let in_score_region = match self.gold_action {
-            Action::Move { .. } => self.rig.layout().pixel_from_normalized(np).panel == FRONT_PANEL,
+            Action::Move { .. } => panel == FRONT_PANEL,
             _ => true,
         };
         let (s_m, d_perp_m) = project_on_route(&self.route_xy_m, [f64::from(e.x), f64::from(e.y)])
             .ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
         let support_z = frame.support.height_at(e);
-        Ok(Some(PointGeometry {
+        Ok(PointGeometry {
             v_nav: support_z.is_some(),
             in_score_region,
             d_a_m: dist(e, frame.agent_m),
@@ -222,7 +229,7 @@ impl Anchor {
             d_perp_m,
             d_e_m: dist(e, frame.target_m),
             dh_m: f64::from(e.z - support_z.unwrap_or(frame.agent_m.z)),
-        }))
+        })
     }
 
     /// Builds this anchor's goal reward map. Each stitched pixel is scored once (normalized points in the
@@ -242,7 +249,8 @@ impl Anchor {
                     return PointScore::INVALID;
                 }
             };
-            let idx = match layout.stitched_from_panel_pixel(layout.pixel_from_normalized(np)) {
+            let px = layout.pixel_from_normalized(np);
+            let idx = match layout.stitched_from_panel_pixel(px) {
                 Ok((c, r)) => r as usize * w + c as usize,
                 Err(e) => {
                     err.get_or_insert(EnvError::from(e));
@@ -252,13 +260,15 @@ impl Anchor {
             if let Some(s) = cache[idx] {
                 return s;
             }
-            let s = match self.point_geometry(&frame, [x, y]) {
-                Ok(Some(g)) => score_point(&g, frame.kappa, cfg),
-                Ok(None) => PointScore::INVALID,
-                Err(e) => {
-                    err.get_or_insert(e);
-                    PointScore::INVALID
-                }
+            let s = match frame.endpoints_m[idx] {
+                None => PointScore::INVALID,
+                Some(e) => match self.geometry_of(&frame, e, px.panel) {
+                    Ok(g) => score_point(&g, frame.kappa, cfg),
+                    Err(e) => {
+                        err.get_or_insert(e);
+                        PointScore::INVALID
+                    }
+                },
             };
             cache[idx] = Some(s);
             s

@@ -1,6 +1,6 @@
 //! The connected local support surface reconstructed from one stitched RGB-D observation (V_nav, Δh).
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::VecDeque;
 
 use gvln_sim::math::Vec3;
 
@@ -14,7 +14,12 @@ use gvln_sim::math::Vec3;
 #[derive(Debug, Clone)]
 pub struct SupportSurface {
     cell_m: f32,
-    heights_m: HashMap<(i32, i32), f32>,
+    /// Grid key of cell `(0, 0)` of the dense arrays.
+    origin: (i32, i32),
+    nx: usize,
+    ny: usize,
+    /// Support height per cell (m), NaN where there is no connected support.
+    heights_m: Vec<f32>,
 }
 
 /// Parameters of [`SupportSurface::build`] (metres).
@@ -48,62 +53,108 @@ fn key(p: Vec3, cell_m: f32) -> (i32, i32) {
 
 impl SupportSurface {
     /// Builds the surface from world points (one per valid depth pixel) around `agent_m` (base origin, on
-    /// the floor).
+    /// the floor). Non-finite points are ignored.
     pub fn build(points_m: impl IntoIterator<Item = Vec3>, agent_m: Vec3, params: &SupportParams) -> SupportSurface {
-        let mut span: HashMap<(i32, i32), (f32, f32)> = HashMap::new();
-        for p in points_m {
-            let e = span.entry(key(p, params.cell_m)).or_insert((p.z, p.z));
-            e.0 = e.0.min(p.z);
-            e.1 = e.1.max(p.z);
-        }
-        let candidates: HashMap<(i32, i32), f32> = span
+        let pts: Vec<((i32, i32), f32)> = points_m
             .into_iter()
-            .filter(|(_, (lo, hi))| hi - lo <= params.flat_tol_m)
-            .map(|(k, (lo, hi))| (k, 0.5 * (lo + hi)))
+            .filter(|p| p.is_finite())
+            .map(|p| (key(p, params.cell_m), p.z))
             .collect();
-        let mut heights_m = HashMap::new();
+        let empty = SupportSurface {
+            cell_m: params.cell_m,
+            origin: (0, 0),
+            nx: 0,
+            ny: 0,
+            heights_m: Vec::new(),
+        };
+        let Some(&(k0, _)) = pts.first() else { return empty };
+        let (mut lo, mut hi) = (k0, k0);
+        for &(k, _) in &pts {
+            lo = (lo.0.min(k.0), lo.1.min(k.1));
+            hi = (hi.0.max(k.0), hi.1.max(k.1));
+        }
+        let (nx, ny) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
+        let idx = |k: (i32, i32)| (k.1 - lo.1) as usize * nx + (k.0 - lo.0) as usize;
+        let mut span = vec![(f32::INFINITY, f32::NEG_INFINITY); nx * ny];
+        for &(k, z) in &pts {
+            let e = &mut span[idx(k)];
+            e.0 = e.0.min(z);
+            e.1 = e.1.max(z);
+        }
+        // Candidate height per cell (NaN: empty or occupied).
+        let cand: Vec<f32> = span
+            .iter()
+            .map(|&(a, b)| {
+                if a <= b && b - a <= params.flat_tol_m {
+                    0.5 * (a + b)
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect();
+        let mut heights_m = vec![f32::NAN; nx * ny];
         let mut queue = VecDeque::new();
         let r2 = params.seed_radius_m * params.seed_radius_m;
-        for (&k, &z) in &candidates {
-            let cx = (k.0 as f32 + 0.5) * params.cell_m - agent_m.x;
-            let cy = (k.1 as f32 + 0.5) * params.cell_m - agent_m.y;
-            if cx * cx + cy * cy <= r2 && (z - agent_m.z).abs() <= params.max_step_m {
-                heights_m.insert(k, z);
-                queue.push_back(k);
+        for j in 0..ny {
+            for i in 0..nx {
+                let z = cand[j * nx + i];
+                let cx = ((lo.0 + i as i32) as f32 + 0.5) * params.cell_m - agent_m.x;
+                let cy = ((lo.1 + j as i32) as f32 + 0.5) * params.cell_m - agent_m.y;
+                if cx * cx + cy * cy <= r2 && (z - agent_m.z).abs() <= params.max_step_m {
+                    heights_m[j * nx + i] = z;
+                    queue.push_back((i, j));
+                }
             }
         }
-        while let Some(k) = queue.pop_front() {
-            let z = heights_m[&k];
-            for n in [(k.0 + 1, k.1), (k.0 - 1, k.1), (k.0, k.1 + 1), (k.0, k.1 - 1)] {
-                if heights_m.contains_key(&n) {
-                    continue;
+        while let Some((i, j)) = queue.pop_front() {
+            let z = heights_m[j * nx + i];
+            let mut visit = |ni: usize, nj: usize| {
+                let n = nj * nx + ni;
+                if heights_m[n].is_nan() && (cand[n] - z).abs() <= params.max_step_m {
+                    heights_m[n] = cand[n];
+                    queue.push_back((ni, nj));
                 }
-                if let Some(&nz) = candidates.get(&n) {
-                    if (nz - z).abs() <= params.max_step_m {
-                        heights_m.insert(n, nz);
-                        queue.push_back(n);
-                    }
-                }
+            };
+            if i + 1 < nx {
+                visit(i + 1, j);
+            }
+            if i > 0 {
+                visit(i - 1, j);
+            }
+            if j + 1 < ny {
+                visit(i, j + 1);
+            }
+            if j > 0 {
+                visit(i, j - 1);
             }
         }
         SupportSurface {
             cell_m: params.cell_m,
+            origin: lo,
+            nx,
+            ny,
             heights_m,
         }
     }
 
     /// The support height under world point `p` (m), `None` where there is no connected support.
     pub fn height_at(&self, p: Vec3) -> Option<f32> {
-        self.heights_m.get(&key(p, self.cell_m)).copied()
+        let k = key(p, self.cell_m);
+        let (i, j) = (k.0 - self.origin.0, k.1 - self.origin.1);
+        if i < 0 || j < 0 || i as usize >= self.nx || j as usize >= self.ny {
+            return None;
+        }
+        let h = self.heights_m[j as usize * self.nx + i as usize];
+        (!h.is_nan()).then_some(h)
     }
 
     /// Number of support cells.
     pub fn len(&self) -> usize {
-        self.heights_m.len()
+        self.heights_m.iter().filter(|h| !h.is_nan()).count()
     }
 
     /// No support cell at all.
     pub fn is_empty(&self) -> bool {
-        self.heights_m.is_empty()
+        self.len() == 0
     }
 }
