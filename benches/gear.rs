@@ -66,6 +66,16 @@ fn main() {
         map = std::hint::black_box(a.goal_map(&cfg, &sp).unwrap());
         build_ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    let mut frame_ms = Vec::new();
+    for _ in 0..20 {
+        let t = Instant::now();
+        std::hint::black_box(a.frame(&cfg, &sp).unwrap());
+        frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    println!(
+        "  of which the anchor frame (unprojection + support surface): median {:.2} ms",
+        median(frame_ms)
+    );
     let valid = (0..68)
         .flat_map(|r| (0..256).map(move |c| (r, c)))
         .filter(|&(r, c)| map.cell(r, c).unwrap().valid)

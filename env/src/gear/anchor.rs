@@ -181,14 +181,7 @@ impl Anchor {
         let (s_agent_m, _) =
             proj(agent_m).ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
         let (s_star_m, _) = proj(target_m).unwrap_or((s_agent_m, 0.0));
-        let layout = self.rig.layout();
-        let mut endpoints_m = Vec::with_capacity((layout.width_px() * layout.height_px()) as usize);
-        for row in 0..layout.height_px() {
-            for col in 0..layout.width_px() {
-                let px = layout.panel_pixel_from_stitched(col, row)?;
-                endpoints_m.push(self.rig.point_from_pixel_depth(&self.world_from_base, &self.obs, px)?);
-            }
-        }
+        let endpoints_m = self.unproject_all()?;
         let surface = SupportSurface::build(endpoints_m.iter().flatten().copied(), agent_m, support);
         Ok(AnchorFrame {
             agent_m,
@@ -199,6 +192,50 @@ impl Anchor {
             support: surface,
             endpoints_m,
         })
+    }
+
+    /// P_t of every stitched pixel centre (row-major `[H, W]`). The pinhole ray is affine in the pixel
+    /// position (`camera_ray` = ((u − cx)/fx, (v − cy)/fy, 1) rotated), so each panel's world ray is
+    /// evaluated from three exact rays instead of once per pixel; the agreement with
+    /// [`CameraRig::point_from_pixel_depth`] is tested.
+    fn unproject_all(&self) -> Result<Vec<Option<Vec3>>> {
+        let layout = self.rig.layout();
+        let (w, h) = (layout.width_px() as usize, layout.height_px() as usize);
+        if self.obs.depth_m.len() != w * h {
+            return Err(EnvError::Invalid(format!(
+                "gear anchor: depth has {} pixels, the rig's stitched view needs {}",
+                self.obs.depth_m.len(),
+                w * h
+            )));
+        }
+        let mut out = vec![None; w * h];
+        for panel in 0..layout.panel_count() {
+            let ray = |u: f32, v: f32| {
+                self.rig.ray_in_world(
+                    &self.world_from_base,
+                    gvln_sim::sensor::ImagePoint {
+                        panel,
+                        u_px: u,
+                        v_px: v,
+                    },
+                )
+            };
+            let r00 = ray(0.5, 0.5)?;
+            let du = ray(1.5, 0.5)?.direction - r00.direction;
+            let dv = ray(0.5, 1.5)?.direction - r00.direction;
+            let x0 = layout.panel_x_offset_px(panel) as usize;
+            for row in 0..h {
+                let d_row = r00.direction + dv * row as f32;
+                for u in 0..layout.panel_width_px(panel) as usize {
+                    let i = row * w + x0 + u;
+                    let d = self.obs.depth_m[i];
+                    if d.is_finite() && d > 0.0 {
+                        out[i] = Some(r00.origin_m + (d_row + du * u as f32) * d);
+                    }
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// The per-point geometry of `p` (`None` where depth is invalid). F_t is the front panel for a gold

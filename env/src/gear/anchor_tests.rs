@@ -202,3 +202,28 @@ fn from_live_and_instance_masks() {
     assert!(b.c_t && b.decision_correct && b.b_grd == 0.1);
     assert!((b.total - (0.3 + 0.2 + 0.5 * (2.0 * q - 1.0) + 0.1)).abs() < 1e-9);
 }
+
+#[test]
+fn frame_endpoints_match_the_rig_unprojection() {
+    let a = anchor_with([500, 800], true);
+    let frame = a.frame(&GearConfig::default(), &SupportParams::default()).unwrap();
+    let layout = a.rig.layout();
+    let w = layout.width_px();
+    let mut checked = 0;
+    for row in (0..layout.height_px()).step_by(7) {
+        for col in (0..w).step_by(13) {
+            let px = layout.panel_pixel_from_stitched(col, row).unwrap();
+            let want = a.rig.point_from_pixel_depth(&a.world_from_base, &a.obs, px).unwrap();
+            let got = frame.endpoints_m[(row * w + col) as usize];
+            match (want, got) {
+                (None, None) => {}
+                (Some(p), Some(q)) => {
+                    assert!((p - q).length() < 1e-3, "pixel ({col}, {row}): {p:?} vs {q:?}");
+                    checked += 1;
+                }
+                _ => panic!("pixel ({col}, {row}): {want:?} vs {got:?}"),
+            }
+        }
+    }
+    assert!(checked > 1000);
+}
