@@ -53,6 +53,14 @@ pub struct GearConfig {
     pub cross_copy_threshold: f64,
     /// The fixed reward of H_t before subtracting P_grd.
     pub h_reward: f64,
+    /// R̃_t weights `[act, task, goal]` for a gold MOVE.
+    pub move_weights: [f64; 3],
+    /// R̃_t weights `[act, task, goal]` for a target-bearing gold TURN.
+    pub turn_target_weights: [f64; 3],
+    /// R̃_t weights `[act, task]` for a target-free gold TURN or a gold STOP.
+    pub plain_weights: [f64; 2],
+    /// The final clip range `[lo, hi]` of R_t.
+    pub reward_clip: [f64; 2],
     /// G: sampled outputs per anchor.
     pub group_size: usize,
     /// ε_A: the advantage standard-deviation floor.
@@ -88,6 +96,10 @@ impl Default for GearConfig {
             stop_penalty: 0.50,
             cross_copy_threshold: 0.85,
             h_reward: -0.50,
+            move_weights: [0.30, 0.20, 0.50],
+            turn_target_weights: [0.65, 0.20, 0.15],
+            plain_weights: [0.80, 0.20],
+            reward_clip: [-1.0, 1.1],
             group_size: 8,
             eps_a: 0.05,
             tau_var: 0.02,
@@ -126,6 +138,25 @@ impl GearConfig {
             ("tau_var", self.tau_var),
             ("w_wrong", self.w_wrong),
         ];
+        let arrays = [
+            ("move_weights", &self.move_weights[..]),
+            ("turn_target_weights", &self.turn_target_weights[..]),
+            ("plain_weights", &self.plain_weights[..]),
+            ("reward_clip", &self.reward_clip[..]),
+        ];
+        for (name, a) in arrays {
+            if a.iter().any(|v| !v.is_finite()) {
+                return Err(EnvError::Invalid(format!(
+                    "gear config: {name} = {a:?} has a non-finite entry"
+                )));
+            }
+        }
+        if self.reward_clip[0] > self.reward_clip[1] {
+            return Err(EnvError::Invalid(format!(
+                "gear config: reward_clip = {:?} has lo > hi",
+                self.reward_clip
+            )));
+        }
         for (name, v) in fields {
             if !v.is_finite() {
                 return Err(EnvError::Invalid(format!("gear config: {name} = {v} is not finite")));

@@ -250,7 +250,10 @@ pub fn score_decision(
     };
 
     let (base, r_goal) = match gold {
-        Action::Move { .. } => (0.30 * r_act + 0.20 * r_task + 0.50 * r_goal_eq, r_goal_eq),
+        Action::Move { .. } => {
+            let w = cfg.move_weights;
+            (w[0] * r_act + w[1] * r_task + w[2] * r_goal_eq, r_goal_eq)
+        }
         Action::Turn {
             direction,
             target: Some(_),
@@ -259,9 +262,10 @@ pub fn score_decision(
                 Action::Turn { direction: p, .. } if p != direction => 0.0,
                 _ => r_goal_eq,
             };
-            (0.65 * r_act + 0.20 * r_task + 0.15 * r_goal_t, r_goal_t)
+            let w = cfg.turn_target_weights;
+            (w[0] * r_act + w[1] * r_task + w[2] * r_goal_t, r_goal_t)
         }
-        _ => (0.80 * r_act + 0.20 * r_task, 0.0),
+        _ => (cfg.plain_weights[0] * r_act + cfg.plain_weights[1] * r_task, 0.0),
     };
 
     // Grounding.
@@ -305,9 +309,9 @@ pub fn score_decision(
     let total = if rho >= cfg.cross_copy_threshold {
         -1.0
     } else if h_t {
-        (cfg.h_reward - p_grd).clamp(-1.0, 1.1)
+        (cfg.h_reward - p_grd).clamp(cfg.reward_clip[0], cfg.reward_clip[1])
     } else {
-        (base + b_grd - p_motion - p_stop - p_grd).clamp(-1.0, 1.1)
+        (base + b_grd - p_motion - p_stop - p_grd).clamp(cfg.reward_clip[0], cfg.reward_clip[1])
     };
     RewardBreakdown {
         invalid: false,

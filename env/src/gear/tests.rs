@@ -19,6 +19,11 @@ fn config_default_is_paper_and_validates() {
     );
     assert_eq!((c.w_lateral, c.w_progress, c.w_endpoint), (0.25, 0.35, 0.40));
     assert_eq!((c.group_size, c.eps_a, c.tau_var, c.w_wrong), (8, 0.05, 0.02, 0.40));
+    assert_eq!(
+        (c.move_weights, c.turn_target_weights, c.plain_weights),
+        ([0.30, 0.20, 0.50], [0.65, 0.20, 0.15], [0.80, 0.20])
+    );
+    assert_eq!(c.reward_clip, [-1.0, 1.1]);
     let back: GearConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
     assert_eq!(back, c);
     let partial: GearConfig = serde_json::from_str(r#"{"w_wrong": 0.5}"#).unwrap();
