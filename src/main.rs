@@ -19,6 +19,8 @@ enum Command {
     Eval(commands::eval::EvalArgs),
     /// Generate an episode file (VLN-CE gzipped JSON + _gt.json.gz).
     Episodes(commands::episodes::EpisodesArgs),
+    /// GEAR reward tools: `gvln gear map` draws an anchor's execution-aware reward map.
+    Gear(commands::gear::GearArgs),
     /// Generate a house and write scene.json, scene.glb, scene.xml (MJCF) and map.png.
     House(commands::house::HouseArgs),
     /// Replay primitive actions in a house and draw the trajectory on its map.
@@ -32,6 +34,7 @@ fn main() {
     let result = match cli.command {
         Command::Eval(a) => commands::eval::run(a),
         Command::Episodes(a) => commands::episodes::run(a),
+        Command::Gear(a) => commands::gear::run(a),
         Command::House(a) => commands::house::run(a),
         Command::Drive(a) => commands::drive::run(a),
         Command::Render(a) => commands::render::run(a),

@@ -184,3 +184,17 @@ fn video_writes_one_animated_gif_per_episode() {
     assert!(bytes.windows(2).filter(|w| w == &[0x21, 0xF9]).count() >= 2);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn gear_map_draws_the_reward_map_over_the_stitched_view() {
+    let dir = std::env::temp_dir().join(format!("gvln-gear-cli-{}", std::process::id()));
+    let out = gvln(&["gear", "map", "--episode", "5", "--out", dir.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("valid cells of 256x68"), "{text}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.join("gear_map.png")).unwrap(),
+    ));
+    let info = decoder.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (960, 256), "the stitched groundingvln view");
+    std::fs::remove_dir_all(&dir).ok();
+}

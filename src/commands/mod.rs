@@ -2,6 +2,7 @@
 pub mod drive;
 pub mod episodes;
 pub mod eval;
+pub mod gear;
 pub mod house;
 pub mod render;
 mod util;
