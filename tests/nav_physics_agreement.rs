@@ -7,7 +7,7 @@ use rand_pcg::Pcg64Mcg;
 
 use gvln_scenes::{HouseGenerator, HouseSpec};
 use gvln_sim::math::Vec2;
-use gvln_sim::nav::{NavGrid, NavGridConfig};
+use gvln_sim::nav::NavGrid;
 use gvln_sim::physics::PhysicsWorld;
 use gvln_sim::robot::AgentConfig;
 
@@ -15,8 +15,7 @@ use gvln_sim::robot::AgentConfig;
 fn navigable_cells_are_free_and_blocked_cells_collide_on_50_houses() {
     let gen = HouseGenerator::new(HouseSpec::default()).unwrap();
     for agent in [AgentConfig::r2r_ce(), AgentConfig::rxr_ce()] {
-        let mut cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
-        cfg.max_climb_m = agent.max_climb_m;
+        let cfg = agent.nav_grid_config();
         let (mut free_checked, mut blocked_checked) = (0, 0);
         for seed in 0..50u64 {
             let scene = gen.generate(seed).unwrap();

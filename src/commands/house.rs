@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use gvln_scenes::{HouseGenerator, HouseSpec, Scene};
-use gvln_sim::nav::{NavGrid, NavGridConfig};
+use gvln_sim::nav::NavGrid;
 use gvln_sim::robot::AgentConfig;
 use gvln_sim::viz::{TopDownMap, TopDownMapConfig};
 
@@ -28,9 +28,7 @@ pub struct HouseArgs {
 
 /// Build the map picture of a scene with the navigable area of `agent`.
 pub fn map_of(scene: &Scene, agent: &AgentConfig) -> Result<(TopDownMap, NavGrid)> {
-    let mut cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
-    cfg.max_climb_m = agent.max_climb_m;
-    let grid = NavGrid::build(scene, &cfg)?;
+    let grid = NavGrid::build(scene, &agent.nav_grid_config())?;
     let map = TopDownMap::new(scene, Some(&grid), &TopDownMapConfig::default())?;
     Ok((map, grid))
 }

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use gvln_scenes::{HouseGenerator, HouseSpec, Scene};
-use gvln_sim::nav::{DistanceField, NavGrid, NavGridConfig};
+use gvln_sim::nav::{DistanceField, NavGrid};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
 use gvln_sim::world::World;
 
@@ -163,9 +163,7 @@ impl HouseContext {
 
     /// Build grid and world for an existing scene.
     pub fn from_scene(scene: Scene, agent: &AgentConfig, seed: u64) -> Result<HouseContext> {
-        let mut grid_cfg = NavGridConfig::for_agent(agent.radius_m, agent.height_m);
-        grid_cfg.max_climb_m = agent.max_climb_m;
-        let grid = NavGrid::build(&scene, &grid_cfg)?;
+        let grid = NavGrid::build(&scene, &agent.nav_grid_config())?;
         let world = World::new(&scene, agent.clone())?;
         Ok(HouseContext {
             seed,

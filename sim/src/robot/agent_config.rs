@@ -169,6 +169,14 @@ impl AgentConfig {
         Ok(())
     }
 
+    /// The navigation-grid settings for this agent: its radius, height and max climb, default cells.
+    pub fn nav_grid_config(&self) -> crate::nav::NavGridConfig {
+        crate::nav::NavGridConfig {
+            max_climb_m: self.max_climb_m,
+            ..crate::nav::NavGridConfig::for_agent(self.radius_m, self.height_m)
+        }
+    }
+
     /// Bottom of the blocking band (the agent's collision cylinder), metres above the floor.
     ///
     /// Shrunk by 1 mm at each end so an object whose top is exactly `max_climb_m` (or whose bottom
