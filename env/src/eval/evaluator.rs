@@ -278,6 +278,29 @@ impl Evaluator {
         })
     }
 
+    /// What every episode starts with: the goal (checked to be on the grid), its distance field,
+    /// the agent at the start pose, and the seeds derived from the evaluation seed and episode id.
+    fn begin_episode(&self, ctx: &mut HouseContext, ep: &Episode) -> Result<EpisodeStart> {
+        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
+        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
+        if ctx.grid.component_of(goal).is_none() {
+            return Err(fail(format!("goal {goal:?} is not on the navigable grid")));
+        }
+        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let start = ep.start_position_m;
+        ctx.world
+            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
+            .map_err(|e| fail(format!("start pose: {e}")))?;
+        let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
+        let noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
+        Ok(EpisodeStart {
+            goal,
+            field,
+            ep_seed,
+            noise_rng,
+        })
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn run_decision_episode(
         &self,
@@ -289,16 +312,14 @@ impl Evaluator {
         gt_locations: Option<&[[f32; 3]]>,
         factory: &dyn DecisionPolicyFactory,
     ) -> Result<EpisodeRecord> {
-        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
-        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let EpisodeStart {
+            goal,
+            field,
+            ep_seed,
+            noise_rng,
+        } = self.begin_episode(ctx, ep)?;
         let start = ep.start_position_m;
-        ctx.world
-            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
-            .map_err(|e| fail(format!("start pose: {e}")))?;
-        let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
         let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
-        let noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
         let start_pose = ctx.world.agent_pose();
         let HouseContext { scene, grid, world, .. } = ctx;
         let mut env = SimEnv::new(
@@ -507,19 +528,14 @@ impl Evaluator {
         gt_locations: Option<&[[f32; 3]]>,
         factory: &dyn PolicyFactory,
     ) -> Result<EpisodeRecord> {
-        let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
-        let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        if ctx.grid.component_of(goal).is_none() {
-            return Err(fail(format!("goal {goal:?} is not on the navigable grid")));
-        }
-        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let EpisodeStart {
+            field,
+            ep_seed,
+            mut noise_rng,
+            ..
+        } = self.begin_episode(ctx, ep)?;
         let start = ep.start_position_m;
-        ctx.world
-            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
-            .map_err(|e| fail(format!("start pose: {e}")))?;
-        let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
         let mut policy = factory.make(ep, &self.cfg.agent, ep_seed)?;
-        let mut noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
         let render = policy.needs_observation() || self.cfg.always_render;
         let mut positions = vec![start];
         let mut collisions = 0u32;
@@ -570,6 +586,14 @@ impl Evaluator {
             0,
         )
     }
+}
+
+/// The common start of an episode run (see `Evaluator::begin_episode`).
+struct EpisodeStart {
+    goal: [f32; 2],
+    field: DistanceField,
+    ep_seed: u64,
+    noise_rng: Pcg64Mcg,
 }
 
 /// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
