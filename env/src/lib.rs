@@ -3,6 +3,7 @@
 //! closed-loop evaluator.
 #![warn(missing_docs)]
 
+pub mod data;
 pub mod episode;
 pub mod error;
 pub mod eval;
