@@ -258,79 +258,107 @@ impl LocalMap {
             }
             best?.0
         };
-        let idx = |i: usize, j: usize| j * w + i;
-        let octile = |i: usize, j: usize| {
-            let dx = (i as i64 - g.0 as i64).unsigned_abs() as f32;
-            let dy = (j as i64 - g.1 as i64).unsigned_abs() as f32;
-            dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)
-        };
-        // Costs in integer milli-cells keep the heap ordering total and deterministic.
-        let mut cost = vec![u32::MAX; w * h];
-        let mut parent = vec![u32::MAX; w * h];
-        let mut heap = BinaryHeap::new();
-        cost[idx(s.0, s.1)] = 0;
-        heap.push(Reverse((
-            (octile(s.0, s.1) * 1000.0) as u32,
-            0u32,
-            idx(s.0, s.1) as u32,
-        )));
         let unknown_milli = (unknown_cost * 1000.0) as u32;
-        while let Some(Reverse((_, c, k))) = heap.pop() {
-            let k = k as usize;
-            if c > cost[k] {
+        let step_milli = |a: usize, b: usize| {
+            if self.state(a, b) == CellState::Unknown && !near_start(a, b) {
+                unknown_milli
+            } else {
+                1000
+            }
+        };
+        let (cells, _) = grid_astar(w, h, s, g, passable, step_milli)?;
+        let mut path: Vec<[f32; 2]> = cells.iter().map(|&(i, j)| self.cell_center(i, j)).collect();
+        path[0] = start;
+        Some(path)
+    }
+}
+
+/// The executor's A* over an 8-connected `w x h` grid (row-major cells `(i, j)`), shared with the
+/// planner bench ([`crate::planner`]). `passable(i, j)` says whether a cell may be entered (the
+/// start cell itself is never checked); a diagonal step also needs both cells beside it passable
+/// (no corner cutting). Entering cell `(a, b)` costs its step length (1000 milli-cells straight,
+/// 1414 diagonal) times `unit_milli(a, b) / 1000`. Costs are integer milli-cells, so the heap order
+/// is total and deterministic. Returns the cells from `start` to `goal` and the path's cost in
+/// milli-cells, or `None` when the goal is unreachable (or itself not passable, unless it is the
+/// start).
+pub fn grid_astar(
+    w: usize,
+    h: usize,
+    start: (usize, usize),
+    goal: (usize, usize),
+    passable: impl Fn(usize, usize) -> bool,
+    unit_milli: impl Fn(usize, usize) -> u32,
+) -> Option<(Vec<(usize, usize)>, u32)> {
+    let (s, g) = (start, goal);
+    if s.0 >= w || s.1 >= h || g.0 >= w || g.1 >= h || (s != g && !passable(g.0, g.1)) {
+        return None;
+    }
+    let idx = |i: usize, j: usize| j * w + i;
+    let octile = |i: usize, j: usize| {
+        let dx = (i as i64 - g.0 as i64).unsigned_abs() as f32;
+        let dy = (j as i64 - g.1 as i64).unsigned_abs() as f32;
+        dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)
+    };
+    // Costs in integer milli-cells keep the heap ordering total and deterministic.
+    let mut cost = vec![u32::MAX; w * h];
+    let mut parent = vec![u32::MAX; w * h];
+    let mut heap = BinaryHeap::new();
+    cost[idx(s.0, s.1)] = 0;
+    heap.push(Reverse((
+        (octile(s.0, s.1) * 1000.0) as u32,
+        0u32,
+        idx(s.0, s.1) as u32,
+    )));
+    while let Some(Reverse((_, c, k))) = heap.pop() {
+        let k = k as usize;
+        if c > cost[k] {
+            continue;
+        }
+        let (i, j) = (k % w, k / w);
+        if (i, j) == g {
+            let mut path = vec![(i, j)];
+            let mut cur = k;
+            while parent[cur] != u32::MAX {
+                cur = parent[cur] as usize;
+                path.push((cur % w, cur / w));
+            }
+            path.reverse();
+            return Some((path, c));
+        }
+        for (di, dj) in [
+            (-1i64, 0i64),
+            (1, 0),
+            (0, -1),
+            (0, 1),
+            (-1, -1),
+            (-1, 1),
+            (1, -1),
+            (1, 1),
+        ] {
+            let (a, b) = (i as i64 + di, j as i64 + dj);
+            if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
                 continue;
             }
-            let (i, j) = (k % w, k / w);
-            if (i, j) == g {
-                let mut path = vec![self.cell_center(i, j)];
-                let mut cur = k;
-                while parent[cur] != u32::MAX {
-                    cur = parent[cur] as usize;
-                    path.push(self.cell_center(cur % w, cur / w));
-                }
-                path.reverse();
-                path[0] = start;
-                return Some(path);
+            let (a, b) = (a as usize, b as usize);
+            if !passable(a, b) {
+                continue;
             }
-            for (di, dj) in [
-                (-1i64, 0i64),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ] {
-                let (a, b) = (i as i64 + di, j as i64 + dj);
-                if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
-                    continue;
-                }
-                let (a, b) = (a as usize, b as usize);
-                if !passable(a, b) {
-                    continue;
-                }
-                // No corner cutting between two blocked cells.
-                if di != 0 && dj != 0 && (!passable(a, j) || !passable(i, b)) {
-                    continue;
-                }
-                let step = if di != 0 && dj != 0 { 1414 } else { 1000 };
-                let unit = if self.state(a, b) == CellState::Unknown && !near_start(a, b) {
-                    unknown_milli
-                } else {
-                    1000
-                };
-                let nc = c + step * unit / 1000;
-                let nk = idx(a, b);
-                if nc < cost[nk] {
-                    cost[nk] = nc;
-                    parent[nk] = k as u32;
-                    heap.push(Reverse((nc + (octile(a, b) * 1000.0) as u32, nc, nk as u32)));
-                }
+            // No corner cutting between two blocked cells.
+            if di != 0 && dj != 0 && (!passable(a, j) || !passable(i, b)) {
+                continue;
+            }
+            let step = if di != 0 && dj != 0 { 1414 } else { 1000 };
+            let unit = unit_milli(a, b);
+            let nc = c + step * unit / 1000;
+            let nk = idx(a, b);
+            if nc < cost[nk] {
+                cost[nk] = nc;
+                parent[nk] = k as u32;
+                heap.push(Reverse((nc + (octile(a, b) * 1000.0) as u32, nc, nk as u32)));
             }
         }
-        None
     }
+    None
 }
 
 #[cfg(test)]

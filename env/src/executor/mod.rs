@@ -13,5 +13,5 @@ mod sim_env;
 mod tests;
 
 pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
-pub use local_map::{CellState, LocalMap};
+pub use local_map::{grid_astar, CellState, LocalMap};
 pub use sim_env::SimEnv;
