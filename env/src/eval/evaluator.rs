@@ -127,6 +127,34 @@ pub struct EvalReport {
 }
 
 impl EvalReport {
+    /// The report of `records` (in episode-set order; the means are summed in this order, so
+    /// shards merged back into set order give the bits of one run): summary, step total, mean
+    /// invalid decisions and the merged grounding diagnostics. Errors on no records.
+    pub fn from_records(policy: String, records: Vec<EpisodeRecord>, seconds: f64) -> Result<EvalReport> {
+        let metrics: Vec<EpisodeMetrics> = records.iter().map(|r| r.metrics).collect();
+        let summary = summarize(&metrics)?;
+        let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
+        let invalid_decisions = records.iter().map(|r| r.invalid_decisions as f64).sum::<f64>() / records.len() as f64;
+        let grounding =
+            records
+                .iter()
+                .filter_map(|r| r.grounding.as_ref())
+                .fold(None, |acc: Option<GroundingDiagnostics>, g| {
+                    let mut a = acc.unwrap_or_default();
+                    a.merge(g);
+                    Some(a)
+                });
+        Ok(EvalReport {
+            policy,
+            records,
+            summary,
+            seconds,
+            total_steps,
+            invalid_decisions,
+            grounding: grounding.map(|g| g.summary()),
+        })
+    }
+
     /// The summary JSON (`policy`, `episodes`, `NE`, `OS`, `SR`, `SPL`, `nDTW`, `SDTW`, `TL`,
     /// `collisions`, `steps`, `decisions`, `seconds`).
     /// Decision policies add `invalid_decisions` and a `grounding` object (the diagnostics).
@@ -254,28 +282,7 @@ impl Evaluator {
             records[i] = Some(r?);
         }
         let records: Vec<EpisodeRecord> = records.into_iter().map(|r| r.expect("every episode ran")).collect();
-        let metrics: Vec<EpisodeMetrics> = records.iter().map(|r| r.metrics).collect();
-        let summary = summarize(&metrics)?;
-        let total_steps = records.iter().map(|r| r.metrics.steps as u64).sum();
-        let invalid_decisions = records.iter().map(|r| r.invalid_decisions as f64).sum::<f64>() / records.len() as f64;
-        let grounding =
-            records
-                .iter()
-                .filter_map(|r| r.grounding.as_ref())
-                .fold(None, |acc: Option<GroundingDiagnostics>, g| {
-                    let mut a = acc.unwrap_or_default();
-                    a.merge(g);
-                    Some(a)
-                });
-        Ok(EvalReport {
-            policy: name,
-            records,
-            summary,
-            seconds: t0.elapsed().as_secs_f64(),
-            total_steps,
-            invalid_decisions,
-            grounding: grounding.map(|g| g.summary()),
-        })
+        EvalReport::from_records(name, records, t0.elapsed().as_secs_f64())
     }
 
     /// What every episode starts with: the goal (checked to be on the grid), its distance field,
