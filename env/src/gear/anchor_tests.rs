@@ -9,7 +9,7 @@ use crate::protocol::{Action, Target};
 
 const WALL_X_M: f32 = 4.0;
 
-fn synth_obs(rig: &CameraRig, pose: &Pose, wall: bool) -> Observation {
+pub(super) fn synth_obs(rig: &CameraRig, pose: &Pose, wall: bool) -> Observation {
     let mut obs = Observation::for_rig(rig);
     let layout = rig.layout();
     for row in 0..layout.height_px() {

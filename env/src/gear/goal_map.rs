@@ -2,6 +2,7 @@
 
 use super::{GearConfig, PointScore};
 use crate::protocol::COORD_MAX;
+use crate::{EnvError, Result};
 
 /// Map columns (normalized x).
 pub const MAP_W: usize = 256;
@@ -112,6 +113,65 @@ impl GoalMap {
     pub fn retains(&self, gold_point: [u16; 2], cfg: &GearConfig) -> bool {
         let c = self.cell_at(gold_point);
         c.valid && c.q() >= cfg.retain_q_min
+    }
+
+    /// A map from stored row-major `[MAP_H, MAP_W]` arrays (as [`GoalMap::q_u8`], [`GoalMap::valid_mask`]
+    /// and [`GoalMap::nav_mask`] return them; masks are 0/1). Errors on a wrong length or a mask entry other
+    /// than 0 or 1 (qualities are not re-checked against a config: the map may come from any config).
+    pub fn from_parts(q_u8: &[u8], valid: &[u8], nav: &[u8]) -> Result<GoalMap> {
+        let n = MAP_W * MAP_H;
+        for (name, a) in [("q", q_u8), ("valid", valid), ("nav", nav)] {
+            if a.len() != n {
+                return Err(EnvError::Invalid(format!(
+                    "goal map: `{name}` has {} entries, a {MAP_H}x{MAP_W} map needs {n}",
+                    a.len()
+                )));
+            }
+        }
+        for (name, a) in [("valid", valid), ("nav", nav)] {
+            if let Some(i) = a.iter().position(|&v| v > 1) {
+                return Err(EnvError::Invalid(format!(
+                    "goal map: `{name}` entry {i} (row {}, col {}) is {}, a mask holds 0 or 1",
+                    i / MAP_W,
+                    i % MAP_W,
+                    a[i]
+                )));
+            }
+        }
+        let cells = (0..n)
+            .map(|i| GoalCell {
+                q_u8: q_u8[i],
+                valid: valid[i] == 1,
+                nav: nav[i] == 1,
+            })
+            .collect();
+        Ok(GoalMap { cells })
+    }
+
+    /// The quantized qualities, row-major `[MAP_H, MAP_W]`.
+    pub fn q_u8(&self) -> Vec<u8> {
+        self.cells.iter().map(|c| c.q_u8).collect()
+    }
+
+    /// V_{t,j} as 0/1, row-major `[MAP_H, MAP_W]`.
+    pub fn valid_mask(&self) -> Vec<u8> {
+        self.cells.iter().map(|c| u8::from(c.valid)).collect()
+    }
+
+    /// V^nav_{t,j} as 0/1, row-major `[MAP_H, MAP_W]`.
+    pub fn nav_mask(&self) -> Vec<u8> {
+        self.cells.iter().map(|c| u8::from(c.nav)).collect()
+    }
+
+    /// Number of cells with V_{t,j} = 1.
+    pub fn valid_count(&self) -> usize {
+        self.cells.iter().filter(|c| c.valid).count()
+    }
+
+    /// The map index `(row, col)` of the cell j(p) holding normalized point `p` (coordinates clamped to 1000
+    /// as in [`GoalMap::cell_at`]).
+    pub fn cell_index(p: [u16; 2]) -> (usize, usize) {
+        (cell_of(p[1].min(COORD_MAX), MAP_H), cell_of(p[0].min(COORD_MAX), MAP_W))
     }
 
     /// The integer normalized coordinate range `([x0, x1], [y0, y1])` of cell `(row, col)` (Ω_j).

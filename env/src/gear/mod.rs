@@ -3,7 +3,9 @@
 mod advantages;
 mod anchor;
 mod gear_config;
+mod gear_set;
 mod goal_map;
+mod npy_array;
 mod point_quality;
 mod reward;
 mod route_projection;
@@ -12,11 +14,17 @@ mod support_surface;
 #[cfg(test)]
 mod anchor_tests;
 #[cfg(test)]
+mod gear_set_tests;
+#[cfg(test)]
 mod tests;
 
 pub use advantages::{advantages, group_weight, kl_proxy, GroupSample};
 pub use anchor::{Anchor, AnchorFrame, FRONT_PANEL};
 pub use gear_config::GearConfig;
+pub use gear_set::{
+    GearSet, GearSetFiles, GearSetRecord, GearSetSummary, GearSetWriter, GoldCellRecord, PoseRecord, GEAR_SET_FORMAT,
+    GEAR_SET_VERSION,
+};
 pub use goal_map::{GoalCell, GoalMap, MAP_H, MAP_W};
 pub use point_quality::{kappa, q_formula, score_point, v_score, PointGeometry, PointScore};
 pub use reward::{
