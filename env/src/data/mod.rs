@@ -9,6 +9,7 @@ mod anchor_record;
 mod data_engine;
 mod data_engine_config;
 mod replayed_episode;
+mod route_resampler;
 mod sample;
 mod teacher;
 mod verbalizer;
@@ -17,6 +18,7 @@ pub use anchor_record::{AnchorFacts, AnchorKind, AnchorRecord, GroundedEntity};
 pub use data_engine::DataEngine;
 pub use data_engine_config::DataEngineConfig;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};
+pub use route_resampler::{ResampledRoute, RouteResampler};
 pub use sample::{Sample, SftMessage, IMAGE_TOKEN};
 pub use teacher::{
     apply_teacher, enforce_labels, HttpTeacher, Teacher, TeacherRequest, TeacherStatus, TEACHER_SYSTEM_PROMPT,
