@@ -1,0 +1,235 @@
+//! [`GearRlSetWriter`]: the GEAR RL set of a build — anchors with their reward maps in the GEAR set layout
+//! (`DIR/gear/`, [`crate::gear::GearSetWriter`], documented in `docs/gear_set.md`) and `DIR/gear_prompts.jsonl`,
+//! one row per anchor with the prompt a policy sees, so TRL / verl load it as a dataset and
+//! `gvln.gear.RewardFunction` scores completions by `anchor_id`.
+//!
+//! # Sampling (paper §3.5: MOVE/TURN/STOP = 0.50/0.30/0.20)
+//! Contributing episodes are spread evenly over the build ([`gear_slot`]); each offers up to
+//! [`GearQuota::CANDIDATES`] candidates per action, chosen with a seeded [`Pcg64Mcg`] among its retained
+//! samples (target-bearing ones only when their gold cell passes the GEAR retention rule). The writer then
+//! takes, in episode order, up to [`ROWS_PER_EPISODE`] rows per episode, each time from the action whose
+//! count lags its target share the most ([`pick_class`]); a class that runs short is made up by later
+//! episodes. All of this depends only on the seed and the episode order, never on the thread count.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use super::sample::Sample;
+use crate::gear::{Anchor, GearSetSummary, GearSetWriter, GoalMap};
+use crate::protocol::Action;
+use crate::{EnvError, Result};
+
+/// The paper's sampling mix, MOVE / TURN / STOP.
+pub const GEAR_MIX: [f64; 3] = [0.50, 0.30, 0.20];
+/// Rows one contributing episode adds at most (one STOP, the rest MOVE and TURN).
+pub const ROWS_PER_EPISODE: usize = 5;
+/// The GEAR set's directory inside the export.
+pub const GEAR_DIR: &str = "gear";
+/// The prompt dataset file inside the export.
+pub const GEAR_PROMPTS_FILE: &str = "gear_prompts.jsonl";
+
+/// Candidate counts one contributing episode offers, per action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GearQuota;
+
+impl GearQuota {
+    /// Candidates per action, MOVE / TURN / STOP.
+    pub const CANDIDATES: [usize; 3] = [4, 3, 1];
+}
+
+/// The action class of a decision: 0 MOVE, 1 TURN, 2 STOP.
+pub fn action_class(a: &Action) -> usize {
+    match a {
+        Action::Move { .. } => 0,
+        Action::Turn { .. } => 1,
+        Action::Stop => 2,
+    }
+}
+
+/// Whether episode `index` of `episodes` contributes to a set of about `rows` rows: the
+/// `ceil(rows / ROWS_PER_EPISODE)` contributing episodes are spread evenly over the build.
+pub fn gear_slot(index: usize, episodes: usize, rows: usize) -> bool {
+    if episodes == 0 || rows == 0 {
+        return false;
+    }
+    let slots = rows.div_ceil(ROWS_PER_EPISODE).min(episodes);
+    (index + 1) * slots / episodes > index * slots / episodes
+}
+
+/// The candidates of one episode's samples: indices into `samples`, at most
+/// [`GearQuota::CANDIDATES`] per class, chosen with `Pcg64Mcg::seed_from_u64(seed)`; `eligible` says which
+/// samples may be chosen (e.g. the retention rule). Returned in sample order.
+pub fn choose_candidates(samples: &[Sample], eligible: &dyn Fn(usize) -> bool, seed: u64) -> Vec<usize> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for class in 0..3 {
+        let mut pool: Vec<usize> = (0..samples.len())
+            .filter(|&i| action_class(&samples[i].decision.action) == class)
+            .collect();
+        pool.shuffle(&mut rng);
+        out.extend(
+            pool.into_iter()
+                .filter(|&i| eligible(i))
+                .take(GearQuota::CANDIDATES[class]),
+        );
+    }
+    out.sort_unstable();
+    out
+}
+
+/// The class to take next given the counts so far and which classes still have candidates: the available
+/// class with the largest deficit `GEAR_MIX[c]·(n + 1) − counts[c]` (ties: the lower class). `None` when
+/// nothing is available.
+pub fn pick_class(counts: [usize; 3], available: [bool; 3]) -> Option<usize> {
+    let n: usize = counts.iter().sum();
+    (0..3)
+        .filter(|&c| available[c])
+        .map(|c| (c, GEAR_MIX[c] * (n + 1) as f64 - counts[c] as f64))
+        .fold(None, |best: Option<(usize, f64)>, (c, d)| match best {
+            Some((_, bd)) if bd >= d => best,
+            _ => Some((c, d)),
+        })
+        .map(|(c, _)| c)
+}
+
+/// One candidate row: the sample and its GEAR anchor with the goal map.
+#[derive(Debug, Clone)]
+pub struct GearRow {
+    /// The sample (prompt, images, id).
+    pub sample: Sample,
+    /// Its anchor.
+    pub anchor: Anchor,
+    /// The anchor's goal reward map.
+    pub map: GoalMap,
+    /// Instance id → category of the anchor's grounded entities (for C_t's mask test).
+    pub categories: std::collections::BTreeMap<u16, String>,
+}
+
+/// What the RL set holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GearRlSummary {
+    /// Rows written.
+    pub rows: usize,
+    /// Rows per action, MOVE / TURN / STOP.
+    pub by_action: [usize; 3],
+    /// Achieved shares, MOVE / TURN / STOP.
+    pub mix: [f64; 3],
+    /// The GEAR set's own summary.
+    pub gear_set: GearSetSummary,
+}
+
+/// Writes `DIR/gear/` and `DIR/gear_prompts.jsonl` (module docs).
+#[derive(Debug)]
+pub struct GearRlSetWriter {
+    set: GearSetWriter,
+    prompts_path: PathBuf,
+    prompts: BufWriter<File>,
+    counts: [usize; 3],
+    split: String,
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> EnvError {
+    EnvError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+impl GearRlSetWriter {
+    /// Starts the set inside export directory `dir` (the `gear/` subdirectory must not hold a set yet).
+    pub fn create(dir: impl AsRef<Path>, split: &str) -> Result<Self> {
+        let dir = dir.as_ref();
+        let set = GearSetWriter::create(dir.join(GEAR_DIR))?;
+        let prompts_path = dir.join(GEAR_PROMPTS_FILE);
+        let prompts = BufWriter::new(File::create(&prompts_path).map_err(|e| io(&prompts_path, e))?);
+        Ok(Self {
+            set,
+            prompts_path,
+            prompts,
+            counts: [0; 3],
+            split: split.to_owned(),
+        })
+    }
+
+    /// Rows per action so far, MOVE / TURN / STOP.
+    pub fn counts(&self) -> [usize; 3] {
+        self.counts
+    }
+
+    /// Takes up to [`ROWS_PER_EPISODE`] of one episode's candidate `rows` by [`pick_class`] and writes them.
+    pub fn push_episode(&mut self, rows: &[GearRow]) -> Result<usize> {
+        let mut used = vec![false; rows.len()];
+        let mut taken = 0;
+        while taken < ROWS_PER_EPISODE {
+            let mut available = [false; 3];
+            for (r, u) in rows.iter().zip(&used) {
+                if !u {
+                    available[action_class(&r.sample.decision.action)] = true;
+                }
+            }
+            let Some(class) = pick_class(self.counts, available) else {
+                break;
+            };
+            let Some(i) = (0..rows.len()).find(|&i| !used[i] && action_class(&rows[i].sample.decision.action) == class)
+            else {
+                break;
+            };
+            used[i] = true;
+            self.push(&rows[i])?;
+            taken += 1;
+        }
+        Ok(taken)
+    }
+
+    /// Writes one row: the anchor and map into the GEAR set under the sample id, the prompt row into
+    /// `gear_prompts.jsonl`.
+    pub fn push(&mut self, row: &GearRow) -> Result<()> {
+        let s = &row.sample;
+        let meta = serde_json::json!({
+            "episode_id": s.episode_id,
+            "anchor_index": s.anchor_index,
+            "anchor_kind": s.anchor_kind,
+            "split": self.split,
+        });
+        self.set
+            .push_with_categories(&row.anchor, &row.map, &s.id, meta, &row.categories)?;
+        let gold = serde_json::to_value(&s.decision.action).map_err(|e| io(&self.prompts_path, e))?;
+        let line = serde_json::json!({
+            "anchor_id": s.id,
+            "episode_id": s.episode_id,
+            "action": s.decision.action.name(),
+            "prompt": s.trl_prompt(),
+            "images": s.images(),
+            "data_source": "gvln/gear",
+            "ability": "vln",
+            "reward_model": {"style": "rule", "ground_truth": {"action": gold, "subtask": s.decision.subtask}},
+            "extra_info": {"anchor_id": s.id, "gear_set": GEAR_DIR, "split": self.split},
+        });
+        let text = serde_json::to_string(&line).map_err(|e| io(&self.prompts_path, e))?;
+        writeln!(self.prompts, "{text}").map_err(|e| io(&self.prompts_path, e))?;
+        self.counts[action_class(&s.decision.action)] += 1;
+        Ok(())
+    }
+
+    /// Finishes both files.
+    pub fn finish(mut self) -> Result<GearRlSummary> {
+        self.prompts.flush().map_err(|e| io(&self.prompts_path, e))?;
+        let gear_set = self.set.finish()?;
+        let rows: usize = self.counts.iter().sum();
+        let mix = self
+            .counts
+            .map(|c| if rows == 0 { 0.0 } else { c as f64 / rows as f64 });
+        Ok(GearRlSummary {
+            rows,
+            by_action: self.counts,
+            mix,
+            gear_set,
+        })
+    }
+}
