@@ -5,8 +5,9 @@
 //!
 //! # Sampling (paper §3.5: MOVE/TURN/STOP = 0.50/0.30/0.20)
 //! Contributing episodes are spread evenly over the build ([`gear_slot`]); each offers up to
-//! [`GearQuota::CANDIDATES`] candidates per action, chosen with a seeded [`Pcg64Mcg`] among its retained
-//! samples (target-bearing ones only when their gold cell passes the GEAR retention rule). The writer then
+//! [`GearQuota::CANDIDATES`] candidates per action, drawn in a seeded [`Pcg64Mcg`] order
+//! ([`candidate_order`]) among its exported samples (target-bearing ones only when their gold cell passes the
+//! GEAR retention rule: V = 1 and Q ≥ 0.80). The writer then
 //! takes, in episode order, up to [`ROWS_PER_EPISODE`] rows per episode, each time from the action whose
 //! count lags its target share the most ([`pick_class`]); a class that runs short is made up by later
 //! episodes. All of this depends only on the seed and the episode order, never on the thread count.
@@ -62,25 +63,18 @@ pub fn gear_slot(index: usize, episodes: usize, rows: usize) -> bool {
     (index + 1) * slots / episodes > index * slots / episodes
 }
 
-/// The candidates of one episode's samples: indices into `samples`, at most
-/// [`GearQuota::CANDIDATES`] per class, chosen with `Pcg64Mcg::seed_from_u64(seed)`; `eligible` says which
-/// samples may be chosen (e.g. the retention rule). Returned in sample order.
-pub fn choose_candidates(samples: &[Sample], eligible: &dyn Fn(usize) -> bool, seed: u64) -> Vec<usize> {
+/// The candidate order of one episode's samples: per class (MOVE, TURN, STOP) the indices into `samples`
+/// shuffled with `Pcg64Mcg::seed_from_u64(seed)`. The builder takes candidates from the front of each pool
+/// until [`GearQuota::CANDIDATES`] of them pass the GEAR retention rule.
+pub fn candidate_order(samples: &[Sample], seed: u64) -> [Vec<usize>; 3] {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let mut out = Vec::new();
-    for class in 0..3 {
+    [0, 1, 2].map(|class| {
         let mut pool: Vec<usize> = (0..samples.len())
             .filter(|&i| action_class(&samples[i].decision.action) == class)
             .collect();
         pool.shuffle(&mut rng);
-        out.extend(
-            pool.into_iter()
-                .filter(|&i| eligible(i))
-                .take(GearQuota::CANDIDATES[class]),
-        );
-    }
-    out.sort_unstable();
-    out
+        pool
+    })
 }
 
 /// The class to take next given the counts so far and which classes still have candidates: the available
