@@ -1,0 +1,298 @@
+//! [`audit_dir`]: the offline audit of an export (`gvln data audit DIR`, paper appendix "Export and quality
+//! control": "an offline audit revalidates the mixed think–JSON schema, agreement between parsed and serialized
+//! targets, message–image chains, coordinates, and every assistant response retained in the history").
+//!
+//! For every row of `sharegpt.json`, `swift.jsonl` (those present) and of `samples.jsonl` (always):
+//! * the conversation passes [`SampleFilter::check_turns`]: roles, at most 3 history turns, one `<image>` per
+//!   image, at most 3 context images, every history turn parses, no grounding tag in a user message;
+//! * the response passes [`SampleFilter::check_response`] with the recorded motion of `samples.jsonl`: the
+//!   protocol parser (tags, coordinates in [0, 1000]², one `<target>` equal to the JSON target), the four
+//!   stages, the P_motion sentence, action agreement, no leak phrase;
+//! * every image path exists under `DIR` and decodes as a PNG (each file decoded once);
+//! * the format rows agree with `samples.jsonl` (same count, same response, same images);
+//! * every episode has a STOP sample;
+//! * `gear_prompts.jsonl` rows name anchors of `gear/` and their images exist.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::builder::SAMPLES_FILE;
+use super::filters::SampleFilter;
+use super::gear_rl_set::{GEAR_DIR, GEAR_PROMPTS_FILE};
+use super::sample::{Sample, SftMessage};
+use super::sharegpt_writer::SHAREGPT_FILE;
+use super::swift_writer::SWIFT_FILE;
+use crate::gear::GearSet;
+use crate::protocol::{Action, Role};
+use crate::{EnvError, Result};
+
+/// One audit failure.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AuditFailure {
+    /// The file, relative to the export directory.
+    pub file: String,
+    /// The row (0-based line or array index), if the failure belongs to one.
+    pub row: Option<usize>,
+    /// What failed.
+    pub reason: String,
+}
+
+/// The audit's result.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub struct AuditReport {
+    /// Rows checked over all files.
+    pub rows: usize,
+    /// Distinct image files decoded.
+    pub images: usize,
+    /// Episodes seen in `samples.jsonl`.
+    pub episodes: usize,
+    /// GEAR prompt rows checked.
+    pub gear_rows: usize,
+    /// Every failure, in file then row order.
+    pub failures: Vec<AuditFailure>,
+}
+
+impl AuditReport {
+    /// Whether the export passed.
+    pub fn passed(&self) -> bool {
+        self.failures.is_empty()
+    }
+}
+
+#[derive(Deserialize)]
+struct Row {
+    messages: Vec<SftMessage>,
+    images: Vec<String>,
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| EnvError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Decodes a PNG fully; `Err` says why it fails.
+fn decode_png(path: &Path) -> std::result::Result<(u32, u32), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .map_err(|e| format!("not a PNG: {e}"))?;
+    let size = reader.output_buffer_size().ok_or("PNG too large")?;
+    let mut buf = vec![0; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| format!("PNG does not decode: {e}"))?;
+    Ok((info.width, info.height))
+}
+
+/// Audits the export in `dir` (module docs). `Err` only when `samples.jsonl` cannot be read at all; every
+/// other problem is a failure in the report.
+pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
+    let filter = SampleFilter::default();
+    let mut report = AuditReport::default();
+    // Failures are collected through a shared RefCell so the row closure and the code after it can both add.
+    let failures = std::cell::RefCell::new(Vec::<AuditFailure>::new());
+    let report_push = |file: &str, row: Option<usize>, reason: String| {
+        failures.borrow_mut().push(AuditFailure {
+            file: file.to_owned(),
+            row,
+            reason,
+        })
+    };
+
+    let text = read_text(&dir.join(SAMPLES_FILE))?;
+    let mut samples: Vec<Option<Sample>> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        match serde_json::from_str::<Sample>(line) {
+            Ok(s) => samples.push(Some(s)),
+            Err(e) => {
+                report_push(SAMPLES_FILE, Some(i), format!("not a sample: {e}"));
+                samples.push(None);
+            }
+        }
+    }
+    let mut images: BTreeSet<String> = BTreeSet::new();
+    let mut check_row = |file: &str, i: usize, messages: &[SftMessage], imgs: &[String]| {
+        report.rows += 1;
+        let sample = samples.get(i).and_then(|s| s.as_ref());
+        if let Err(f) = filter.check_turns(messages, imgs.len()) {
+            report_push(file, Some(i), format!("{}: {}", f.reason.as_str(), f.message));
+        }
+        match messages.last() {
+            Some(m) if m.role == Role::Assistant => {
+                if let Err(f) = filter.check_response(&m.content, sample.map(|s| &s.motion)) {
+                    report_push(file, Some(i), format!("{}: {}", f.reason.as_str(), f.message));
+                }
+                if let Some(s) = sample {
+                    if s.response != m.content {
+                        report_push(
+                            file,
+                            Some(i),
+                            format!("the response differs from {SAMPLES_FILE} row {i}"),
+                        );
+                    }
+                }
+            }
+            _ => report_push(
+                file,
+                Some(i),
+                "the last message is not the assistant's response".to_owned(),
+            ),
+        }
+        if let Some(s) = sample {
+            if s.images() != imgs {
+                report_push(file, Some(i), format!("the images differ from {SAMPLES_FILE} row {i}"));
+            }
+        }
+        for p in imgs {
+            if Path::new(p).is_absolute() || p.split('/').any(|c| c == "..") {
+                report_push(file, Some(i), format!("image path {p:?} leaves the export directory"));
+            } else {
+                images.insert(p.clone());
+            }
+        }
+    };
+
+    // samples.jsonl itself: its own chat layout.
+    for (i, s) in samples.iter().enumerate() {
+        if let Some(s) = s {
+            check_row(SAMPLES_FILE, i, &s.messages(), &s.images());
+        }
+    }
+    let formats: [(&str, bool); 2] = [(SHAREGPT_FILE, true), (SWIFT_FILE, false)];
+    for (file, is_array) in formats {
+        let path = dir.join(file);
+        if !path.exists() {
+            continue;
+        }
+        let text = match read_text(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                report_push(file, None, e.to_string());
+                continue;
+            }
+        };
+        let rows: Vec<std::result::Result<Row, String>> = if is_array {
+            match serde_json::from_str::<Vec<serde_json::Value>>(&text) {
+                Ok(v) => v
+                    .into_iter()
+                    .map(|r| serde_json::from_value(r).map_err(|e| e.to_string()))
+                    .collect(),
+                Err(e) => {
+                    report_push(file, None, format!("not a JSON array: {e}"));
+                    continue;
+                }
+            }
+        } else {
+            text.lines()
+                .map(|l| serde_json::from_str(l).map_err(|e| e.to_string()))
+                .collect()
+        };
+        if rows.len() != samples.len() {
+            report_push(
+                file,
+                None,
+                format!("{} rows, {SAMPLES_FILE} has {}", rows.len(), samples.len()),
+            );
+        }
+        for (i, r) in rows.iter().enumerate() {
+            match r {
+                Ok(r) => check_row(file, i, &r.messages, &r.images),
+                Err(e) => report_push(file, Some(i), format!("malformed row: {e}")),
+            }
+        }
+    }
+    if dir.join(SHAREGPT_FILE).exists() {
+        match read_text(&dir.join("dataset_info.json")).map(|t| serde_json::from_str::<serde_json::Value>(&t)) {
+            Ok(Ok(v)) if v == super::sharegpt_writer::dataset_info() => {}
+            Ok(Ok(_)) => report_push("dataset_info.json", None, "does not describe sharegpt.json".to_owned()),
+            Ok(Err(e)) => report_push("dataset_info.json", None, format!("not JSON: {e}")),
+            Err(e) => report_push("dataset_info.json", None, e.to_string()),
+        }
+    }
+
+    // Episodes: every one needs its STOP.
+    let mut stops: BTreeMap<&str, bool> = BTreeMap::new();
+    for s in samples.iter().flatten() {
+        let e = stops.entry(s.episode_id.as_str()).or_insert(false);
+        *e |= matches!(s.decision.action, Action::Stop);
+    }
+    report.episodes = stops.len();
+    for (ep, ok) in &stops {
+        if !ok {
+            report_push(SAMPLES_FILE, None, format!("episode {ep} has no STOP sample"));
+        }
+    }
+
+    // GEAR prompts.
+    let gpath = dir.join(GEAR_PROMPTS_FILE);
+    if gpath.exists() {
+        let set = GearSet::open(dir.join(GEAR_DIR));
+        match (read_text(&gpath), set) {
+            (Ok(text), Ok(set)) => {
+                for (i, line) in text.lines().enumerate() {
+                    report.gear_rows += 1;
+                    let v: serde_json::Value = match serde_json::from_str(line) {
+                        Ok(v) => v,
+                        Err(e) => {
+                            report_push(GEAR_PROMPTS_FILE, Some(i), format!("not JSON: {e}"));
+                            continue;
+                        }
+                    };
+                    let id = v["anchor_id"].as_str().unwrap_or_default();
+                    if set.record(id).is_err() {
+                        report_push(
+                            GEAR_PROMPTS_FILE,
+                            Some(i),
+                            format!("anchor {id:?} is not in {GEAR_DIR}/"),
+                        );
+                    }
+                    let prompt_images = v["prompt"]
+                        .as_array()
+                        .map(|msgs| {
+                            msgs.iter()
+                                .filter_map(|m| m["content"].as_array())
+                                .flatten()
+                                .filter(|p| p["type"] == "image")
+                                .count()
+                        })
+                        .unwrap_or(0);
+                    let imgs: Vec<String> = v["images"]
+                        .as_array()
+                        .map(|a| a.iter().filter_map(|s| s.as_str().map(str::to_owned)).collect())
+                        .unwrap_or_default();
+                    if prompt_images != imgs.len() || imgs.is_empty() {
+                        report_push(
+                            GEAR_PROMPTS_FILE,
+                            Some(i),
+                            format!("{prompt_images} image parts for {} images", imgs.len()),
+                        );
+                    }
+                    images.extend(imgs);
+                }
+            }
+            (Err(e), _) => report_push(GEAR_PROMPTS_FILE, None, e.to_string()),
+            (_, Err(e)) => report_push(GEAR_DIR, None, e.to_string()),
+        }
+    }
+
+    // Images: each distinct file decoded once, in parallel.
+    let list: Vec<String> = images.into_iter().collect();
+    report.images = list.len();
+    let bad: Vec<(String, String)> = list
+        .par_iter()
+        .filter_map(|p| {
+            let full: PathBuf = dir.join(p);
+            decode_png(&full).err().map(|e| (p.clone(), e))
+        })
+        .collect();
+    for (p, e) in bad {
+        report_push("images", None, format!("{p}: {e}"));
+    }
+    report.failures = failures.into_inner();
+    Ok(report)
+}
