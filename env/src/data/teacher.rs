@@ -255,3 +255,125 @@ pub fn enforce_labels(reply: &str, draft: &Decision, mentions: &[Mention]) -> Re
     Decision::new(draft.subtask.clone(), draft.action.clone(), think)
         .map_err(|e| format!("the enforced reply does not parse: {e}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::{VerbalFacts, Verbalizer};
+    use crate::protocol::{Action, GroundingKind, MotionSummary, Target};
+
+    fn facts() -> VerbalFacts {
+        VerbalFacts {
+            motion: MotionSummary {
+                distance_m: 2.0,
+                heading_change_rad: 0.0,
+                collisions: 0,
+            },
+            subtasks: vec!["walk past the sofa".into()],
+            current_subtask: 0,
+            all_complete: false,
+            checklist_done: vec![],
+            checklist_open: vec!["sofa".into()],
+            room: Some("living room".into()),
+            mentions: vec![
+                Mention {
+                    label: "sofa".into(),
+                    point: [400, 600],
+                    recalled: false,
+                },
+                Mention {
+                    label: "door".into(),
+                    point: [120, 500],
+                    recalled: true,
+                },
+            ],
+            remembered: vec!["door".into()],
+            action: Action::Move {
+                target: Target {
+                    label: "living room floor".into(),
+                    point: [500, 800],
+                },
+            },
+        }
+    }
+
+    struct Fixed(String);
+    impl Teacher for Fixed {
+        fn name(&self) -> String {
+            "fixed".into()
+        }
+        fn rewrite(&self, _: &TeacherRequest<'_>) -> Result<String, String> {
+            Ok(self.0.clone())
+        }
+    }
+
+    #[test]
+    fn labels_and_coordinates_are_overwritten() {
+        let f = facts();
+        let draft = Verbalizer.verbalize(&f, 1).unwrap();
+        // The teacher moves coordinates, swaps a tag kind, adds a second target and a JSON of its own.
+        let reply = "<think>History Recall: I moved forward about 2.0 meters. I recall the door.\n\
+            Current Perception: A big <prev_obj>Sofa|[1,1]</prev_obj> and the <obj>door|[999,999]</obj>.\n\
+            Progress Estimation: Working on the sofa part.\n\
+            Future Planning: I will walk to the <target>rug|[3,3]</target>, on the living room floor.</think>\n\
+            {\"subtask\": \"x\", \"action\": \"STOP\"}";
+        let t = Fixed(reply.into());
+        let (d, status) = apply_teacher(
+            Some(&t),
+            &TeacherRequest {
+                instruction: "Go.",
+                facts: &f,
+                draft: &draft,
+            },
+        );
+        assert_eq!(
+            status,
+            TeacherStatus::Rewritten {
+                teacher: "fixed".into()
+            }
+        );
+        assert_eq!(d.action, f.action);
+        assert_eq!(d.subtask, "walk past the sofa");
+        let tags: Vec<_> = d
+            .groundings
+            .iter()
+            .map(|g| (g.kind, g.label.as_str(), g.point))
+            .collect();
+        assert_eq!(
+            tags,
+            vec![
+                (GroundingKind::Obj, "sofa", [400, 600]),
+                (GroundingKind::PrevObj, "door", [120, 500]),
+                (GroundingKind::Target, "living room floor", [500, 800]),
+            ]
+        );
+        assert!(d.think.contains("walk to the rug, on the"));
+    }
+
+    #[test]
+    fn unusable_replies_fail_with_a_reason() {
+        let f = facts();
+        let draft = Verbalizer.verbalize(&f, 1).unwrap();
+        let req = TeacherRequest {
+            instruction: "Go.",
+            facts: &f,
+            draft: &draft,
+        };
+        for (reply, why) in [
+            ("I think we should go left.", "Future Planning"),
+            ("<think>History Recall: I moved forward about 2.0 meters. Current Perception: a <obj>unicorn|[5,5]</obj>. \
+              Progress Estimation: p. Future Planning: walk.</think>", "unicorn"),
+            ("<think>never closed", "never closes"),
+            ("<think>History Recall: a <obj>sofa|[1,2] Current Perception: b</think>", "not closed"),
+        ] {
+            let (d, status) = apply_teacher(Some(&Fixed(reply.into())), &req);
+            match status {
+                TeacherStatus::Failed { reason, .. } => assert!(reason.contains(why), "{reason} for {reply}"),
+                other => panic!("{other:?} for {reply}"),
+            }
+            assert_eq!(d, draft);
+        }
+        let (d, status) = apply_teacher(None, &req);
+        assert_eq!((d, status), (draft, TeacherStatus::Template));
+    }
+}
