@@ -6,20 +6,52 @@
 //! grounded entities ([`EntityTracker`]), driven by [`DataEngine`] into [`ReplayedEpisode`]s of
 //! [`AnchorRecord`]s. The interface summary is at the top of `anchor_record.rs`.
 mod anchor_record;
+mod anchor_selector;
+mod audit;
+mod build_stats;
+mod builder;
 mod data_engine;
 mod data_engine_config;
+mod entity_tracker;
+mod export;
+mod filters;
+mod gear_rl_set;
+mod replay;
 mod replayed_episode;
 mod route_resampler;
 mod sample;
+mod sharegpt_writer;
+mod swift_writer;
 mod teacher;
+#[cfg(test)]
+mod tests;
 mod verbalizer;
 
 pub use anchor_record::{AnchorFacts, AnchorKind, AnchorRecord, GroundedEntity};
+pub use anchor_selector::{AnchorCandidate, AnchorSelector, TurnRun};
+pub use audit::{audit_dir, AuditFailure, AuditReport};
+pub use build_stats::{BuildStats, CountSummary};
+pub use builder::{BuildConfig, DatasetBuilder, ExportFormats, SAMPLES_FILE, STATS_FILE};
 pub use data_engine::DataEngine;
 pub use data_engine_config::DataEngineConfig;
+pub use entity_tracker::{
+    mask_iou, segment_entities, EntityObservation, EntityTracker, TrackerOutput, TrackerParams, UNTRACKED,
+};
+pub use export::{
+    encode_png, render_memory, safe_id, verbal_facts, EpisodeDrop, EpisodeExport, EpisodeExporter, GearCandidate,
+    ImageFile, MEMORY_MARK_RGB,
+};
+pub use filters::{leak_phrase, visible_front_target, FilterFailure, FilterReason, SampleFilter, LEAK_PHRASES};
+pub use gear_rl_set::{
+    action_class, candidate_order, gear_slot, pick_class, GearQuota, GearRlSetWriter, GearRlSummary, GearRow, GEAR_DIR,
+    GEAR_MIX, GEAR_PROMPTS_FILE, ROWS_PER_EPISODE,
+};
+pub use replay::Replay;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};
 pub use route_resampler::{ResampledRoute, RouteResampler};
 pub use sample::{Sample, SftMessage, IMAGE_TOKEN};
+pub use sharegpt_writer::{dataset_info, SharegptWriter, SHAREGPT_DATASET, SHAREGPT_FILE};
+pub use swift_writer::{SwiftWriter, SWIFT_FILE};
 pub use teacher::{
     apply_teacher, enforce_labels, HttpTeacher, Teacher, TeacherRequest, TeacherStatus, TEACHER_SYSTEM_PROMPT,
 };

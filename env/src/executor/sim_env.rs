@@ -40,6 +40,9 @@ pub struct SimEnv<'a> {
     pub stop_called: bool,
     /// Incremented at every render, so consumers can tell a new frame from one already used.
     pub frame: u64,
+    /// Every primitive step executed: the action, the true pose after it, whether it collided (the
+    /// data engine's replay cache; idle steps are not primitive actions and are not logged).
+    pub step_log: Vec<(PrimitiveAction, PlanarPose, bool)>,
     z_m: f32,
 }
 
@@ -73,6 +76,7 @@ impl<'a> SimEnv<'a> {
             max_steps,
             stop_called: false,
             frame: 0,
+            step_log: Vec::new(),
             z_m,
         };
         env.render()?;
@@ -117,12 +121,14 @@ impl<'a> SimEnv<'a> {
             self.stop_called = true;
             let last = *self.positions_m.last().expect("non-empty");
             self.positions_m.push(last);
+            self.step_log.push((action, self.world.agent_pose(), false));
             return Ok(StepOutcome::default());
         }
         let out = self.world.step_primitive(action);
         self.collisions += out.collided as u32;
         let p = self.world.agent_pose();
         self.positions_m.push([p.x_m, p.y_m, self.z_m]);
+        self.step_log.push((action, p, out.collided));
         self.render()?;
         Ok(out)
     }

@@ -217,13 +217,14 @@ impl PixelOracle {
         obs: &Observation,
         p: [f32; 2],
     ) -> Result<Option<NormalizedPoint>> {
-        let Some(proj) = rig.project_world_point(&pose.world_from_base(), Vec3::new(p[0], p[1], 0.0))? else {
-            return Ok(None);
-        };
-        let (col, row) = rig.layout().stitched_from_panel_pixel(proj.pixel)?;
-        let d = obs.depth_m[obs.index(col, row)];
-        let tol = self.cfg.depth_tolerance_m + self.cfg.depth_tolerance_quadratic * proj.depth_m * proj.depth_m;
-        Ok((d > 0.0 && (d - proj.depth_m).abs() <= tol).then_some(proj.normalized))
+        ground_point_visible(
+            rig,
+            pose,
+            obs,
+            p,
+            self.cfg.depth_tolerance_m,
+            self.cfg.depth_tolerance_quadratic,
+        )
     }
 
     /// The farthest continuously visible navigable point of `points` (walking from the start);
@@ -535,9 +536,29 @@ impl PixelOracle {
     }
 }
 
+/// Whether the ground point `p` (world xy, z = 0) is seen unoccluded from `pose` in `obs`: it
+/// projects into the stitched view and the rendered depth at its pixel agrees with its camera depth
+/// `d` within `tol_m + tol_quadratic · d²`. Its normalized point if so (shared with the data engine).
+pub(crate) fn ground_point_visible(
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    p: [f32; 2],
+    tol_m: f32,
+    tol_quadratic: f32,
+) -> Result<Option<NormalizedPoint>> {
+    let Some(proj) = rig.project_world_point(&pose.world_from_base(), Vec3::new(p[0], p[1], 0.0))? else {
+        return Ok(None);
+    };
+    let (col, row) = rig.layout().stitched_from_panel_pixel(proj.pixel)?;
+    let d = obs.depth_m[obs.index(col, row)];
+    let tol = tol_m + tol_quadratic * proj.depth_m * proj.depth_m;
+    Ok((d > 0.0 && (d - proj.depth_m).abs() <= tol).then_some(proj.normalized))
+}
+
 /// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
 /// to `toward`, at least `min_m` away and closer to `toward` than the agent by 0.3 m.
-fn best_visible_floor(
+pub(crate) fn best_visible_floor(
     rig: &CameraRig,
     pose: &PlanarPose,
     obs: &Observation,
@@ -577,7 +598,7 @@ fn best_visible_floor(
     Ok(best.map(|(_, n, xy)| (n, xy)))
 }
 
-fn densify(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
+pub(crate) fn densify(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
     let mut out = vec![path[0]];
     for s in path.windows(2) {
         let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
@@ -631,7 +652,7 @@ fn perception_sentence(objects: &[SeenObject], grounded: &BTreeSet<u16>) -> Stri
 }
 
 /// The target label: the floor of the room the target point lies in.
-fn floor_label(scene: &Scene, p: [f32; 2]) -> String {
+pub(crate) fn floor_label(scene: &Scene, p: [f32; 2]) -> String {
     match scene.room_at(p) {
         Some(room) => format!("{} floor", room.kind.noun()),
         None => "floor".into(),

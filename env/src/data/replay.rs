@@ -1,0 +1,352 @@
+//! [`Replay`]: a reference route executed with the agent's own executor (paper appendix "Replay and
+//! anchor construction": "executes the reference route with the same low-level planner used by the
+//! navigation system ... rather than teleporting between reference poses").
+//!
+//! The driver only chooses executor commands, exactly as a policy would: at each decision, the
+//! farthest continuously visible point of the densified route (grid geodesic between consecutive
+//! resampled points, ≤ `target_spacing_m`) ahead of the progress pointer, up to the resampled
+//! point after next, becomes a MOVE pixel goal (visibility as the pixel oracle tests it: ground
+//! contact projected into the stitched view, rendered depth agreeing); failing that, the farthest
+//! visible point of the geodesic towards the route 4 m on; failing that a TURN towards the route
+//! 1.5 m on (never undoing the previous turn). The executor turns the pixel into motion through its
+//! own depth, local map, A* and follower, and every primitive step is logged by the
+//! [`SimEnv`] (true pose, action, collision). Progress is the farthest dense route point within
+//! 1 m of the agent with a clear line on the grid. The replay ends at the goal (within the
+//! executor's arrival radius plus a cell), when the goal is under the camera (within
+//! `blind_radius_m`, not visible: a pitched camera cannot point at it), after
+//! `max_stalled_commands` commands without progress, or when one step of the budget is left.
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+use gvln_sim::frames::wrap_angle;
+use gvln_sim::nav::NavGrid;
+use gvln_sim::render::{RenderScratch, Renderer};
+use gvln_sim::robot::{PlanarPose, PrimitiveAction};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
+
+use super::{DataEngineConfig, ReplayCommand, ResampledRoute};
+use crate::episode::Episode;
+use crate::error::{EnvError, Result};
+use crate::executor::{Executor, ExecutorCommand, SimEnv};
+use crate::policy::{best_visible_floor, densify, ground_point_visible};
+use crate::protocol::TurnDirection;
+use crate::route::polyline;
+use crate::task::{mix, HouseContext};
+
+/// The raw replay cache of one episode (before anchors and labels).
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// True pose at every step; `poses[0]` is the start.
+    pub poses: Vec<PlanarPose>,
+    /// The primitive action of every step.
+    pub actions: Vec<PrimitiveAction>,
+    /// Whether each step collided.
+    pub collided: Vec<bool>,
+    /// The executor commands in order.
+    pub commands: Vec<ReplayCommand>,
+    /// The densified route (world xy, metres, ≤ `target_spacing_m` apart along the grid geodesic).
+    pub dense_route: Vec<[f32; 2]>,
+    /// Dense index of every resampled route point.
+    pub dense_waypoint: Vec<usize>,
+    /// Whether the replay reached the goal region (see the module docs).
+    pub completed: bool,
+}
+
+/// The executed point closest to each route point, searched forwards: `(step, distance_m)`.
+pub(crate) fn closest_approaches(poses: &[PlanarPose], route: &[[f32; 2]]) -> Vec<(usize, f32)> {
+    let mut out = Vec::with_capacity(route.len());
+    let mut from = 0usize;
+    for p in route {
+        let mut best = (from, f32::INFINITY);
+        for (i, q) in poses.iter().enumerate().skip(from) {
+            let d = (q.x_m - p[0]).hypot(q.y_m - p[1]);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        from = best.0;
+        out.push(best);
+    }
+    out
+}
+
+/// Remaining route length below which the goal joins the MOVE candidates, metres.
+const FINAL_APPROACH_M: f32 = 5.0;
+/// Route bearing beyond which the driver turns before moving (the side panels' outer half), radians.
+const TURN_FIRST_RAD: f32 = 1.4;
+
+struct Driver<'c> {
+    cfg: &'c DataEngineConfig,
+    dense: Vec<[f32; 2]>,
+    dense_wp: Vec<usize>,
+    progress: usize,
+    last_turn: Option<TurnDirection>,
+}
+
+impl Driver<'_> {
+    fn update_progress(&mut self, grid: &NavGrid, here: [f32; 2]) {
+        let last = self.dense.len() - 1;
+        let window_end = (self.progress + (12.0 / self.cfg.target_spacing_m) as usize).min(last);
+        for i in self.progress..=window_end {
+            let p = self.dense[i];
+            if (p[0] - here[0]).hypot(p[1] - here[1]) <= self.cfg.arrival_tolerance_m && grid.segment_clear(here, p) {
+                self.progress = i;
+            }
+        }
+    }
+
+    /// The farthest continuously visible navigable point of `points` (blind-radius exemption before
+    /// the first visible one), at least `min_target_m` away.
+    fn farthest_visible(
+        &self,
+        rig: &CameraRig,
+        pose: &PlanarPose,
+        obs: &Observation,
+        grid: &NavGrid,
+        points: &[[f32; 2]],
+    ) -> Result<Option<gvln_sim::sensor::NormalizedPoint>> {
+        let here = [pose.x_m, pose.y_m];
+        let mut best = None;
+        for &p in points {
+            let d = (p[0] - here[0]).hypot(p[1] - here[1]);
+            let seen = if grid.is_navigable(p) {
+                ground_point_visible(
+                    rig,
+                    pose,
+                    obs,
+                    p,
+                    self.cfg.depth_tolerance_m,
+                    self.cfg.depth_tolerance_quadratic,
+                )?
+            } else {
+                None
+            };
+            match seen {
+                Some(n) if d >= self.cfg.min_target_m => best = Some(n),
+                Some(_) => {}
+                None if best.is_none() && d < self.cfg.blind_radius_m => {}
+                None => break,
+            }
+        }
+        Ok(best)
+    }
+
+    /// The next command at `pose`, or `None` when the replay is over.
+    fn decide(
+        &mut self,
+        rig: &CameraRig,
+        pose: PlanarPose,
+        obs: &Observation,
+        grid: &NavGrid,
+        arrive_m: f32,
+    ) -> Result<Option<ExecutorCommand>> {
+        let here = [pose.x_m, pose.y_m];
+        self.update_progress(grid, here);
+        let last = self.dense.len() - 1;
+        let goal = self.dense[last];
+        let goal_d = (goal[0] - here[0]).hypot(goal[1] - here[1]);
+        if goal_d <= arrive_m {
+            return Ok(None);
+        }
+        // Candidates: the route after progress, up to the resampled point after next.
+        let next_wp = self
+            .dense_wp
+            .iter()
+            .position(|&d| d > self.progress)
+            .unwrap_or(self.dense_wp.len() - 1);
+        let mut end = self.dense_wp[(next_wp + 1).min(self.dense_wp.len() - 1)].max(self.progress);
+        // Near the end the goal itself joins the window, so the last MOVE can aim at it while it is
+        // still far enough to be seen.
+        if polyline::length_m(&self.dense[self.progress..]) <= FINAL_APPROACH_M {
+            end = last;
+        }
+        let from = (self.progress + 1).min(last);
+        if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &self.dense[from..=end])? {
+            self.last_turn = None;
+            return Ok(Some(ExecutorCommand::Move { point: n }));
+        }
+        let final_leg = self.progress >= self.dense_wp[self.dense_wp.len().saturating_sub(2)];
+        if final_leg && goal_d <= self.cfg.blind_radius_m && grid.segment_clear(here, goal) {
+            // The goal is under the camera: it cannot be pointed at any more.
+            return Ok(None);
+        }
+        let ahead = |min_m: f32| {
+            self.dense[self.progress..]
+                .iter()
+                .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= min_m)
+                .copied()
+                .unwrap_or(goal)
+        };
+        let probe = ahead(1.5);
+        let bearing = wrap_angle((probe[1] - here[1]).atan2(probe[0] - here[0]) - pose.yaw_rad);
+        let far = ahead(4.0);
+        // The route continues outside the view: turn towards it rather than detour over open floor.
+        if bearing.abs() > TURN_FIRST_RAD {
+            return Ok(Some(self.turn(bearing)));
+        }
+        if let Some(path) = grid.shortest_path(here, far) {
+            let dense = densify(&path, self.cfg.target_spacing_m);
+            if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])? {
+                self.last_turn = None;
+                return Ok(Some(ExecutorCommand::Move { point: n }));
+            }
+        }
+        if let Some((n, _)) = best_visible_floor(rig, &pose, obs, grid, far, self.cfg.min_target_m)? {
+            self.last_turn = None;
+            return Ok(Some(ExecutorCommand::Move { point: n }));
+        }
+        Ok(Some(self.turn(bearing)))
+    }
+
+    /// A TURN towards `bearing` (relative, radians), never undoing the previous turn.
+    fn turn(&mut self, bearing: f32) -> ExecutorCommand {
+        let mut dir = if bearing.abs() >= 0.75 * std::f32::consts::PI {
+            TurnDirection::Around
+        } else if bearing >= 0.0 {
+            TurnDirection::Left
+        } else {
+            TurnDirection::Right
+        };
+        match (self.last_turn, dir) {
+            (Some(TurnDirection::Left), TurnDirection::Right) => dir = TurnDirection::Left,
+            (Some(TurnDirection::Right), TurnDirection::Left) => dir = TurnDirection::Right,
+            _ => {}
+        }
+        self.last_turn = Some(dir);
+        match dir {
+            TurnDirection::Left => ExecutorCommand::TurnLeft,
+            TurnDirection::Right => ExecutorCommand::TurnRight,
+            TurnDirection::Around => ExecutorCommand::TurnAround,
+        }
+    }
+}
+
+impl Replay {
+    /// Execute `route` (the episode's resampled reference route) from the episode's start pose in
+    /// `house` with the configured executor, rendering through `renderer` and `rig` without depth
+    /// noise. `seed` seeds the executor's odometry stream (unused with the ground-truth pose).
+    /// Errors when the start pose is not free or a component fails; a route that cannot be followed
+    /// to its end is NOT an error (`completed` is false).
+    pub fn run(
+        cfg: &DataEngineConfig,
+        house: &mut HouseContext,
+        renderer: &Renderer,
+        rig: &CameraRig,
+        episode: &Episode,
+        route: &ResampledRoute,
+        seed: u64,
+    ) -> Result<Replay> {
+        if route.points.is_empty() {
+            return Err(EnvError::Invalid(format!(
+                "episode {}: empty route",
+                episode.episode_id
+            )));
+        }
+        let s = episode.start_position_m;
+        house
+            .world
+            .set_agent_pose(s[0], s[1], episode.start_heading_rad)
+            .map_err(|e| EnvError::Invalid(format!("episode {}: start pose: {e}", episode.episode_id)))?;
+        // Dense route: grid geodesic between consecutive route points (every point navigable).
+        let wps: Vec<[f32; 2]> = route.points.iter().map(|p| [p[0], p[1]]).collect();
+        let mut dense = vec![wps[0]];
+        let mut dense_wp = vec![0usize];
+        for w in wps.windows(2) {
+            let leg = house
+                .grid
+                .shortest_path(w[0], w[1])
+                .filter(|p| p.len() >= 2)
+                .unwrap_or_else(|| vec![w[0], w[1]]);
+            let d = densify(&leg, cfg.target_spacing_m);
+            dense.extend_from_slice(&d[1..]);
+            *dense.last_mut().expect("non-empty") = w[1];
+            dense_wp.push(dense.len() - 1);
+        }
+        let HouseContext { world, grid, .. } = house;
+        let grid: &NavGrid = grid;
+        let start_pose = world.agent_pose();
+        let mut obs = Observation::for_rig(rig);
+        let mut scratch = RenderScratch::default();
+        let mut env = SimEnv::new(
+            world,
+            renderer,
+            rig,
+            &mut obs,
+            &mut scratch,
+            DepthNoise::None,
+            Pcg64Mcg::seed_from_u64(mix(&[seed, 0x006e_6f69_7365])),
+            cfg.max_steps,
+            s[2],
+        )?;
+        let mut exec = Executor::new(
+            cfg.executor.clone(),
+            &cfg.agent,
+            rig,
+            start_pose,
+            mix(&[seed, 0x6f64_6f6d]),
+        )?;
+        let mut driver = Driver {
+            cfg,
+            dense,
+            dense_wp,
+            progress: 0,
+            last_turn: None,
+        };
+        let arrive_m = cfg.executor.arrival_radius_m + cfg.executor.cell_m;
+        let mut commands = Vec::new();
+        let mut stalled = 0usize;
+        let mut completed = false;
+        loop {
+            if env.steps_left() <= 1 {
+                break;
+            }
+            exec.sync(&env)?;
+            let pose = env.true_pose();
+            let cmd = {
+                let obs: &Observation = env.obs;
+                driver.decide(rig, pose, obs, grid, arrive_m)?
+            };
+            let Some(cmd) = cmd else {
+                completed = true;
+                break;
+            };
+            let step_start = env.step_log.len();
+            let motion = exec.execute(cmd, &mut env)?;
+            commands.push(ReplayCommand {
+                command: cmd,
+                step_start,
+                step_end: env.step_log.len(),
+                motion,
+            });
+            let p = env.true_pose();
+            let prev = driver.progress;
+            driver.update_progress(grid, [p.x_m, p.y_m]);
+            if driver.progress > prev {
+                stalled = 0;
+            } else {
+                stalled += 1;
+                if stalled >= cfg.max_stalled_commands {
+                    break;
+                }
+            }
+        }
+        let mut poses = vec![start_pose];
+        let mut actions = Vec::with_capacity(env.step_log.len());
+        let mut collided = Vec::with_capacity(env.step_log.len());
+        for &(a, p, c) in &env.step_log {
+            actions.push(a);
+            poses.push(p);
+            collided.push(c);
+        }
+        Ok(Replay {
+            poses,
+            actions,
+            collided,
+            commands,
+            dense_route: driver.dense,
+            dense_waypoint: driver.dense_wp,
+            completed,
+        })
+    }
+}
