@@ -17,6 +17,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<vec_env::PyVecEnv>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::episode_ids, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::pixel_oracle_replies, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -44,15 +44,38 @@ __all__ = [
 ]
 
 
-def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> dict[str, Any]:
-    """Evaluate ``policy`` closed-loop and return the summary dict of ``gvln eval --json``.
+def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
+    """Evaluate ``policy`` closed-loop and return the summary dict of ``gvln eval --json`` (same keys
+    as ``Summary::to_json``; decision policies add ``invalid_decisions`` and ``grounding``).
 
-    ``policy`` is a built-in name (``"shortest-path"``, ``"random"``, ``"forward"``) or a callable
-    taking the step observation dict (``rgb`` HxWx3 uint8, ``depth`` HxWx1 float32, ``instruction``
-    str, ``episode_id`` str, ``step`` int) and returning an action int (0 STOP, 1 FORWARD, 2 LEFT,
-    3 RIGHT); it runs in the evaluator's threads with the GIL held only for the call. Keyword
-    arguments: ``split`` ("val_unseen"), ``episodes`` (100), ``seed`` (0), ``task`` ("r2r_ce"),
-    ``style`` ("r2r"), ``rig`` ("groundingvln"), ``depth_noise`` ("none"), ``num_threads`` (0 = all).
+    ``policy`` is one of:
+
+    - a built-in name: ``"shortest-path"``, ``"random"``, ``"forward"`` (primitive actions) or
+      ``"pixel-oracle"`` (the gold grounded decisions as protocol text);
+    - ``{"http": {"base_url": "http://host:port", "model": NAME}}`` (optional ``timeout_s``,
+      ``retries``, ``temperature``, ``max_tokens``, ``seed``): an OpenAI-compatible VLM server,
+      exactly ``gvln eval --policy http``;
+    - a callable. With ``policy_kind="primitive"`` (the default) it takes the step observation dict
+      (``rgb`` HxWx3 uint8, ``depth`` HxWx1 float32, ``instruction``, ``episode_id``, ``step``) and
+      returns an action int (0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT). With ``policy_kind="decision"`` it
+      takes the decision dict (``messages``: the OpenAI chat messages ``gvln eval --policy http``
+      would send, images as PNG data URLs, or ``None`` with ``with_messages=False``; ``rgb`` the
+      stitched HxWx3 uint8 view; ``instruction``; ``subtasks``; ``history`` (previous ``<think>``
+      texts); ``episode_id``; ``decision_index``; ``step``) and returns the model's text (parsed by
+      the protocol; malformed text is an invalid decision, counted in ``invalid_decisions``) or a
+      structured dict ``{"kind": "MOVE", "point": [x, y]}`` / ``{"kind": "TURN", "direction":
+      "left"}`` / ``{"kind": "STOP"}`` (normalized [0, 1000] points; optional ``label``,
+      ``subtask``, ``think``).
+
+    Callables run on the evaluator's threads with the GIL held only for the call (use
+    ``num_threads=1`` for a policy that is not thread-safe); an exception they raise ends the
+    evaluation and is re-raised as it was.
+
+    Keyword arguments: ``split`` ("val_unseen"), ``episodes`` (100, generated from ``seed``),
+    ``seed`` (0), ``task`` ("r2r_ce"), ``style`` ("r2r"), ``rig`` ("groundingvln"), ``depth_noise``
+    ("none"), ``pose`` ("gt"), ``num_threads`` (0 = all), ``episode_ids`` (evaluate only these ids
+    of the generated set: a shard), ``on_episode`` (called with each episode record dict as its
+    house finishes), ``return_episodes`` (return ``(summary, records)``, records in set order).
     """
     if isinstance(policy, str):
         return _evaluate(None, policy_name=policy, **kwargs)

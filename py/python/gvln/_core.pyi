@@ -16,6 +16,9 @@ __all__ = [
     "VecEnv",
     "__version__",
     "evaluate",
+    "episode_ids",
+    "pixel_oracle_replies",
+    "summarize",
 ]
 
 __version__: str
@@ -81,7 +84,7 @@ class VecEnv:
     def max_episode_steps(self) -> int: ...
 
 def evaluate(
-    policy: Callable[[dict[str, Any]], int] | None = None,
+    policy: Callable[[dict[str, Any]], Any] | dict[str, Any] | None = None,
     *,
     split: str = "val_unseen",
     episodes: int = 100,
@@ -92,4 +95,27 @@ def evaluate(
     depth_noise: str = "none",
     num_threads: int = 0,
     policy_name: str = "shortest-path",
-) -> dict[str, Any]: ...
+    policy_kind: str = "primitive",
+    pose: str = "gt",
+    episode_ids: list[str] | None = None,
+    return_episodes: bool = False,
+    on_episode: Callable[[dict[str, Any]], Any] | None = None,
+    with_messages: bool = True,
+) -> Any: ...
+def summarize(records: list[dict[str, Any]], *, policy: str = "python", seconds: float = 0.0) -> dict[str, Any]: ...
+def episode_ids(
+    *, split: str = "val_unseen", episodes: int = 100, seed: int = 0, task: str = "r2r_ce", style: str = "r2r"
+) -> list[str]: ...
+def pixel_oracle_replies(
+    *,
+    split: str = "val_unseen",
+    episodes: int = 100,
+    seed: int = 0,
+    task: str = "r2r_ce",
+    style: str = "r2r",
+    rig: str = "groundingvln",
+    depth_noise: str = "none",
+    pose: str = "gt",
+    episode_ids: list[str] | None = None,
+    num_threads: int = 0,
+) -> dict[str, list[str]]: ...
