@@ -116,3 +116,98 @@ pub fn read_mask(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<bool>> {
         )),
     }
 }
+
+/// A JSON value as the Python object `json.loads` would return (ints stay ints, floats floats).
+pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use pyo3::types::{PyBool, PyDict, PyList, PyString};
+    use serde_json::Value as V;
+    Ok(match v {
+        V::Null => py.None().into_bound(py),
+        V::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        V::Number(n) => match n.as_i64() {
+            Some(i) => i.into_pyobject(py)?.into_any(),
+            None => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        V::String(s) => PyString::new(py, s).into_any(),
+        V::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(json_to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        V::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// A serializable value as a Python object (through [`json_to_py`]).
+pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    let j = serde_json::to_value(v).map_err(|e| err(py, Kind::Invalid, format!("cannot convert to Python: {e}")))?;
+    json_to_py(py, &j)
+}
+
+/// Read an `(n,)` integer array or sequence into `i64`s (shape and dtype checked, names `name`).
+pub fn read_i64s(obj: &Bound<'_, PyAny>, n: usize, name: &str) -> PyResult<Vec<i64>> {
+    read_i64_array(obj, &[n], name)
+}
+
+/// Read an integer array (any numpy integer dtype, or nested sequences) of exactly `shape` into
+/// row-major `i64`s; wrong shapes or dtypes raise `ShapeError` naming `name`.
+pub fn read_i64_array(obj: &Bound<'_, PyAny>, shape: &[usize], name: &str) -> PyResult<Vec<i64>> {
+    let py = obj.py();
+    let want = py_shape(shape);
+    let arr: Bound<'_, PyAny> = if obj.cast::<PyUntypedArray>().is_ok() {
+        obj.clone()
+    } else {
+        let np = py.import("numpy")?;
+        np.call_method1("asarray", (obj,)).map_err(|_| {
+            err(
+                py,
+                Kind::Shape,
+                format!("{name} must be an integer array of shape {want}"),
+            )
+        })?
+    };
+    let u = arr.cast::<PyUntypedArray>().map_err(|_| {
+        err(
+            py,
+            Kind::Shape,
+            format!("{name} must be an integer array of shape {want}"),
+        )
+    })?;
+    if u.shape() != shape {
+        return Err(err(
+            py,
+            Kind::Shape,
+            format!("{name} has shape {}, expected {want}", py_shape(u.shape())),
+        ));
+    }
+    macro_rules! try_dtype {
+        ($($t:ty),*) => {
+            $(
+                if let Ok(a) = arr.extract::<PyReadonlyArrayDyn<'_, $t>>() {
+                    return Ok(a.as_array().iter().map(|&v| v as i64).collect());
+                }
+            )*
+        };
+    }
+    try_dtype!(i64, i32, i16, i8, u32, u16, u8);
+    if let Ok(a) = arr.extract::<PyReadonlyArrayDyn<'_, u64>>() {
+        return a
+            .as_array()
+            .iter()
+            .map(|&v| i64::try_from(v).map_err(|_| err(py, Kind::Invalid, format!("{name} value {v} is too large"))))
+            .collect();
+    }
+    Err(err(
+        py,
+        Kind::Shape,
+        format!("{name} has dtype {}, expected an integer dtype", u.dtype()),
+    ))
+}

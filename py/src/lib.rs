@@ -4,9 +4,12 @@
 #![warn(missing_docs)]
 
 pub mod convert;
+pub mod decision_env;
 pub mod engine;
 pub mod errors;
 pub mod evaluate;
+pub mod fork;
+pub mod gear_anchors;
 pub mod vec_env;
 
 use pyo3::prelude::*;
@@ -16,6 +19,11 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<vec_env::PyVecEnv>()?;
+    m.add_class::<decision_env::PyDecisionVecEnv>()?;
+    m.add_class::<gear_anchors::PyGearAnchorSet>()?;
+    m.add_function(wrap_pyfunction!(gear_anchors::gear_advantages, m)?)?;
+    m.add_function(wrap_pyfunction!(fork::_after_fork_in_child, m)?)?;
+    m.add_function(wrap_pyfunction!(fork::_fork_generation, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::episode_ids, m)?)?;

@@ -4,6 +4,7 @@ use numpy::ndarray::{ArrayViewD, IxDyn};
 use numpy::{Element, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use pyo3::PyClass;
 
 use gvln_env::rl::{NavEnv, NavEnvConfig, ObsSpec, PointNavEnv, PointNavEnvConfig, RlEnv, VecEnv};
 use gvln_env::EnvError;
@@ -33,7 +34,7 @@ impl Engine {
 }
 
 /// Parse a JSON config; the error names the field path.
-fn parse_config<T: serde::de::DeserializeOwned>(json: &str) -> Result<T, EnvError> {
+pub(crate) fn parse_config<T: serde::de::DeserializeOwned>(json: &str) -> Result<T, EnvError> {
     let de = &mut serde_json::Deserializer::from_str(json);
     serde_path_to_error::deserialize(de).map_err(|e| EnvError::Config {
         field: e.path().to_string(),
@@ -51,10 +52,14 @@ pub struct PyVecEnv {
     actions: Vec<u8>,
     kind: String,
     config_json: String,
+    num_threads: usize,
+    pool: crate::fork::PoolGuard,
 }
 
-fn view<'py, T: Element>(
-    owner: &Bound<'py, PyVecEnv>,
+/// A numpy view of `data[..prod(shape)]` whose base object is `owner` (the pyclass holding the
+/// buffer).
+pub(crate) fn view<'py, T: Element, O: PyClass>(
+    owner: &Bound<'py, O>,
     data: &[T],
     shape: &[usize],
 ) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
@@ -109,6 +114,8 @@ impl PyVecEnv {
             actions: vec![0; num_envs],
             kind: kind.to_string(),
             config_json: config_json.to_string(),
+            num_threads,
+            pool: crate::fork::PoolGuard::new(),
         })
     }
 
@@ -131,6 +138,7 @@ impl PyVecEnv {
                 ));
             }
         }
+        self.after_fork(py)?;
         let engine = &mut self.engine;
         enter_engine(
             py,
@@ -141,6 +149,7 @@ impl PyVecEnv {
     /// Step every env; `actions` is an integer array of shape `(num_envs,)`.
     fn step(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
         read_actions(actions, &mut self.actions, "actions")?;
+        self.after_fork(py)?;
         let (engine, acts) = (&mut self.engine, &self.actions);
         enter_engine(py, move || with_engine!(engine, v => v.step(acts)))
     }
@@ -279,6 +288,14 @@ impl PyVecEnv {
 }
 
 impl PyVecEnv {
+    /// Rebuild the thread pool in a forked child (see `crate::fork`).
+    fn after_fork(&mut self, py: Python<'_>) -> PyResult<()> {
+        let threads = self.num_threads;
+        let engine = &mut self.engine;
+        self.pool
+            .check(py, || with_engine!(engine, v => v.rebuild_pool_after_fork(threads)))
+    }
+
     fn check_index(&self, py: Python<'_>, i: usize) -> PyResult<()> {
         if i >= self.num_envs {
             return Err(err(

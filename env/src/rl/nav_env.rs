@@ -276,28 +276,13 @@ impl NavEnv {
     fn start_episode(&mut self) -> Result<()> {
         let k = self.next_episode;
         self.next_episode += 1;
-        let mut rng = Pcg64Mcg::seed_from_u64(mix(&[self.seed, self.env_id, k]));
-        let houses = self.resolved.houses;
-        let first = rng.random_range(0..houses);
-        // A house on which no episode can be drawn is skipped, deterministically.
-        let mut last_err = None;
-        let mut found = None;
-        for t in 0..houses.min(8) {
-            let index = (first + t) % houses;
-            match self.cache.get_or_build(index, &self.resolved, &self.gen, self.cfg.seed) {
-                Ok(house) => {
-                    found = Some(house);
-                    break;
-                }
-                Err(e) => last_err = Some(e),
-            }
-        }
-        let house = match (found, last_err) {
-            (Some(s), _) => s,
-            (None, Some(e)) => return Err(e),
-            (None, None) => return Err(EnvError::Invalid("no house to draw an episode from".into())),
-        };
-        let k_in_house = rng.random_range(0..house.episodes.len());
+        let (house, k_in_house) = draw_episode(
+            &self.cache,
+            &self.resolved,
+            &self.gen,
+            self.cfg.seed,
+            [self.seed, self.env_id, k],
+        )?;
         let (ep, _) = &house.episodes[k_in_house];
         let goal_xy = [ep.goal_position_m[0], ep.goal_position_m[1]];
         let start = ep.start_position_m;
@@ -461,13 +446,54 @@ impl NavEnv {
     }
 }
 
+/// The `k`-th episode draw of env `env_id` after a reset with seed `seed` (`key = [seed, env_id, k]`):
+/// `Pcg64Mcg(mix(key))` picks a house among `resolved.houses` (skipping, deterministically, up to 7
+/// houses on which no episode can be built) and one of its episodes. Returns the house and the
+/// episode's index in it. Shared by every env drawing VLN episodes, so they draw the same ones.
+pub(crate) fn draw_episode(
+    cache: &HouseCache,
+    resolved: &ResolvedNavConfig,
+    gen: &EpisodeGenerator,
+    config_seed: u64,
+    key: [u64; 3],
+) -> Result<(Arc<CachedHouse>, usize)> {
+    let mut rng = Pcg64Mcg::seed_from_u64(mix(&key));
+    let houses = resolved.houses;
+    let first = rng.random_range(0..houses);
+    // A house on which no episode can be drawn is skipped, deterministically.
+    let mut last_err = None;
+    let mut found = None;
+    for t in 0..houses.min(8) {
+        let index = (first + t) % houses;
+        match cache.get_or_build(index, resolved, gen, config_seed) {
+            Ok(house) => {
+                found = Some(house);
+                break;
+            }
+            Err(e) => last_err = Some(e),
+        }
+    }
+    let house = match (found, last_err) {
+        (Some(s), _) => s,
+        (None, Some(e)) => return Err(e),
+        (None, None) => return Err(EnvError::Invalid("no house to draw an episode from".into())),
+    };
+    let k_in_house = rng.random_range(0..house.episodes.len());
+    Ok((house, k_in_house))
+}
+
 /// Geodesic distance to the goal; off-grid points (sliding) are snapped to the goal's component
 /// first, as the evaluator does, so the value is finite.
 fn geodesic(r: &Running, grid: &gvln_sim::nav::NavGrid, p: [f32; 3]) -> f32 {
     geodesic_parts(&r.field, r.goal_component, grid, p)
 }
 
-fn geodesic_parts(field: &DistanceField, goal_component: u32, grid: &gvln_sim::nav::NavGrid, p: [f32; 3]) -> f32 {
+pub(crate) fn geodesic_parts(
+    field: &DistanceField,
+    goal_component: u32,
+    grid: &gvln_sim::nav::NavGrid,
+    p: [f32; 3],
+) -> f32 {
     let xy = [p[0], p[1]];
     field
         .distance_m(xy)

@@ -281,3 +281,62 @@ impl PointNavEnvConfig {
         Ok(r)
     }
 }
+
+/// Configuration of [`crate::rl::PixelGoalEnv`] and [`crate::rl::GroundedEnv`]: the task settings
+/// (`rig` is the stitched rig the high-level policy sees, `max_episode_steps` the PRIMITIVE step
+/// budget, as in the evaluator) plus the low-level executor.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PixelGoalEnvConfig {
+    /// Task settings.
+    pub nav: NavEnvConfig,
+    /// The executor turning a decision into primitive actions.
+    pub executor: crate::executor::ExecutorConfig,
+}
+
+impl PixelGoalEnvConfig {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        self.resolve().map(|_| ())
+    }
+
+    /// Check the config and derive the presets.
+    pub fn resolve(&self) -> Result<ResolvedNavConfig> {
+        self.executor.validate()?;
+        self.nav.resolve()
+    }
+}
+
+/// Configuration of [`crate::rl::GroundedEnv`] (and of live GEAR anchors): the task, the
+/// executor, the GEAR constants, the motion-check tolerances and the pixel oracle that supplies the
+/// gold decision at every state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GroundedEnvConfig {
+    /// Task settings.
+    pub nav: NavEnvConfig,
+    /// The executor turning a decision into primitive actions.
+    pub executor: crate::executor::ExecutorConfig,
+    /// GEAR constants (paper defaults).
+    pub gear: crate::gear::GearConfig,
+    /// Tolerances of the P_motion check.
+    pub motion_tolerances: crate::protocol::MotionTolerances,
+    /// The pixel oracle (the gold decision of each anchor).
+    pub oracle: crate::policy::PixelOracleConfig,
+}
+
+impl GroundedEnvConfig {
+    /// The pixel-goal part.
+    pub fn pixel_goal(&self) -> PixelGoalEnvConfig {
+        PixelGoalEnvConfig {
+            nav: self.nav.clone(),
+            executor: self.executor.clone(),
+        }
+    }
+
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        self.gear.validate()?;
+        self.pixel_goal().validate()
+    }
+}

@@ -75,3 +75,76 @@ pub trait RlEnv: Send {
     /// The underlying navigation env (episode, metrics, distances).
     fn nav(&self) -> &NavEnv;
 }
+
+/// What [`crate::rl::VecEnv`] reads of an env after every call, for its per-env info arrays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvStatus {
+    /// The env's id.
+    pub env_id: u64,
+    /// Geodesic distance from the agent to the goal, metres (NaN before the first reset).
+    pub geodesic_m: f32,
+    /// Collisions so far in this episode.
+    pub collisions: u32,
+    /// Success of the episode that just ended (false while it runs).
+    pub success: bool,
+    /// SPL of the episode that just ended (NaN while it runs).
+    pub spl: f32,
+}
+
+impl EnvStatus {
+    /// The status of a navigation env.
+    pub fn of_nav(nav: &NavEnv) -> Self {
+        let m = nav.metrics();
+        EnvStatus {
+            env_id: nav.env_id(),
+            geodesic_m: nav.geodesic_distance_m(),
+            collisions: nav.collisions(),
+            success: m.is_some_and(|m| m.success),
+            spl: m.map_or(f32::NAN, |m| m.spl as f32),
+        }
+    }
+}
+
+/// Any environment [`crate::rl::VecEnv`] can batch, whatever its action type: every [`RlEnv`]
+/// (primitive `u8` actions) is one, and so are the high-level [`crate::rl::PixelGoalEnv`] and the
+/// text-action [`crate::rl::GroundedEnv`]. Method names differ from [`RlEnv`]'s so that both
+/// traits can be in scope.
+pub trait BatchEnv: Send {
+    /// One env's action.
+    type Action: Send + Sync;
+    /// The observation shapes.
+    fn batch_obs_spec(&self) -> ObsSpec;
+    /// Start a new episode and write its first observation (`seed = Some(s)` restarts the draw
+    /// sequence from `s`).
+    fn batch_reset(&mut self, seed: Option<u64>, out: ObsSlot<'_>) -> Result<()>;
+    /// Apply `action` and write the new observation.
+    fn batch_step(&mut self, action: &Self::Action, out: ObsSlot<'_>) -> Result<StepResult>;
+    /// Check action `i` of a batch before any env moves (the error names the index).
+    fn check_action(i: usize, action: &Self::Action) -> Result<()>;
+    /// The status read into the info arrays.
+    fn status(&self) -> EnvStatus;
+}
+
+impl<T: RlEnv> BatchEnv for T {
+    type Action = u8;
+    fn batch_obs_spec(&self) -> ObsSpec {
+        self.obs_spec()
+    }
+    fn batch_reset(&mut self, seed: Option<u64>, out: ObsSlot<'_>) -> Result<()> {
+        self.reset(seed, out)
+    }
+    fn batch_step(&mut self, action: &u8, out: ObsSlot<'_>) -> Result<StepResult> {
+        self.step(*action, out)
+    }
+    fn check_action(i: usize, a: &u8) -> Result<()> {
+        if *a > 3 {
+            return Err(crate::error::EnvError::Invalid(format!(
+                "actions[{i}] = {a} is not a primitive action (0..=3)"
+            )));
+        }
+        Ok(())
+    }
+    fn status(&self) -> EnvStatus {
+        EnvStatus::of_nav(self.nav())
+    }
+}

@@ -6,7 +6,10 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::error::{EnvError, Result};
-use crate::rl::{HouseCache, NavEnv, NavEnvConfig, ObsSlot, ObsSpec, PointNavEnv, PointNavEnvConfig, RlEnv};
+use crate::rl::{
+    BatchEnv, GroundedEnv, GroundedEnvConfig, HouseCache, NavEnv, NavEnvConfig, ObsSlot, ObsSpec, PixelGoalEnv,
+    PixelGoalEnvConfig, PointNavEnv, PointNavEnvConfig,
+};
 
 /// Per-env scalars of one batch step, gathered in parallel and scattered into the SoA arrays.
 #[derive(Clone, Copy, Debug, Default)]
@@ -27,7 +30,7 @@ struct SlotOut {
 /// by exactly one task and owns all its state and randomness; the only thing the envs share is a
 /// [`HouseCache`] of read-only built houses, which decides how often a house is built, never what
 /// an env observes.
-pub struct VecEnv<E: RlEnv> {
+pub struct VecEnv<E: BatchEnv> {
     envs: Vec<E>,
     pool: rayon::ThreadPool,
     spec: ObsSpec,
@@ -85,7 +88,34 @@ impl VecEnv<PointNavEnv> {
     }
 }
 
-impl<E: RlEnv> VecEnv<E> {
+impl VecEnv<PixelGoalEnv> {
+    /// `num_envs` high-level pixel-goal environments with ids `env_id_offset..`.
+    pub fn pixel_goal(
+        cfg: &PixelGoalEnvConfig,
+        num_envs: usize,
+        num_threads: usize,
+        env_id_offset: u64,
+    ) -> Result<Self> {
+        let cache = shared_cache(cfg.nav.house_cache_size, num_envs);
+        let envs = (0..num_envs as u64)
+            .map(|i| PixelGoalEnv::with_shared(cfg.clone(), env_id_offset + i, cache.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        VecEnv::new(envs, num_threads)
+    }
+}
+
+impl VecEnv<GroundedEnv> {
+    /// `num_envs` text-action grounded environments with ids `env_id_offset..`.
+    pub fn grounded(cfg: &GroundedEnvConfig, num_envs: usize, num_threads: usize, env_id_offset: u64) -> Result<Self> {
+        let cache = shared_cache(cfg.nav.house_cache_size, num_envs);
+        let envs = (0..num_envs as u64)
+            .map(|i| GroundedEnv::with_shared(cfg.clone(), env_id_offset + i, cache.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        VecEnv::new(envs, num_threads)
+    }
+}
+
+impl<E: BatchEnv> VecEnv<E> {
     /// A batch over `envs` (at least one, all with the same observation spec) on a pool of
     /// `num_threads` threads (0 = all cores).
     pub fn new(envs: Vec<E>, num_threads: usize) -> Result<Self> {
@@ -95,8 +125,8 @@ impl<E: RlEnv> VecEnv<E> {
                 reason: "must be >= 1".into(),
             });
         };
-        let spec = first.obs_spec();
-        if let Some(i) = envs.iter().position(|e| e.obs_spec() != spec) {
+        let spec = first.batch_obs_spec();
+        if let Some(i) = envs.iter().position(|e| e.batch_obs_spec() != spec) {
             return Err(EnvError::Config {
                 field: "envs".into(),
                 reason: format!("env {i} has a different observation spec than env 0"),
@@ -107,7 +137,7 @@ impl<E: RlEnv> VecEnv<E> {
             .build()
             .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))?;
         let n = envs.len();
-        let env_ids = envs.iter().map(|e| e.nav().env_id() as i64).collect();
+        let env_ids = envs.iter().map(|e| e.status().env_id as i64).collect();
         Ok(VecEnv {
             pool,
             rgb: vec![0; n * padded(spec.rgb_len())],
@@ -144,6 +174,30 @@ impl<E: RlEnv> VecEnv<E> {
     /// The environments.
     pub fn envs(&self) -> &[E] {
         &self.envs
+    }
+
+    /// The environments, mutably (e.g. to build a [`GroundedEnv`]'s anchor); stepping them
+    /// directly bypasses the batch buffers.
+    pub fn envs_mut(&mut self) -> &mut [E] {
+        &mut self.envs
+    }
+
+    /// Replace the thread pool by a new one of `num_threads` threads (0 = all cores) without
+    /// touching the old one, which is leaked: for a process forked while the batch existed, whose
+    /// copy of the old pool has no worker threads (and whose locks may be held by threads that did
+    /// not survive the fork). Call it only in such a child.
+    pub fn rebuild_pool_after_fork(&mut self, num_threads: usize) -> Result<()> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(num_threads)
+            .build()
+            .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))?;
+        std::mem::forget(std::mem::replace(&mut self.pool, pool));
+        Ok(())
+    }
+
+    /// Run `f` on this batch's thread pool.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(f)
     }
 
     /// Reset the envs where `mask` is true (`None`: all); `seeds[i]` reseeds env `i` (`None`:
@@ -194,7 +248,7 @@ impl<E: RlEnv> VecEnv<E> {
                         tokens: &mut tokens[..spec.tokens],
                         goal: &mut goal[..spec.goal],
                     };
-                    env.reset(seeds.map(|s| s[i]), slot)?;
+                    env.batch_reset(seeds.map(|s| s[i]), slot)?;
                     out.was_reset = true;
                     Ok(())
                 })
@@ -204,9 +258,10 @@ impl<E: RlEnv> VecEnv<E> {
         Ok(())
     }
 
-    /// Step every env with `actions[i]` (0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT; ignored for an env
-    /// being autoreset). Every action is checked before any env moves.
-    pub fn step(&mut self, actions: &[u8]) -> Result<()> {
+    /// Step every env with `actions[i]` (primitive envs: 0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT;
+    /// ignored for an env being autoreset). Every action is checked ([`BatchEnv::check_action`])
+    /// before any env moves.
+    pub fn step(&mut self, actions: &[E::Action]) -> Result<()> {
         let n = self.envs.len();
         if actions.len() != n {
             return Err(EnvError::Invalid(format!(
@@ -214,10 +269,8 @@ impl<E: RlEnv> VecEnv<E> {
                 actions.len()
             )));
         }
-        if let Some((i, a)) = actions.iter().enumerate().find(|(_, &a)| a > 3) {
-            return Err(EnvError::Invalid(format!(
-                "actions[{i}] = {a} is not a primitive action (0..=3)"
-            )));
+        for (i, a) in actions.iter().enumerate() {
+            E::check_action(i, a)?;
         }
         if !self.started {
             return Err(EnvError::Invalid("step before reset: call reset first".into()));
@@ -244,10 +297,10 @@ impl<E: RlEnv> VecEnv<E> {
                     };
                     *out = SlotOut::default();
                     if needs_reset[i] {
-                        env.reset(None, slot)?;
+                        env.batch_reset(None, slot)?;
                         out.was_reset = true;
                     } else {
-                        let r = env.step(actions[i], slot)?;
+                        let r = env.batch_step(&actions[i], slot)?;
                         out.reward = r.reward;
                         out.terminated = r.terminated;
                         out.truncated = r.truncated;
@@ -264,17 +317,16 @@ impl<E: RlEnv> VecEnv<E> {
             if is_reset && !o.was_reset {
                 continue; // masked out: keep its previous state
             }
-            let nav = self.envs[i].nav();
+            let st = self.envs[i].status();
             self.rewards[i] = o.reward;
             self.terminated[i] = o.terminated;
             self.truncated[i] = o.truncated;
             self.needs_reset[i] = o.terminated || o.truncated;
             self.was_reset[i] = o.was_reset;
-            self.geodesic_m[i] = nav.geodesic_distance_m();
-            self.collisions[i] = nav.collisions();
-            let m = nav.metrics();
-            self.success[i] = m.is_some_and(|m| m.success);
-            self.spl[i] = m.map_or(f32::NAN, |m| m.spl as f32);
+            self.geodesic_m[i] = st.geodesic_m;
+            self.collisions[i] = st.collisions;
+            self.success[i] = st.success;
+            self.spl[i] = st.spl;
         }
         if is_reset {
             for (i, o) in self.slot_out.iter().enumerate() {
