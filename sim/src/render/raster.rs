@@ -14,21 +14,19 @@ use crate::render::occlusion_tiles::OcclusionTiles;
 /// multiple of the texture size, so it does not shift the pattern.
 pub(crate) const TEX_OFFSET: f32 = 65536.0;
 
-/// One projected triangle, ready for the row loop: edge functions `A x + B y + C >= thr` (thr =
-/// 0 for the edge's owner, the smallest positive float otherwise, i.e. `> 0`), 1/z = plane · (x,
-/// y, 1), and per-edge conservative row-span bounds `x(y) = bx + y bs` (plus offsets; infinite
-/// offsets disable an edge's bound).
+/// One projected triangle, ready for the row loop: a pixel centre `(px, py)` is covered iff each
+/// edge function `A px + (B py + C) >= thr` (evaluated in exactly this order, no FMA; thr = 0 for
+/// the edge's owner, the smallest positive float otherwise, i.e. `> 0`), and its 1/z is
+/// `plane[0] px + (plane[1] py + plane[2])`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct TriSetup {
     pub a: [f32; 3],
     pub b: [f32; 3],
     pub c: [f32; 3],
     pub thr: [f32; 3],
+    /// `1 / a` per edge: only to guess where a row's span starts or ends.
+    pub inv_a: [f32; 3],
     pub plane: [f32; 3],
-    pub bx: [f32; 3],
-    pub bs: [f32; 3],
-    pub lo_off: [f32; 3],
-    pub hi_off: [f32; 3],
     /// Clamped bounding box: columns `x0..=x1` (as floats), rows `y0..=y1`.
     pub x0: f32,
     pub x1: f32,
@@ -37,23 +35,135 @@ pub(crate) struct TriSetup {
     pub tri: u32,
     /// Row stride of the visibility buffer.
     pub w: usize,
-    /// Whether the per-edge row bounds are worth computing (not for narrow triangles).
-    pub bounded: bool,
 }
 
-/// Candidate columns `xs..=xe` of the row at pixel-centre height `py`; the exact test decides.
+impl TriSetup {
+    /// Setup of the screen triangle with vertices `v` (pixel coordinates of a `w` x `h` camera, any
+    /// winding), 1/z plane `plane` and id `tri`; `None` if it is degenerate or covers no pixel
+    /// centre of the image.
+    #[inline(always)]
+    pub(crate) fn new(mut v: [[f32; 2]; 3], plane: [f32; 3], tri: u32, w: u32, h: u32) -> Option<TriSetup> {
+        let area = (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[1][1] - v[0][1]) * (v[2][0] - v[0][0]);
+        if area.is_nan() || area.abs() <= 1e-12 {
+            return None;
+        }
+        if area < 0.0 {
+            v.swap(1, 2);
+        }
+        let min_x = v[0][0].min(v[1][0]).min(v[2][0]);
+        let max_x = v[0][0].max(v[1][0]).max(v[2][0]);
+        let min_y = v[0][1].min(v[1][1]).min(v[2][1]);
+        let max_y = v[0][1].max(v[1][1]).max(v[2][1]);
+        // pixel centres at i + 0.5 inside [min, max]
+        let x0 = (min_x - 0.5).ceil().max(0.0);
+        let x1 = (max_x - 0.5).floor().min(w as f32 - 1.0);
+        let y0 = (min_y - 0.5).ceil().max(0.0);
+        let y1 = (max_y - 0.5).floor().min(h as f32 - 1.0);
+        if x0 > x1 || y0 > y1 {
+            return None;
+        }
+        let edges = [(v[1], v[2]), (v[2], v[0]), (v[0], v[1])].map(|(a, b)| edge(a, b));
+        Some(TriSetup {
+            a: edges.map(|(e, _)| e[0]),
+            b: edges.map(|(e, _)| e[1]),
+            c: edges.map(|(e, _)| e[2]),
+            thr: edges.map(|(_, owner)| if owner { 0.0 } else { f32::from_bits(1) }),
+            inv_a: edges.map(|(e, _)| 1.0 / e[0]),
+            plane,
+            x0,
+            x1,
+            y0: y0 as usize,
+            y1: y1 as usize,
+            tri,
+            w: w as usize,
+        })
+    }
+
+    /// Whether pixel `(x, y)` is covered: the per-pixel definition that [`row_span`] reproduces.
+    #[cfg(test)]
+    pub(crate) fn covers(&self, x: usize, y: usize) -> bool {
+        let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+        (0..3).all(|k| self.a[k] * px + (self.b[k] * py + self.c[k]) >= self.thr[k])
+    }
+}
+
+/// Canonical edge function `A x + B y + C` of edge `a -> b`, positive on the left of a
+/// positively oriented triangle. Computed from the lexicographically smaller endpoint and negated
+/// when reversed, so a shared edge yields exactly opposite coefficients in its two triangles;
+/// `owner` breaks exact ties (`E == 0`) in favour of one of them.
 #[inline(always)]
-pub(crate) fn row_bounds(s: &TriSetup, py: f32) -> Option<(usize, usize)> {
-    let (mut lo, mut hi) = (s.x0, s.x1);
-    if !s.bounded {
-        return Some((lo as usize, hi as usize));
+fn edge(a: [f32; 2], b: [f32; 2]) -> ([f32; 3], bool) {
+    let forward = (a[0], a[1]) < (b[0], b[1]);
+    let (p, q) = if forward { (a, b) } else { (b, a) };
+    let ea = -(q[1] - p[1]);
+    let eb = q[0] - p[0];
+    let ec = (q[1] - p[1]) * p[0] - (q[0] - p[0]) * p[1];
+    if forward {
+        ([ea, eb, ec], true)
+    } else {
+        ([-ea, -eb, -ec], false)
     }
+}
+
+/// Smallest integer-valued `x` in `[lo, hi)` with `pred(x)`, or `hi` if there is none, for a
+/// predicate that is monotone (false, then true) on the range; starts from `guess`.
+#[inline(always)]
+fn first_true(lo: f32, hi: f32, guess: f32, pred: impl Fn(f32) -> bool) -> f32 {
+    // NaN-safe clamp (a NaN guess becomes lo)
+    let mut g = if guess >= lo { guess } else { lo };
+    g = if g <= hi { g } else { hi };
+    // the guess is almost always exact or one off
+    for _ in 0..3 {
+        if g >= hi || pred(g) {
+            if g <= lo || !pred(g - 1.0) {
+                return g;
+            }
+            g -= 1.0;
+        } else {
+            g += 1.0;
+        }
+    }
+    let (mut a, mut b) = (lo, hi);
+    while a < b {
+        let m = (0.5 * (a + b)).floor();
+        if pred(m) {
+            b = m;
+        } else {
+            a = m + 1.0;
+        }
+    }
+    a
+}
+
+/// The exact covered columns `xs..=xe` of the row at pixel-centre height `py`, or `None`.
+///
+/// For a fixed row each edge test `fl(fl(A px) + r) >= thr` is monotone in `px` (IEEE rounding is
+/// monotone), so the covered pixels of a row are one interval; its ends are found by evaluating
+/// the very same per-pixel expression near a guessed crossing. Coverage is therefore identical,
+/// pixel for pixel, to testing every pixel of the bounding box.
+#[inline(always)]
+pub(crate) fn row_span(s: &TriSetup, py: f32) -> Option<(usize, usize)> {
+    // covered columns are [l, r)
+    let (mut l, mut r) = (s.x0, s.x1 + 1.0);
     for k in 0..3 {
-        let xb = s.bx[k] + py * s.bs[k];
-        lo = lo.max((xb + s.lo_off[k]).ceil());
-        hi = hi.min((xb + s.hi_off[k]).floor());
+        let (a, t) = (s.a[k], s.thr[k]);
+        let rb = s.b[k] * py + s.c[k];
+        let covered = |x: f32| a * (x + 0.5) + rb >= t;
+        // the crossing: A px + rb = thr
+        let guess = ((t - rb) * s.inv_a[k] - 0.5).ceil();
+        if a > 0.0 {
+            l = first_true(l, r, guess, covered);
+        } else if a < 0.0 {
+            r = first_true(l, r, guess, |x| !covered(x));
+        } else if !covered(l) {
+            // horizontal (or NaN) edge: the same verdict at every column
+            return None;
+        }
+        if l >= r {
+            return None;
+        }
     }
-    (lo <= hi).then_some((lo as usize, hi as usize))
+    Some((l as usize, r as usize - 1))
 }
 
 /// Rasterize one triangle into the visibility buffer (scalar), marking written tiles.
@@ -64,22 +174,17 @@ pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], ti
     }
     for y in s.y0..=s.y1 {
         let py = y as f32 + 0.5;
-        let Some((xs, xe)) = row_bounds(s, py) else { continue };
-        let rb = [0, 1, 2].map(|k| s.b[k] * py + s.c[k]);
+        let Some((xs, xe)) = row_span(s, py) else { continue };
         let zrow = s.plane[1] * py + s.plane[2];
         let row = y * s.w;
         for x in xs..=xe {
             let px = x as f32 + 0.5;
-            let e0 = s.a[0] * px + rb[0];
-            let e1 = s.a[1] * px + rb[1];
-            let e2 = s.a[2] * px + rb[2];
             let iz = s.plane[0] * px + zrow;
             let i = row + x;
             // depth ties go to the lower triangle id (never over the background's id), so the
             // result does not depend on the drawing order
             let old = inv_z[i];
-            let wins = iz > old || (iz == old && (s.tri as i32) < (tri[i] as i32));
-            if e0 >= s.thr[0] && e1 >= s.thr[1] && e2 >= s.thr[2] && wins {
+            if iz > old || (iz == old && (s.tri as i32) < (tri[i] as i32)) {
                 inv_z[i] = iz;
                 tri[i] = s.tri;
             }
@@ -136,95 +241,169 @@ pub(crate) fn avx2_available() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2 {
-    use super::{row_bounds, OcclusionTiles, RunShade, TriSetup};
+    use super::{row_span, OcclusionTiles, RunShade, TriSetup};
     use std::arch::x86_64::*;
 
-    /// Per-triangle constants of the AVX2 span fill.
-    struct Consts {
-        lanes: __m256,
-        lane_i: __m256i,
-        a: [__m256; 3],
-        t: [__m256; 3],
-        pa: __m256,
-        id: __m256i,
+    /// Per-triangle constants of [`row_span_sse`]: the three edges in lanes 0..3 (lane 3 always
+    /// passes), and which edges bound a row on the left (`A > 0`), on the right (`A < 0`) or not
+    /// at all (`A = 0`: the same verdict for the whole row).
+    pub(crate) struct SpanConsts {
+        a: __m128,
+        b: __m128,
+        c: __m128,
+        thr: __m128,
+        inv_a: __m128,
+        left: __m128,
+        right: __m128,
+        flat: __m128,
+        lo: __m128,
+        hi: __m128,
+        all: __m128,
     }
 
-    /// Per-row constants: edge functions and 1/z at x = 0.
-    struct Row {
-        r: [__m256; 3],
-        zr: __m256,
+    impl SpanConsts {
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        pub(crate) unsafe fn new(s: &TriSetup) -> SpanConsts {
+            let v = |x: [f32; 3], pad: f32| _mm_setr_ps(x[0], x[1], x[2], pad);
+            let a = v(s.a, 0.0);
+            let zero = _mm_setzero_ps();
+            let left = _mm_cmpgt_ps(a, zero);
+            let right = _mm_cmplt_ps(a, zero);
+            let all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+            let flat = _mm_andnot_ps(_mm_or_ps(left, right), all);
+            SpanConsts {
+                a,
+                b: v(s.b, 0.0),
+                c: v(s.c, 0.0),
+                thr: v(s.thr, f32::NEG_INFINITY),
+                // flat edges guess x0 (any finite guess would do)
+                inv_a: _mm_andnot_ps(flat, v(s.inv_a, 0.0)),
+                left,
+                right,
+                flat,
+                lo: _mm_set1_ps(s.x0),
+                hi: _mm_set1_ps(s.x1 + 1.0),
+                all,
+            }
+        }
     }
 
-    /// Depth-test and write the 8 pixels `x..x + 8` of a row, lanes `< hi` only.
+    /// [`super::row_span`] with the three edges in SSE lanes: one guess per edge, checked with the
+    /// same per-pixel expression at the guess and its left neighbour; the scalar search when a
+    /// guess is off (the result is the same exact span either way).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn chunk(k: &Consts, r: &Row, p: *mut f32, q: *mut __m256i, x: usize, hi: i32) {
-        // px = x + 0.5 + lane: exact, the same value as the scalar x as f32 + 0.5
-        let px = _mm256_add_ps(_mm256_set1_ps(x as f32), k.lanes);
-        let e0 = _mm256_add_ps(_mm256_mul_ps(k.a[0], px), r.r[0]);
-        let e1 = _mm256_add_ps(_mm256_mul_ps(k.a[1], px), r.r[1]);
-        let e2 = _mm256_add_ps(_mm256_mul_ps(k.a[2], px), r.r[2]);
-        let iz = _mm256_add_ps(_mm256_mul_ps(k.pa, px), r.zr);
-        let old = _mm256_loadu_ps(p);
-        let mut m = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GE_OQ>(e0, k.t[0]),
-            _mm256_cmp_ps::<_CMP_GE_OQ>(e1, k.t[1]),
+    pub(crate) unsafe fn row_span_sse(k: &SpanConsts, s: &TriSetup, py: f32) -> Option<(usize, usize)> {
+        let half = _mm_set1_ps(0.5);
+        let rb = _mm_add_ps(_mm_mul_ps(k.b, _mm_set1_ps(py)), k.c);
+        let guess = _mm_ceil_ps(_mm_sub_ps(_mm_mul_ps(_mm_sub_ps(k.thr, rb), k.inv_a), half));
+        // NaN-safe clamp to [lo, hi]: maxps returns its second operand when one is NaN
+        let g = _mm_min_ps(_mm_max_ps(guess, k.lo), k.hi);
+        let at_g = _mm_cmpge_ps(_mm_add_ps(_mm_mul_ps(k.a, _mm_add_ps(g, half)), rb), k.thr);
+        let at_prev = _mm_cmpge_ps(_mm_add_ps(_mm_mul_ps(k.a, _mm_sub_ps(g, half)), rb), k.thr);
+        // T(x) = covered(x) for left edges, !covered(x) for right ones: false, then true; g is
+        // the first true column of [lo, hi) (hi if none) iff T(g) (or g = hi) and not T(g - 1)
+        // (or g = lo)
+        let tg = _mm_xor_ps(at_g, k.right);
+        let tp = _mm_xor_ps(at_prev, k.right);
+        let ok = _mm_and_ps(
+            _mm_or_ps(_mm_cmpge_ps(g, k.hi), tg),
+            _mm_or_ps(_mm_cmple_ps(g, k.lo), _mm_andnot_ps(tp, k.all)),
         );
-        m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GE_OQ>(e2, k.t[2]));
-        let in_span = _mm256_cmpgt_epi32(_mm256_set1_epi32(hi), k.lane_i);
-        m = _mm256_and_ps(m, _mm256_castsi256_ps(in_span));
-        let tie = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_EQ_OQ>(iz, old));
-        let mut m = _mm256_and_ps(m, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
-        let old_t = if _mm256_movemask_ps(tie) != 0 {
-            // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
-            let old_t = _mm256_loadu_si256(q);
-            let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(old_t, k.id));
-            m = _mm256_or_ps(m, _mm256_and_ps(tie, lower));
-            Some(old_t)
+        if _mm_movemask_ps(_mm_andnot_ps(at_g, k.flat)) != 0 {
+            return None; // a flat edge rejects the whole row
+        }
+        if _mm_movemask_ps(_mm_or_ps(ok, k.flat)) != 0xf {
+            return row_span(s, py);
+        }
+        let l = _mm_blendv_ps(k.lo, g, k.left);
+        let r = _mm_blendv_ps(k.hi, g, k.right);
+        let l = _mm_max_ps(l, _mm_movehl_ps(l, l));
+        let l = _mm_max_ss(l, _mm_shuffle_ps::<1>(l, l));
+        let r = _mm_min_ps(r, _mm_movehl_ps(r, r));
+        let r = _mm_min_ss(r, _mm_shuffle_ps::<1>(r, r));
+        let (l, r) = (_mm_cvtss_f32(l), _mm_cvtss_f32(r));
+        // (no closures here: they would not inherit the target features)
+        if l < r {
+            Some((l as usize, r as usize - 1))
         } else {
             None
-        };
+        }
+    }
+
+    /// Depth-test and write the 8 pixels at `p`, `q` whose 1/z is `iz`, lanes in `mask` only.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn chunk(iz: __m256, mask: __m256, id: __m256i, p: *mut f32, q: *mut __m256i) {
+        let old = _mm256_loadu_ps(p);
+        let tie = _mm256_and_ps(mask, _mm256_cmp_ps::<_CMP_EQ_OQ>(iz, old));
+        let mut m = _mm256_and_ps(mask, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
+        if _mm256_movemask_ps(tie) != 0 {
+            // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
+            let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_loadu_si256(q), id));
+            m = _mm256_or_ps(m, _mm256_and_ps(tie, lower));
+        }
         if _mm256_movemask_ps(m) == 0 {
             return;
         }
         _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
-        let old_t = old_t.unwrap_or_else(|| _mm256_loadu_si256(q));
-        _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, k.id, _mm256_castps_si256(m)));
+        // the second load of the ids (after a tie) hits the same line: cheaper than a branch
+        _mm256_storeu_si256(q, _mm256_blendv_epi8(_mm256_loadu_si256(q), id, _mm256_castps_si256(m)));
     }
 
-    /// AVX2 [`super::raster_scalar`]. The buffers must extend 8 elements past the last row.
+    /// AVX2 [`super::raster_scalar`]: the same spans, then 8 pixels at a time in chunks aligned
+    /// to 8 buffer elements (lanes outside the span are written back unchanged). The buffers must
+    /// extend 8 elements past the last row.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     pub(crate) unsafe fn raster(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], tiles: Option<&mut OcclusionTiles>) {
         assert!(s.y1 * s.w + s.w + 8 <= inv_z.len() && inv_z.len() == tri.len() && (s.x1 as usize) < s.w);
-        let k = Consts {
-            lanes: _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5),
-            lane_i: _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-            a: s.a.map(|v| _mm256_set1_ps(v)),
-            t: s.thr.map(|v| _mm256_set1_ps(v)),
-            pa: _mm256_set1_ps(s.plane[0]),
-            id: _mm256_set1_epi32(s.tri as i32),
-        };
-        let row_consts = |py: f32| Row {
-            r: [0, 1, 2].map(|e| _mm256_set1_ps(s.b[e] * py + s.c[e])),
-            zr: _mm256_set1_ps(s.plane[1] * py + s.plane[2]),
-        };
+        let lanes = _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
+        let lane_i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let pa = _mm256_set1_ps(s.plane[0]);
+        let id = _mm256_set1_epi32(s.tri as i32);
+        let all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
         if let Some(t) = tiles {
             t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
         }
+        let sc = SpanConsts::new(s);
         for y in s.y0..=s.y1 {
             let py = y as f32 + 0.5;
-            let Some((xs, xe)) = row_bounds(s, py) else { continue };
-            let r = row_consts(py);
+            let Some((xs, xe)) = row_span_sse(&sc, s, py) else {
+                continue;
+            };
+            let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
             let row = y * s.w;
-            let mut x = xs;
-            while x <= xe {
-                let p = inv_z.as_mut_ptr().add(row + x);
-                let q = tri.as_mut_ptr().add(row + x) as *mut __m256i;
-                chunk(&k, &r, p, q, x, (xe + 1 - x) as i32);
-                x += 8;
+            let (gs, ge) = (row + xs, row + xe);
+            // first chunk: aligned buffer index at or before the span start (lanes before it may
+            // belong to the previous row; they are masked)
+            let mut g = gs & !7;
+            // column of lane 0 (exact integer, possibly negative), as f32
+            let mut col = _mm256_set1_ps((g as isize - row as isize) as f32);
+            let eight = _mm256_set1_ps(8.0);
+            let first = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lane_i, _mm256_set1_epi32((gs - g) as i32 - 1)));
+            let mut mask = first;
+            while g <= ge {
+                if g + 7 > ge {
+                    let last = _mm256_cmpgt_epi32(_mm256_set1_epi32((ge - g) as i32 + 1), lane_i);
+                    mask = _mm256_and_ps(mask, _mm256_castsi256_ps(last));
+                }
+                // px = x + 0.5 exactly, the same value as the scalar x as f32 + 0.5
+                let px = _mm256_add_ps(col, lanes);
+                let iz = _mm256_add_ps(_mm256_mul_ps(pa, px), zr);
+                chunk(
+                    iz,
+                    mask,
+                    id,
+                    inv_z.as_mut_ptr().add(g),
+                    tri.as_mut_ptr().add(g) as *mut __m256i,
+                );
+                mask = all;
+                col = _mm256_add_ps(col, eight);
+                g += 8;
             }
         }
     }
@@ -336,5 +515,135 @@ pub(crate) mod avx2 {
             e += 8;
         }
         w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64Mcg;
+
+    /// Screen triangles of every awkward kind: tiny, huge (mostly off-image), slivers, exactly
+    /// horizontal or vertical edges, vertices on pixel centres (edge values exactly 0), fans
+    /// sharing edges.
+    fn triangles(rng: &mut Pcg64Mcg, w: f32, h: f32) -> Vec<[[f32; 2]; 3]> {
+        let mut out = Vec::new();
+        for k in 0..600 {
+            let scale = [2.0, 10.0, 60.0, 400.0, 5e4][k % 5];
+            let centre = [rng.random_range(-10.0..w + 10.0), rng.random_range(-10.0..h + 10.0)];
+            let p = |rng: &mut Pcg64Mcg| {
+                [
+                    centre[0] + rng.random_range(-scale..scale),
+                    centre[1] + rng.random_range(-scale..scale),
+                ]
+            };
+            let mut t = [p(rng), p(rng), p(rng)];
+            match k % 7 {
+                // snap to pixel centres: edge functions hit exactly 0 on many pixels
+                0 => t = t.map(|v| v.map(|c| c.floor() + 0.5)),
+                // a horizontal and a vertical edge
+                1 => {
+                    t[1][1] = t[0][1];
+                    t[2][0] = t[0][0];
+                }
+                // a sliver: the third vertex almost on the first edge
+                2 => {
+                    let s: f32 = rng.random_range(0.0..1.0f32);
+                    t[2] = [
+                        t[0][0] + s * (t[1][0] - t[0][0]) + 0.01,
+                        t[0][1] + s * (t[1][1] - t[0][1]),
+                    ];
+                }
+                _ => {}
+            }
+            out.push(t);
+            if k % 3 == 0 {
+                // a neighbour across edge 0-1: together they must tile without gaps or overlaps
+                out.push([t[1], t[0], p(rng)]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn row_spans_are_exactly_the_per_pixel_coverage() {
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let (w, h) = (61u32, 45u32);
+        let (mut rows, mut covered) = (0usize, 0usize);
+        for (t, v) in triangles(&mut rng, w as f32, h as f32).into_iter().enumerate() {
+            let Some(s) = TriSetup::new(v, [0.0, 0.0, 1.0], t as u32, w, h) else {
+                continue;
+            };
+            for y in s.y0..=s.y1 {
+                let want: Vec<usize> = (s.x0 as usize..=s.x1 as usize).filter(|&x| s.covers(x, y)).collect();
+                // the per-pixel coverage of a row is one interval
+                assert!(want.windows(2).all(|p| p[1] == p[0] + 1), "{v:?} row {y}: {want:?}");
+                let want = want.first().map(|&a| (a, *want.last().unwrap()));
+                let py = y as f32 + 0.5;
+                assert_eq!(row_span(&s, py), want, "{v:?} row {y}");
+                #[cfg(target_arch = "x86_64")]
+                if avx2_available() {
+                    // SAFETY: AVX2 was detected.
+                    let got = unsafe { avx2::row_span_sse(&avx2::SpanConsts::new(&s), &s, py) };
+                    assert_eq!(got, want, "{v:?} row {y} (SSE)");
+                }
+                rows += 1;
+                covered += want.map_or(0, |(a, b)| b + 1 - a);
+            }
+        }
+        assert!(rows > 5000 && covered > 50_000, "{rows} rows, {covered} pixels");
+    }
+
+    #[test]
+    fn kernels_equal_a_per_pixel_depth_test() {
+        let mut rng = Pcg64Mcg::seed_from_u64(4);
+        let (w, h) = (53u32, 29u32);
+        let n = (w * h) as usize + PAD;
+        let mut want = (vec![0.05f32; n], vec![u32::MAX; n]);
+        let mut scalar = want.clone();
+        let mut simd = want.clone();
+        let tris = triangles(&mut rng, w as f32, h as f32);
+        for (t, v) in tris.iter().enumerate() {
+            // planes with equal depths across triangles, so ties are decided by id
+            let plane = match t % 4 {
+                0 => [0.0, 0.0, 0.5],
+                1 => [0.001, -0.002, 0.4],
+                _ => [
+                    rng.random_range(-0.01..0.01),
+                    rng.random_range(-0.01..0.01),
+                    rng.random_range(0.1..1.0),
+                ],
+            };
+            // ids out of drawing order
+            let id = (t as u32 * 7919) % 100_003;
+            let Some(s) = TriSetup::new(*v, plane, id, w, h) else {
+                continue;
+            };
+            for y in s.y0..=s.y1 {
+                for x in s.x0 as usize..=s.x1 as usize {
+                    let i = y * w as usize + x;
+                    let iz = plane[0] * (x as f32 + 0.5) + (plane[1] * (y as f32 + 0.5) + plane[2]);
+                    let old = want.0[i];
+                    if s.covers(x, y) && (iz > old || (iz == old && (id as i32) < (want.1[i] as i32))) {
+                        want.0[i] = iz;
+                        want.1[i] = id;
+                    }
+                }
+            }
+            raster_scalar(&s, &mut scalar.0, &mut scalar.1, None);
+            #[cfg(target_arch = "x86_64")]
+            if avx2_available() {
+                // SAFETY: AVX2 was detected; the buffers have PAD spare elements.
+                unsafe { avx2::raster(&s, &mut simd.0, &mut simd.1, None) };
+            }
+        }
+        assert_eq!(scalar.1, want.1);
+        assert!(scalar.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(want.1.iter().filter(|&&t| t != u32::MAX).count() > (w * h) as usize / 2);
+        if avx2_available() {
+            assert_eq!(simd.1, want.1);
+            assert!(simd.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
     }
 }

@@ -479,77 +479,23 @@ impl Renderer {
     }
 
     #[inline(always)]
-    fn raster_screen(&self, f: &Frame, mut s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
-        let area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
-        if area.is_nan() || area.abs() <= 1e-12 {
+    fn raster_screen(&self, f: &Frame, s: [Screen; 3], plane: [f32; 3], t: u32, scratch: &mut RenderScratch) {
+        let Some(setup) = TriSetup::new(s.map(|p| [p.x, p.y]), plane, t, f.w, f.h) else {
             return;
-        }
-        if area < 0.0 {
-            s.swap(1, 2);
-        }
-        let min_x = s[0].x.min(s[1].x).min(s[2].x);
-        let max_x = s[0].x.max(s[1].x).max(s[2].x);
-        let min_y = s[0].y.min(s[1].y).min(s[2].y);
-        let max_y = s[0].y.max(s[1].y).max(s[2].y);
-        // pixel centres at i + 0.5 inside [min, max]
-        let x0 = (min_x - 0.5).ceil().max(0.0);
-        let x1 = (max_x - 0.5).floor().min(f.w as f32 - 1.0);
-        let y0 = (min_y - 0.5).ceil().max(0.0);
-        let y1 = (max_y - 0.5).floor().min(f.h as f32 - 1.0);
-        if x0 > x1 || y0 > y1 {
-            return;
-        }
+        };
         if self.occlusion {
             // the largest 1/z the kernels can compute at a pixel centre of the box: the affine
             // plane's maximum over the box corners, plus far more than the rounding of either
             // evaluation (a few ulps of the terms' magnitudes)
+            let (x0, x1, y0, y1) = (setup.x0, setup.x1, setup.y0 as f32, setup.y1 as f32);
             let (xa, xb, ya, yb) = (x0 + 0.5, x1 + 0.5, y0 + 0.5, y1 + 0.5);
             let [pa, pb, pc] = plane;
             let at = |x: f32, y: f32| pa * x + (pb * y + pc);
             let peak = at(xa, ya).max(at(xb, ya)).max(at(xa, yb)).max(at(xb, yb));
             let slack = 1e-5 * (pa.abs() * xb + pb.abs() * yb + pc.abs());
-            let (bx, by) = ((x0 as usize, x1 as usize), (y0 as usize, y1 as usize));
+            let (bx, by) = ((x0 as usize, x1 as usize), (setup.y0, setup.y1));
             if scratch.tiles.hides_box(&scratch.inv_z, bx, by, peak + slack) {
                 return;
-            }
-        }
-        let ends = [(s[1], s[2]), (s[2], s[0]), (s[0], s[1])];
-        let edges = ends.map(|(a, b)| edge(a, b));
-        let mut setup = TriSetup {
-            a: edges.map(|(e, _)| e[0]),
-            b: edges.map(|(e, _)| e[1]),
-            c: edges.map(|(e, _)| e[2]),
-            thr: edges.map(|(_, owner)| if owner { 0.0 } else { f32::from_bits(1) }),
-            plane,
-            bx: [0.0; 3],
-            bs: [0.0; 3],
-            lo_off: [f32::NEG_INFINITY; 3],
-            hi_off: [f32::INFINITY; 3],
-            x0,
-            x1,
-            y0: y0 as usize,
-            y1: y1 as usize,
-            tri: t,
-            w: f.w as usize,
-            // a bounding box at most two 8-pixel chunks wide is cheaper to test whole
-            bounded: x1 - x0 >= 16.0,
-        };
-        // row span bounds from each edge line x(y) = bx + y * slope, used only where the edge is
-        // steep enough for the estimate to be accurate; the margin covers rounding, and the exact
-        // per-pixel test decides coverage
-        for (k, (a, b)) in ends.iter().enumerate() {
-            let dy = b.y - a.y;
-            if dy.abs() < 1.0 || setup.a[k] == 0.0 {
-                continue;
-            }
-            let slope = (b.x - a.x) / dy;
-            setup.bx[k] = a.x - a.y * slope;
-            setup.bs[k] = slope;
-            let margin = 1.0 + 1e-5 * (a.x.abs() + slope.abs() * (a.y.abs() + y1 + 1.0) + setup.bx[k].abs());
-            if setup.a[k] > 0.0 {
-                setup.lo_off[k] = -margin - 0.5;
-            } else {
-                setup.hi_off[k] = margin - 0.5;
             }
         }
         #[cfg(target_arch = "x86_64")]
@@ -665,23 +611,5 @@ impl Frame {
         self.planes[..2]
             .iter()
             .any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
-    }
-}
-
-/// Canonical edge function `A x + B y + C` of edge `a -> b`, positive on the left of a
-/// positively oriented triangle. Computed from the lexicographically smaller endpoint and negated
-/// when reversed, so a shared edge yields exactly opposite coefficients in its two triangles;
-/// `owner` breaks exact ties (`E == 0`) in favour of one of them.
-#[inline(always)]
-fn edge(a: Screen, b: Screen) -> ([f32; 3], bool) {
-    let forward = (a.x, a.y) < (b.x, b.y);
-    let (p, q) = if forward { (a, b) } else { (b, a) };
-    let ea = -(q.y - p.y);
-    let eb = q.x - p.x;
-    let ec = (q.y - p.y) * p.x - (q.x - p.x) * p.y;
-    if forward {
-        ([ea, eb, ec], true)
-    } else {
-        ([-ea, -eb, -ec], false)
     }
 }
