@@ -11,6 +11,7 @@ pub mod executor;
 pub mod gear;
 pub mod instruction;
 pub mod metrics;
+pub mod planner;
 pub mod policy;
 pub mod protocol;
 pub mod rl;
