@@ -228,8 +228,12 @@ fn dstar_lite_after_map_changes_costs_what_astar_from_scratch_does() {
                     }
                 }
             }
+            // as depth does: reveal unknown cells within 1.5 m (30 cells) of the agent
             for _ in 0..400 {
-                let (i, j) = (rng.random_range(0..work.width()), rng.random_range(0..work.height()));
+                let (i, j) = (
+                    (s.0 as i64 + rng.random_range(-30..=30)).clamp(0, work.width() as i64 - 1) as usize,
+                    (s.1 as i64 + rng.random_range(-30..=30)).clamp(0, work.height() as i64 - 1) as usize,
+                );
                 if work.get(i, j) == UNKNOWN {
                     work.set(i, j, if rng.random_bool(0.8) { FREE } else { BLOCKED });
                 }
