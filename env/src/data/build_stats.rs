@@ -44,6 +44,8 @@ pub struct BuildStats {
     pub episodes_exported: usize,
     /// Whole-episode drops by reason.
     pub episode_drops: BTreeMap<String, usize>,
+    /// The first (at most 5) replay errors, `episode: message`.
+    pub replay_errors: Vec<String>,
     /// Anchors labelled by the replays (all episodes).
     pub anchors_labelled: usize,
     /// Samples exported.
@@ -151,6 +153,9 @@ impl BuildStats {
         out.push_str(&format!("  filter drops: {}\n", map_line(&self.filter_drops)));
         out.push_str(&format!("  engine drops: {}\n", map_line(&self.engine_drops)));
         out.push_str(&format!("  episode drops: {}\n", map_line(&self.episode_drops)));
+        for e in &self.replay_errors {
+            out.push_str(&format!("  replay error: {e}\n"));
+        }
         out.push_str(&format!("  teacher: {}\n", map_line(&self.teacher_status)));
         if let Some(g) = &self.gear {
             out.push_str(&format!(

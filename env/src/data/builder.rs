@@ -261,13 +261,9 @@ impl DatasetBuilder {
                 }
                 if let Some(drop) = ex.episode_drop {
                     *stats.episode_drops.entry(drop.as_str().to_owned()).or_default() += 1;
-                    if drop == EpisodeDrop::ReplayError && stats.episode_drops.len() < 2 {
-                        // keep the first replay error visible in stats
+                    if drop == EpisodeDrop::ReplayError && stats.replay_errors.len() < 5 {
                         let msg = ex.error.clone().unwrap_or_default();
-                        stats
-                            .episode_drops
-                            .entry(format!("first_error: {} {msg}", ep.episode_id))
-                            .or_insert(1);
+                        stats.replay_errors.push(format!("{}: {msg}", ep.episode_id));
                     }
                     continue;
                 }

@@ -192,8 +192,8 @@ impl SampleFilter {
             return bad(format!("a {:?} message holds an <image> placeholder", m.role));
         }
         let last_user = messages.len() - 2;
-        if messages[last_user].content.matches(IMAGE_TOKEN).count() != 1 {
-            return bad("the last user message must carry exactly the current image".to_owned());
+        if !messages[last_user].content.contains(IMAGE_TOKEN) {
+            return bad("the last user message does not carry the current image".to_owned());
         }
         for (i, m) in messages[..messages.len() - 1].iter().enumerate() {
             if m.role == Role::Assistant {
@@ -202,7 +202,7 @@ impl SampleFilter {
                 }
             }
             if m.role == Role::User {
-                for tag in ["<obj>", "<prev_obj>", "<target>", "<think>"] {
+                for tag in ["<obj>", "<prev_obj>", "<target>", "</think>"] {
                     if m.content.contains(tag) {
                         return fail(FilterReason::Leakage, format!("user message {i} contains {tag}"));
                     }
