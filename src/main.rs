@@ -15,6 +15,8 @@ struct Cli {
 #[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
+    /// Grounded CoT data engine: `gvln data build` (SFT + GEAR export), `gvln data audit DIR`.
+    Data(commands::data::DataArgs),
     /// Evaluate a policy closed-loop on generated houses and print VLN-CE metrics.
     Eval(commands::eval::EvalArgs),
     /// Generate an episode file (VLN-CE gzipped JSON + _gt.json.gz).
@@ -34,6 +36,7 @@ fn main() {
     let result = match cli.command {
         Command::Eval(a) => commands::eval::run(a),
         Command::Episodes(a) => commands::episodes::run(a),
+        Command::Data(a) => commands::data::run(a),
         Command::Gear(a) => commands::gear::run(a),
         Command::House(a) => commands::house::run(a),
         Command::Drive(a) => commands::drive::run(a),

@@ -1,4 +1,5 @@
 //! One module per subcommand; each has an `Args` struct (clap) and a `run` function.
+pub mod data;
 pub mod drive;
 pub mod episodes;
 pub mod eval;
