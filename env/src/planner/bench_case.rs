@@ -97,7 +97,7 @@ const GOAL_TRIES: usize = 16;
 const START_TRIES: usize = 16;
 
 /// The `cfg.pairs` cases of one house. Starts and goals are drawn on `clear_grid` (the true
-/// geometry with the planners' inflation and a cell to spare, so every pair is feasible on a
+/// geometry with the planners' inflation and two cells to spare, so every pair is feasible on a
 /// perfectly observed map) from its largest component; the geodesic is measured on `true_grid`.
 /// Pair `k` aims at difficulty `k mod 3` (easy, medium, hard) and takes the first pair of that
 /// class, else the first valid pair drawn. Reproducible from `cfg.seed` and the house seed.

@@ -73,11 +73,12 @@ impl PlannerBench {
         let seed = cfg.split.house_seed(index as u64, cfg.houses as u64);
         let scene = HouseGenerator::new(cfg.house.clone())?.generate(seed)?;
         let true_grid = NavGrid::build(&scene, &cfg.agent.nav_grid_config())?;
-        // Pairs must be feasible for a planner on a perfectly observed map: the local map blocks
-        // cell centres within the inflation of an obstacle cell centre, which lies within half a
-        // cell diagonal of the surface.
+        // Pairs must be feasible for a planner on a perfectly observed map, goal cell included:
+        // the map blocks cell centres within the inflation of an obstacle cell's centre, which is
+        // up to half a cell diagonal off the surface, and the goal's cell centre is as far off the
+        // goal: two cells of clearance beyond the inflation cover both.
         let clear = NavGridConfig {
-            agent_radius_m: cfg.inflation_m() + 0.75 * cfg.executor.cell_m,
+            agent_radius_m: cfg.inflation_m() + 2.0 * cfg.executor.cell_m,
             ..cfg.agent.nav_grid_config()
         };
         let clear_grid = NavGrid::build(&scene, &clear)?;
