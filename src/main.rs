@@ -25,6 +25,8 @@ enum Command {
     Gear(commands::gear::GearArgs),
     /// Generate a house and write scene.json, scene.glb, scene.xml (MJCF) and map.png.
     House(commands::house::HouseArgs),
+    /// Planner test bench: planners on generated houses with physics and depth; comparison table.
+    Planners(commands::planners::PlannersArgs),
     /// Replay primitive actions in a house and draw the trajectory on its map.
     Drive(commands::drive::DriveArgs),
     /// Render the stitched RGB, depth and instance views from a pose.
@@ -39,6 +41,7 @@ fn main() {
         Command::Data(a) => commands::data::run(a),
         Command::Gear(a) => commands::gear::run(a),
         Command::House(a) => commands::house::run(a),
+        Command::Planners(a) => commands::planners::run(a),
         Command::Drive(a) => commands::drive::run(a),
         Command::Render(a) => commands::render::run(a),
     };

@@ -5,6 +5,7 @@ pub mod episodes;
 pub mod eval;
 pub mod gear;
 pub mod house;
+pub mod planners;
 pub mod render;
 mod util;
 
