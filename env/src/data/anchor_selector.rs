@@ -35,6 +35,8 @@ pub struct AnchorCandidate {
     pub waypoint: Option<usize>,
     /// For a pre-/post-turn anchor: the measured net signed rotation of its turn run, radians.
     pub turn_rad: Option<f32>,
+    /// For a pre-/post-turn anchor: the step after the turn run's last action.
+    pub turn_end_step: Option<usize>,
 }
 
 /// One executed in-place rotation: a maximal run of turn actions.
@@ -115,8 +117,27 @@ impl AnchorSelector {
         }
     }
 
-    /// Every maximal run of consecutive turn actions with its measured net rotation.
+    /// Every executed in-place rotation with its measured net rotation: maximal runs of consecutive
+    /// turn actions, where runs of the same sense separated by a single non-turn step (the executor's
+    /// follower interleaves a forward step while it swings round: still in place within 0.25 m) count
+    /// as one.
     pub fn turn_runs(poses: &[PlanarPose], actions: &[PrimitiveAction]) -> Vec<TurnRun> {
+        let raw = Self::strict_turn_runs(poses, actions);
+        let mut out: Vec<TurnRun> = Vec::with_capacity(raw.len());
+        for r in raw {
+            match out.last_mut() {
+                Some(p) if r.start_step <= p.end_step + 1 && (p.rotation_rad > 0.0) == (r.rotation_rad > 0.0) => {
+                    p.end_step = r.end_step;
+                    p.rotation_rad = rotation_between(poses, p.start_step, p.end_step);
+                }
+                _ => out.push(r),
+            }
+        }
+        out
+    }
+
+    /// Maximal runs of consecutive turn actions only.
+    fn strict_turn_runs(poses: &[PlanarPose], actions: &[PrimitiveAction]) -> Vec<TurnRun> {
         let mut out = Vec::new();
         let mut i = 0;
         while i < actions.len() {
@@ -153,6 +174,7 @@ impl AnchorSelector {
             kind: AnchorKind::Arrival,
             waypoint: Some(0),
             turn_rad: None,
+            turn_end_step: None,
         }];
         let n_wp = approaches.len();
         for (j, &(step, d)) in approaches.iter().enumerate().take(n_wp.saturating_sub(1)).skip(1) {
@@ -165,6 +187,7 @@ impl AnchorSelector {
                 kind: AnchorKind::Arrival,
                 waypoint: Some(j),
                 turn_rad: None,
+                turn_end_step: None,
             });
         }
         for run in Self::turn_runs(poses, actions) {
@@ -178,6 +201,7 @@ impl AnchorSelector {
                         kind,
                         waypoint: None,
                         turn_rad: Some(run.rotation_rad),
+                        turn_end_step: Some(run.end_step),
                     });
                 }
             }
@@ -188,6 +212,7 @@ impl AnchorSelector {
                 kind: AnchorKind::Final,
                 waypoint: (n_wp > 1).then_some(n_wp - 1),
                 turn_rad: None,
+                turn_end_step: None,
             });
         }
         let mut cands = merge_same_step(cands, &mut dropped);
@@ -205,6 +230,7 @@ impl AnchorSelector {
                         kind: AnchorKind::MidDistance,
                         waypoint: None,
                         turn_rad: None,
+                        turn_end_step: None,
                     });
                     from = i + 1;
                     acc = 0.0;
@@ -271,6 +297,7 @@ impl AnchorSelector {
                         kind: AnchorKind::GapFill,
                         waypoint: None,
                         turn_rad: None,
+                        turn_end_step: None,
                     });
                     rot = 0.0;
                     steps = 0;
@@ -293,6 +320,7 @@ fn merge_same_step(mut cands: Vec<AnchorCandidate>, dropped: &mut Vec<(usize, Dr
                 }
                 if p.turn_rad.is_none() {
                     p.turn_rad = c.turn_rad;
+                    p.turn_end_step = c.turn_end_step;
                 }
                 dropped.push((c.step, DropReason::DuplicateStep));
             }
@@ -368,6 +396,27 @@ mod tests {
         assert!(c
             .iter()
             .all(|c| !matches!(c.kind, AnchorKind::PreTurn | AnchorKind::PostTurn)));
+    }
+
+    /// Two 45° runs separated by one forward step are one 90° rotation (pre/post pair); separated by
+    /// two steps they are two sub-threshold turns; opposite senses never merge.
+    #[test]
+    fn interleaved_turn_runs_merge() {
+        let mut acts = vec![F; 8];
+        acts.extend([L, L, L, F, L, L, L]);
+        acts.extend([F; 8]);
+        let poses = drive(&acts);
+        let runs = AnchorSelector::turn_runs(&poses, &acts);
+        assert_eq!(runs.len(), 1);
+        assert_eq!((runs[0].start_step, runs[0].end_step), (8, 15));
+        assert!((runs[0].rotation_rad - std::f32::consts::FRAC_PI_2).abs() < 1e-4);
+        let mut acts = vec![F; 8];
+        acts.extend([L, L, L, F, F, L, L, L]);
+        acts.extend([F; 8]);
+        assert_eq!(AnchorSelector::turn_runs(&drive(&acts), &acts).len(), 2);
+        let mut acts = vec![F; 8];
+        acts.extend([L, L, L, F, R, R, R]);
+        assert_eq!(AnchorSelector::turn_runs(&drive(&acts), &acts).len(), 2);
     }
 
     /// 10 m straight: mid-distance anchors at every 3 m (steps 12, 24, 36), then the final at step 40.

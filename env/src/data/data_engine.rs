@@ -9,14 +9,26 @@
 
 use std::collections::BTreeMap;
 
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
-use gvln_sim::render::Renderer;
+use gvln_sim::render::{RenderScratch, Renderer};
+use gvln_sim::robot::PlanarPose;
+use gvln_sim::sensor::{CameraRig, Observation};
 
-use super::{DataEngineConfig, ReplayedEpisode};
+use super::anchor_selector::{path_between, rotation_between};
+use super::entity_tracker::mentions;
+use super::entity_tracker::segment_entities;
+use super::replay::closest_approaches;
+use super::{
+    AnchorCandidate, AnchorFacts, AnchorKind, AnchorRecord, AnchorSelector, DataEngineConfig, DropReason,
+    EntityTracker, LabelAssembler, PixelTarget, Replay, ReplayCommand, ReplayedEpisode, RouteResampler, TrackerParams,
+};
 use crate::episode::{Episode, EpisodeSet, GroundTruth};
 use crate::error::{EnvError, Result};
-use crate::task::{EpisodeGenerator, HouseContext, Split};
+use crate::protocol::{nu, Action, MotionSummary, Target};
+use crate::task::{mix, EpisodeGenerator, HouseContext, Split};
 
 /// The data engine (cheap to share across threads: it holds only its validated config).
 #[derive(Clone, Debug)]
@@ -44,9 +56,13 @@ impl DataEngine {
         &self.cfg
     }
 
-    /// Replay `episode` (ground truth `gt`) in `house` (the episode's house; its world's agent is
-    /// moved) rendering with `renderer` (built from `house.scene`), and label its anchors. `seed`
-    /// is the build seed; the episode's own stream is `mix(seed, hash(episode_id))`.
+    /// Replay `episode` in `house` (the episode's house; its world's agent is moved) rendering with
+    /// `renderer` (built from `house.scene`), and label its anchors. `gt` is validated only: the
+    /// replay follows the (resampled) reference path with the executor, and the subtask alignment
+    /// comes from the episode's subtasks (our ground-truth annotation). `seed` is the build seed; the
+    /// episode's own stream is `mix(seed, hash(episode_id))`. Errors on an invalid episode, a start
+    /// pose that is not free, or a failing component; an episode whose route cannot be followed or
+    /// whose STOP does not survive is returned (see `completed`, `stop_survived`, `dropped`).
     pub fn replay(
         &self,
         house: &mut HouseContext,
@@ -55,11 +71,251 @@ impl DataEngine {
         gt: &GroundTruth,
         seed: u64,
     ) -> Result<ReplayedEpisode> {
-        let _ = (house, renderer, gt, hash_str(&episode.episode_id) ^ seed);
-        Err(EnvError::Invalid(format!(
-            "episode {}: the data-engine replay is not implemented yet",
-            episode.episode_id
-        )))
+        let cfg = &self.cfg;
+        episode.validate()?;
+        gt.validate(&episode.episode_id)?;
+        let rig = CameraRig::preset(&cfg.rig)?;
+        let route = RouteResampler::from_config(cfg).resample(&episode.reference_path_m)?;
+        let ep_seed = mix(&[seed, hash_str(&episode.episode_id)]);
+        let raw = Replay::run(cfg, house, renderer, &rig, episode, &route, ep_seed)?;
+        let mut rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x0000_7374_6f70]));
+        let stopping_radius_m: f32 = rng.random_range(0.0..=cfg.max_stop_radius_m);
+        let terminal_tolerance_m = stopping_radius_m.max(cfg.stop_tolerance_floor_m);
+        let goal = episode.goal_position_m;
+        let goal_d = |p: &PlanarPose| (p.x_m - goal[0]).hypot(p.y_m - goal[1]);
+        let route_xy: Vec<[f32; 2]> = route.points.iter().map(|p| [p[0], p[1]]).collect();
+        // Termination at the sampled radius: the first step within it once every route point but the
+        // goal has been passed.
+        let full = closest_approaches(&raw.poses, &route_xy);
+        let passed = if full.len() >= 2 { full[full.len() - 2].0 } else { 0 };
+        let cut = raw
+            .poses
+            .iter()
+            .enumerate()
+            .skip(passed)
+            .find(|(_, p)| goal_d(p) <= stopping_radius_m)
+            .map(|(i, _)| i)
+            .unwrap_or(raw.poses.len() - 1);
+        let poses: Vec<PlanarPose> = raw.poses[..=cut].to_vec();
+        let actions = raw.actions[..cut].to_vec();
+        let collided = raw.collided[..cut].to_vec();
+        let commands: Vec<ReplayCommand> = raw
+            .commands
+            .iter()
+            .filter(|c| c.step_start < cut)
+            .map(|c| ReplayCommand {
+                step_end: c.step_end.min(cut),
+                ..*c
+            })
+            .collect();
+        let completed = raw.completed || cut < raw.poses.len() - 1;
+        let last = poses.len() - 1;
+        let waypoint_steps = closest_approaches(&poses, &route_xy);
+        let selector = AnchorSelector::from_config(cfg);
+        let (cands, mut dropped) = selector.select(&poses, &actions, &waypoint_steps);
+        if !completed {
+            dropped.push((usize::MAX, DropReason::ReplayIncomplete));
+        }
+        let turns = AnchorSelector::turn_runs(&poses, &actions);
+        let labels = LabelAssembler::new(
+            cfg,
+            episode,
+            &house.scene,
+            &house.grid,
+            &rig,
+            &poses,
+            &turns,
+            terminal_tolerance_m,
+        );
+        let mut frames = FrameCache::new(renderer, &rig, &poses);
+        // Backward pass (each MOVE window ends at the next RETAINED anchor), gap filling of the retained
+        // gaps, and a second pass over the union.
+        let first = label_pass(&cands, &labels, &mut frames, &mut dropped)?;
+        let steps: Vec<usize> = first.iter().map(|(c, _)| c.step).collect();
+        let fill = selector.gap_fill(&poses, &steps);
+        let labelled = if fill.is_empty() {
+            first
+        } else {
+            let mut union: Vec<AnchorCandidate> = first.iter().map(|(c, _)| *c).collect();
+            union.extend(fill);
+            union.sort_by_key(|c| c.step);
+            label_pass(&union, &labels, &mut frames, &mut dropped)?
+        };
+        // Entities, forward in time over the retained anchors.
+        let instruction_nu = nu(&episode.instruction.text);
+        let mut tracker = EntityTracker::new(TrackerParams::from_config(cfg));
+        let mut tracked = Vec::with_capacity(labelled.len());
+        for (c, _) in &labelled {
+            let pose = poses[c.step];
+            let ahead: Vec<[f32; 2]> = poses[c.step..].iter().step_by(4).map(|p| [p.x_m, p.y_m]).collect();
+            let relevant = |o: &gvln_scenes::Object| {
+                mentions(&instruction_nu, &o.category)
+                    || ahead
+                        .iter()
+                        .any(|p| (p[0] - o.position_m[0]).hypot(p[1] - o.position_m[1]) <= cfg.landmark_range_m)
+            };
+            let obs = frames.get(c.step)?;
+            let seen = segment_entities(
+                obs,
+                &rig,
+                &pose,
+                &house.scene,
+                &relevant,
+                cfg.min_mask_px,
+                cfg.max_entities,
+            )?;
+            tracked.push(tracker.observe([pose.x_m, pose.y_m, 0.0], &seen));
+        }
+        // Actions (TURN targets need the anchor's entities: the visible cue).
+        let mut anchor_actions: Vec<Action> = Vec::with_capacity(labelled.len());
+        for (i, ((c, prov), tr)) in labelled.iter().zip(&tracked).enumerate() {
+            anchor_actions.push(match prov {
+                Provisional::Stop => Action::Stop,
+                Provisional::Move(t) => Action::Move {
+                    target: Target {
+                        label: t.label.clone(),
+                        point: [t.point.x(), t.point.y()],
+                    },
+                },
+                Provisional::Turn { rotation_rad, post_end } => {
+                    let post_to = labelled.get(i + 1).map(|n| n.0.step).unwrap_or(last).max(*post_end);
+                    let obs = frames.get(c.step)?;
+                    let (a, kept) = labels.turn_label(c.step, *rotation_rad, *post_end, post_to, obs, &tr.visible)?;
+                    if !kept {
+                        dropped.push((c.step, DropReason::NoTurnCue));
+                    }
+                    a
+                }
+            });
+        }
+        // Frames kept: every retained anchor's, and up to `context_frames` between consecutive ones.
+        let anchor_steps: Vec<usize> = labelled.iter().map(|(c, _)| c.step).collect();
+        let mut contexts: Vec<Vec<usize>> = Vec::with_capacity(anchor_steps.len());
+        for (i, &s) in anchor_steps.iter().enumerate() {
+            let prev = if i == 0 { 0 } else { anchor_steps[i - 1] };
+            let mut ctx: Vec<usize> = (1..=cfg.context_frames)
+                .map(|j| prev + (s - prev) * j / (cfg.context_frames + 1))
+                .filter(|&t| t > prev && t < s)
+                .collect();
+            ctx.dedup();
+            contexts.push(ctx);
+        }
+        let mut keep: Vec<usize> = anchor_steps.clone();
+        keep.extend(contexts.iter().flatten().copied());
+        keep.sort_unstable();
+        keep.dedup();
+        let mut kept_frames = Vec::with_capacity(keep.len());
+        for &s in &keep {
+            let mut o = frames.take(s)?;
+            if anchor_steps.binary_search(&s).is_err() {
+                // Context frames are images only: drop depth and instance ids (about 1.5 MB each).
+                o.depth_m = Vec::new();
+                o.instance = Vec::new();
+            }
+            kept_frames.push(o);
+        }
+        let frame_of = |s: usize| keep.binary_search(&s).expect("every kept step has a frame");
+        // Records.
+        let subtasks = &episode.instruction.subtasks;
+        let subtask_text = |k: usize| match subtasks.get(k) {
+            Some(s) => s.text.clone(),
+            None if episode.instruction.text.trim().is_empty() => "reach the goal".to_string(),
+            None => episode.instruction.text.clone(),
+        };
+        let room = |s: usize| {
+            house
+                .scene
+                .room_at([poses[s].x_m, poses[s].y_m])
+                .map(|r| r.kind.noun().to_string())
+        };
+        let mut anchors = Vec::with_capacity(labelled.len());
+        for (i, ((c, prov), tr)) in labelled.iter().zip(&tracked).enumerate() {
+            let k = labels.subtask_at(c.step);
+            let prev = (i > 0).then(|| labelled[i - 1].0.step);
+            let action = anchor_actions[i].clone();
+            let seg_start = if k == 0 { 0 } else { labels.boundaries()[k - 1] };
+            let seg_end = labels.segment_end(c.step);
+            let motion = prev.map(|p| MotionSummary {
+                distance_m: f64::from(path_between(&poses, p, c.step)),
+                heading_change_rad: f64::from(rotation_between(&poses, p, c.step)),
+                collisions: collided[p..c.step].iter().filter(|&&x| x).count() as u32,
+            });
+            let checklist = subtasks.get(k).map(|s| s.checklist.clone()).unwrap_or_default();
+            let progress = if seg_end > seg_start {
+                ((c.step.saturating_sub(seg_start)) as f32 / (seg_end - seg_start) as f32).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let landmark = |items: &[String]| items.iter().find(|t| !names_turn_word(t)).cloned();
+            let next_landmark = if progress < 1.0 { landmark(&checklist) } else { None }
+                .or_else(|| subtasks.get(k + 1).and_then(|s| landmark(&s.checklist)));
+            let (target_distance_m, target_world_m) = match prov {
+                Provisional::Move(t) => (Some(t.distance_m), Some(t.world_m)),
+                _ => (None, None),
+            };
+            let facts = AnchorFacts {
+                room_before: prev.and_then(room),
+                room_now: room(c.step),
+                distance_travelled_m: path_between(&poses, 0, c.step),
+                distance_since_previous_m: prev.map(|p| path_between(&poses, p, c.step)).unwrap_or(0.0),
+                heading_change_since_previous_rad: prev.map(|p| rotation_between(&poses, p, c.step)).unwrap_or(0.0),
+                collisions_since_previous: motion.map(|m| m.collisions).unwrap_or(0),
+                distance_to_goal_m: labels.goal_distance_m(c.step),
+                remaining_path_m: path_between(&poses, c.step, last),
+                subtask_count: labels.subtask_count(),
+                completed_subtasks: (0..k).map(subtask_text).collect(),
+                remaining_subtasks: (k + 1..labels.subtask_count()).map(subtask_text).collect(),
+                checklist,
+                next_landmark,
+                subtask_progress: progress,
+                turn_executed_rad: (c.kind == AnchorKind::PostTurn).then_some(c.turn_rad).flatten(),
+                upcoming_turn_rad: (c.kind == AnchorKind::PreTurn).then_some(c.turn_rad).flatten(),
+                arrived_waypoint: c.waypoint,
+                is_final_subtask: k + 1 == labels.subtask_count(),
+                at_goal: labels.goal_distance_m(c.step) <= terminal_tolerance_m,
+                target_distance_m,
+                target_world_m,
+            };
+            anchors.push(AnchorRecord {
+                episode_id: episode.episode_id.clone(),
+                index: i,
+                kind: c.kind,
+                step: c.step,
+                pose: poses[c.step],
+                frame: frame_of(c.step),
+                context_frames: contexts[i].iter().map(|&s| frame_of(s)).collect(),
+                subtask_index: k,
+                subtask: subtask_text(k),
+                action,
+                motion_since_previous: motion,
+                entities: tr.visible.clone(),
+                historical_entities: tr.historical.clone(),
+                facts,
+            });
+        }
+        let stop_survived = anchors
+            .last()
+            .is_some_and(|a| a.kind == AnchorKind::Final && a.action == Action::Stop);
+        dropped.sort_by_key(|d| d.0);
+        Ok(ReplayedEpisode {
+            episode: episode.clone(),
+            route_m: route.points.clone(),
+            waypoint_steps,
+            rig,
+            final_distance_m: goal_d(&poses[last]),
+            poses,
+            actions,
+            collided,
+            commands,
+            frames: kept_frames,
+            frame_steps: keep,
+            anchors,
+            dropped,
+            stop_survived,
+            completed,
+            stopping_radius_m,
+            terminal_tolerance_m,
+        })
     }
 
     /// Replay one episode, building its house first (slow per call; the batch functions build each
@@ -141,5 +397,104 @@ impl DataEngine {
             .collect();
         done.sort_by_key(|(i, _)| *i);
         Ok(done.into_iter().map(|(_, r)| r).collect())
+    }
+}
+
+/// Whether a checklist item names a turn rather than a landmark.
+fn names_turn_word(t: &str) -> bool {
+    nu(t)
+        .split(|c: char| !c.is_alphanumeric())
+        .any(|w| matches!(w, "left" | "right" | "turn" | "around"))
+}
+
+/// A candidate's provisional label from the backward pass.
+enum Provisional {
+    Move(PixelTarget),
+    Turn { rotation_rad: f32, post_end: usize },
+    Stop,
+}
+
+/// Label `cands` (step order) backwards, so each MOVE window ends at the next retained anchor; the
+/// failures go to `dropped`.
+fn label_pass(
+    cands: &[AnchorCandidate],
+    labels: &LabelAssembler,
+    frames: &mut FrameCache,
+    dropped: &mut Vec<(usize, DropReason)>,
+) -> Result<Vec<(AnchorCandidate, Provisional)>> {
+    let last = labels.last_step();
+    let mut out = Vec::with_capacity(cands.len());
+    let mut next: Option<usize> = None;
+    for c in cands.iter().rev() {
+        let prov = match c.kind {
+            AnchorKind::Final => {
+                if labels.stop_allowed(c.step) {
+                    Some(Provisional::Stop)
+                } else {
+                    dropped.push((c.step, DropReason::StopOutsideTolerance));
+                    None
+                }
+            }
+            AnchorKind::PreTurn => Some(Provisional::Turn {
+                rotation_rad: c.turn_rad.unwrap_or(0.0),
+                post_end: c.turn_end_step.unwrap_or(c.step),
+            }),
+            _ => {
+                let obs = frames.get(c.step)?;
+                match labels.move_target(c.step, next.unwrap_or(last), obs)? {
+                    Some(t) => Some(Provisional::Move(t)),
+                    None => {
+                        dropped.push((c.step, DropReason::NoVisibleMoveTarget));
+                        None
+                    }
+                }
+            }
+        };
+        if let Some(p) = prov {
+            next = Some(c.step);
+            out.push((*c, p));
+        }
+    }
+    out.reverse();
+    Ok(out)
+}
+
+/// Frames rendered at replay steps on demand (no depth noise), each once.
+struct FrameCache<'r> {
+    renderer: &'r Renderer,
+    rig: &'r CameraRig,
+    poses: &'r [PlanarPose],
+    frames: BTreeMap<usize, Observation>,
+    scratch: RenderScratch,
+}
+
+impl<'r> FrameCache<'r> {
+    fn new(renderer: &'r Renderer, rig: &'r CameraRig, poses: &'r [PlanarPose]) -> Self {
+        FrameCache {
+            renderer,
+            rig,
+            poses,
+            frames: BTreeMap::new(),
+            scratch: RenderScratch::default(),
+        }
+    }
+
+    fn get(&mut self, step: usize) -> Result<&Observation> {
+        if !self.frames.contains_key(&step) {
+            let mut obs = Observation::for_rig(self.rig);
+            self.rig.render(
+                self.renderer,
+                &self.poses[step].world_from_base(),
+                &mut obs,
+                &mut self.scratch,
+            )?;
+            self.frames.insert(step, obs);
+        }
+        Ok(&self.frames[&step])
+    }
+
+    fn take(&mut self, step: usize) -> Result<Observation> {
+        self.get(step)?;
+        Ok(self.frames.remove(&step).expect("just rendered"))
     }
 }

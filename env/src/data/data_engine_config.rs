@@ -54,6 +54,9 @@ pub struct DataEngineConfig {
     pub depth_tolerance_m: f32,
     /// Quadratic part of the depth-agreement tolerance, m per m² of depth (ours: as the pixel oracle).
     pub depth_tolerance_quadratic: f32,
+    /// MOVE targets must lie in the front panel (the paper's "front-view membership"); false allows
+    /// every panel.
+    pub move_target_front_only: bool,
     /// A MOVE target nearer than this is not a genuine target, m (ours: as the pixel oracle).
     pub min_target_m: f32,
     /// Floor nearer than this may be unseen under the pitched camera, m (ours: as the pixel oracle).
@@ -113,6 +116,7 @@ impl Default for DataEngineConfig {
             stop_tolerance_floor_m: 0.35,
             depth_tolerance_m: 0.15,
             depth_tolerance_quadratic: 0.02,
+            move_target_front_only: true,
             min_target_m: 0.5,
             blind_radius_m: 2.0,
             world_point_range_m: 5.0,

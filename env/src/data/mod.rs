@@ -14,8 +14,11 @@ mod data_engine;
 mod data_engine_config;
 mod entity_tracker;
 mod export;
+#[cfg(test)]
+mod export_tests;
 mod filters;
 mod gear_rl_set;
+mod labels;
 mod replay;
 mod replayed_episode;
 mod route_resampler;
@@ -46,6 +49,7 @@ pub use gear_rl_set::{
     action_class, candidate_order, gear_slot, pick_class, GearQuota, GearRlSetWriter, GearRlSummary, GearRow, GEAR_DIR,
     GEAR_MIX, GEAR_PROMPTS_FILE, ROWS_PER_EPISODE,
 };
+pub use labels::{LabelAssembler, PixelTarget};
 pub use replay::Replay;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};
 pub use route_resampler::{ResampledRoute, RouteResampler};
