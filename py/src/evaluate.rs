@@ -443,14 +443,28 @@ impl EvalArgs {
                 reason: "must be >= 1".into(),
             });
         }
-        let gen = EpisodeGenerator::new(EpisodeGenConfig {
-            agent,
-            ..Default::default()
-        })?;
-        let set = gen.generate(split, self.episodes, style, self.seed)?;
+        let key = (
+            self.split.clone(),
+            self.episodes,
+            self.seed,
+            self.task.clone(),
+            self.style.clone(),
+        );
+        let set = match generated_set_cache(&key) {
+            Some(set) => set,
+            None => {
+                let gen = EpisodeGenerator::new(EpisodeGenConfig {
+                    agent,
+                    ..Default::default()
+                })?;
+                let set = Arc::new(gen.generate(split, self.episodes, style, self.seed)?);
+                remember_generated_set(key, set.clone());
+                set
+            }
+        };
         match &self.episode_ids {
-            None => Ok(set),
-            Some(ids) => select(set, ids, &self.split),
+            None => Ok(EpisodeSet::clone(&set)),
+            Some(ids) => select(&set, ids, &self.split),
         }
     }
 
@@ -469,8 +483,30 @@ impl EvalArgs {
     }
 }
 
+/// (split, episodes, seed, task, style) of a generated set.
+type SetKey = (String, usize, u64, String, String);
+
+/// The last few generated sets: generation is deterministic, and a process evaluating shard after
+/// shard of one set (a Ray actor) would otherwise regenerate it for every shard.
+static GENERATED_SETS: Mutex<Vec<(SetKey, Arc<EpisodeSet>)>> = Mutex::new(Vec::new());
+const GENERATED_SETS_KEPT: usize = 4;
+
+fn generated_set_cache(key: &SetKey) -> Option<Arc<EpisodeSet>> {
+    let cache = GENERATED_SETS.lock().unwrap_or_else(|p| p.into_inner());
+    cache.iter().find(|(k, _)| k == key).map(|(_, s)| s.clone())
+}
+
+fn remember_generated_set(key: SetKey, set: Arc<EpisodeSet>) {
+    let mut cache = GENERATED_SETS.lock().unwrap_or_else(|p| p.into_inner());
+    cache.retain(|(k, _)| *k != key);
+    if cache.len() == GENERATED_SETS_KEPT {
+        cache.remove(0);
+    }
+    cache.push((key, set));
+}
+
 /// The episodes of `set` whose ids are in `ids` (set order kept); unknown or repeated ids are errors.
-fn select(set: EpisodeSet, ids: &[String], split: &str) -> gvln_env::Result<EpisodeSet> {
+fn select(set: &EpisodeSet, ids: &[String], split: &str) -> gvln_env::Result<EpisodeSet> {
     let bad = |reason: String| EnvError::Config {
         field: "episode_ids".into(),
         reason,
@@ -491,22 +527,27 @@ fn select(set: EpisodeSet, ids: &[String], split: &str) -> gvln_env::Result<Epis
             set.episodes.len()
         )));
     }
-    let EpisodeSet {
-        episodes,
-        word_list,
-        mut ground_truth,
-    } = set;
-    let episodes: Vec<Episode> = episodes
-        .into_iter()
+    let episodes: Vec<Episode> = set
+        .episodes
+        .iter()
         .filter(|e| wanted.contains(e.episode_id.as_str()))
+        .cloned()
         .collect();
-    ground_truth.retain(|id, _| wanted.contains(id.as_str()));
+    let ground_truth = set
+        .ground_truth
+        .iter()
+        .filter(|(id, _)| wanted.contains(id.as_str()))
+        .map(|(id, g)| (id.clone(), g.clone()))
+        .collect();
     Ok(EpisodeSet {
         episodes,
-        word_list,
+        word_list: set.word_list.clone(),
         ground_truth,
     })
 }
+
+/// Called with each house's records as they finish (the `on_episode` bridge).
+type GroupHook<'a> = dyn Fn(&[EpisodeRecord]) -> gvln_env::Result<()> + Sync + 'a;
 
 /// Run `chosen` on `set`. Without `on_group` this is exactly `gvln eval`'s call. With it, the
 /// houses run as separate evaluations in parallel (each house context is built once either way,
@@ -517,7 +558,7 @@ fn run_streaming(
     chosen: &Chosen,
     evaluator: &Evaluator,
     set: &EpisodeSet,
-    on_group: Option<&(dyn Fn(&[EpisodeRecord]) -> gvln_env::Result<()> + Sync)>,
+    on_group: Option<&GroupHook>,
 ) -> gvln_env::Result<EvalReport> {
     let Some(on_group) = on_group else {
         return chosen.run(evaluator, set);
@@ -674,8 +715,7 @@ pub fn evaluate<'py>(
         let set = args.episode_set()?;
         let evaluator = args.evaluator()?;
         let pool = thread_pool(num_threads)?;
-        let hook: Option<&(dyn Fn(&[EpisodeRecord]) -> gvln_env::Result<()> + Sync)> =
-            if streaming { Some(&on_group) } else { None };
+        let hook: Option<&GroupHook> = if streaming { Some(&on_group) } else { None };
         pool.install(|| run_streaming(chosen_ref, &evaluator, &set, hook))
     });
     for slot in chosen.error_slot().into_iter().chain([&callback_error]) {

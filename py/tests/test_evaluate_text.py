@@ -141,12 +141,12 @@ def test_structured_dicts_drive_the_executor_like_text(oracle: Any) -> None:
     ("reply", "needle"),
     [
         ({"kind": "JUMP"}, "MOVE, TURN or STOP"),
-        ({"kind": "MOVE"}, "needs \"point\""),
+        ({"kind": "MOVE"}, 'needs "point"'),
         ({"kind": "MOVE", "point": [500, 1001]}, "outside"),
         ({"kind": "MOVE", "point": [1, 2, 3]}, "2 integers"),
         ({"kind": "TURN", "direction": "up"}, "left, right or around"),
         ({"kind": "STOP", "point": [1, 2]}, "takes no"),
-        ({"kind": "STOP", "speed": 3}, "unknown key \"speed\""),
+        ({"kind": "STOP", "speed": 3}, 'unknown key "speed"'),
         (42, "returned int"),
     ],
 )

@@ -61,7 +61,7 @@ def test_tokenizer_helpers() -> None:
         digit_token_ids(NoDigit())
 
 
-def labels_fixture() -> tuple[torch.Tensor, list[tuple[int, list[int], int]]]:
+def labels_fixture() -> tuple[Any, list[tuple[int, list[int], int]]]:
     """Two rows with points [540,82] and [7,1000], a stray number and an unclosed bracket; the
     expected (row, positions, value) worked out by reading the pieces."""
     row0 = ["a", "|[", "5", "4", "0", ",", "8", "2", "]</t>", "3", "3", "b", "[", "1", "x"]
@@ -257,7 +257,7 @@ def hand_gear(
     return policy, kl_sum / kl_n
 
 
-def gear_inputs(seed: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+def gear_inputs(seed: int) -> tuple[Any, Any, Any, Any, Any]:
     g = torch.Generator().manual_seed(seed)
     b, t = 6, 7
     lp = -torch.rand(b, t, generator=g, dtype=torch.float64) * 3
