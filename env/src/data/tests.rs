@@ -84,3 +84,161 @@ fn replay_never_teleports_and_matches_an_independent_physics_run() {
     }
     assert!(completed >= 1, "no replay reached the goal");
 }
+
+/// Replays of the first `n` test episodes with `cfg`, on `threads` rayon threads.
+fn replays(cfg: DataEngineConfig, n: usize, threads: usize) -> Vec<ReplayedEpisode> {
+    let engine = DataEngine::new(cfg).unwrap();
+    let mut set = episodes().clone();
+    set.episodes.truncate(n);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| engine.map_episodes(&set, 3, |r| r.unwrap()).unwrap())
+}
+
+fn shared_replays() -> &'static [ReplayedEpisode] {
+    static R: OnceLock<Vec<ReplayedEpisode>> = OnceLock::new();
+    R.get_or_init(|| replays(DataEngineConfig::default(), 4, 2))
+}
+
+/// Every MOVE target pixel, back-projected with the frame's depth, lands on the executed trajectory
+/// ahead (within 0.15 m + 2% of its distance), on a floor instance in the front panel, and a physics
+/// ray from the camera to that trajectory point meets no collider (visibility agrees with rapier, an
+/// engine independent of the rasterizer).
+#[test]
+fn move_targets_back_project_onto_the_executed_trajectory_and_are_visible() {
+    let mut checked = 0;
+    for r in shared_replays() {
+        let house = house_of(&r.episode);
+        for a in &r.anchors {
+            let crate::protocol::Action::Move { target } = &a.action else {
+                continue;
+            };
+            let obs = r.anchor_frame(a).unwrap();
+            let n = gvln_sim::sensor::NormalizedPoint::new(target.point[0] as i64, target.point[1] as i64).unwrap();
+            let px = r.rig.layout().pixel_from_normalized(n);
+            assert_eq!(px.panel, crate::gear::FRONT_PANEL, "{a:?}");
+            let wfb = a.pose.world_from_base();
+            let q = r
+                .rig
+                .point_from_normalized(&wfb, obs, n)
+                .unwrap()
+                .expect("target pixel has depth");
+            assert!(q.z.abs() < 0.07, "target pixel is not on the floor: {q:?}");
+            let (c, row) = r.rig.layout().stitched_from_panel_pixel(px).unwrap();
+            let inst = obs.instance[obs.index(c, row)];
+            assert_eq!(house.scene.object(inst).map(|o| o.category.as_str()), Some("floor"));
+            let ahead: Vec<[f32; 2]> = r.poses[a.step..].iter().map(|p| [p.x_m, p.y_m]).collect();
+            let off = ahead
+                .windows(2)
+                .map(|w| crate::route::polyline::point_segment_dist([q.x, q.y], w[0], w[1]))
+                .fold(f32::INFINITY, f32::min);
+            let d = (q.x - a.pose.x_m).hypot(q.y - a.pose.y_m);
+            assert!(
+                off <= 0.15 + 0.02 * d,
+                "target {q:?} is {off} m off the executed trajectory"
+            );
+            let t = a.facts.target_world_m.unwrap();
+            let cam = r.rig.ray_in_world(&wfb, px.centre()).unwrap().origin_m;
+            let goal = gvln_sim::math::Vec3::new(t[0], t[1], 0.02);
+            let dir = goal - cam;
+            let hit = house.world.physics.cast_ray(cam, dir, dir.length() - 0.05);
+            assert!(hit.is_none(), "target {t:?} occluded by {hit:?}");
+            assert!(a.facts.target_distance_m.unwrap() >= DataEngineConfig::default().min_target_m);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "only {checked} MOVE targets checked");
+}
+
+/// STOP appears only as the final anchor, on the last subtask, with the pose inside the terminal
+/// tolerance max(r, 0.35 m), r in [0, 1]; with a tolerance no executor can meet (r = 0, floor 1 mm)
+/// no STOP survives and the drop says why.
+#[test]
+fn stop_only_inside_the_terminal_tolerance() {
+    let mut stops = 0;
+    for r in shared_replays() {
+        assert!((0.0..=1.0).contains(&r.stopping_radius_m));
+        assert_eq!(r.terminal_tolerance_m, r.stopping_radius_m.max(0.35));
+        for (i, a) in r.anchors.iter().enumerate() {
+            if a.action == crate::protocol::Action::Stop {
+                stops += 1;
+                assert_eq!(i, r.anchors.len() - 1);
+                assert_eq!(a.kind, AnchorKind::Final);
+                let g = r.episode.goal_position_m;
+                assert!((a.pose.x_m - g[0]).hypot(a.pose.y_m - g[1]) <= r.terminal_tolerance_m);
+                assert!(a.facts.is_final_subtask && a.facts.remaining_subtasks.is_empty());
+            }
+        }
+        assert_eq!(
+            r.stop_survived,
+            r.anchors.last().map(|a| &a.action) == Some(&crate::protocol::Action::Stop)
+        );
+    }
+    assert!(stops >= 1, "no STOP at all");
+    let strict = replays(
+        DataEngineConfig {
+            max_stop_radius_m: 0.0,
+            stop_tolerance_floor_m: 0.001,
+            ..Default::default()
+        },
+        2,
+        1,
+    );
+    for r in strict {
+        assert!(!r.stop_survived, "STOP survived {} m from the goal", r.final_distance_m);
+        assert!(r.dropped.iter().any(|d| d.1 == DropReason::StopOutsideTolerance));
+    }
+}
+
+/// Groundings: every entity point lies on a pixel of its own instance whose category is its label
+/// (the renderer's instance buffer is the truth), its world point is within 5 m, and a track keeps
+/// one physical object: the same instance id at every anchor where it is visible.
+#[test]
+fn groundings_are_in_their_masks_and_tracks_keep_their_object() {
+    let mut seen = 0;
+    let mut prev = 0;
+    for r in shared_replays() {
+        let house = house_of(&r.episode);
+        let mut object_of: std::collections::BTreeMap<u32, u16> = Default::default();
+        for a in &r.anchors {
+            let obs = r.anchor_frame(a).unwrap();
+            for e in &a.entities {
+                let n = gvln_sim::sensor::NormalizedPoint::new(e.point[0] as i64, e.point[1] as i64).unwrap();
+                let id = crate::protocol::instance_at(r.rig.layout(), &obs.instance, e.point).unwrap();
+                assert_eq!(id, e.instance_id, "{e:?} at {n:?}");
+                assert_eq!(house.scene.object(id).unwrap().category, e.label);
+                assert!((e.world_m[0] - a.pose.x_m).hypot(e.world_m[1] - a.pose.y_m) <= 5.0);
+                let first = *object_of.entry(e.track_id).or_insert(e.instance_id);
+                assert_eq!(first, e.instance_id, "track {} switched objects", e.track_id);
+                seen += 1;
+                prev += e.reappeared as usize;
+            }
+        }
+    }
+    assert!(
+        seen >= 6 && prev >= 1,
+        "{seen} groundings, {prev} prev: the test must exercise both"
+    );
+}
+
+/// The same seed gives bit-identical replays and labels on 1 and 2 threads.
+#[test]
+fn deterministic_across_thread_counts() {
+    let digest = |rs: &[ReplayedEpisode]| {
+        rs.iter()
+            .map(|r| {
+                format!(
+                    "{}|{:?}|{}|{}",
+                    serde_json::to_string(&r.anchors).unwrap(),
+                    r.poses,
+                    r.stopping_radius_m,
+                    r.frames
+                        .iter()
+                        .map(|f| f.rgb.iter().map(|&b| b as u64).sum::<u64>())
+                        .sum::<u64>()
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let one = replays(DataEngineConfig::default(), 3, 1);
+    assert_eq!(digest(&one), digest(&shared_replays()[..3]));
+}
