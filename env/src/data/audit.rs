@@ -157,10 +157,13 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
         }
     };
 
-    // samples.jsonl itself: its own chat layout.
+    // samples.jsonl itself: its own chat layout; its raw and clean renderings must decode too.
+    let mut variants = Vec::new();
     for (i, s) in samples.iter().enumerate() {
         if let Some(s) = s {
             check_row(SAMPLES_FILE, i, &s.messages(), &s.images());
+            variants.push(s.raw_image.clone());
+            variants.push(s.clean_image.clone());
         }
     }
     let formats: [(&str, bool); 2] = [(SHAREGPT_FILE, true), (SWIFT_FILE, false)];
@@ -281,6 +284,11 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
     }
 
     // Images: each distinct file decoded once, in parallel.
+    images.extend(
+        variants
+            .into_iter()
+            .filter(|p| !Path::new(p).is_absolute() && !p.split('/').any(|c| c == "..")),
+    );
     let list: Vec<String> = images.into_iter().collect();
     report.images = list.len();
     let bad: Vec<(String, String)> = list

@@ -30,7 +30,7 @@ use super::swift_writer::SwiftWriter;
 use super::teacher::{Teacher, TeacherStatus};
 use super::{DataEngine, DataEngineConfig, ReplayedEpisode};
 use crate::episode::EpisodeSet;
-use crate::gear::{GearConfig, SupportParams};
+use crate::gear::{GearConfig, GoalMap, SupportParams, MAP_H, MAP_W};
 use crate::protocol::{Action, GroundingKind};
 use crate::task::{EpisodeGenerator, Split};
 use crate::{EnvError, Result};
@@ -378,15 +378,19 @@ impl DatasetBuilder {
         if gear_on && !export.samples.is_empty() && gear_slot(ep_index, self.cfg.episodes, self.cfg.gear_rows) {
             let gcfg = GearConfig::default();
             let support = SupportParams::default();
+            let empty = vec![0u8; MAP_H * MAP_W];
             let build_row = |i: usize| -> Result<Option<GearRow>> {
                 let c = &candidates[i];
                 let anchor = c.record.gear_anchor(&replay, c.previous_reasoning.clone())?;
-                let map = anchor.goal_map(&gcfg, &support)?;
-                if let Some(t) = anchor.gold_action.target() {
-                    if !map.retains(t.point, &gcfg) {
-                        return Ok(None);
-                    }
-                }
+                // Anchors without a pixel goal (TURN without target, STOP) carry an empty map: their reward
+                // does not read it. A target whose map cannot be built (no depth at the gold point) is skipped.
+                let map = match anchor.gold_action.target() {
+                    None => GoalMap::from_parts(&empty, &empty, &empty)?,
+                    Some(t) => match anchor.goal_map(&gcfg, &support) {
+                        Ok(m) if m.retains(t.point, &gcfg) => m,
+                        _ => return Ok(None),
+                    },
+                };
                 let categories = c
                     .record
                     .entities

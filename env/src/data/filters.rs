@@ -25,8 +25,8 @@ use gvln_sim::sensor::{NormalizedPoint, Observation, StitchedLayout};
 use super::sample::{Sample, SftMessage, IMAGE_TOKEN};
 use super::verbalizer::{action_agrees, think_stages};
 use crate::protocol::{
-    claim_from_think, motion_consistent, parse_decision, Action, Decision, MotionSummary, MotionTolerances, Role,
-    MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS,
+    claim_from_think, motion_consistent, parse_decision, system_prompt, Action, Decision, MotionSummary,
+    MotionTolerances, Role, MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS,
 };
 
 /// Why a sample was filtered.
@@ -161,6 +161,9 @@ impl SampleFilter {
         }
         if messages[0].role != Role::System || messages[1].role != Role::User {
             return bad("the conversation must start with system, user".to_owned());
+        }
+        if messages[0].content != system_prompt() {
+            return bad("the system message is not the protocol's system prompt".to_owned());
         }
         let rest = &messages[2..];
         if rest.len() % 2 != 1 {

@@ -297,7 +297,8 @@ fn progress(facts: &VerbalFacts, rng: &mut Pcg64Mcg) -> String {
         .to_owned();
     }
     let k = facts.current_subtask;
-    let current = facts.subtasks[k].trim();
+    // The template closes the quotation with its own period.
+    let current = facts.subtasks[k].trim().trim_end_matches(['.', '!', '?', ';']);
     let mut out = if k == 0 {
         pick(
             rng,

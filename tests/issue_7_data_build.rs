@@ -1,0 +1,237 @@
+//! `gvln data build` / `gvln data audit` end to end (issue 7): a fresh build passes the audit and is
+//! byte-identical for 1 and 2 threads; deliberately corrupted copies (bad markup, a missing image, an extra
+//! `<image>`, a coordinate of 1001) fail it with a non-zero exit and a listing; the exported rows read back
+//! with an independent JSON reader into what LLaMA-Factory / ms-swift expect (one `<image>` per image).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn gvln(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gvln"))
+        .args(args)
+        .output()
+        .expect("run gvln")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("gvln-issue7-{}-{name}", std::process::id()))
+}
+
+fn build(dir: &Path, threads: &str) {
+    let _ = std::fs::remove_dir_all(dir);
+    let out = gvln(&[
+        "data",
+        "build",
+        "--split",
+        "train",
+        "--episodes",
+        "6",
+        "--seed",
+        "3",
+        "--threads",
+        threads,
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "build failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The build shared by the tests (made once).
+fn fresh() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = tmp("fresh");
+        build(&d, "2");
+        d
+    })
+}
+
+/// Every file under `dir` (relative path → bytes), `stats.json` without its timing and thread fields.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                let mut bytes = std::fs::read(&p).unwrap();
+                if rel == "stats.json" {
+                    let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                    for k in ["seconds", "samples_per_s", "threads"] {
+                        v.as_object_mut().unwrap().remove(k);
+                    }
+                    // The GEAR summary names its (different) directory.
+                    v["gear"]["gear_set"].as_object_mut().unwrap().remove("dir");
+                    bytes = v.to_string().into_bytes();
+                }
+                out.insert(rel, bytes);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    let _ = std::fs::remove_dir_all(to);
+    for (rel, bytes) in tree_raw(from) {
+        let p = to.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+}
+
+fn tree_raw(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out
+}
+
+fn audit(dir: &Path) -> (bool, String) {
+    let out = gvln(&["data", "audit", dir.to_str().unwrap()]);
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn fresh_build_passes_the_audit_and_reads_as_trainers_expect() {
+    let dir = fresh();
+    let (ok, text) = audit(dir);
+    assert!(ok, "{text}");
+    let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
+    let n = stats["samples"].as_u64().unwrap() as usize;
+    assert!(n > 0, "{stats}");
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_slice(&std::fs::read(dir.join("sharegpt.json")).unwrap()).unwrap();
+    let swift: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("swift.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!((rows.len(), swift.len()), (n, n));
+    let mut actions = BTreeMap::<String, u64>::new();
+    for (r, s) in rows.iter().zip(&swift) {
+        assert_eq!(r, s, "sharegpt and swift rows carry the same messages and images");
+        let msgs = r["messages"].as_array().unwrap();
+        let images = r["images"].as_array().unwrap();
+        let tokens: usize = msgs
+            .iter()
+            .map(|m| m["content"].as_str().unwrap().matches("<image>").count())
+            .sum();
+        assert_eq!(tokens, images.len());
+        assert!((1..=4).contains(&images.len()));
+        assert_eq!(msgs.last().unwrap()["role"], "assistant");
+        for p in images {
+            assert!(dir.join(p.as_str().unwrap()).is_file());
+        }
+        let reply = msgs.last().unwrap()["content"].as_str().unwrap();
+        let json_part = &reply[reply.find("</think>").unwrap() + 8..];
+        let v: serde_json::Value = serde_json::from_str(json_part.trim()).unwrap();
+        *actions.entry(v["action"].as_str().unwrap().to_owned()).or_default() += 1;
+    }
+    let mix: BTreeMap<String, u64> = serde_json::from_value(stats["action_mix"].clone()).unwrap();
+    assert_eq!(actions, mix, "stats count what the rows hold");
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("dataset_info.json")).unwrap()).unwrap();
+    let e = &info["gvln_grounding_cot"];
+    assert_eq!(e["formatting"], "sharegpt");
+    assert_eq!(e["columns"]["messages"], "messages");
+    assert_eq!(e["tags"]["role_tag"], "role");
+    assert_eq!(e["tags"]["assistant_tag"], "assistant");
+    // GEAR prompt rows: one per anchor of the set, prompt parts match the image list.
+    let gear = std::fs::read_to_string(dir.join("gear_prompts.jsonl")).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("gear/manifest.json")).unwrap()).unwrap();
+    assert_eq!(gear.lines().count() as u64, manifest["anchors"].as_u64().unwrap());
+}
+
+#[test]
+fn output_is_identical_for_one_and_two_threads() {
+    let one = tmp("t1");
+    build(&one, "1");
+    let a = tree(fresh());
+    let b = tree(&one);
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (k, v) in &a {
+        assert!(
+            v == &b[k],
+            "{k} differs between 1 and 2 threads: {} vs {}",
+            String::from_utf8_lossy(&v[..v.len().min(3000)]),
+            String::from_utf8_lossy(&b[k][..b[k].len().min(3000)])
+        );
+    }
+    let _ = std::fs::remove_dir_all(one);
+}
+
+#[test]
+fn corrupted_copies_fail_the_audit() {
+    let src = fresh();
+    let edit = |name: &str, f: &dyn Fn(&Path)| -> String {
+        let d = tmp(name);
+        copy_dir(src, &d);
+        f(&d);
+        let (ok, text) = audit(&d);
+        assert!(!ok, "{name}: the corrupted copy passed: {text}");
+        let _ = std::fs::remove_dir_all(&d);
+        text
+    };
+    let replace_first = |path: &Path, from: &str, to: &str| {
+        let t = std::fs::read_to_string(path).unwrap();
+        assert!(t.contains(from), "{from} not in {}", path.display());
+        std::fs::write(path, t.replacen(from, to, 1)).unwrap();
+    };
+    let t = edit("markup", &|d| {
+        replace_first(&d.join("sharegpt.json"), "</think>", "</thonk>")
+    });
+    assert!(t.contains("sharegpt.json row 0"), "{t}");
+    let t = edit("missing-image", &|d| {
+        let rows: Vec<serde_json::Value> =
+            serde_json::from_slice(&std::fs::read(d.join("sharegpt.json")).unwrap()).unwrap();
+        let p = rows[0]["images"][0].as_str().unwrap().to_owned();
+        std::fs::remove_file(d.join(p)).unwrap();
+    });
+    assert!(t.contains("images"), "{t}");
+    let t = edit("extra-image", &|d| {
+        replace_first(&d.join("swift.jsonl"), "Instruction: ", "Instruction: <image>")
+    });
+    assert!(t.contains("swift.jsonl row 0") && t.contains("placeholders"), "{t}");
+    let t = edit("coordinate", &|d| {
+        let p = d.join("sharegpt.json");
+        let mut rows: Vec<serde_json::Value> = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+        // The first response with a grounding tag gets its first x coordinate set to 1001.
+        let row = rows
+            .iter_mut()
+            .find(|r| {
+                r["messages"].as_array().unwrap().last().unwrap()["content"]
+                    .as_str()
+                    .unwrap()
+                    .contains("|[")
+            })
+            .unwrap();
+        let last = row["messages"].as_array_mut().unwrap().last_mut().unwrap();
+        let text = last["content"].as_str().unwrap().to_owned();
+        let at = text.find("|[").unwrap() + 2;
+        let end = at + text[at..].find(',').unwrap();
+        last["content"] = format!("{}1001{}", &text[..at], &text[end..]).into();
+        std::fs::write(&p, serde_json::to_vec(&rows).unwrap()).unwrap();
+    });
+    assert!(t.contains("1001"), "{t}");
+}
