@@ -227,6 +227,19 @@ pub(crate) fn shade_scalar(s: &RunShade, x: usize, inv_z: f32, tex: &[u8]) -> (u
     (c(s.k[0]) | c(s.k[1]) << 8 | c(s.k[2]) << 16, z)
 }
 
+/// Depth of one row of the visibility buffer (`ids`, `inv_z` start at the row): `1 / (1/z)` where a
+/// triangle was hit, `0` elsewhere, for the `depth.len()` pixels of the row.
+#[inline(always)]
+pub(crate) fn resolve_depth_row(ids: &[u32], inv_z: &[f32], depth: &mut [f32]) {
+    for ((d, &t), &iz) in depth.iter_mut().zip(ids).zip(inv_z) {
+        *d = if t == crate::render::render_scratch::NO_TRIANGLE {
+            0.0
+        } else {
+            1.0 / iz
+        };
+    }
+}
+
 /// Whether the AVX2 kernels can run on this CPU.
 pub(crate) fn avx2_available() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -338,18 +351,16 @@ pub(crate) mod avx2 {
     unsafe fn chunk(iz: __m256, mask: __m256, id: __m256i, p: *mut f32, q: *mut __m256i) {
         let old = _mm256_loadu_ps(p);
         let tie = _mm256_and_ps(mask, _mm256_cmp_ps::<_CMP_EQ_OQ>(iz, old));
-        let mut m = _mm256_and_ps(mask, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old));
-        if _mm256_movemask_ps(tie) != 0 {
-            // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
-            let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_loadu_si256(q), id));
-            m = _mm256_or_ps(m, _mm256_and_ps(tie, lower));
-        }
-        if _mm256_movemask_ps(m) == 0 {
-            return;
-        }
+        let old_t = _mm256_loadu_si256(q);
+        // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
+        let lower = _mm256_castsi256_ps(_mm256_cmpgt_epi32(old_t, id));
+        let m = _mm256_or_ps(
+            _mm256_and_ps(mask, _mm256_cmp_ps::<_CMP_GT_OQ>(iz, old)),
+            _mm256_and_ps(tie, lower),
+        );
+        // unconditional stores: cheaper than a data-dependent branch
         _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
-        // the second load of the ids (after a tie) hits the same line: cheaper than a branch
-        _mm256_storeu_si256(q, _mm256_blendv_epi8(_mm256_loadu_si256(q), id, _mm256_castps_si256(m)));
+        _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
     }
 
     /// AVX2 [`super::raster_scalar`]: the same spans, then 8 pixels at a time in chunks aligned
@@ -492,6 +503,32 @@ pub(crate) mod avx2 {
                 inst[x..x + n].fill(instance);
             }
             x += n;
+        }
+    }
+
+    /// AVX2 [`super::resolve_depth_row`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `ids` and `inv_z` must hold 8 values past `depth.len() - 1`.
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn resolve_depth_row(ids: &[u32], inv_z: &[f32], depth: &mut [f32]) {
+        let w = depth.len();
+        assert!(w + 7 <= ids.len() && w + 7 <= inv_z.len());
+        let one = _mm256_set1_ps(1.0);
+        let none = _mm256_set1_epi32(crate::render::render_scratch::NO_TRIANGLE as i32);
+        let mut x = 0;
+        while x < w {
+            let z = _mm256_div_ps(one, _mm256_loadu_ps(inv_z.as_ptr().add(x)));
+            let bg = _mm256_cmpeq_epi32(_mm256_loadu_si256(ids.as_ptr().add(x) as *const __m256i), none);
+            let z = _mm256_andnot_ps(_mm256_castsi256_ps(bg), z);
+            if x + 8 <= w {
+                _mm256_storeu_ps(depth.as_mut_ptr().add(x), z);
+            } else {
+                let mut tail = [0f32; 8];
+                _mm256_storeu_ps(tail.as_mut_ptr(), z);
+                depth[x..].copy_from_slice(&tail[..w - x]);
+            }
+            x += 8;
         }
     }
 

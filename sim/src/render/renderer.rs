@@ -230,7 +230,9 @@ impl Renderer {
     ///
     /// `world_from_camera` maps the camera OPTICAL frame (x right, y down, z forward) to the world
     /// (Z up). Every pixel of the band gets sRGB colour, depth (z-distance in metres; `0.0` where
-    /// nothing is hit closer than `far_m`) and instance id (`0` = background). Errors if the camera
+    /// nothing is hit closer than `far_m`) and instance id (`0` = background); a
+    /// [`RgbdTarget::depth_only`] target gets depth (and ids if it has the buffer) with the same bits
+    /// and no shading work. Errors if the camera
     /// spec is invalid, the pose is not finite, or the camera does not fit the target.
     pub fn render(
         &self,
@@ -413,6 +415,10 @@ impl Renderer {
 
     #[inline(always)]
     fn resolve(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
+        if target.rgb.is_none() {
+            self.resolve_depth(f, target, scratch);
+            return;
+        }
         let w = f.w as usize;
         let iw = target.image_width_px as usize;
         let x0 = target.x_offset_px as usize;
@@ -425,9 +431,9 @@ impl Renderer {
             let ids = &scratch.tri[y * w..];
             let inv_z = &scratch.inv_z[y * w..];
             let o = y * iw + x0;
-            let rgb = &mut target.rgb[3 * o..3 * (o + w)];
+            let rgb = &mut target.rgb.as_deref_mut().expect("checked above")[3 * o..3 * (o + w)];
             let depth = &mut target.depth_m[o..o + w];
-            let inst = &mut target.instance[o..o + w];
+            let inst = &mut target.instance.as_deref_mut().expect("a target with RGB has instances")[o..o + w];
             let mut x = 0;
             while x < w {
                 let t = ids[x];
@@ -473,6 +479,39 @@ impl Renderer {
                     depth[x] = z;
                     rgb[3 * x..3 * x + 3].copy_from_slice(&c.to_le_bytes()[..3]);
                     x += 1;
+                }
+            }
+        }
+    }
+
+    /// The resolve pass of a target without RGB: depth (`1/(1/z)`, the same division as the full
+    /// pass) and, if wanted, instance ids; no shading.
+    #[inline(always)]
+    fn resolve_depth(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
+        let w = f.w as usize;
+        let iw = target.image_width_px as usize;
+        let x0 = target.x_offset_px as usize;
+        for y in 0..f.h as usize {
+            let ids = &scratch.tri[y * w..];
+            let inv_z = &scratch.inv_z[y * w..];
+            let o = y * iw + x0;
+            let depth = &mut target.depth_m[o..o + w];
+            #[cfg(target_arch = "x86_64")]
+            if self.simd {
+                // SAFETY: AVX2 was detected; ids and inv_z have PAD elements past every row.
+                unsafe { raster::avx2::resolve_depth_row(ids, inv_z, depth) };
+            } else {
+                raster::resolve_depth_row(ids, inv_z, depth);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            raster::resolve_depth_row(ids, inv_z, depth);
+            if let Some(inst) = target.instance.as_deref_mut() {
+                for (i, &t) in inst[o..o + w].iter_mut().zip(&ids[..w]) {
+                    *i = if t == NO_TRIANGLE {
+                        0
+                    } else {
+                        self.shade[t as usize].instance
+                    };
                 }
             }
         }

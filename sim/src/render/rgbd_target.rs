@@ -7,11 +7,15 @@ use crate::error::{Result, SimError};
 ///
 /// A camera narrower than the image renders into the column band `[x_offset_px, x_offset_px + W)`
 /// (the panels of a stitched view share one image this way); other columns are left untouched.
+///
+/// A target made with [`RgbdTarget::depth_only`] has no RGB (and optionally no instance) buffer:
+/// the renderer then skips shading entirely, and the depth and instance ids it writes are bit for
+/// bit those of a full render.
 #[derive(Debug)]
 pub struct RgbdTarget<'a> {
-    pub(crate) rgb: &'a mut [u8],
+    pub(crate) rgb: Option<&'a mut [u8]>,
     pub(crate) depth_m: &'a mut [f32],
-    pub(crate) instance: &'a mut [u16],
+    pub(crate) instance: Option<&'a mut [u16]>,
     pub(crate) image_width_px: u32,
     pub(crate) image_height_px: u32,
     pub(crate) x_offset_px: u32,
@@ -42,16 +46,56 @@ impl<'a> RgbdTarget<'a> {
             }
         };
         check("rgb", rgb.len(), 3 * n)?;
+        let mut t = RgbdTarget::depth_only(depth_m, Some(instance), image_width_px, image_height_px)?;
+        t.rgb = Some(rgb);
+        Ok(t)
+    }
+
+    /// Wrap the depth (`W*H` f32) and, if given, instance (`W*H` u16) buffers of an
+    /// `image_width_px x image_height_px` image, without RGB: for users that need no colour (e.g.
+    /// PointNav's depth observations). Same errors as [`RgbdTarget::new`].
+    pub fn depth_only(
+        depth_m: &'a mut [f32],
+        instance: Option<&'a mut [u16]>,
+        image_width_px: u32,
+        image_height_px: u32,
+    ) -> Result<Self> {
+        if image_width_px == 0 || image_height_px == 0 {
+            return Err(SimError::config(
+                "image size",
+                format!("must be at least 1x1, found {image_width_px}x{image_height_px}"),
+            ));
+        }
+        let n = image_width_px as usize * image_height_px as usize;
+        let check = |name: &'static str, got: usize, expected: usize| {
+            if got == expected {
+                Ok(())
+            } else {
+                Err(SimError::BufferSize { name, got, expected })
+            }
+        };
         check("depth_m", depth_m.len(), n)?;
-        check("instance", instance.len(), n)?;
+        if let Some(i) = &instance {
+            check("instance", i.len(), n)?;
+        }
         Ok(RgbdTarget {
-            rgb,
+            rgb: None,
             depth_m,
             instance,
             image_width_px,
             image_height_px,
             x_offset_px: 0,
         })
+    }
+
+    /// Whether the target has an RGB buffer (false: depth only, shading skipped).
+    pub fn has_rgb(&self) -> bool {
+        self.rgb.is_some()
+    }
+
+    /// Whether the target has an instance-id buffer.
+    pub fn has_instance(&self) -> bool {
+        self.instance.is_some()
     }
 
     /// Render the next camera into columns `[x_offset_px, x_offset_px + camera width)`. Whether the
@@ -123,6 +167,13 @@ mod tests {
             }) => {}
             other => panic!("{other:?}"),
         }
+        let mut short_id = vec![0u16; 11];
+        assert!(matches!(
+            RgbdTarget::depth_only(&mut d, Some(&mut short_id), 4, 3),
+            Err(SimError::BufferSize { name: "instance", .. })
+        ));
+        let t = RgbdTarget::depth_only(&mut d, None, 4, 3).unwrap();
+        assert!(!t.has_rgb() && !t.has_instance());
         let mut short_rgb = vec![0u8; 12];
         assert!(matches!(
             RgbdTarget::new(&mut short_rgb, &mut d, &mut id, 4, 3),

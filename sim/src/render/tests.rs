@@ -511,3 +511,46 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
     eprintln!("hidden screen triangles: {culled} over {frames} frames");
     assert!(culled > 10 * frames, "{culled} occluded triangles in {frames} frames");
 }
+
+#[test]
+fn depth_only_targets_get_the_full_renders_depth_and_ids_bit_for_bit() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let (bh_scene, bh) = box_house();
+    let scenes = [bh_scene, gen.generate(5).unwrap()];
+    // odd width: partial 8-pixel chunks at the end of the band; the band starts at column 3
+    let cam = CameraSpec::from_hfov(45, 29, 1.3, 0.05, 20.0).unwrap();
+    let (iw, ih) = (51usize, 29usize);
+    for (k, scene) in scenes.iter().enumerate() {
+        let poses = if k == 0 {
+            box_house_poses(&bh, 0.2)
+        } else {
+            room_poses(scene, 0.26)
+        };
+        for simd in [true, false] {
+            let r = Renderer::new(scene).with_simd(simd);
+            for pose in poses.iter().take(6) {
+                let want = render_image(&r, &cam, pose);
+                for with_instance in [false, true] {
+                    let (mut depth, mut id) = (vec![-3.0f32; iw * ih], vec![77u16; iw * ih]);
+                    let inst = with_instance.then_some(&mut id[..]);
+                    let mut t = RgbdTarget::depth_only(&mut depth, inst, iw as u32, ih as u32)
+                        .unwrap()
+                        .with_x_offset(3);
+                    r.render(&cam, pose, &mut t, &mut RenderScratch::default()).unwrap();
+                    for y in 0..ih {
+                        for x in 0..iw {
+                            let o = y * iw + x;
+                            if !(3..48).contains(&x) {
+                                assert_eq!((depth[o], id[o]), (-3.0, 77), "outside the band ({x},{y})");
+                                continue;
+                            }
+                            let s = y * 45 + x - 3;
+                            assert_eq!(depth[o].to_bits(), want.depth[s].to_bits(), "({x},{y})");
+                            assert_eq!(id[o], if with_instance { want.id[s] } else { 77 });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -227,14 +227,51 @@ impl CameraRig {
                 ),
             ));
         }
+        let mut target = RgbdTarget::new(&mut obs.rgb, &mut obs.depth_m, &mut obs.instance, w, h)?;
+        self.render_into(renderer, world_from_base, &mut target, scratch)
+    }
+
+    /// [`CameraRig::render`] without colour: writes `obs.depth_m` and, if `with_instance`,
+    /// `obs.instance` (bit for bit what `render` writes), leaves the other buffers untouched and
+    /// skips shading entirely (for depth-only users such as PointNav). Same errors as `render`.
+    pub fn render_depth(
+        &self,
+        renderer: &Renderer,
+        world_from_base: &Pose,
+        obs: &mut Observation,
+        scratch: &mut RenderScratch,
+        with_instance: bool,
+    ) -> Result<()> {
+        let (w, h) = (self.layout.width_px(), self.layout.height_px());
+        if (obs.width_px, obs.height_px) != (w, h) {
+            return Err(SimError::config(
+                "observation",
+                format!(
+                    "is {}x{} but the rig's stitched view is {w}x{h}",
+                    obs.width_px, obs.height_px
+                ),
+            ));
+        }
+        let instance = with_instance.then_some(&mut obs.instance[..]);
+        let mut target = RgbdTarget::depth_only(&mut obs.depth_m, instance, w, h)?;
+        self.render_into(renderer, world_from_base, &mut target, scratch)
+    }
+
+    /// Render every panel into its band of `target` (sized for the stitched view).
+    fn render_into(
+        &self,
+        renderer: &Renderer,
+        world_from_base: &Pose,
+        target: &mut RgbdTarget,
+        scratch: &mut RenderScratch,
+    ) -> Result<()> {
         if !world_from_base.is_finite() {
             return Err(SimError::config("world_from_base", "must be finite"));
         }
-        let mut target = RgbdTarget::new(&mut obs.rgb, &mut obs.depth_m, &mut obs.instance, w, h)?;
         for (i, cam) in self.cameras.iter().enumerate() {
             target.set_x_offset(self.layout.panel_x_offset_px(i));
             let world_from_camera = *world_from_base * *cam.base_from_camera();
-            renderer.render(cam.spec(), &world_from_camera, &mut target, scratch)?;
+            renderer.render(cam.spec(), &world_from_camera, target, scratch)?;
         }
         Ok(())
     }

@@ -363,3 +363,39 @@ fn render_writes_each_panel_into_its_band() {
         .render(&renderer, &pose, &mut small, &mut RenderScratch::default())
         .is_err());
 }
+
+#[test]
+fn render_depth_writes_the_full_renders_depth_and_ids_and_nothing_else() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let scene = gen.generate(2).unwrap();
+    let renderer = Renderer::new(&scene);
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let c = scene.rooms[0].rects[0].center_m();
+    let pose = agent_pose(c[0], c[1], 0.7);
+    let mut scratch = RenderScratch::default();
+    let mut full = Observation::for_rig(&rig);
+    rig.render(&renderer, &pose, &mut full, &mut scratch).unwrap();
+    for with_instance in [false, true] {
+        let mut obs = Observation::for_rig(&rig);
+        obs.rgb.fill(9);
+        obs.instance.fill(999);
+        rig.render_depth(&renderer, &pose, &mut obs, &mut scratch, with_instance)
+            .unwrap();
+        assert!(obs
+            .depth_m
+            .iter()
+            .zip(&full.depth_m)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(obs.rgb.iter().all(|&v| v == 9), "rgb must be left alone");
+        if with_instance {
+            assert_eq!(obs.instance, full.instance);
+        } else {
+            assert!(obs.instance.iter().all(|&v| v == 999));
+        }
+    }
+    assert!(full.depth_m.iter().filter(|&&d| d > 0.0).count() > full.depth_m.len() / 2);
+    let mut wrong = Observation::new(10, 10);
+    assert!(rig
+        .render_depth(&renderer, &pose, &mut wrong, &mut scratch, false)
+        .is_err());
+}
