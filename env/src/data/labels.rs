@@ -344,3 +344,115 @@ impl<'a> LabelAssembler<'a> {
         Ok((Action::Turn { direction, target }, kept))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::AnchorSelector;
+    use crate::episode::{Instruction, InstructionStyle, Subtask};
+    use gvln_sim::frames::wrap_angle;
+    use gvln_sim::robot::PrimitiveAction::{self, MoveForward as F, TurnLeft as L};
+
+    fn drive(actions: &[PrimitiveAction]) -> Vec<PlanarPose> {
+        let mut p = PlanarPose::new(0.0, 0.0, 0.0);
+        let mut out = vec![p];
+        for a in actions {
+            p = match a {
+                F => PlanarPose::new(
+                    p.x_m + 0.25 * p.yaw_rad.cos(),
+                    p.y_m + 0.25 * p.yaw_rad.sin(),
+                    p.yaw_rad,
+                ),
+                L => PlanarPose::new(p.x_m, p.y_m, wrap_angle(p.yaw_rad + 15f32.to_radians())),
+                _ => p,
+            };
+            out.push(p);
+        }
+        out
+    }
+
+    /// Two subtasks around a corner waypoint at (1.75, 0): the agent passes it at step 7 and turns
+    /// left 90° in place at (2, 0) from step 8 to 14.
+    fn episode(sub0: &str, sub1: &str) -> Episode {
+        let text = format!("{sub0} {sub1}");
+        let n0 = sub0.chars().count();
+        let mut instruction = Instruction::new(text.clone(), InstructionStyle::R2r);
+        instruction.subtasks = vec![
+            Subtask {
+                text: sub0.into(),
+                char_start: 0,
+                char_end: n0,
+                checklist: vec!["sofa".into(), "hall".into()],
+                waypoint_start: 0,
+                waypoint_end: 1,
+            },
+            Subtask {
+                text: sub1.into(),
+                char_start: n0 + 1,
+                char_end: text.chars().count(),
+                checklist: vec!["door".into(), "rug".into()],
+                waypoint_start: 1,
+                waypoint_end: 2,
+            },
+        ];
+        Episode {
+            episode_id: "t".into(),
+            trajectory_id: "t".into(),
+            scene_id: "gvln/house_0".into(),
+            house_seed: None,
+            split: "train".into(),
+            start_position_m: [0.0, 0.0, 0.0],
+            start_heading_rad: 0.0,
+            goal_position_m: [2.0, 2.0, 0.0],
+            goal_radius_m: 3.0,
+            reference_path_m: vec![[0.0, 0.0, 0.0], [1.75, 0.0, 0.0], [2.0, 2.0, 0.0]],
+            geodesic_distance_m: None,
+            instruction,
+        }
+    }
+
+    /// The boundary moves to the turn's first step when the next subtask names the executed direction,
+    /// to its last step when the current one does, and stays at the closest approach (step 7) when
+    /// neither names it or the named direction is the opposite of the measured rotation.
+    #[test]
+    fn turn_boundaries_are_repaired_from_measured_rotation() {
+        let cfg = DataEngineConfig::default();
+        let mut acts = vec![F; 8];
+        acts.extend([L; 6]);
+        acts.extend([F; 8]);
+        let poses = drive(&acts);
+        let turns = AnchorSelector::turn_runs(&poses, &acts);
+        assert_eq!((turns[0].start_step, turns[0].end_step), (8, 14));
+        let b = |s0: &str, s1: &str| {
+            let ep = episode(s0, s1);
+            ep.validate().unwrap();
+            LabelAssembler::subtask_boundaries(&cfg, &ep, &poses, &turns)
+        };
+        assert_eq!(b("walk past the sofa", "turn left and go to the door"), vec![8]);
+        assert_eq!(b("walk past the sofa and turn left", "go to the door"), vec![14]);
+        assert_eq!(b("walk past the sofa", "go to the door"), vec![7]);
+        assert_eq!(b("walk past the sofa", "turn right at the door"), vec![7]);
+    }
+
+    /// Subtask lookup, segment ends and STOP: only on the last subtask within the tolerance.
+    #[test]
+    fn subtask_segments_and_stop() {
+        let cfg = DataEngineConfig::default();
+        let mut acts = vec![F; 8];
+        acts.extend([L; 6]);
+        acts.extend([F; 8]);
+        let poses = drive(&acts);
+        let turns = AnchorSelector::turn_runs(&poses, &acts);
+        let ep = episode("walk past the sofa", "turn left and go to the door");
+        let scene = Scene::empty("t", gvln_scenes::Rect::new([-1.0, -1.0], [4.0, 4.0]), 2.6);
+        let grid = NavGrid::build(&scene, &cfg.agent.nav_grid_config()).unwrap();
+        let rig = CameraRig::preset("groundingvln").unwrap();
+        let l = LabelAssembler::new(&cfg, &ep, &scene, &grid, &rig, &poses, &turns, 0.35);
+        assert_eq!((l.subtask_count(), l.subtask_at(7), l.subtask_at(8)), (2, 0, 1));
+        assert_eq!((l.segment_end(0), l.segment_end(8)), (8, 22));
+        // The last pose is (2, 2): on the goal.
+        assert!(l.stop_allowed(22));
+        // 0.25 m short of the goal is inside 0.35 m; 0.5 m short is not; the first subtask never stops.
+        assert!(l.stop_allowed(21) && !l.stop_allowed(20) && !l.stop_allowed(7));
+    }
+}
