@@ -341,12 +341,23 @@ impl NavEnv {
         let house = &r.house;
         let pose = self.agent.pose();
         let rig = &self.resolved.rig;
-        rig.render(
-            &house.renderer,
-            &pose.world_from_base(),
-            &mut self.obs,
-            &mut self.scratch,
-        )?;
+        if out.rgb.is_empty() {
+            // depth-only observers (PointNav): no shading; depth bits equal a full render's
+            rig.render_depth(
+                &house.renderer,
+                &pose.world_from_base(),
+                &mut self.obs,
+                &mut self.scratch,
+                false,
+            )?;
+        } else {
+            rig.render(
+                &house.renderer,
+                &pose.world_from_base(),
+                &mut self.obs,
+                &mut self.scratch,
+            )?;
+        }
         self.resolved
             .depth_noise
             .apply_to_observation(rig, &mut self.obs, &mut r.noise_rng)?;
