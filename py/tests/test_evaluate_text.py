@@ -249,3 +249,16 @@ def test_http_spec_runs_the_served_model(stop_server: tuple[str, list[dict[str, 
     assert (s["decisions"], s["steps"], s["invalid_decisions"]) == (1.0, 1.0, 0.0)
     assert len(bodies) == 2 and all(b["model"] == "qwen-test" for b in bodies)
     assert bodies[0]["messages"][0]["role"] == "system"
+
+    # a Python callable is shown exactly the messages the HTTP policy sends
+    bodies.clear()
+    spec = {"http": {"base_url": url, "model": "qwen-test", "retries": 0}}
+    gvln.evaluate(spec, episodes=2, num_threads=1)
+    shown: list[Any] = []
+
+    def stop(d: dict[str, Any]) -> str:
+        shown.append(d["messages"])
+        return '<think>I have not moved yet. I am done.</think>\n{"subtask": "stop", "action": "STOP"}'
+
+    gvln.evaluate(stop, policy_kind="decision", episodes=2, num_threads=1)
+    assert shown == [b["messages"] for b in bodies]
