@@ -132,6 +132,13 @@ impl PyGearAnchorSet {
         })
     }
 
+    /// Write the set as a GEAR set at `path` (`docs/gear_set.md`; prompt parts kept in each
+    /// anchor's `meta`), reopenable with `GearAnchorSet.open`. Returns the number of anchors.
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<usize> {
+        let set = self.set.clone();
+        enter_engine(py, move || set.save(&path).map(|s| s.anchors))
+    }
+
     /// Number of anchors.
     fn __len__(&self) -> usize {
         self.set.len()
@@ -304,7 +311,13 @@ pub fn gear_advantages<'py>(
             w_wrong,
             ..Default::default()
         };
-        cfg.validate()?;
+        cfg.validate().map_err(|e| match e {
+            EnvError::Invalid(reason) => EnvError::Config {
+                field: "gear".into(),
+                reason,
+            },
+            e => e,
+        })?;
         let samples: Vec<GroupSample> = r
             .iter()
             .zip(valid.iter().zip(&correct))

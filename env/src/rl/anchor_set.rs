@@ -98,7 +98,7 @@ impl AnchorSet {
                 }
                 // Ids are unique per env; several envs may pass the same episode.
                 for a in &mut out {
-                    a.id = format!("env{j}/{}", a.id);
+                    a.id = format!("env{j}.{}", a.id);
                 }
                 Ok(out)
             })
@@ -123,6 +123,29 @@ impl AnchorSet {
             .map(|id| LiveAnchor::from_gear_set(&set, id))
             .collect::<Result<Vec<_>>>()?;
         AnchorSet::new(anchors, gear, tolerances)
+    }
+
+    /// Write the set as a GEAR set at `dir` ([`crate::gear::GearSetWriter`], with each anchor's
+    /// instance categories; meta: `instruction`, `subtasks`, `history`, `gold_text`), so it can be
+    /// reopened with [`AnchorSet::open`].
+    pub fn save(&self, dir: &std::path::Path) -> Result<crate::gear::GearSetSummary> {
+        let mut w = crate::gear::GearSetWriter::create(dir)?;
+        for a in &self.anchors {
+            let cats: std::collections::BTreeMap<u16, String> = a
+                .categories
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| c.clone().map(|c| (i as u16, c)))
+                .collect();
+            let meta = serde_json::json!({
+                "instruction": a.instruction,
+                "subtasks": a.subtasks,
+                "history": a.history,
+                "gold_text": a.gold.as_ref().map(|g| g.to_text()),
+            });
+            w.push_with_categories(&a.anchor, &a.map, &a.id, meta, &cats)?;
+        }
+        w.finish()
     }
 
     /// Number of anchors.

@@ -133,7 +133,7 @@ impl GroundedEnv {
             .map(|(_, c)| c.clone())
             .unwrap_or_else(|| instance_categories(&house.ctx.scene));
         LiveAnchor::new(
-            format!("{}/{}", ep.episode_id, inner.decisions()),
+            anchor_id(&ep.episode_id, inner.decisions()),
             anchor,
             Some(gold),
             categories,
@@ -185,6 +185,15 @@ impl GroundedEnv {
             }
         }
     }
+}
+
+/// A GEAR-set-safe id (`[A-Za-z0-9_.-]`) of decision `decision` of episode `episode_id`.
+fn anchor_id(episode_id: &str, decision: u32) -> String {
+    let ep: String = episode_id
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || "_.-".contains(c) { c } else { '_' })
+        .collect();
+    format!("ep{ep}.d{decision}")
 }
 
 /// R_invalid's breakdown, as [`crate::gear::score_output`] returns it for a malformed output

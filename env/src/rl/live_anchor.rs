@@ -43,7 +43,7 @@ pub fn instance_categories(scene: &Scene) -> Arc<Vec<Option<String>>> {
 /// A GEAR anchor with everything scoring and prompting need.
 #[derive(Clone, Debug)]
 pub struct LiveAnchor {
-    /// Stable id: `"{episode_id}/{decision_index}"` for live anchors.
+    /// Stable id (`[A-Za-z0-9_.-]`): `"env{j}.ep{episode_id}.d{decision_index}"` for live anchors.
     pub id: String,
     /// The anchor (observation, rig, pose, route, gold annotations).
     pub anchor: Anchor,
@@ -80,16 +80,28 @@ impl LiveAnchor {
             cats[*k as usize] = Some(v.clone());
         }
         let reward_anchor = anchor.reward_anchor();
+        // Sets written by `AnchorSet::save` keep the prompt parts in `meta`.
+        let meta = &r.meta;
+        let strings = |k: &str| -> Vec<String> {
+            meta.get(k)
+                .and_then(|v| v.as_array())
+                .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
+                .unwrap_or_default()
+        };
+        let gold = meta
+            .get("gold_text")
+            .and_then(|v| v.as_str())
+            .and_then(|t| crate::protocol::parse_decision(t).ok());
         Ok(LiveAnchor {
             id: id.to_string(),
             anchor,
             map,
             map_note: None,
-            gold: None,
+            gold,
             categories: Arc::new(cats),
-            instruction: None,
-            subtasks: Vec::new(),
-            history: Vec::new(),
+            instruction: meta.get("instruction").and_then(|v| v.as_str()).map(str::to_string),
+            subtasks: strings("subtasks"),
+            history: strings("history"),
             reward_anchor,
         })
     }

@@ -336,7 +336,10 @@ impl GroundedEnvConfig {
 
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        self.gear.validate()?;
+        self.gear.validate().map_err(|e| match e {
+            EnvError::Invalid(reason) => config_err("gear", reason),
+            e => e,
+        })?;
         self.pixel_goal().validate()
     }
 }

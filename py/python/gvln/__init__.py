@@ -6,10 +6,12 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium
 
+from gvln import _core
 from gvln._core import (
     ConfigError,
     GvlnError,
@@ -22,18 +24,33 @@ from gvln._core import (
     __version__,
 )
 from gvln._core import evaluate as _evaluate
-from gvln.envs import ACTIONS, GvlnVectorEnv, NavEnv, NavVectorEnv, PointNavEnv, PointNavVectorEnv
+from gvln.envs import (
+    ACTIONS,
+    GroundedEnv,
+    GroundedVectorEnv,
+    GvlnVectorEnv,
+    NavEnv,
+    NavVectorEnv,
+    PixelGoalEnv,
+    PixelGoalVectorEnv,
+    PointNavEnv,
+    PointNavVectorEnv,
+)
 
 __all__ = [
     "ACTIONS",
     "ConfigError",
     "GvlnError",
     "GvlnIOError",
+    "GroundedEnv",
+    "GroundedVectorEnv",
     "GvlnVectorEnv",
     "InvalidInputError",
     "NavEnv",
     "NavVectorEnv",
     "PanicError",
+    "PixelGoalEnv",
+    "PixelGoalVectorEnv",
     "PointNavEnv",
     "PointNavVectorEnv",
     "ShapeError",
@@ -86,9 +103,15 @@ def _register() -> None:
     for name, single, vector in (
         ("gvln/Nav-v0", "gvln.envs:NavEnv", "gvln.envs:NavVectorEnv"),
         ("gvln/PointNav-v0", "gvln.envs:PointNavEnv", "gvln.envs:PointNavVectorEnv"),
+        ("gvln/PixelGoal-v0", "gvln.envs:PixelGoalEnv", "gvln.envs:PixelGoalVectorEnv"),
+        ("gvln/Grounded-v0", "gvln.envs:GroundedEnv", "gvln.envs:GroundedVectorEnv"),
     ):
         if name not in gymnasium.registry:
             gymnasium.register(id=name, entry_point=single, vector_entry_point=vector)
+    if "gvln/GearAnchors-v0" not in gymnasium.registry:
+        gymnasium.register(id="gvln/GearAnchors-v0", vector_entry_point="gvln.envs:GearAnchorsVectorEnv")
 
 
 _register()
+# rayon pools do not survive fork(): a forked child rebuilds the pool of every batch it inherited.
+os.register_at_fork(after_in_child=_core._after_fork_in_child)

@@ -5,6 +5,7 @@ vector envs (``gymnasium.vector.VectorEnv``, NEXT_STEP autoreset), both thin wra
 from __future__ import annotations
 
 import json
+import string
 from typing import Any
 
 import gymnasium
@@ -272,3 +273,404 @@ class PointNavVectorEnv(GvlnVectorEnv):
     """Vector entry point of ``gvln/PointNav-v0``."""
 
     _kind = "point_nav"
+
+
+# ---------------------------------------------------------------------------------------------
+# High-level envs: gvln/PixelGoal-v0 (structured MOVE / TURN / STOP) and gvln/Grounded-v0 (text)
+
+#: Kinds of the PixelGoal ``kind`` action part, in order.
+PIXEL_GOAL_KINDS = ("MOVE", "TURN", "STOP")
+#: Directions of the PixelGoal ``direction`` action part, in order.
+PIXEL_GOAL_DIRECTIONS = ("left", "right")
+#: Longest text a ``gvln/Grounded-v0`` action space admits (the env itself accepts any str).
+GROUNDED_MAX_TEXT = 8192
+#: The ``Text`` charset of Grounded actions: printable ASCII (tags, JSON, brackets, digits) plus
+#: whitespace and newlines.
+GROUNDED_CHARSET = string.printable
+
+_DECISION_SECTIONS = ("executor", "gear", "motion_tolerances", "oracle")
+
+
+def decision_config_json(kind: str, config: dict[str, Any]) -> str:
+    """The JSON config of a high-level Rust env from keyword arguments: ``NavEnvConfig`` fields at
+    the top level, plus the sections ``executor`` (and for ``grounded``: ``gear``,
+    ``motion_tolerances``, ``oracle``) as dicts."""
+    sections = _DECISION_SECTIONS if kind == "grounded" else ("executor",)
+    top = {k: config[k] for k in sections if k in config}
+    nav = {k: v for k, v in config.items() if k not in sections}
+    return json.dumps({**top, "nav": nav})
+
+
+def _decision_obs_space(core: _core.DecisionVecEnv) -> spaces.Dict:
+    h, w = core.image_shape
+    vocab = core.vocabulary or ["<pad>"]
+    return spaces.Dict(
+        {
+            "rgb": spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8),
+            "depth": spaces.Box(0.0, core.max_depth_m, shape=(h, w, 1), dtype=np.float32),
+            "instruction": spaces.Box(0, len(vocab) - 1, shape=(core.num_tokens,), dtype=np.int64),
+        }
+    )
+
+
+def pixel_goal_action_space() -> spaces.Dict:
+    """``Dict(kind=Discrete(3) MOVE/TURN/STOP, direction=Discrete(2) left/right, point=Box int64
+    [0, 1000]^2)``: normalized coordinates over the whole stitched image, x then y."""
+    return spaces.Dict(
+        {
+            "kind": spaces.Discrete(3),
+            "direction": spaces.Discrete(2),
+            "point": spaces.Box(0, 1000, shape=(2,), dtype=np.int64),
+        }
+    )
+
+
+def grounded_action_space() -> spaces.Text:
+    """``Text(max_length=8192, min_length=0, charset=printable ASCII)``."""
+    return spaces.Text(GROUNDED_MAX_TEXT, min_length=0, charset=GROUNDED_CHARSET)
+
+
+def _pixel_parts(actions: Any, n: int) -> tuple[Any, Any, Any]:
+    """``(kind, direction, point)`` arrays of a batched Dict action, or of a list of n dicts."""
+    if isinstance(actions, dict):
+        return actions["kind"], actions["direction"], actions["point"]
+    seq = list(actions)
+    if len(seq) != n or not all(isinstance(a, dict) for a in seq):
+        raise _core.ShapeError(
+            f"actions must be a dict of batched arrays (kind, direction, point) or a list of {n} dicts"
+        )
+    return (
+        np.array([int(a["kind"]) for a in seq], dtype=np.int64),
+        np.array([int(a.get("direction", 0)) for a in seq], dtype=np.int64),
+        np.array([np.asarray(a.get("point", (0, 0))).reshape(2) for a in seq], dtype=np.int64),
+    )
+
+
+def _texts(actions: Any, n: int) -> list[str]:
+    if isinstance(actions, str):
+        actions = [actions]
+    seq = list(actions)
+    if len(seq) != n or not all(isinstance(t, str) for t in seq):
+        raise _core.ShapeError(f"actions must be a sequence of {n} str (one model output per env)")
+    return seq
+
+
+class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 2}
+    _kind = "pixel_goal"
+
+    def __init__(self, render_mode: str | None = None, *, env_id: int = 0, copy: bool = True, **config: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise _core.ConfigError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.copy = copy
+        self._core = _core.DecisionVecEnv(self._kind, 1, 1, env_id, decision_config_json(self._kind, config))
+        self._views = self._core.views()
+        self._obs = {k: self._views[k][0] for k in ("rgb", "depth", "instruction")}
+        self.observation_space = _decision_obs_space(self._core)  # type: ignore[assignment]
+        self.vocabulary: list[str] = self._core.vocabulary
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
+
+    def _info(self) -> dict[str, Any]:
+        v = self._views
+        info: dict[str, Any] = dict(self._core.episode_info(0))
+        info["env_id"] = int(v["env_id"][0])
+        info["geodesic_distance"] = float(v["geodesic_distance"][0])
+        info["collisions"] = int(v["collisions"][0])
+        return info
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
+        self._core.reset(None, None if seed is None else [int(seed)])
+        return self._observation(), self._info()
+
+    def _step_core(self, action: Any) -> None:
+        raise NotImplementedError
+
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        self._step_core(action)
+        v = self._views
+        terminated, truncated = bool(v["terminated"][0]), bool(v["truncated"][0])
+        info = self._info()
+        info["decision"] = self._core.decision_info(0)
+        if self._kind == "grounded":
+            info["gear"] = self._core.gear_info(0)
+        if terminated or truncated:
+            info["success"] = bool(v["success"][0])
+            info["spl"] = float(v["spl"][0])
+            metrics = self._core.episode_metrics(0)
+            if metrics is not None:
+                info["metrics"] = metrics
+        return self._observation(), float(v["rewards"][0]), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        if self.render_mode != "rgb_array":
+            return None
+        return np.array(self._views["rgb"][0])
+
+    def close(self) -> None:
+        pass
+
+
+class PixelGoalEnv(_DecisionEnvBase):
+    """``gvln/PixelGoal-v0``: one step is one high-level decision executed by the low-level
+    executor (A* on the local depth map, pure pursuit; TURN = 90° in place). The action is a
+    ``Dict``: ``kind`` (0 MOVE, 1 TURN, 2 STOP), ``direction`` (TURN: 0 left, 1 right), ``point``
+    (MOVE: the pixel goal, normalized ``[x, y]`` in [0, 1000] over the stitched image). Observations
+    are Nav-v0's (stitched ``rgb``, ``depth``, ``instruction`` tokens). Reward over the executed
+    motion: ``progress_weight * (d_before - d_after) + slack_per_step * primitive_steps`` plus
+    ``success_bonus`` on a STOP within the success distance. ``max_episode_steps`` counts primitive
+    steps (a decision moving nothing consumes one). ``info["decision"]`` describes the motion.
+    Keyword arguments: ``NavEnvConfig`` fields and ``executor`` (an ``ExecutorConfig`` dict)."""
+
+    _kind = "pixel_goal"
+
+    def __init__(self, render_mode: str | None = None, *, env_id: int = 0, copy: bool = True, **config: Any) -> None:
+        super().__init__(render_mode, env_id=env_id, copy=copy, **config)
+        self.action_space = pixel_goal_action_space()  # type: ignore[assignment]
+
+    def _step_core(self, action: Any) -> None:
+        if not isinstance(action, dict):
+            raise _core.ShapeError(f"a PixelGoal action is a dict with kind, direction, point; got {type(action)}")
+        missing = {"kind", "direction", "point"} - set(action)
+        if missing:
+            raise _core.ShapeError(f"the action dict lacks {sorted(missing)}")
+        point = np.asarray(action["point"])
+        if point.shape != (2,):
+            raise _core.ShapeError(f"point has shape {point.shape}, expected (2,)")
+        self._core.step_pixel(
+            np.asarray([action["kind"]]).reshape(1),
+            np.asarray([action["direction"]]).reshape(1),
+            point.reshape(1, 2),
+        )
+
+
+class GroundedEnv(_DecisionEnvBase):
+    """``gvln/Grounded-v0``: the action is the model's raw output (``<think>...</think>`` + one
+    JSON object, the protocol of the system prompt). The env parses it strictly, scores it with
+    GEAR at the live state (the anchor: current stitched RGB-D, true pose, reference route, the
+    pixel oracle's gold decision) and executes it. The reward is the GEAR total R_t;
+    ``info["gear"]`` holds every term and ``invalid_reason``. A malformed output gets R_invalid =
+    -1, moves nothing (one idle primitive step of the budget) and never raises.
+    :meth:`prompt` gives the chat messages of the current decision, :meth:`gold_text` the oracle's
+    answer. Keyword arguments: ``NavEnvConfig`` fields, ``executor``, ``gear`` (``GearConfig``),
+    ``motion_tolerances``, ``oracle`` (``PixelOracleConfig``)."""
+
+    _kind = "grounded"
+
+    def __init__(self, render_mode: str | None = None, *, env_id: int = 0, copy: bool = True, **config: Any) -> None:
+        super().__init__(render_mode, env_id=env_id, copy=copy, **config)
+        self.action_space = grounded_action_space()  # type: ignore[assignment]
+
+    def _step_core(self, action: Any) -> None:
+        if not isinstance(action, str):
+            raise _core.ShapeError(f"a Grounded action is the model's text (str), got {type(action).__name__}")
+        self._core.step_text([action])
+
+    def prompt(self) -> list[dict[str, Any]]:
+        """The OpenAI chat messages of the current decision (the stitched image as a PNG data URL)."""
+        return list(json.loads(self._core.prompt_json(0)))
+
+    def gold_text(self) -> str:
+        """The pixel oracle's output at the current state (a valid protocol text)."""
+        return self._core.gold_text(0)
+
+
+class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
+    """Native vector env over high-level Rust envs (NEXT_STEP autoreset, ``reset_mask``, views
+    unless ``copy=True``). ``infos`` as :class:`GvlnVectorEnv`'s plus ``decision`` (object array of
+    per-env dicts) and, for Grounded, ``gear`` (per-env reward breakdowns), masked by ``_decision``
+    / ``_gear`` where the env stepped (not autoreset)."""
+
+    metadata: dict[str, Any] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 2,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+    _kind = "pixel_goal"
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        num_threads: int = 0,
+        copy: bool = False,
+        render_mode: str | None = None,
+        **config: Any,
+    ) -> None:
+        self.num_envs = int(num_envs)
+        self.copy = copy
+        self.render_mode = render_mode
+        self._core = _core.DecisionVecEnv(
+            self._kind, self.num_envs, num_threads, 0, decision_config_json(self._kind, config)
+        )
+        self._views = self._core.views()
+        self._obs = {k: self._views[k] for k in ("rgb", "depth", "instruction")}
+        self.single_observation_space = _decision_obs_space(self._core)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.single_action_space = pixel_goal_action_space() if self._kind == "pixel_goal" else grounded_action_space()
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.vocabulary: list[str] = self._core.vocabulary
+        self._all = np.ones(self.num_envs, dtype=bool)
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
+
+    def _infos(self, stepped: bool) -> dict[str, Any]:
+        v = self._views
+        n = self.num_envs
+        done = v["terminated"] | v["truncated"]
+        infos: dict[str, Any] = {
+            "env_id": v["env_id"].copy(),
+            "_env_id": self._all.copy(),
+            "geodesic_distance": v["geodesic_distance"].copy(),
+            "_geodesic_distance": self._all.copy(),
+            "collisions": v["collisions"].copy(),
+            "_collisions": self._all.copy(),
+        }
+        if done.any():
+            infos["success"], infos["_success"] = v["success"].copy(), done.copy()
+            infos["spl"], infos["_spl"] = np.where(done, v["spl"], 0.0), done.copy()
+        reset = v["was_reset"]
+        if stepped:
+            moved = ~reset
+            dec = np.full(n, None, dtype=object)
+            gear = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(moved):
+                dec[i] = self._core.decision_info(int(i))
+                if self._kind == "grounded":
+                    gear[i] = self._core.gear_info(int(i))
+            infos["decision"], infos["_decision"] = dec, moved.copy()
+            if self._kind == "grounded":
+                infos["gear"], infos["_gear"] = gear, moved.copy()
+        if reset.any():
+            ids = np.full(n, None, dtype=object)
+            texts = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(reset):
+                info = self._core.episode_info(int(i))
+                ids[i], texts[i] = info.get("episode_id"), info.get("instruction")
+            infos["episode_id"], infos["_episode_id"] = ids, reset.copy()
+            infos["instruction"], infos["_instruction"] = texts, reset.copy()
+        return infos
+
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed if seed is None or isinstance(seed, int) else int(seed[0]))
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if options:
+            raise _core.ConfigError(f"unknown reset options {sorted(options)}; only 'reset_mask' is supported")
+        seeds: list[int] | None
+        if seed is None:
+            seeds = None
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+        self._core.reset(mask, seeds)
+        return self._observation(), self._infos(stepped=False)
+
+    def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._kind == "pixel_goal":
+            self._core.step_pixel(*_pixel_parts(actions, self.num_envs))
+        else:
+            self._core.step_text(_texts(actions, self.num_envs))
+        v = self._views
+        rewards = v["rewards"].astype(np.float64)
+        term, trunc = v["terminated"], v["truncated"]
+        if self.copy:
+            term, trunc = term.copy(), trunc.copy()
+        return self._observation(), rewards, term, trunc, self._infos(stepped=True)
+
+    def prompts(self) -> list[list[dict[str, Any]]]:
+        """Grounded only: the chat messages of every env's current decision."""
+        return [list(json.loads(self._core.prompt_json(i))) for i in range(self.num_envs)]
+
+    def gold_texts(self) -> list[str]:
+        """Grounded only: the pixel oracle's output at every env's current state."""
+        return [self._core.gold_text(i) for i in range(self.num_envs)]
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        if self.render_mode != "rgb_array":
+            return None
+        return tuple(np.array(x) for x in self._views["rgb"])
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass
+
+
+class PixelGoalVectorEnv(DecisionVectorEnv):
+    """Vector entry point of ``gvln/PixelGoal-v0``."""
+
+    _kind = "pixel_goal"
+
+
+class GroundedVectorEnv(DecisionVectorEnv):
+    """Vector entry point of ``gvln/Grounded-v0``: ``step`` takes a sequence of ``num_envs`` str."""
+
+    _kind = "grounded"
+
+
+class GearAnchorsVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
+    """``gvln/GearAnchors-v0`` (vector entry point only): each sub-env holds one GEAR anchor, a
+    one-step bandit for GRPO sampling loops. ``reset()`` returns ``obs = {"image": [N, H, W, 3]
+    uint8, "anchor_index": [N] int64}`` and ``infos["prompt"]`` (N chat-message lists) and
+    ``infos["anchor_id"]``; ``step(completions)`` takes G completions per anchor (a list of N lists
+    of str) and returns ``(next_obs, rewards [N, G], terminations (all True), truncations,
+    infos)`` with ``infos["breakdowns"]`` (N lists of G dicts), ``infos["advantages"]`` ([N, G],
+    GEAR's group-relative advantages) and the next anchors' prompts. Built by
+    :class:`gvln.gear.GearAnchors` (see it for the arguments)."""
+
+    metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        from gvln.gear import GearAnchors
+
+        self.num_envs = int(num_envs)
+        self.render_mode = None
+        self.anchors = GearAnchors(self.num_envs, **kwargs)
+        h, w = self.anchors.image_shape
+        m = len(self.anchors.set)
+        self.single_observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8),
+                "anchor_index": spaces.Discrete(m),
+            }
+        )
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.single_action_space = spaces.Sequence(grounded_action_space())
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def _obs_infos(self, prompts: list[dict[str, Any]]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        obs = {
+            "image": np.stack([p["images"][-1] for p in prompts]),
+            "anchor_index": np.array([p["anchor_index"] for p in prompts], dtype=np.int64),
+        }
+        infos = {"prompt": [p["messages"] for p in prompts], "anchor_id": [p["anchor_id"] for p in prompts]}
+        return obs, infos
+
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if options:
+            raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
+        s = seed if seed is None or isinstance(seed, int) else int(seed[0])
+        super().reset(seed=s)
+        return self._obs_infos(self.anchors.reset(seed=s))
+
+    def step(self, actions: Any) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        rewards, breakdowns, advantages = self.anchors.step(actions)
+        obs, infos = self._obs_infos(self.anchors.prompts())
+        infos["breakdowns"], infos["advantages"] = breakdowns, advantages
+        n = self.num_envs
+        return obs, rewards, np.ones(n, dtype=bool), np.zeros(n, dtype=bool), infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass

@@ -1,0 +1,132 @@
+"""gvln/GearAnchors-v0 and gvln.gear.GearAnchors: prompts, step shapes, advantages against
+hand-worked values, GEAR-set round trip."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+
+import gvln
+import gvln.gear
+from gvln import _core
+
+KW: dict[str, Any] = {"houses": 2, "episodes_per_house": 2, "vocab_houses": 2}
+
+
+@pytest.fixture(scope="module")
+def live() -> _core.GearAnchorSet:
+    # 4 anchors along the pixel oracle's path from two envs
+    from gvln.envs import decision_config_json
+
+    return _core.GearAnchorSet.from_live(decision_config_json("grounded", KW), 4, 2, 5, 2)
+
+
+def hand_advantages(r: list[float], valid: list[bool], correct: list[bool]) -> list[float]:
+    """The appendix formula worked out in plain Python: population std, eps 0.05, tau 0.02, w_wrong 0.4."""
+    m = sum(r) / len(r)
+    sd = (sum((x - m) ** 2 for x in r) / len(r)) ** 0.5
+    if not any(valid) or sd < 0.02:
+        w = 0.0
+    elif not any(correct):
+        w = 0.4
+    else:
+        w = 1.0
+    return [w * (x - m) / max(sd, 0.05) for x in r]
+
+
+def test_plain_class_prompts_and_step(live: _core.GearAnchorSet) -> None:
+    ga = gvln.gear.GearAnchors(2, anchors=live)
+    prompts = ga.reset()
+    assert [p["anchor_index"] for p in prompts] == [0, 1]
+    p = prompts[0]
+    assert p["anchor_id"] == live.ids[0]
+    assert p["images"][0].shape == (256, 960, 3) and p["images"][0].dtype == np.uint8
+    roles = [m["role"] for m in p["messages"]]
+    assert roles[0] == "system" and roles[-1] == "user"
+    assert {"type": "image"} in p["messages"][-1]["content"]  # placeholder, image given as an array
+    gold = [live.gold_text(i) for i in range(2)]
+    completions = [[gold[0], "nonsense", gold[0]], ["<think>x</think>", "y", "z"]]
+    rewards, breakdowns, adv = ga.step(completions)
+    assert rewards.shape == (2, 3) and adv.shape == (2, 3) and len(breakdowns) == 2 and len(breakdowns[0]) == 3
+    assert breakdowns[0][1]["invalid_reason"]["code"] == "missing_think"
+    assert list(rewards[1]) == [-1.0, -1.0, -1.0]
+    # the same numbers from the direct score call
+    for i, group in enumerate(completions):
+        for k, text in enumerate(group):
+            assert rewards[i, k] == live.score(i, text)["total"]
+    # advantages: the appendix formula, worked in plain Python
+    for i in range(2):
+        r = list(rewards[i])
+        v = [not b["invalid"] for b in breakdowns[i]]
+        c = [bool(b["decision_correct"]) for b in breakdowns[i]]
+        assert np.allclose(adv[i], hand_advantages(r, v, c), atol=1e-12)
+    assert adv[1].tolist() == [0.0, 0.0, 0.0], "an all-invalid group has no advantage"
+    # {gold, garbage, gold}: mean = (2r - 1)/3, std = sqrt(2) (r + 1)/3 -> A = (1/sqrt 2, -sqrt 2, 1/sqrt 2)
+    assert np.allclose(adv[0], [2**-0.5, -(2**0.5), 2**-0.5], atol=1e-9)
+    assert [p["anchor_index"] for p in ga.prompts()] == [2, 3], "step moves to the next anchors"
+
+
+def test_make_vec_gear_anchors(live: _core.GearAnchorSet) -> None:
+    venv = gymnasium.make_vec("gvln/GearAnchors-v0", num_envs=2, anchors=live)
+    obs, infos = venv.reset(seed=3)
+    assert venv.observation_space.contains(obs)
+    assert obs["image"].shape == (2, 256, 960, 3) and len(infos["prompt"]) == 2
+    idx = obs["anchor_index"].tolist()
+    assert sorted(idx) != [] and infos["anchor_id"] == [live.ids[i] for i in idx]
+    g = 4
+    obs2, rewards, term, trunc, infos = venv.step([[live.gold_text(i)] * g for i in idx])
+    assert rewards.shape == (2, g) and term.all() and not trunc.any()
+    assert infos["advantages"].shape == (2, g)
+    assert np.all(infos["advantages"] == 0.0), "identical outputs: sigma 0 < tau_var"
+    venv.close()
+
+
+def test_advantages_function_matches_the_formula() -> None:
+    r = np.array([[0.9, -1.0, 0.3, 0.3], [0.2, 0.21, 0.2, 0.2], [0.5, -0.5, 0.1, 0.0]])
+    valid = np.array([[True, False, True, True], [True] * 4, [True] * 4])
+    correct = np.array([[True, False, False, False], [True] * 4, [False] * 4])
+    a = gvln.gear.advantages(r, 4, valid=valid, correct=correct)
+    assert a.shape == (3, 4)
+    for i in range(3):
+        assert np.allclose(a[i], hand_advantages(list(r[i]), list(valid[i]), list(correct[i])), atol=1e-12)
+    assert np.all(a[1] == 0.0)  # std 0.0043 < tau_var
+    assert np.allclose(a[2], 0.4 * (r[2] - r[2].mean()) / r[2].std())  # no correct decision: w_wrong
+    with pytest.raises(gvln.InvalidInputError, match="whole number of groups"):
+        gvln.gear.advantages(np.zeros(5), 4)
+    with pytest.raises(gvln.ConfigError):
+        gvln.gear.advantages(np.zeros(4), 4, eps_a=-1.0)
+
+
+def test_gear_set_round_trip_scores_identically(live: _core.GearAnchorSet, tmp_path: Path) -> None:
+    d = tmp_path / "gear"
+    assert live.save(str(d)) == len(live)
+    manifest = json.loads((d / "manifest.json").read_text())
+    assert manifest["anchors"] == len(live)
+    disk = gvln.gear.open_set(d)
+    assert disk.ids == live.ids
+    texts = [live.gold_text(0) or "", "nonsense", live.gold_text(1) or ""]
+    for i in range(len(live)):
+        for t in texts:
+            assert disk.score(i, t) == live.score(i, t)
+    ga = gvln.gear.GearAnchors(2, gear_set_dir=d)
+    assert ga.reset()[0]["messages"][0]["role"] == "system"
+
+
+def test_errors_name_the_problem(live: _core.GearAnchorSet, tmp_path: Path) -> None:
+    with pytest.raises(gvln.InvalidInputError, match="no anchor with id"):
+        live.score("nope", "x")
+    with pytest.raises(gvln.InvalidInputError, match="out of range"):
+        live.score(99, "x")
+    with pytest.raises(gvln.InvalidInputError, match="same G"):
+        live.score_groups([0, 1], [["a", "b"], ["c"]])
+    with pytest.raises(gvln.ShapeError):
+        gvln.gear.GearAnchors(2, anchors=live).step([["a"]])
+    with pytest.raises(gvln.ConfigError, match="exactly one"):
+        gvln.gear.GearAnchors(2)
+    with pytest.raises(gvln.GvlnError):
+        _core.GearAnchorSet.open(str(tmp_path / "missing"))
