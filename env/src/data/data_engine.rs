@@ -88,12 +88,20 @@ impl DataEngine {
         // goal has been passed.
         let full = closest_approaches(&raw.poses, &route_xy);
         let passed = if full.len() >= 2 { full[full.len() - 2].0 } else { 0 };
+        // Never within it: the closest approach after that is where the agent stops.
         let cut = raw
             .poses
             .iter()
             .enumerate()
             .skip(passed)
             .find(|(_, p)| goal_d(p) <= stopping_radius_m)
+            .or_else(|| {
+                raw.poses
+                    .iter()
+                    .enumerate()
+                    .skip(passed)
+                    .min_by(|a, b| goal_d(a.1).total_cmp(&goal_d(b.1)).then(a.0.cmp(&b.0)))
+            })
             .map(|(i, _)| i)
             .unwrap_or(raw.poses.len() - 1);
         let poses: Vec<PlanarPose> = raw.poses[..=cut].to_vec();

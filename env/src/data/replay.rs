@@ -76,12 +76,50 @@ const FINAL_APPROACH_M: f32 = 5.0;
 /// Route bearing beyond which the driver turns before moving (the side panels' outer half), radians.
 const TURN_FIRST_RAD: f32 = 1.4;
 
+/// A visible floor pixel (every 4th) whose point lies 0.5-3 m beyond `goal` on a clear straight line
+/// from the agent passing within 0.15 m of it: the line closest to the goal wins, then the shorter.
+fn pass_through_pixel(
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+    goal: [f32; 2],
+) -> Result<Option<gvln_sim::sensor::NormalizedPoint>> {
+    let here = [pose.x_m, pose.y_m];
+    let goal_d = polyline::dist(here, goal);
+    let l = rig.layout();
+    let wfb = pose.world_from_base();
+    let mut best: Option<(f32, f32, gvln_sim::sensor::NormalizedPoint)> = None;
+    for row in (0..l.height_px()).step_by(4) {
+        for col in (0..l.width_px()).step_by(4) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let Some(p) = rig.point_from_pixel_depth(&wfb, obs, px)? else {
+                continue;
+            };
+            let xy = [p.x, p.y];
+            let d = polyline::dist(here, xy);
+            if p.z.abs() > 0.06 || d < goal_d + 0.5 || d > goal_d + 3.0 {
+                continue;
+            }
+            let off = polyline::point_segment_dist(goal, here, xy);
+            if off > 0.15 || !grid.is_navigable(xy) || !grid.segment_clear(here, xy) {
+                continue;
+            }
+            if best.is_none_or(|b| (off, d) < (b.0, b.1)) {
+                best = Some((off, d, l.normalized_from_pixel(px)?));
+            }
+        }
+    }
+    Ok(best.map(|b| b.2))
+}
+
 struct Driver<'c> {
     cfg: &'c DataEngineConfig,
     dense: Vec<[f32; 2]>,
     dense_wp: Vec<usize>,
     progress: usize,
     last_turn: Option<TurnDirection>,
+    tried_pass_through: bool,
 }
 
 impl Driver<'_> {
@@ -168,7 +206,14 @@ impl Driver<'_> {
         }
         let final_leg = self.progress >= self.dense_wp[self.dense_wp.len().saturating_sub(2)];
         if final_leg && goal_d <= self.cfg.blind_radius_m && grid.segment_clear(here, goal) {
-            // The goal is under the camera: it cannot be pointed at any more.
+            // The goal is under the camera and cannot be pointed at: once, aim at visible floor
+            // beyond it on a straight line through it (the stopping radius ends the motion there).
+            if !self.tried_pass_through {
+                self.tried_pass_through = true;
+                if let Some(n) = pass_through_pixel(rig, &pose, obs, grid, goal)? {
+                    return Ok(Some(ExecutorCommand::Move { point: n }));
+                }
+            }
             return Ok(None);
         }
         let ahead = |min_m: f32| {
@@ -292,6 +337,7 @@ impl Replay {
             dense_wp,
             progress: 0,
             last_turn: None,
+            tried_pass_through: false,
         };
         let arrive_m = cfg.executor.arrival_radius_m + cfg.executor.cell_m;
         let mut commands = Vec::new();
