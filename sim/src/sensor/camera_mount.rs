@@ -8,19 +8,20 @@ use crate::math::{Mat3, Pose, Rot3, Vec3};
 
 /// Mount of one camera on the agent base (frames: DESIGN §2, [`crate::frames`]).
 ///
-/// The cameras of a rig form a rigid **head**: each camera is yawed by `yaw_rad` about the head's
-/// up axis, and the head is pitched down by `pitch_down_rad` about the base's left axis (+Y). With
-/// every camera at the same position and pitch, the rig is one rotated copy of the level rig, so
-/// panels whose fields of view abut when level (groundingvln: yaw ±60°, HFOV 60°) still share their
-/// edge rays exactly at any pitch: the stitched view has no gap and no overlap. The price is that a
-/// yawed camera's horizon is rolled when the head is pitched (≈13° for yaw 60°, pitch 15°).
-/// The front camera (`yaw_rad = 0`) is simply pitched down.
+/// Each camera is pitched down by `pitch_down_rad` about **its own** left axis, then yawed by
+/// `yaw_rad` about the base's up axis, as Habitat orients a sensor (`rotateX(pitch)` then
+/// `rotateY(yaw)` in its Y-up frame), which is how the paper's panels were rendered. Every camera's
+/// horizon therefore stays level at any pitch. Panels whose fields of view abut when level
+/// (groundingvln: yaw ±60°, HFOV 60°) share their edge rays exactly at pitch 0; pitched, adjacent
+/// edge rays stay mirror images about the seam's vertical plane (same elevation): at 15° the
+/// panels leave a ≈4° gap on the top row and overlap by ≈1.7° (≈9 px) on the centre row and
+/// ≈8.6° on the bottom row.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraMount {
-    /// Yaw about the head's up axis, radians, counter-clockwise seen from above (+ = left).
+    /// Yaw about the base's up axis, radians, counter-clockwise seen from above (+ = left).
     pub yaw_rad: f32,
-    /// Downward pitch of the head about the base's +Y (left) axis, radians, in `(-π/2, π/2)`.
+    /// Downward pitch about the camera's own left axis, radians, in `(-π/2, π/2)`.
     pub pitch_down_rad: f32,
     /// Height of the optical centre above the base origin (the floor), metres.
     pub height_m: f32,
@@ -56,11 +57,11 @@ impl CameraMount {
     /// The pose of the camera's **optical** frame (x right, y down, z forward) in the agent base
     /// frame (x forward, y left, z up): `p_base = base_from_camera * p_optical`.
     ///
-    /// `base_from_camera = T(forward_m, 0, height_m) · R_y(pitch_down_rad) · R_z(yaw_rad) · B`, where
+    /// `base_from_camera = T(forward_m, 0, height_m) · R_z(yaw_rad) · R_y(pitch_down_rad) · B`, where
     /// `B` is [`crate::frames::BODY_FROM_OPTICAL`] (optical -> camera body x forward, y left, z up),
-    /// `R_z` yaws the camera inside the head and `R_y` (about +Y, so +pitch tilts +X towards -Z)
-    /// pitches the whole head. Call [`CameraMount::validate`] first; non-finite fields give a
-    /// non-finite pose.
+    /// `R_y` (about +Y, so +pitch tilts +X towards -Z) pitches the camera about its own left axis
+    /// and `R_z` then yaws it about the base's up axis. Call [`CameraMount::validate`] first;
+    /// non-finite fields give a non-finite pose.
     pub fn base_from_camera(&self) -> Pose {
         let b = crate::frames::BODY_FROM_OPTICAL;
         // BODY_FROM_OPTICAL is given as rows; glam wants columns.
@@ -69,8 +70,8 @@ impl CameraMount {
             Vec3::new(b[0][1], b[1][1], b[2][1]),
             Vec3::new(b[0][2], b[1][2], b[2][2]),
         );
-        let rotation = Rot3::from_rotation_y(self.pitch_down_rad)
-            * Rot3::from_rotation_z(self.yaw_rad)
+        let rotation = Rot3::from_rotation_z(self.yaw_rad)
+            * Rot3::from_rotation_y(self.pitch_down_rad)
             * Rot3::from_mat3(&body_from_optical);
         Pose::from_parts(Vec3::new(self.forward_m, 0.0, self.height_m), rotation.normalize())
     }
@@ -119,6 +120,26 @@ mod tests {
         assert!(close(fwd, Vec3::new(c, 0.0, -s)), "{fwd:?}"); // 15 deg below the horizon
                                                                // The front camera's horizon stays level: its x axis is horizontal.
         assert!((m.base_from_camera().rotation * Vec3::X).z.abs() < 1e-6);
+    }
+
+    #[test]
+    fn yawed_cameras_keep_a_level_horizon_and_look_down_by_the_pitch() {
+        for (yaw_deg, pitch_deg) in [(60f32, 15f32), (-60.0, 15.0), (60.0, -10.0), (135.0, 35.0)] {
+            let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
+            let m = CameraMount {
+                yaw_rad: yaw,
+                pitch_down_rad: pitch,
+                height_m: 1.25,
+                forward_m: 0.0,
+            };
+            let r = m.base_from_camera().rotation;
+            // the optical axis: azimuth = yaw, elevation = -pitch (Habitat: pitch, then yaw)
+            let want = Vec3::new(pitch.cos() * yaw.cos(), pitch.cos() * yaw.sin(), -pitch.sin());
+            assert!(close(r * Vec3::Z, want), "{yaw_deg} {pitch_deg}: {:?}", r * Vec3::Z);
+            // image x (right) is horizontal: no roll
+            assert!((r * Vec3::X).z.abs() < 1e-6, "{yaw_deg} {pitch_deg}");
+            assert!(close(r * Vec3::X, Vec3::new(yaw.sin(), -yaw.cos(), 0.0)));
+        }
     }
 
     #[test]

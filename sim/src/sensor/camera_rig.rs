@@ -4,8 +4,9 @@
 //! # Presets (DESIGN §3)
 //! * `groundingvln`: three 320x256 panels, HFOV 60° (`fx = fy = 160/tan 30° ≈ 277.13 px`), yaw
 //!   +60° (left) / 0° (front) / -60° (right), so the 960x256 stitched view `left | front | right`
-//!   spans 180° with shared seam rays; 1.25 m high, head pitched 15° down ([`CameraMount`] explains
-//!   the rigid-head convention); [`CameraRig::groundingvln`] takes another pitch.
+//!   spans 180° with shared seam rays when level; 1.25 m high, each camera pitched 15° down about
+//!   its own axis as Habitat does ([`CameraMount`] gives the convention and the seams it leaves);
+//!   [`CameraRig::groundingvln`] takes another pitch.
 //! * `vlm_ce`: one 640x480 camera, HFOV 79°, 1.25 m, level (StreamVLN / InternNav).
 //! * `r2r_ce`: one 256x256 RGB-D camera, HFOV 90°, 1.25 m, level. VLN-CE renders RGB at 224x224
 //!   and depth at 256x256; we render a single RGB-D resolution (the depth one) and leave resizing
@@ -161,7 +162,7 @@ impl CameraRig {
         }
     }
 
-    /// The `groundingvln` rig (cameras `left`, `front`, `right`) with the head pitched down by
+    /// The `groundingvln` rig (cameras `left`, `front`, `right`), each camera pitched down by
     /// `pitch_down_rad` (default [`GROUNDINGVLN_PITCH_DOWN_RAD`]; must be in `(-π/2, π/2)`).
     pub fn groundingvln(pitch_down_rad: f32) -> Result<Self> {
         Self::new(vec![

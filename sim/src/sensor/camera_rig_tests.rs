@@ -97,10 +97,14 @@ fn serde_round_trip_and_validation() {
     assert!(MountedCamera::new(" ", *cams[0].mount(), *cams[0].spec()).is_err());
 }
 
-/// Edge rays of adjacent panels coincide (no gap, no overlap) at every row and any head pitch,
-/// and the outer edges are at ±90° azimuth on the head's horizon row: 180° coverage.
+/// Level, the edge rays of adjacent panels coincide (no gap, no overlap) at every row. Pitched
+/// (each camera about its own axis), they are mirror images about the seam's vertical plane: equal
+/// elevation, azimuths symmetric about ±30°, the front panel's edge at the analytic
+/// `atan(tan 30° / cos pitch)` on the centre row. The outer edges sit at ±90° level.
 #[test]
-fn adjacent_panels_share_their_edge_rays() {
+fn adjacent_panels_edge_rays_level_and_pitched() {
+    let az = |d: Vec3| d.y.atan2(d.x).to_degrees();
+    let el = |d: Vec3| d.z.atan2(d.x.hypot(d.y)).to_degrees();
     for pitch_deg in [0.0f32, 15.0, -10.0, 35.0] {
         let g = CameraRig::groundingvln(pitch_deg.to_radians()).unwrap();
         for k in 0..=32 {
@@ -114,27 +118,66 @@ fn adjacent_panels_share_their_edge_rays() {
                 .unwrap()
                 .direction
             };
-            assert!(unit_close(ray(1, 0.0), ray(0, 320.0), 1e-6), "pitch {pitch_deg} v {v}");
-            assert!(unit_close(ray(2, 0.0), ray(1, 320.0), 1e-6), "pitch {pitch_deg} v {v}");
+            for (a, b, seam) in [
+                (ray(1, 0.0), ray(0, 320.0), 30.0f32),
+                (ray(1, 320.0), ray(2, 0.0), -30.0),
+            ] {
+                if pitch_deg == 0.0 {
+                    assert!(unit_close(a, b, 1e-6), "level, v {v}");
+                }
+                assert!(
+                    (el(a) - el(b)).abs() < 1e-3,
+                    "pitch {pitch_deg} v {v}: {} vs {}",
+                    el(a),
+                    el(b)
+                );
+                assert!((az(a) + az(b) - 2.0 * seam).abs() < 1e-3, "pitch {pitch_deg} v {v}");
+            }
         }
-        // Outer edges on the centre row: the head's horizon rotated by the pitch about +Y keeps
-        // base ±Y (pure left / right) fixed, so they point exactly left and right.
-        let left = g
+        let centre = g
             .ray_in_base(ImagePoint {
-                panel: 0,
+                panel: 1,
                 u_px: 0.0,
                 v_px: 128.0,
             })
-            .unwrap();
-        let right = g
-            .ray_in_base(ImagePoint {
-                panel: 2,
-                u_px: 320.0,
-                v_px: 128.0,
-            })
-            .unwrap();
-        assert!(unit_close(left.direction, Vec3::Y, 1e-6) && unit_close(right.direction, -Vec3::Y, 1e-6));
+            .unwrap()
+            .direction;
+        let want = (30f32.to_radians().tan() / pitch_deg.to_radians().cos())
+            .atan()
+            .to_degrees();
+        assert!(
+            (az(centre) - want).abs() < 1e-3,
+            "pitch {pitch_deg}: {} vs {want}",
+            az(centre)
+        );
+        // every panel's horizon is level: a row's two ends have the same elevation
+        for panel in 0..3 {
+            let end = |u| {
+                g.ray_in_base(ImagePoint {
+                    panel,
+                    u_px: u,
+                    v_px: 64.0,
+                })
+                .unwrap()
+                .direction
+            };
+            assert!(
+                (el(end(0.0)) - el(end(320.0))).abs() < 1e-3,
+                "pitch {pitch_deg} panel {panel}"
+            );
+        }
     }
+    let g = CameraRig::groundingvln(0.0).unwrap();
+    let edge = |panel, u| {
+        g.ray_in_base(ImagePoint {
+            panel,
+            u_px: u,
+            v_px: 128.0,
+        })
+        .unwrap()
+        .direction
+    };
+    assert!(unit_close(edge(0, 0.0), Vec3::Y, 1e-6) && unit_close(edge(2, 320.0), -Vec3::Y, 1e-6));
 }
 
 #[test]
@@ -209,6 +252,7 @@ fn world_point_projects_to_a_pixel_whose_ray_passes_through_it() {
 fn normalized_ray_round_trips_through_projection() {
     let g = CameraRig::preset("groundingvln").unwrap();
     let pose = agent_pose(1.0, -2.0, 0.7);
+    let (mut exact, mut shared) = (0, 0);
     // interior points (on the outer image edges float error may put the projection a hair outside)
     for x in (3..=997).step_by(7) {
         for y in (10..=990).step_by(53) {
@@ -219,7 +263,23 @@ fn normalized_ray_round_trips_through_projection() {
                 .project_world_point(&pose, p)
                 .unwrap()
                 .expect("on the ray, inside the image");
-            assert_eq!(proj.normalized, n);
+            if proj.normalized != n {
+                // pitched cameras overlap beside the seams below the top rows (CameraMount): there
+                // the point is also seen by the neighbouring panel, which may win the projection.
+                // Its pixel must then see the same point, and lie within the overlap band
+                // (≤ 8.6° ≈ 46 px from a seam at 15°).
+                let (from, to) = (g.layout().image_point_from_normalized(n), proj.image);
+                assert_ne!(from.panel, to.panel, "{n:?} -> {:?}", proj.normalized);
+                let back = g.world_ray_from_normalized(&pose, proj.normalized).unwrap();
+                let off = (p - back.origin_m).cross(back.direction.normalize()).length();
+                assert!(off < 0.02, "{n:?}: {off} m off the other panel's ray");
+                let col = x as f32 * 0.96;
+                let seam = (col - 320.0).abs().min((col - 640.0).abs());
+                assert!(seam < 47.0, "{n:?} is {seam} px from a seam");
+                shared += 1;
+                continue;
+            }
+            exact += 1;
             assert!((proj.depth_m - 2.5).abs() < 1e-4);
             // the depth lookup pixel is the one the layout names (up to float error when the
             // position lies exactly on a pixel boundary, e.g. x = 25 -> X = 24.0)
@@ -229,6 +289,7 @@ fn normalized_ray_round_trips_through_projection() {
             assert!(c0.abs_diff(c1) <= 1 && r0.abs_diff(r1) <= 1, "{n:?}");
         }
     }
+    assert!(shared > 0 && shared * 10 < exact, "{exact} exact, {shared} in overlaps");
 }
 
 #[test]
