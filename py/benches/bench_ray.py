@@ -38,7 +38,7 @@ def main() -> None:
     n = args.episodes
     kw: dict[str, Any] = {"split": "val_unseen", "episodes": n, "seed": 0}
 
-    t_init, _ = timed(lambda: ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False))
+    t_init, _ = timed(lambda: ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False))
     print(f"ray.init (local, 2 CPUs): {t_init:.2f} s")
     rows = []
     for policy in args.policies.split(","):

@@ -29,6 +29,7 @@ def cluster() -> Iterator[None]:
     # workers import this module (its policies and exception class) by name, as users' modules are
     tests = str(Path(__file__).resolve().parent)
     ray.init(
+        address="local",  # a fresh local cluster even where another one is running
         num_cpus=2,
         include_dashboard=False,
         log_to_driver=False,
