@@ -10,6 +10,7 @@ pub mod errors;
 pub mod evaluate;
 pub mod fork;
 pub mod gear_anchors;
+pub mod planners;
 pub mod vec_env;
 
 use pyo3::prelude::*;
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fork::_after_fork_in_child, m)?)?;
     m.add_function(wrap_pyfunction!(fork::_fork_generation, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(planners::bench_planners, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::summarize, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::episode_ids, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::pixel_oracle_replies, m)?)?;

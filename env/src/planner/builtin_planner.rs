@@ -63,4 +63,8 @@ impl PlannerFactory for BuiltinPlanner {
             BuiltinPlanner::Oracle => Box::new(GeodesicOracle::for_case(case)),
         })
     }
+
+    fn privileged(&self) -> bool {
+        *self == BuiltinPlanner::Oracle
+    }
 }

@@ -68,4 +68,9 @@ pub trait PlannerFactory: Sync {
     fn name(&self) -> String;
     /// A planner for one case.
     fn make(&self, case: &CaseInfo) -> Result<Box<dyn Planner>>;
+    /// Whether the planner plans on the true grid rather than the agent's map (its path may then
+    /// leave the map's extent; it is only checked for finite points). Default false.
+    fn privileged(&self) -> bool {
+        false
+    }
 }

@@ -260,7 +260,7 @@ impl PlannerBench {
                 let Some(p) = planned else {
                     break RunOutcome::NoPath;
                 };
-                check_path(&name, &p, g)?;
+                check_path(&name, &p, g, factory.privileged())?;
                 was_clear = p.windows(2).map(|w| g.segment_clear(w[0], w[1])).collect();
                 rec.plans_through_obstacles += was_clear.iter().any(|c| !c) as u32;
                 path = p;
@@ -317,8 +317,9 @@ fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// A planner's path must have a point, finite coordinates, and every point on the map.
-fn check_path(name: &str, path: &[[f32; 2]], grid: &OccupancyGrid) -> Result<()> {
+/// A planner's path must have a point, finite coordinates, and (unless the planner is privileged)
+/// every point on the map.
+fn check_path(name: &str, path: &[[f32; 2]], grid: &OccupancyGrid, privileged: bool) -> Result<()> {
     if path.is_empty() {
         return Err(EnvError::Invalid(format!("planner {name:?} returned an empty path")));
     }
@@ -328,7 +329,7 @@ fn check_path(name: &str, path: &[[f32; 2]], grid: &OccupancyGrid) -> Result<()>
                 "planner {name:?} returned a non-finite point {k}: {p:?}"
             )));
         }
-        if !grid.contains(*p) {
+        if !privileged && !grid.contains(*p) {
             let o = grid.origin_m();
             let (w, h) = (
                 grid.width() as f32 * grid.cell_m(),

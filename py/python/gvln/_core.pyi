@@ -24,6 +24,7 @@ __all__ = [
     "gear_advantages",
     "_after_fork_in_child",
     "_fork_generation",
+    "bench_planners",
 ]
 
 __version__: str
@@ -204,3 +205,17 @@ def gear_advantages(
 ) -> np.ndarray: ...
 def _after_fork_in_child() -> None: ...
 def _fork_generation() -> int: ...
+def bench_planners(
+    planners: dict[str, str | Callable[..., Any]],
+    *,
+    houses: int = 2,
+    pairs: int = 3,
+    seed: int = 0,
+    split: str = "val_unseen",
+    task: str = "r2r_ce",
+    rig: str = "groundingvln",
+    depth_noise: str = "none",
+    pose: str = "gt",
+    max_steps: int = 500,
+    num_threads: int = 0,
+) -> str: ...
