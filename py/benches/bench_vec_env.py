@@ -12,6 +12,7 @@ one house cache shared by all envs beats the peers' private per-env caches.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -50,6 +51,7 @@ def main() -> None:
     if args.max_episode_steps is not None:
         KW["max_episode_steps"] = args.max_episode_steps
     rng = np.random.default_rng(0)
+    print("load average at start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     print(f"gvln/Nav-v0, groundingvln rig (960x256 stitched RGB-D), env steps/s, config {KW}")
     print(f"{'envs':>4} {'native':>9} {'async':>9} {'sync':>9} {'native/async':>12} {'native/sync':>11}")
     for n in (int(x) for x in args.envs.split(",")):
@@ -80,6 +82,7 @@ def main() -> None:
         env.reset(seed=0)
         print(f"{n:>4} {rate(lambda a, e=env: e.step(a), n, args.steps * 5, rng):>9.0f}")
         env.close()
+    print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
 if __name__ == "__main__":

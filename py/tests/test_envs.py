@@ -140,3 +140,17 @@ def test_oracle_episode_reward_and_success(nav_kw: dict[str, Any]) -> None:
     # rewards telescope: (d0 - d_T) - 0.01 per step + 2.5 success bonus
     expect = (d0 - info["geodesic_distance"]) - 0.01 * steps + 2.5
     assert abs(total - expect) < 1e-3
+
+
+def test_info_levels(point_kw: dict[str, Any]) -> None:
+    full = gvln.PointNavVectorEnv(num_envs=2, **point_kw)
+    lean = gvln.PointNavVectorEnv(num_envs=2, info_level="minimal", **point_kw)
+    full.reset(seed=0)
+    lean.reset(seed=0)
+    _, _, _, _, fi = full.step(np.array([0, 1]))
+    ob, r, _, _, li = lean.step(np.array([0, 1]))
+    assert "geodesic_distance" in fi and "geodesic_distance" not in li and "env_id" not in li
+    assert li["_success"].tolist() == fi["_success"].tolist() == [True, False]  # episode ends still reported
+    assert not fi["env_id"].flags.writeable and fi["env_id"].tolist() == [0, 1]
+    with pytest.raises(gvln.ConfigError, match="info_level"):
+        gvln.PointNavVectorEnv(num_envs=1, info_level="some", **point_kw)

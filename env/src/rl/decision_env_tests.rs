@@ -296,3 +296,27 @@ fn group_advantages_match_hand_worked_values() {
         .to_string()
         .contains("7"));
 }
+
+#[test]
+fn anchor_set_survives_a_gear_set_round_trip() {
+    let cfg = grounded_cfg(500);
+    let set = AnchorSet::from_live(&cfg, 3, 1, 5).unwrap();
+    let dir = std::env::temp_dir().join(format!("gvln_rl_gear_set_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(set.save(&dir).unwrap().anchors, 3);
+    let back = AnchorSet::open(&dir, cfg.gear.clone(), cfg.motion_tolerances).unwrap();
+    assert_eq!(back.len(), 3);
+    for (a, b) in set.anchors().iter().zip(back.anchors()) {
+        assert_eq!(a.id, b.id);
+        assert_eq!(a.map, b.map);
+        assert_eq!(a.instruction, b.instruction);
+        assert_eq!(a.gold, b.gold, "the gold text is kept in meta");
+        let gold = a.gold.as_ref().unwrap().to_text();
+        for text in [gold.as_str(), "junk", ""] {
+            let (i, j) = (set.find(&a.id).unwrap(), back.find(&b.id).unwrap());
+            assert_eq!(set.score(i, text).unwrap(), back.score(j, text).unwrap());
+        }
+        assert_eq!(a.messages().unwrap(), b.messages().unwrap());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

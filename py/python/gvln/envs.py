@@ -162,8 +162,10 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     """A native vector env: ``num_envs`` Rust envs stepped in parallel on a thread pool.
     Observations are views on preallocated buffers (rewritten by the next ``step``/``reset``)
     unless ``copy=True``. Autoreset: NEXT_STEP. ``reset(options={"reset_mask": mask})`` resets only
-    the masked envs. ``infos`` hold ``env_id``, ``geodesic_distance``, ``collisions`` every step,
-    and ``success``/``spl`` (with ``_success``/``_spl`` masks) where an episode ended."""
+    the masked envs. ``infos`` hold ``env_id``, ``geodesic_distance``, ``collisions`` every step
+    (``info_level="minimal"`` leaves these per-step arrays out), and ``success``/``spl`` (with
+    ``_success``/``_spl`` masks) where an episode ended, ``episode_id``/``instruction`` where one
+    started. ``env_id`` and the all-true masks are shared read-only arrays (they never change)."""
 
     metadata: dict[str, Any] = {
         "render_modes": ["rgb_array"],
@@ -179,11 +181,15 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
         num_threads: int = 0,
         copy: bool = False,
         render_mode: str | None = None,
+        info_level: str = "full",
         **config: Any,
     ) -> None:
+        if info_level not in ("full", "minimal"):
+            raise _core.ConfigError(f"info_level {info_level!r} is not 'full' or 'minimal'")
         self.num_envs = int(num_envs)
         self.copy = copy
         self.render_mode = render_mode
+        self.info_level = info_level
         self._core = _core.VecEnv(self._kind, self.num_envs, num_threads, 0, config_json(self._kind, config))
         self._views = self._core.views()
         self._obs = _obs_views(self._core, self._views)
@@ -192,6 +198,11 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
         self.single_action_space = spaces.Discrete(4)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.vocabulary: list[str] | None = self._core.vocabulary
+        # constant parts of every infos dict, built once (read-only: shared by all steps)
+        self._all = np.ones(self.num_envs, dtype=bool)
+        self._env_ids = self._views["env_id"].copy()
+        for a in (self._all, self._env_ids):
+            a.flags.writeable = False
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
@@ -199,14 +210,11 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     def _infos(self) -> dict[str, Any]:
         v = self._views
         done = v["terminated"] | v["truncated"]
-        infos: dict[str, Any] = {
-            "env_id": v["env_id"].copy(),
-            "_env_id": np.ones(self.num_envs, dtype=bool),
-            "geodesic_distance": v["geodesic_distance"].copy(),
-            "_geodesic_distance": np.ones(self.num_envs, dtype=bool),
-            "collisions": v["collisions"].copy(),
-            "_collisions": np.ones(self.num_envs, dtype=bool),
-        }
+        infos: dict[str, Any] = {}
+        if self.info_level == "full":
+            infos["env_id"], infos["_env_id"] = self._env_ids, self._all
+            infos["geodesic_distance"], infos["_geodesic_distance"] = v["geodesic_distance"].copy(), self._all
+            infos["collisions"], infos["_collisions"] = v["collisions"].copy(), self._all
         if done.any():
             infos["success"] = v["success"].copy()
             infos["_success"] = done.copy()
