@@ -182,7 +182,15 @@ impl Anchor {
             proj(agent_m).ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
         let (s_star_m, _) = proj(target_m).unwrap_or((s_agent_m, 0.0));
         let endpoints_m = self.unproject_all()?;
-        let surface = SupportSurface::build(endpoints_m.iter().flatten().copied(), agent_m, support);
+        let horizontal = self.horizontal_flags(&endpoints_m, support.min_normal_z);
+        let surface = SupportSurface::build_with_normals(
+            endpoints_m
+                .iter()
+                .zip(&horizontal)
+                .filter_map(|(e, &h)| e.map(|e| (e, h))),
+            agent_m,
+            support,
+        );
         Ok(AnchorFrame {
             agent_m,
             target_m,
@@ -192,6 +200,46 @@ impl Anchor {
             support: surface,
             endpoints_m,
         })
+    }
+
+    /// Whether each stitched pixel's surface is horizontal: the unit normal of the cross product of its
+    /// horizontal and vertical image-neighbour differences has |n_z| ≥ `min_normal_z`. Of the two
+    /// neighbours along an axis (same panel) the nearer endpoint is used, so an occlusion edge does not
+    /// bend the normal; a pixel without a neighbour on an axis is not horizontal.
+    fn horizontal_flags(&self, endpoints_m: &[Option<Vec3>], min_normal_z: f32) -> Vec<bool> {
+        let layout = self.rig.layout();
+        let (w, h) = (layout.width_px() as usize, layout.height_px() as usize);
+        let mut out = vec![false; w * h];
+        let nearer = |e: Vec3, a: Option<Vec3>, b: Option<Vec3>| match (a, b) {
+            (Some(a), Some(b)) => Some(if (a - e).length_squared() <= (b - e).length_squared() {
+                a - e
+            } else {
+                e - b
+            }),
+            (Some(a), None) => Some(a - e),
+            (None, Some(b)) => Some(e - b),
+            (None, None) => None,
+        };
+        for panel in 0..layout.panel_count() {
+            let x0 = layout.panel_x_offset_px(panel) as usize;
+            let pw = layout.panel_width_px(panel) as usize;
+            for row in 0..h {
+                for u in 0..pw {
+                    let i = row * w + x0 + u;
+                    let Some(e) = endpoints_m[i] else { continue };
+                    let right = (u + 1 < pw).then(|| endpoints_m[i + 1]).flatten();
+                    let left = (u > 0).then(|| endpoints_m[i - 1]).flatten();
+                    let down = (row + 1 < h).then(|| endpoints_m[i + w]).flatten();
+                    let up = (row > 0).then(|| endpoints_m[i - w]).flatten();
+                    if let (Some(dh), Some(dv)) = (nearer(e, right, left), nearer(e, down, up)) {
+                        let n = dh.cross(dv);
+                        let len = n.length();
+                        out[i] = len > 0.0 && n.z.abs() >= min_normal_z * len;
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// P_t of every stitched pixel centre (row-major `[H, W]`). The pinhole ray is affine in the pixel

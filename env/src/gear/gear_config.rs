@@ -35,6 +35,17 @@ pub struct GearConfig {
     pub sigma_progress_m: f64,
     /// σ_e / κ_t: the endpoint width factor (σ_e = factor·κ_t, m).
     pub sigma_endpoint_per_kappa_m: f64,
+    /// R_act when the action (and, for TURN, the direction) matches the annotation.
+    pub act_match: f64,
+    /// R_act for a gold TURN answered with a TURN of the wrong direction.
+    pub act_turn_wrong_direction: f64,
+    /// R_act for a gold TURN answered with a MOVE whose target lies in the outer quarter Q_d̄ of the front
+    /// panel on the turn's side.
+    pub act_move_in_turn_quarter: f64,
+    /// R_act for the other MOVE/TURN family swaps (gold MOVE → TURN, gold TURN → MOVE outside Q_d̄).
+    pub act_family_swap: f64,
+    /// R_act otherwise (premature STOP, any wrong answer to a gold STOP).
+    pub act_other: f64,
     /// Minimum cell quality Q_{t,j} for V_{t,j} = 1.
     pub cell_q_min: f64,
     /// Minimum gold-cell quality to retain a target-bearing anchor.
@@ -87,6 +98,11 @@ impl Default for GearConfig {
             sigma_lateral_per_kappa_m: 0.50,
             sigma_progress_m: 0.75,
             sigma_endpoint_per_kappa_m: 1.00,
+            act_match: 1.0,
+            act_turn_wrong_direction: -0.5,
+            act_move_in_turn_quarter: -0.75,
+            act_family_swap: -0.9,
+            act_other: -1.0,
             cell_q_min: 0.25,
             retain_q_min: 0.80,
             grounding_target_q_min: 0.50,
@@ -125,6 +141,11 @@ impl GearConfig {
             ("sigma_lateral_per_kappa_m", self.sigma_lateral_per_kappa_m),
             ("sigma_progress_m", self.sigma_progress_m),
             ("sigma_endpoint_per_kappa_m", self.sigma_endpoint_per_kappa_m),
+            ("act_match", self.act_match),
+            ("act_turn_wrong_direction", self.act_turn_wrong_direction),
+            ("act_move_in_turn_quarter", self.act_move_in_turn_quarter),
+            ("act_family_swap", self.act_family_swap),
+            ("act_other", self.act_other),
             ("cell_q_min", self.cell_q_min),
             ("retain_q_min", self.retain_q_min),
             ("grounding_target_q_min", self.grounding_target_q_min),
@@ -191,6 +212,20 @@ impl GearConfig {
         for (name, v) in non_negative {
             if v < 0.0 {
                 return Err(EnvError::Invalid(format!("gear config: {name} = {v} must be >= 0")));
+            }
+        }
+        // "R_act < 1" in P_grd means "not the matching case": the match must be the strict maximum.
+        for (name, v) in [
+            ("act_turn_wrong_direction", self.act_turn_wrong_direction),
+            ("act_move_in_turn_quarter", self.act_move_in_turn_quarter),
+            ("act_family_swap", self.act_family_swap),
+            ("act_other", self.act_other),
+        ] {
+            if v >= self.act_match {
+                return Err(EnvError::Invalid(format!(
+                    "gear config: {name} = {v} must be below act_match = {} (the matching action scores highest)",
+                    self.act_match
+                )));
             }
         }
         let w_sum = self.w_lateral + self.w_progress + self.w_endpoint;

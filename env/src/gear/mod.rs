@@ -2,6 +2,7 @@
 //! group-relative advantages, so sampled outputs can be scored at an anchor without a simulator loop.
 mod advantages;
 mod anchor;
+mod executed_motion;
 mod gear_config;
 mod gear_set;
 mod goal_map;
@@ -16,6 +17,8 @@ mod anchor_tests;
 #[cfg(test)]
 mod gear_set_tests;
 #[cfg(test)]
+mod live_tests;
+#[cfg(test)]
 mod tests;
 
 pub use advantages::{advantages, group_weight, kl_proxy, GroupSample};
@@ -28,8 +31,8 @@ pub use gear_set::{
 pub use goal_map::{GoalCell, GoalMap, MAP_H, MAP_W};
 pub use point_quality::{kappa, q_formula, score_point, v_score, PointGeometry, PointScore};
 pub use reward::{
-    action_reward, in_outer_quarter, rho_cross, score_decision, score_output, states_incomplete, task_reward,
-    RewardAnchor, RewardBreakdown,
+    action_matches, action_reward, action_reward_with, in_outer_quarter, rho_cross, score_decision, score_output,
+    states_incomplete, task_reward, RewardAnchor, RewardBreakdown,
 };
-pub use route_projection::project_on_route;
+pub use route_projection::{geodesic_route_m, project_on_route};
 pub use support_surface::{SupportParams, SupportSurface};

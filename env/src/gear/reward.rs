@@ -99,26 +99,36 @@ pub fn in_outer_quarter(p: [u16; 2], front_x: [u16; 2], d: crate::protocol::Turn
     }
 }
 
-/// R_act, the deterministic action matrix.
+/// R_act, the deterministic action matrix, at the paper's values (see [`action_reward_with`]).
 pub fn action_reward(gold: &Action, pred: &Action, front_x: [u16; 2]) -> f64 {
+    action_reward_with(gold, pred, front_x, &GearConfig::default())
+}
+
+/// Whether `pred` is the matching case of R_act: the same action and, for TURN, the same direction.
+pub fn action_matches(gold: &Action, pred: &Action) -> bool {
     match (gold, pred) {
-        (Action::Move { .. }, Action::Move { .. }) | (Action::Stop, Action::Stop) => 1.0,
-        (Action::Turn { direction: g, .. }, Action::Turn { direction: p, .. }) => {
-            if g == p {
-                1.0
-            } else {
-                -0.5
-            }
-        }
+        (Action::Move { .. }, Action::Move { .. }) | (Action::Stop, Action::Stop) => true,
+        (Action::Turn { direction: g, .. }, Action::Turn { direction: p, .. }) => g == p,
+        _ => false,
+    }
+}
+
+/// R_act, the deterministic action matrix, with the values of `cfg` (`act_*`).
+pub fn action_reward_with(gold: &Action, pred: &Action, front_x: [u16; 2], cfg: &GearConfig) -> f64 {
+    if action_matches(gold, pred) {
+        return cfg.act_match;
+    }
+    match (gold, pred) {
+        (Action::Turn { .. }, Action::Turn { .. }) => cfg.act_turn_wrong_direction,
         (Action::Turn { direction, .. }, Action::Move { target }) => {
             if in_outer_quarter(target.point, front_x, *direction) {
-                -0.75
+                cfg.act_move_in_turn_quarter
             } else {
-                -0.9
+                cfg.act_family_swap
             }
         }
-        (Action::Move { .. }, Action::Turn { .. }) => -0.9,
-        _ => -1.0,
+        (Action::Move { .. }, Action::Turn { .. }) => cfg.act_family_swap,
+        _ => cfg.act_other,
     }
 }
 
@@ -226,7 +236,8 @@ pub fn score_decision(
 ) -> RewardBreakdown {
     let gold = &anchor.gold_action;
     let pred = &d.action;
-    let r_act = action_reward(gold, pred, anchor.front_x);
+    let r_act = action_reward_with(gold, pred, anchor.front_x, cfg);
+    let act_ok = action_matches(gold, pred);
     let r_task = task_reward(&d.subtask, &anchor.gold_subtask);
     let in_front = |p: [u16; 2]| p[0] >= anchor.front_x[0] && p[0] <= anchor.front_x[1];
 
@@ -246,7 +257,7 @@ pub fn score_decision(
             (!ok, ok)
         }
         (Action::Move { .. }, _) => (false, false),
-        _ => (false, r_act == 1.0),
+        _ => (false, act_ok),
     };
 
     let (base, r_goal) = match gold {
@@ -284,7 +295,7 @@ pub fn score_decision(
         0.0
     };
     let extra = pred_labels.iter().any(|l| !teacher.contains(*l));
-    let bad_context = r_act < 1.0 || (matches!(gold, Action::Move { .. }) && !pred_valid_cell);
+    let bad_context = !act_ok || (matches!(gold, Action::Move { .. }) && !pred_valid_cell);
     let p_grd = if bad_context && extra {
         cfg.grounding_penalty
     } else {

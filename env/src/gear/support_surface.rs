@@ -34,6 +34,10 @@ pub struct SupportParams {
     /// Radius around the agent from which the flood fill is seeded: the pitched cameras first see the floor
     /// about 1.5 m ahead (groundingvln rig), so the seed reaches past that.
     pub seed_radius_m: f32,
+    /// Minimum |n_z| of a point's unit surface normal (estimated from its image neighbours) for it to count
+    /// as horizontal; a cell holding any non-horizontal point is occupied. Stops a small flat-looking
+    /// patch of a wall (its lower part hidden) from passing as a stair tread.
+    pub min_normal_z: f32,
 }
 
 impl Default for SupportParams {
@@ -43,6 +47,7 @@ impl Default for SupportParams {
             flat_tol_m: 0.08,
             max_step_m: 0.20,
             seed_radius_m: 3.0,
+            min_normal_z: 0.9,
         }
     }
 }
@@ -55,10 +60,25 @@ impl SupportSurface {
     /// Builds the surface from world points (one per valid depth pixel) around `agent_m` (base origin, on
     /// the floor). Non-finite points are ignored.
     pub fn build(points_m: impl IntoIterator<Item = Vec3>, agent_m: Vec3, params: &SupportParams) -> SupportSurface {
+        Self::build_with_normals(points_m.into_iter().map(|p| (p, true)), agent_m, params)
+    }
+
+    /// [`SupportSurface::build`] from points flagged horizontal (`true`) or not: a cell holding a
+    /// non-horizontal point (a wall, a furniture side) is occupied whatever its vertical spread.
+    pub fn build_with_normals(
+        points_m: impl IntoIterator<Item = (Vec3, bool)>,
+        agent_m: Vec3,
+        params: &SupportParams,
+    ) -> SupportSurface {
         let pts: Vec<((i32, i32), f32)> = points_m
             .into_iter()
-            .filter(|p| p.is_finite())
-            .map(|p| (key(p, params.cell_m), p.z))
+            .filter(|(p, _)| p.is_finite())
+            // A non-horizontal point occupies its cell: give it an unbounded spread.
+            .flat_map(|(p, flat)| {
+                let k = key(p, params.cell_m);
+                let second = (!flat).then_some((k, f32::INFINITY));
+                std::iter::once((k, p.z)).chain(second)
+            })
             .collect();
         let empty = SupportSurface {
             cell_m: params.cell_m,

@@ -24,6 +24,16 @@ fn config_default_is_paper_and_validates() {
         ([0.30, 0.20, 0.50], [0.65, 0.20, 0.15], [0.80, 0.20])
     );
     assert_eq!(c.reward_clip, [-1.0, 1.1]);
+    assert_eq!(
+        (
+            c.act_match,
+            c.act_turn_wrong_direction,
+            c.act_move_in_turn_quarter,
+            c.act_family_swap,
+            c.act_other
+        ),
+        (1.0, -0.5, -0.75, -0.9, -1.0)
+    );
     let back: GearConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
     assert_eq!(back, c);
     let partial: GearConfig = serde_json::from_str(r#"{"w_wrong": 0.5}"#).unwrap();
@@ -434,6 +444,46 @@ fn action_matrix_every_case() {
     for (i, (g, p, want)) in cases.iter().enumerate() {
         assert_eq!(action_reward(g, p, FRONT), *want, "case {i}");
     }
+    // Configured values: every case maps to its own field (distinct values make a swap visible).
+    let cfg = GearConfig {
+        act_match: 0.9,
+        act_turn_wrong_direction: -0.1,
+        act_move_in_turn_quarter: -0.2,
+        act_family_swap: -0.3,
+        act_other: -0.4,
+        ..Default::default()
+    };
+    cfg.validate().unwrap();
+    let map_value = |paper: f64| match paper {
+        1.0 => 0.9,
+        -0.5 => -0.1,
+        -0.75 => -0.2,
+        -0.9 => -0.3,
+        _ => -0.4,
+    };
+    for (i, (g, p, paper)) in cases.iter().enumerate() {
+        assert_eq!(action_reward_with(g, p, FRONT, &cfg), map_value(*paper), "case {i}");
+        assert_eq!(action_matches(g, p), *paper == 1.0, "case {i}");
+    }
+    // The composition uses the configured R_act: gold STOP answered by STOP with the right subtask is
+    // 0.80·0.9 + 0.20·1 = 0.92.
+    let d = decision(Action::Stop, SUB, &[], "");
+    let b = score_decision(
+        &d,
+        &anchor(Action::Stop),
+        &test_map(),
+        &masks,
+        &MotionTolerances::default(),
+        &cfg,
+    );
+    assert!(close(b.r_act, 0.9) && close(b.total, 0.92), "{b:?}");
+    assert!(b.decision_correct);
+    // The matching reward must stay the strict maximum.
+    let bad = GearConfig {
+        act_other: 1.0,
+        ..Default::default()
+    };
+    assert!(bad.validate().unwrap_err().to_string().contains("act_other"));
 }
 
 #[test]
