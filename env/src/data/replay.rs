@@ -324,6 +324,8 @@ impl Replay {
             cfg.max_steps,
             s[2],
         )?;
+        // The driver and the executor read depth only; anchor frames are rendered in full later.
+        env.depth_only = true;
         let mut exec = Executor::new(
             cfg.executor.clone(),
             &cfg.agent,

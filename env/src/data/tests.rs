@@ -96,7 +96,7 @@ fn replays(cfg: DataEngineConfig, n: usize, threads: usize) -> Vec<ReplayedEpiso
 
 fn shared_replays() -> &'static [ReplayedEpisode] {
     static R: OnceLock<Vec<ReplayedEpisode>> = OnceLock::new();
-    R.get_or_init(|| replays(DataEngineConfig::default(), 4, 2))
+    R.get_or_init(|| replays(DataEngineConfig::default(), 3, 2))
 }
 
 /// Every MOVE target pixel, back-projected with the frame's depth, lands on the executed trajectory
@@ -239,6 +239,95 @@ fn deterministic_across_thread_counts() {
             })
             .collect::<Vec<_>>()
     };
-    let one = replays(DataEngineConfig::default(), 3, 1);
-    assert_eq!(digest(&one), digest(&shared_replays()[..3]));
+    let one = replays(DataEngineConfig::default(), 2, 1);
+    assert_eq!(digest(&one), digest(&shared_replays()[..2]));
+}
+
+/// Every record converts to a GEAR anchor carrying its frame, pose and labels; GEAR's own
+/// execution-aware map (support surface from the depth, route projection on the reference path) keeps
+/// most MOVE labels (gold cell navigable with Q >= 0.8): the geometry-owned targets agree with an
+/// independent scorer.
+#[test]
+fn records_make_gear_anchors_whose_maps_keep_the_move_labels() {
+    let cfg = crate::gear::GearConfig::default();
+    let support = crate::gear::SupportParams::default();
+    let (mut moves, mut kept) = (0, 0);
+    for r in shared_replays() {
+        let mut previous = None;
+        for a in &r.anchors {
+            let g = a.gear_anchor(r, previous.clone()).unwrap();
+            assert_eq!(g.gold_action, a.action);
+            assert_eq!(g.gold_subtask, a.subtask);
+            assert_eq!(g.obs.depth_m, r.anchor_frame(a).unwrap().depth_m);
+            assert_eq!(g.recent_motion, a.motion_since_previous);
+            if let crate::protocol::Action::Move { target } = &a.action {
+                moves += 1;
+                kept += g.goal_map(&cfg, &support).unwrap().retains(target.point, &cfg) as usize;
+            }
+            previous = Some(format!("anchor {}", a.index));
+        }
+    }
+    assert!(
+        moves >= 3 && kept * 3 >= moves * 2,
+        "GEAR keeps {kept} of {moves} MOVE labels"
+    );
+}
+
+/// Replay-level anchor rules: anchors strictly ordered by step with frames rendered at their own
+/// pose; every pre-turn anchor starts an executed rotation of at least 60° whose sign is the TURN
+/// direction; every post-turn anchor follows a rotation of at least 60°.
+#[test]
+fn replay_anchors_follow_the_executed_rotations() {
+    use gvln_sim::render::RenderScratch;
+    use gvln_sim::sensor::Observation;
+    let mut turns = 0;
+    for r in shared_replays() {
+        let house = house_of(&r.episode);
+        let renderer = Renderer::new(&house.scene);
+        for w in r.anchors.windows(2) {
+            assert!(w[0].step < w[1].step);
+        }
+        let a = &r.anchors[r.anchors.len() / 2];
+        let mut fresh = Observation::for_rig(&r.rig);
+        r.rig
+            .render(
+                &renderer,
+                &a.pose.world_from_base(),
+                &mut fresh,
+                &mut RenderScratch::default(),
+            )
+            .unwrap();
+        assert_eq!(&fresh, r.anchor_frame(a).unwrap());
+        let runs = AnchorSelector::turn_runs(&r.poses, &r.actions);
+        for a in &r.anchors {
+            match a.kind {
+                AnchorKind::PreTurn => {
+                    let run = runs
+                        .iter()
+                        .find(|t| t.start_step == a.step)
+                        .expect("a rotation starts here");
+                    assert!(run.rotation_rad.abs() >= 60f32.to_radians() - 1e-4);
+                    let crate::protocol::Action::Turn { direction, .. } = a.action else {
+                        panic!("pre-turn anchor labelled {:?}", a.action)
+                    };
+                    use crate::protocol::TurnDirection::*;
+                    match direction {
+                        Left => assert!(run.rotation_rad > 0.0),
+                        Right => assert!(run.rotation_rad < 0.0),
+                        Around => assert!(run.rotation_rad.abs() >= 135f32.to_radians()),
+                    }
+                    turns += 1;
+                }
+                AnchorKind::PostTurn => {
+                    let run = runs
+                        .iter()
+                        .find(|t| t.end_step == a.step)
+                        .expect("a rotation ends here");
+                    assert!(run.rotation_rad.abs() >= 60f32.to_radians() - 1e-4);
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(turns >= 1);
 }

@@ -43,6 +43,9 @@ pub struct SimEnv<'a> {
     /// Every primitive step executed: the action, the true pose after it, whether it collided (the
     /// data engine's replay cache; idle steps are not primitive actions and are not logged).
     pub step_log: Vec<(PrimitiveAction, PlanarPose, bool)>,
+    /// Render depth only (no shading, RGB and instance ids left stale) after each step: for
+    /// consumers that read nothing but depth, like the data engine's replay (false by default).
+    pub depth_only: bool,
     z_m: f32,
 }
 
@@ -77,6 +80,7 @@ impl<'a> SimEnv<'a> {
             stop_called: false,
             frame: 0,
             step_log: Vec::new(),
+            depth_only: false,
             z_m,
         };
         env.render()?;
@@ -86,8 +90,13 @@ impl<'a> SimEnv<'a> {
     /// Re-render the observation at the current true pose.
     pub fn render(&mut self) -> Result<()> {
         let pose = self.world.agent_pose();
-        self.rig
-            .render(self.renderer, &pose.world_from_base(), self.obs, self.scratch)?;
+        if self.depth_only {
+            self.rig
+                .render_depth(self.renderer, &pose.world_from_base(), self.obs, self.scratch, false)?;
+        } else {
+            self.rig
+                .render(self.renderer, &pose.world_from_base(), self.obs, self.scratch)?;
+        }
         self.depth_noise
             .apply_to_observation(self.rig, self.obs, &mut self.noise_rng)?;
         self.frame += 1;
