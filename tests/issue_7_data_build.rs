@@ -65,7 +65,7 @@ fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 let mut bytes = std::fs::read(&p).unwrap();
                 if rel == "stats.json" {
                     let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-                    for k in ["seconds", "samples_per_s", "threads"] {
+                    for k in ["seconds", "samples_per_s", "threads", "export_cpu_s"] {
                         v.as_object_mut().unwrap().remove(k);
                     }
                     // The GEAR summary names its (different) directory.

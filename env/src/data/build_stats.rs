@@ -86,6 +86,9 @@ pub struct BuildStats {
     pub formats: Vec<String>,
     /// Wall time, seconds.
     pub seconds: f64,
+    /// Thread-seconds spent in the export stage (verbalizer, teacher, filters, image encoding and writing, GEAR
+    /// maps), excluding the replay.
+    pub export_cpu_s: f64,
     /// Exported samples per second of wall time.
     pub samples_per_s: f64,
     /// Worker threads.
@@ -164,8 +167,13 @@ impl BuildStats {
             ));
         }
         out.push_str(&format!(
-            "  {:.1} s on {} threads, {:.1} samples/s\n",
-            self.seconds, self.threads, self.samples_per_s
+            "  {:.1} s on {} threads, {:.1} samples/s; export stage {:.1} thread-s ({:.0} samples/s per thread), the rest \
+             is replay\n",
+            self.seconds,
+            self.threads,
+            self.samples_per_s,
+            self.export_cpu_s,
+            self.samples as f64 / self.export_cpu_s.max(1e-9)
         ));
         out
     }

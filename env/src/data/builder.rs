@@ -144,6 +144,8 @@ fn io(path: &Path, e: impl std::fmt::Display) -> EnvError {
 
 /// What one episode's worker returns to the writer.
 struct Done {
+    /// Seconds spent exporting (verbalizer, teacher, filters, images, GEAR rows), not replaying.
+    export_s: f64,
     export: EpisodeExport,
     gear: Vec<GearRow>,
     image_bytes: u64,
@@ -242,7 +244,11 @@ impl DatasetBuilder {
                     .collect::<BTreeMap<_, _>>(),
             };
             let results = self.engine.map_episodes(&sub, cfg.seed, |replay| {
-                let r = self.episode(&exporter, replay, out, &index_of, gear_on);
+                let t = Instant::now();
+                let r = self.episode(&exporter, replay, out, &index_of, gear_on).map(|mut d| {
+                    d.export_s = t.elapsed().as_secs_f64();
+                    d
+                });
                 let n = done_count.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {
                     p(n);
@@ -251,6 +257,7 @@ impl DatasetBuilder {
             })?;
             for (ep, r) in chunk.iter().zip(results) {
                 let d = r?;
+                stats.export_cpu_s += d.export_s;
                 let ex = d.export;
                 stats.anchors_labelled += ex.anchors;
                 for r in &ex.engine_drops {
@@ -352,6 +359,7 @@ impl DatasetBuilder {
             Ok(r) => r,
             Err(e) => {
                 return Ok(Done {
+                    export_s: 0.0,
                     export: EpisodeExport {
                         episode_drop: Some(EpisodeDrop::ReplayError),
                         error: Some(e.to_string()),
@@ -424,6 +432,7 @@ impl DatasetBuilder {
             gear = rows.into_iter().map(|(_, r)| r).collect();
         }
         Ok(Done {
+            export_s: 0.0,
             export,
             gear,
             image_bytes,

@@ -449,7 +449,7 @@ fn without_tag_contents(text: &str) -> String {
             let close = format!("</{name}>");
             if rest.starts_with(&open) {
                 if let Some(end) = rest.find(&close) {
-                    out.push_str(" ");
+                    out.push(' ');
                     rest = &rest[end + close.len()..];
                     continue 'outer;
                 }
