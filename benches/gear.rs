@@ -1,15 +1,86 @@
 //! GEAR speed: building one anchor's goal reward map at the default `groundingvln` rig, and scoring a group
 //! of G = 8 outputs once the map exists (issue 6 targets: ≤ 10 ms and ≤ 1 ms on one core).
 //!
-//! The anchor is analytic (floor z = 0 and a wall at x = 4 m, depth by ray intersection), so the map has
-//! valid, walkable-off-route and obstacle regions. Run: `cargo bench --bench gear`.
+//! Two anchors: real rendered ones (the first front-panel gold-MOVE anchors of the pixel oracle's closed loop
+//! on generated val_unseen episodes 0..4 at seed 0, as `gvln gear map` draws them) and the analytic one
+//! (floor z = 0 and a wall at x = 4 m, depth by ray intersection). Run: `cargo bench --bench gear`.
 
 use std::time::Instant;
 
-use gvln_env::gear::{score_output, Anchor, GearConfig, SupportParams};
+use gvln_env::episode::InstructionStyle;
+use gvln_env::executor::{Executor, ExecutorCommand, ExecutorConfig, PoseSource, SimEnv};
+use gvln_env::gear::{geodesic_route_m, score_output, Anchor, GearConfig, SupportParams};
+use gvln_env::policy::{PixelOracle, PixelOracleConfig};
 use gvln_env::protocol::{Action, Decision, MotionTolerances, Target, TurnDirection};
+use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
 use gvln_sim::math::{Pose, Rot3, Vec3};
-use gvln_sim::sensor::{CameraRig, Observation, GROUNDINGVLN_PITCH_DOWN_RAD};
+use gvln_sim::render::{RenderScratch, Renderer};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation, GROUNDINGVLN_PITCH_DOWN_RAD};
+use rand::SeedableRng;
+
+/// The first front-panel gold-MOVE anchor of the oracle's closed loop on each of the first `n` val_unseen
+/// episodes (seed 0) that has one within 30 decisions.
+fn live_anchors(n: usize) -> Vec<Anchor> {
+    let gen_cfg = EpisodeGenConfig::default();
+    let set = EpisodeGenerator::new(gen_cfg.clone())
+        .unwrap()
+        .generate(Split::ValUnseen, n, InstructionStyle::R2r, 0)
+        .unwrap();
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let mut out = Vec::new();
+    for ep in &set.episodes {
+        let mut ctx = HouseContext::build(&gen_cfg.house, &gen_cfg.agent, ep.house_seed.unwrap()).unwrap();
+        let renderer = Renderer::new(&ctx.scene);
+        let (mut obs, mut scratch) = (Observation::for_rig(&rig), RenderScratch::default());
+        let mut oracle = PixelOracle::new(ep, PixelOracleConfig::default()).unwrap();
+        let route = geodesic_route_m(&ctx.grid, &ep.reference_path_m);
+        let s = ep.start_position_m;
+        ctx.world.set_agent_pose(s[0], s[1], ep.start_heading_rad).unwrap();
+        let start = ctx.world.agent_pose();
+        let HouseContext { scene, grid, world, .. } = &mut ctx;
+        let mut env = SimEnv::new(
+            world,
+            &renderer,
+            &rig,
+            &mut obs,
+            &mut scratch,
+            DepthNoise::None,
+            rand_pcg::Pcg64Mcg::seed_from_u64(0),
+            500,
+            s[2],
+        )
+        .unwrap();
+        let exec_cfg = ExecutorConfig {
+            pose: PoseSource::Gt,
+            ..Default::default()
+        };
+        let mut exec = Executor::new(exec_cfg, &gen_cfg.agent, &rig, start, 0).unwrap();
+        let mut last = None;
+        for _ in 0..30 {
+            exec.sync(&env).unwrap();
+            let pose = env.true_pose();
+            let gold = oracle.gold(pose, env.obs, &rig, scene, grid, last.as_ref()).unwrap();
+            if let Action::Move { target } = &gold.action {
+                let a = Anchor::from_live(pose, env.obs.clone(), rig.clone(), &route, &gold, None, None).unwrap();
+                let [x0, x1] = a.front_x();
+                if (x0..=x1).contains(&target.point[0]) {
+                    out.push(a);
+                    break;
+                }
+            }
+            let cmd = ExecutorCommand::from_action(&gold.action).unwrap();
+            if cmd == ExecutorCommand::Stop || env.steps_left() == 0 {
+                break;
+            }
+            let m = exec.execute(cmd, &mut env).unwrap();
+            if m.steps == 0 && env.steps_left() > 0 {
+                env.idle().unwrap();
+            }
+            last = Some(m);
+        }
+    }
+    out
+}
 
 fn anchor() -> Anchor {
     let rig = CameraRig::groundingvln(GROUNDINGVLN_PITCH_DOWN_RAD).unwrap();
@@ -55,8 +126,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn main() {
-    let a = anchor();
+fn time_build(name: &str, a: &Anchor) -> gvln_env::gear::GoalMap {
     let cfg = GearConfig::default();
     let sp = SupportParams::default();
     let mut build_ms = Vec::new();
@@ -73,17 +143,22 @@ fn main() {
         frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
     println!(
-        "  of which the anchor frame (unprojection + support surface): median {:.2} ms",
+        "gear map build, {name} (groundingvln 960x256, 256x68 cells, {} valid): median {:.2} ms, of which the \
+         anchor frame (unprojection + normals + support surface) {:.2} ms",
+        map.valid_count(),
+        median(build_ms),
         median(frame_ms)
     );
-    let valid = (0..68)
-        .flat_map(|r| (0..256).map(move |c| (r, c)))
-        .filter(|&(r, c)| map.cell(r, c).unwrap().valid)
-        .count();
-    println!(
-        "gear map build (groundingvln 960x256, 256x68 cells, {valid} valid): median {:.2} ms",
-        median(build_ms)
-    );
+    map
+}
+
+fn main() {
+    let cfg = GearConfig::default();
+    for (i, a) in live_anchors(5).iter().enumerate() {
+        time_build(&format!("rendered anchor {i}"), a);
+    }
+    let a = anchor();
+    let map = time_build("analytic anchor", &a);
 
     let texts: Vec<String> = (0..8u16)
         .map(|i| {

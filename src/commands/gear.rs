@@ -6,15 +6,18 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
 use gvln_env::episode::InstructionStyle;
-use gvln_env::gear::{Anchor, GearConfig, SupportParams, MAP_H, MAP_W};
+use gvln_env::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, SimEnv};
+use gvln_env::gear::{geodesic_route_m, Anchor, GearConfig, SupportParams, MAP_H, MAP_W};
 use gvln_env::policy::{PixelOracle, PixelOracleConfig};
-use gvln_env::protocol::{Action, TurnDirection};
+use gvln_env::protocol::{Action, MotionSummary};
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
 use gvln_sim::render::{RenderScratch, Renderer};
-use gvln_sim::robot::PrimitiveAction;
 use gvln_sim::sensor::observation_images::{depth_colormap, write_png_rgb};
-use gvln_sim::sensor::{CameraRig, Observation};
+use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
 use gvln_sim::viz::Canvas;
 
 use super::util::ensure_dir;
@@ -28,7 +31,7 @@ pub struct GearArgs {
 
 #[derive(Subcommand, Debug)]
 enum GearCommand {
-    /// Draw the reward map of the first MOVE anchor of a generated episode.
+    /// Draw the reward map of a front-panel gold-MOVE anchor of a generated episode's oracle closed loop.
     Map(GearMapArgs),
 }
 
@@ -44,6 +47,13 @@ pub struct GearMapArgs {
     /// Episode sampling seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Which anchor to draw: the N-th (from 0) gold MOVE of the closed loop whose target lies in the front
+    /// panel (F_t of a gold MOVE).
+    #[arg(long, default_value_t = 0)]
+    pub anchor: usize,
+    /// Decisions to run the oracle's closed loop for at most.
+    #[arg(long, default_value_t = 30)]
+    pub max_decisions: usize,
     /// Output directory (`rgb.png`, `gear_map.png`).
     #[arg(long, default_value = "out/gear")]
     pub out: PathBuf,
@@ -56,6 +66,9 @@ pub fn run(args: GearArgs) -> Result<()> {
     }
 }
 
+/// Runs the pixel oracle's gold decisions through the executor (ground-truth pose, clean depth) and draws
+/// the map of the requested front-panel gold-MOVE anchor. The route is the grid geodesic through the
+/// reference waypoints, as the oracle walks it.
 fn map(args: GearMapArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
     let gen_cfg = EpisodeGenConfig::default();
@@ -72,47 +85,77 @@ fn map(args: GearMapArgs) -> Result<()> {
     let mut obs = Observation::for_rig(&rig);
     let mut scratch = RenderScratch::default();
     let mut oracle = PixelOracle::new(ep, PixelOracleConfig::default())?;
-    let start = ep.start_position_m;
-    ctx.world.set_agent_pose(start[0], start[1], ep.start_heading_rad)?;
-    let turns_90 = (std::f32::consts::FRAC_PI_2 / gen_cfg.agent.turn_angle_rad).round() as usize;
-    // Turn in place as the oracle says until its decision is a MOVE (the map scores pixel goals).
-    for _ in 0..8 {
-        let pose = ctx.world.agent_pose();
-        rig.render(&renderer, &pose.world_from_base(), &mut obs, &mut scratch)?;
-        let gold = oracle.gold(pose, &obs, &rig, &ctx.scene, &ctx.grid, None)?;
-        let (action, n) = match &gold.action {
-            Action::Move { .. } => {
-                let anchor =
-                    Anchor::from_live(pose, obs.clone(), rig.clone(), &ep.reference_path_m, &gold, None, None)?;
-                let cfg = GearConfig::default();
-                let goal = anchor.goal_map(&cfg, &SupportParams::default())?;
-                let target = gold.target().map(|t| t.point).context("a MOVE has a target")?;
-                return draw(&args, &obs, &goal, target, goal.retains(target, &cfg));
-            }
-            Action::Turn {
-                direction: TurnDirection::Left,
-                ..
-            } => (PrimitiveAction::TurnLeft, turns_90),
-            Action::Turn {
-                direction: TurnDirection::Right,
-                ..
-            } => (PrimitiveAction::TurnRight, turns_90),
-            Action::Turn {
-                direction: TurnDirection::Around,
-                ..
-            } => (PrimitiveAction::TurnLeft, 2 * turns_90),
-            Action::Stop => bail!(
-                "the oracle stops at the start of episode {}; pick another --episode",
-                ep.episode_id
-            ),
-        };
-        for _ in 0..n {
-            ctx.world.step_primitive(action);
+    let route = geodesic_route_m(&ctx.grid, &ep.reference_path_m);
+    let s = ep.start_position_m;
+    ctx.world.set_agent_pose(s[0], s[1], ep.start_heading_rad)?;
+    let start = ctx.world.agent_pose();
+    let HouseContext { scene, grid, world, .. } = &mut ctx;
+    let mut env = SimEnv::new(
+        world,
+        &renderer,
+        &rig,
+        &mut obs,
+        &mut scratch,
+        DepthNoise::None,
+        Pcg64Mcg::seed_from_u64(args.seed),
+        500,
+        s[2],
+    )?;
+    let exec_cfg = ExecutorConfig {
+        pose: PoseSource::Gt,
+        ..Default::default()
+    };
+    let mut exec = Executor::new(exec_cfg, &gen_cfg.agent, &rig, start, args.seed)?;
+    let (mut last, mut previous): (Option<ExecutedMotion>, Option<String>) = (None, None);
+    let mut found = 0;
+    let cfg = GearConfig::default();
+    for k in 0..args.max_decisions {
+        if env.steps_left() == 0 {
+            break;
         }
+        exec.sync(&env)?;
+        let pose = env.true_pose();
+        let gold = oracle.gold(pose, env.obs, &rig, scene, grid, last.as_ref())?;
+        if let Action::Move { target } = &gold.action {
+            let anchor = Anchor::from_live(
+                pose,
+                env.obs.clone(),
+                rig.clone(),
+                &route,
+                &gold,
+                previous.clone(),
+                last.map(MotionSummary::from),
+            )?;
+            let [x0, x1] = anchor.front_x();
+            if (x0..=x1).contains(&target.point[0]) {
+                if found == args.anchor {
+                    let goal = anchor.goal_map(&cfg, &SupportParams::default())?;
+                    let retained = goal.retains(target.point, &cfg);
+                    println!(
+                        "episode {} decision {k}: gold MOVE to {:?}",
+                        ep.episode_id, target.point
+                    );
+                    return draw(&args, env.obs, &goal, target.point, retained);
+                }
+                found += 1;
+            }
+        }
+        let cmd = ExecutorCommand::from_action(&gold.action)?;
+        if cmd == ExecutorCommand::Stop {
+            break;
+        }
+        let m = exec.execute(cmd, &mut env)?;
+        if m.steps == 0 && env.steps_left() > 0 {
+            env.idle()?;
+        }
+        previous = Some(gold.think.clone());
+        last = Some(m);
     }
     bail!(
-        "no MOVE decision within 8 turns at the start of episode {}",
-        ep.episode_id
+        "episode {}: the closed loop has {found} front-panel gold MOVE anchors within {} decisions, --anchor {} asked",
+        ep.episode_id,
+        args.max_decisions,
+        args.anchor
     )
 }
 
