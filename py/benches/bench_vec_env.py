@@ -3,7 +3,8 @@ single env, measured in the same run (ratios are what matter; absolute numbers d
 
     .venv-ci/bin/python py/benches/bench_vec_env.py [--steps 200] [--envs 1,2,4,8]
 
-Actions are uniform over FORWARD/LEFT/RIGHT (no STOP), so episodes run to the step limit and
+Each measurement reports the best of `--repeats` timed windows (default 3). Actions are uniform over
+FORWARD/LEFT/RIGHT (no STOP), so episodes run to the step limit and
 resets (which may build a house) stay rare; every env uses the same 4 houses (the default per-env cache size).
 `--houses all --max-episode-steps 20` makes resets frequent over the whole split, where the native env's
 one house cache shared by all envs beats the peers' private per-env caches.
@@ -25,15 +26,23 @@ import gvln
 KW: dict[str, Any] = {"houses": 4}  # <= house_cache_size (4): after warm-up no house is rebuilt
 
 
+#: Timed windows per measurement; the best is reported (other jobs on a shared host only ever slow
+#: a window down, so the fastest window is the least disturbed estimate). Set by --repeats.
+REPEATS = [3]
+
+
 def rate(step: Callable[[np.ndarray], Any], n: int, steps: int, rng: np.random.Generator) -> float:
     warm = max(5, steps // 10)
-    acts = rng.integers(1, 4, size=(warm + steps, n))
+    acts = rng.integers(1, 4, size=(warm + REPEATS[0] * steps, n))
     for t in range(warm):
         step(acts[t])
-    t0 = time.perf_counter()
-    for t in range(warm, warm + steps):
-        step(acts[t])
-    return n * steps / (time.perf_counter() - t0)
+    best = 0.0
+    for r in range(REPEATS[0]):
+        t0 = time.perf_counter()
+        for t in range(warm + r * steps, warm + (r + 1) * steps):
+            step(acts[t])
+        best = max(best, n * steps / (time.perf_counter() - t0))
+    return best
 
 
 def main() -> None:
@@ -44,7 +53,9 @@ def main() -> None:
     ap.add_argument("--houses", default="4", help="houses of the split to use, or 'all' (whole split)")
     ap.add_argument("--max-episode-steps", type=int, default=None, help="small values make resets frequent")
     ap.add_argument("--no-pointnav", action="store_true", help="skip the PointNav-v0 rows")
+    ap.add_argument("--repeats", type=int, default=3, help="timed windows per measurement (best reported)")
     args = ap.parse_args()
+    REPEATS[0] = max(1, args.repeats)
     KW.clear()
     if args.houses != "all":
         KW["houses"] = int(args.houses)
@@ -76,11 +87,15 @@ def main() -> None:
         )
     if args.no_pointnav:
         return
-    print("gvln/PointNav-v0, 128x128 depth, native vector env steps/s")
+    print("gvln/PointNav-v0, 128x128 depth, native vector env steps/s (raw: _core.VecEnv.step alone, no Python layer)")
+    print(f"{'envs':>4} {'native':>9} {'raw':>9} {'python %':>9}")
     for n in (int(x) for x in args.envs.split(",")):
         env = gymnasium.make_vec("gvln/PointNav-v0", num_envs=n, **KW)
         env.reset(seed=0)
-        print(f"{n:>4} {rate(lambda a, e=env: e.step(a), n, args.steps * 5, rng):>9.0f}")
+        core = env.unwrapped._core  # type: ignore[attr-defined]
+        r_env = rate(lambda a, e=env: e.step(a), n, args.steps * 5, rng)
+        r_raw = rate(lambda a, c=core: c.step(a), n, args.steps * 5, rng)
+        print(f"{n:>4} {r_env:>9.0f} {r_raw:>9.0f} {100 * (r_raw / r_env - 1):>9.1f}")
         env.close()
     print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
