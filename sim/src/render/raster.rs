@@ -481,9 +481,10 @@ pub(crate) mod avx2 {
                 _mm256_or_si256(_mm256_slli_epi32::<8>(ch(k1)), _mm256_slli_epi32::<16>(ch(k2))),
             );
             let n = (e - x).min(8);
-            if n == 8 && x + 10 <= w {
-                // two 16-byte stores; the 4 spare bytes land on pixels x+8, x+9 of this row,
-                // which are written later (runs go left to right)
+            if x + 10 <= w {
+                // two 16-byte stores of 8 pixels; lanes past the run's end (n < 8) and the 4
+                // spare bytes land on pixels of this row that later runs overwrite (runs go left
+                // to right and cover the row)
                 let bytes = _mm256_shuffle_epi8(packed, pack);
                 let p = rgb.as_mut_ptr().add(3 * x);
                 _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
@@ -496,8 +497,11 @@ pub(crate) mod avx2 {
                 _mm256_storeu_si256(c.as_mut_ptr() as *mut __m256i, packed);
                 _mm256_storeu_ps(z.as_mut_ptr(), zv);
                 for (k, ck) in c.iter().enumerate().take(n) {
+                    // byte by byte: a 3-byte copy_from_slice becomes a memcpy call
                     let o = 3 * (x + k);
-                    rgb[o..o + 3].copy_from_slice(&ck.to_le_bytes()[..3]);
+                    rgb[o] = *ck as u8;
+                    rgb[o + 1] = (ck >> 8) as u8;
+                    rgb[o + 2] = (ck >> 16) as u8;
                 }
                 depth[x..x + n].copy_from_slice(&z[..n]);
                 inst[x..x + n].fill(instance);

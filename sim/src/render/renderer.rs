@@ -447,8 +447,8 @@ impl Renderer {
                 #[cfg(not(target_arch = "x86_64"))]
                 let e = run_end(ids, x, w);
                 if t == NO_TRIANGLE {
-                    for p in x..e {
-                        rgb[3 * p..3 * p + 3].copy_from_slice(&BACKGROUND_RGB);
+                    for c in rgb[3 * x..3 * e].chunks_exact_mut(3) {
+                        c.copy_from_slice(&BACKGROUND_RGB);
                     }
                     depth[x..e].fill(0.0);
                     inst[x..e].fill(0);
