@@ -28,6 +28,18 @@
 //!
 //! Frames: world Z up, metres, radians (DESIGN §2); points are normalized `[0, 1000]²` over the
 //! stitched left | front | right view.
+//!
+//! Notes for consumers:
+//! * `ReplayedEpisode::frames` holds every retained anchor's full observation (RGB, depth, instance
+//!   ids; no depth noise) and the between-anchor context frames, which carry **RGB only**
+//!   (`depth_m` and `instance` are empty vectors, to save about 1.5 MB each).
+//!   `ReplayedEpisode::frame_steps[i]` is the replay step of `frames[i]`.
+//! * Entities with `track_id == UNTRACKED` (`u32::MAX`) are broad regions, never `<prev_obj>`; the
+//!   instance-buffer segmenter never produces them, so they appear only with custom observations.
+//! * The per-episode seed is `mix(seed, FNV-1a(episode_id))`: results do not depend on the thread
+//!   count or the episode order (`map_episodes` returns in the set's order).
+//! * The replay never teleports; it needs a three-panel rig (`groundingvln`) because MOVE targets must
+//!   lie in the front panel (`DataEngineConfig::move_target_front_only`).
 
 use serde::{Deserialize, Serialize};
 
