@@ -9,8 +9,8 @@
 //! ([`candidate_order`]) among its exported samples (target-bearing ones only when their gold cell passes the
 //! GEAR retention rule: V = 1 and Q ≥ 0.80). The writer then
 //! takes, in episode order, up to [`ROWS_PER_EPISODE`] rows per episode, each time from the action whose
-//! count lags its target share the most ([`pick_class`]); a class that runs short is made up by later
-//! episodes. All of this depends only on the seed and the episode order, never on the thread count.
+//! count lags its target share the most, and only while some available action lags it ([`pick_class`]), so
+//! every action stays within one row of its share; a class that runs short is made up by later episodes. All of this depends only on the seed and the episode order, never on the thread count.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -41,7 +41,7 @@ pub struct GearQuota;
 
 impl GearQuota {
     /// Candidates per action, MOVE / TURN / STOP.
-    pub const CANDIDATES: [usize; 3] = [4, 3, 1];
+    pub const CANDIDATES: [usize; 3] = [6, 3, 1];
 }
 
 /// The action class of a decision: 0 MOVE, 1 TURN, 2 STOP.
@@ -78,13 +78,15 @@ pub fn candidate_order(samples: &[Sample], seed: u64) -> [Vec<usize>; 3] {
 }
 
 /// The class to take next given the counts so far and which classes still have candidates: the available
-/// class with the largest deficit `GEAR_MIX[c]·(n + 1) − counts[c]` (ties: the lower class). `None` when
-/// nothing is available.
+/// class with the largest deficit `GEAR_MIX[c]·(n + 1) − counts[c]` (ties: the lower class), provided that
+/// deficit is positive, so no class ever runs more than one row above its target share. `None` when no
+/// available class lags its share (the episode contributes no more rows).
 pub fn pick_class(counts: [usize; 3], available: [bool; 3]) -> Option<usize> {
     let n: usize = counts.iter().sum();
     (0..3)
         .filter(|&c| available[c])
         .map(|c| (c, GEAR_MIX[c] * (n + 1) as f64 - counts[c] as f64))
+        .filter(|&(_, d)| d > 1e-9)
         .fold(None, |best: Option<(usize, f64)>, (c, d)| match best {
             Some((_, bd)) if bd >= d => best,
             _ => Some((c, d)),
@@ -225,5 +227,39 @@ impl GearRlSetWriter {
             mix,
             gear_set,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pick_class_follows_the_mix_and_never_overshoots() {
+        // With every class always available, 100 picks give exactly 50/30/20.
+        let mut counts = [0usize; 3];
+        for _ in 0..100 {
+            let c = pick_class(counts, [true; 3]).unwrap();
+            counts[c] += 1;
+            let n: usize = counts.iter().sum();
+            for k in 0..3 {
+                assert!(counts[k] as f64 <= GEAR_MIX[k] * n as f64 + 1.0, "{counts:?}");
+            }
+        }
+        assert_eq!(counts, [50, 30, 20]);
+        // STOP alone is taken only while it lags its 20%.
+        assert_eq!(pick_class([0, 0, 0], [false, false, true]), Some(2));
+        assert_eq!(pick_class([0, 0, 1], [false, false, true]), None);
+        assert_eq!(pick_class([5, 3, 1], [false, false, true]), Some(2));
+        assert_eq!(pick_class([1, 1, 1], [false, false, false]), None);
+    }
+
+    #[test]
+    fn gear_slots_spread_evenly() {
+        let slots: Vec<usize> = (0..100).filter(|&i| gear_slot(i, 100, 100)).collect();
+        assert_eq!(slots.len(), 20);
+        assert!(slots.windows(2).all(|w| w[1] - w[0] == 5), "{slots:?}");
+        assert_eq!((0..10).filter(|&i| gear_slot(i, 10, 1000)).count(), 10);
+        assert!(!gear_slot(0, 10, 0));
     }
 }
