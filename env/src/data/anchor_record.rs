@@ -89,8 +89,8 @@ pub struct GroundedEntity {
     /// The entity's label (the scene object's category, e.g. `sofa`).
     pub label: String,
     /// Representative point, normalized `[0, 1000]²` over the stitched view: a pixel of the mask near
-    /// its centroid with valid depth. For a historical entity: where its world point reprojects now
-    /// (clamped into the image is NOT done: it is the last point where it was seen instead).
+    /// its centroid with valid depth. For a historical entity: the point where it was last seen (in
+    /// that earlier frame), since it is not visible now.
     pub point: [u16; 2],
     /// Track identity, stable across the anchors of one episode (0, 1, ... in order of creation).
     pub track_id: u32,
@@ -148,9 +148,10 @@ pub struct AnchorFacts {
     pub remaining_subtasks: Vec<String>,
     /// Checklist of the current subtask (2-3 landmarks or turns; empty without subtasks).
     pub checklist: Vec<String>,
-    /// The next instruction landmark still ahead: the first checklist item of the current subtask
-    /// naming a visible-or-tracked entity label not yet passed, else the first item of the next
-    /// subtask's checklist; `None` when nothing remains.
+    /// The next instruction landmark: the first checklist item of the current subtask that does not
+    /// name a turn (`left`, `right`, `turn`, `around`) while the subtask is unfinished
+    /// (`subtask_progress < 1`), else the first such item of the next subtask; `None` when neither has
+    /// one.
     pub next_landmark: Option<String>,
     /// Fraction of the current subtask's executed stretch done at this anchor, in `[0, 1]`.
     pub subtask_progress: f32,
@@ -199,7 +200,9 @@ pub struct AnchorRecord {
     /// Motion executed since the previous anchor (`None` at the first anchor), the history-recall
     /// sentence's input ([`crate::protocol::motion_sentence`]).
     pub motion_since_previous: Option<MotionSummary>,
-    /// Instruction-relevant entities visible now, in stitched-x order.
+    /// Instruction-relevant entities visible now, in stitched-x order: objects whose category the
+    /// instruction mentions, or within `landmark_range_m` of the executed path ahead (route
+    /// landmarks); at most `max_entities`, largest masks first.
     pub entities: Vec<GroundedEntity>,
     /// Entities tracked from earlier anchors but not visible now (retained up to 5 anchors): for the
     /// visual-memory image. `point` is where each was last seen, `reappeared` is false.

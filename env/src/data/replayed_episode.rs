@@ -134,6 +134,27 @@ impl ReplayedEpisode {
         self.actions.len()
     }
 
+    /// Render the stitched frame of any replay `step` (the frame stream is not stored: it is a pure
+    /// function of the cached pose), with `renderer` built from the episode's house. Errors on a step
+    /// past the end.
+    pub fn render_step(&self, renderer: &gvln_sim::render::Renderer, step: usize) -> crate::Result<Observation> {
+        let pose = self.poses.get(step).ok_or_else(|| {
+            crate::EnvError::Invalid(format!(
+                "episode {}: step {step} is past the replay's {} steps",
+                self.episode.episode_id,
+                self.steps()
+            ))
+        })?;
+        let mut obs = Observation::for_rig(&self.rig);
+        self.rig.render(
+            renderer,
+            &pose.world_from_base(),
+            &mut obs,
+            &mut gvln_sim::render::RenderScratch::default(),
+        )?;
+        Ok(obs)
+    }
+
     /// The executed trajectory in world XY (metres), one point per step.
     pub fn trajectory_xy_m(&self) -> Vec<[f32; 2]> {
         self.poses.iter().map(|p| [p.x_m, p.y_m]).collect()
