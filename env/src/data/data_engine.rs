@@ -304,7 +304,9 @@ impl DataEngine {
         let stop_survived = anchors
             .last()
             .is_some_and(|a| a.kind == AnchorKind::Final && a.action == Action::Stop);
-        dropped.sort_by_key(|d| d.0);
+        // A candidate dropped in both labelling passes counts once.
+        dropped.sort_by_key(|d| (d.0, d.1.as_str()));
+        dropped.dedup();
         Ok(ReplayedEpisode {
             episode: episode.clone(),
             route_m: route.points.clone(),
@@ -360,7 +362,8 @@ impl DataEngine {
     /// its episodes replayed in order) and map each replay through `f` as soon as it is done, so the
     /// frames it holds are freed early. The output has one entry per episode, in the set's order,
     /// identical for any thread count. A missing ground truth or house seed arrives in `f` as an
-    /// `Err`, as does any replay error.
+    /// `Err`, as does any replay error. Houses are rebuilt from `cfg.episodes.house` and `cfg.agent`,
+    /// so the set must have been generated with the same house spec and agent.
     pub fn map_episodes<R, F>(&self, set: &EpisodeSet, seed: u64, f: F) -> Result<Vec<R>>
     where
         R: Send,
