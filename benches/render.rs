@@ -2,6 +2,9 @@
 //! peer box house, single camera and the groundingvln stitched view, 1 and 2 threads, with ratios
 //! against the pybullet / MuJoCo figures in `benches/peers/render/results/*.json` when present.
 //!
+//! Also: depth-only rendering (`RgbdTarget::depth_only`, PointNav's 128x128 observation), and the
+//! two-thread scaling both by wall clock and from per-thread CPU time, with the load average.
+//!
 //! `cargo bench --bench render` (env: `RENDER_BENCH_SECS` = seconds per run, default 0.4;
 //! `RENDER_BENCH_RUNS` = runs per case, default 5; the median run is reported;
 //! `RENDER_BENCH_ONLY` = one resolution, e.g. `320x240`).
@@ -28,6 +31,8 @@ struct Rig {
     width: u32,
     height: u32,
     pitch_down: f32,
+    /// Depth only (`RgbdTarget::depth_only`, no instance ids): PointNav's observation.
+    depth_only: bool,
 }
 
 impl Rig {
@@ -38,6 +43,13 @@ impl Rig {
             width: w,
             height: h,
             pitch_down: 0.0,
+            depth_only: false,
+        }
+    }
+    fn depth_only(w: u32, h: u32) -> Rig {
+        Rig {
+            depth_only: true,
+            ..Rig::single(w, h)
         }
     }
     fn stitched(pitch_down_deg: f32) -> Rig {
@@ -48,6 +60,7 @@ impl Rig {
             width: 960,
             height: 256,
             pitch_down: pitch_down_deg.to_radians(),
+            depth_only: false,
         }
     }
 }
@@ -70,7 +83,11 @@ impl Buffers {
         }
     }
     fn observe(&mut self, r: &Renderer, rig: &Rig, eye: Vec3, yaw: f32) {
-        let mut t = RgbdTarget::new(&mut self.rgb, &mut self.depth, &mut self.id, rig.width, rig.height).unwrap();
+        let mut t = if rig.depth_only {
+            RgbdTarget::depth_only(&mut self.depth, None, rig.width, rig.height).unwrap()
+        } else {
+            RgbdTarget::new(&mut self.rgb, &mut self.depth, &mut self.id, rig.width, rig.height).unwrap()
+        };
         for (c, x, dyaw) in &rig.cams {
             t.set_x_offset(*x);
             r.render(
@@ -89,6 +106,13 @@ impl Buffers {
 fn thread_cpu_ns() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     s.split_whitespace().next()?.parse().ok()
+}
+
+/// The 1/5/15-minute load averages (other processes sharing the cores).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "n/a".to_string())
 }
 
 fn env_f(name: &str, default: f64) -> f64 {
@@ -213,6 +237,7 @@ fn main() {
         .collect();
     let mean_tris = house_rs.iter().map(|r| r.triangle_count()).sum::<usize>() / house_rs.len();
     let peers = peer_rows();
+    println!("load average at start: {}", load_average());
     println!(
         "render bench: box house ({} triangles), {} camera poses, RGB+depth+instance, textures on",
         r.triangle_count(),
@@ -239,6 +264,20 @@ fn main() {
             "obs/s",
             Rig::stitched(0.0),
             false,
+        ),
+        case(
+            "depth only (PointNav) HFOV 90",
+            "128x128",
+            "frames/s",
+            Rig::depth_only(128, 128),
+            false,
+        ),
+        case(
+            "GENERATED houses: depth only (PointNav)",
+            "128x128",
+            "frames/s",
+            Rig::depth_only(128, 128),
+            true,
         ),
         case(
             "GENERATED houses: single HFOV 90",
@@ -291,13 +330,21 @@ fn main() {
         let (one, one_cpu) = measure(rs, rig, ps, 1);
         let (two, two_cpu) = measure(rs, rig, ps, 2);
         let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));
+        // scaling on two cores: wall-clock (hurt by other load) and from CPU time (two threads
+        // each at their per-CPU-second rate, relative to one thread's)
+        let cpu_scaling = match (one_cpu, two_cpu) {
+            (Some(a), Some(b)) => format!("{:.2}", 2.0 * b / a),
+            _ => "n/a".to_string(),
+        };
         println!(
-            "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   2 threads {two:>8.1} {unit} ({} per CPU-s per thread)",
+            "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   2 threads {two:>8.1} {unit} ({} per CPU-s per thread)   scaling x{:.2} wall, x{cpu_scaling} CPU-time   load {}",
             cpu(one_cpu),
-            cpu(two_cpu)
+            cpu(two_cpu),
+            two / one,
+            load_average()
         );
         for (label, pres, punit, med) in &peers {
-            if pres == res && punit == unit && comparable(label) && !generated {
+            if pres == res && punit == unit && comparable(label) && !generated && !rig.depth_only {
                 println!("        vs {label:<90} {med:>8.1}  ratio x{:.1}", one / med);
             }
         }
