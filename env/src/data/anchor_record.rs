@@ -159,7 +159,8 @@ pub struct AnchorFacts {
     pub turn_executed_rad: Option<f32>,
     /// For a [`AnchorKind::PreTurn`] anchor: the signed rotation about to be executed; else `None`.
     pub upcoming_turn_rad: Option<f32>,
-    /// For an [`AnchorKind::Arrival`] anchor: the index of the resampled waypoint reached.
+    /// The index of the resampled route point reached here: set on arrival anchors, on the final
+    /// anchor (the goal), and on an anchor a near-static or same-step arrival merged into.
     pub arrived_waypoint: Option<usize>,
     /// Whether the current subtask is the last one.
     pub is_final_subtask: bool,

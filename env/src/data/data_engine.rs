@@ -31,6 +31,23 @@ use crate::protocol::{nu, Action, MotionSummary, Target};
 use crate::task::{mix, EpisodeGenerator, HouseContext, Split};
 
 /// The data engine (cheap to share across threads: it holds only its validated config).
+///
+/// ```no_run
+/// use gvln_env::data::{DataEngine, DataEngineConfig};
+/// use gvln_env::protocol::Action;
+/// use gvln_env::task::Split;
+///
+/// let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
+/// // Replay two training episodes on the current rayon pool, keeping only a summary of each.
+/// let summaries = engine
+///     .map_split(Split::Train, 2, 7, |replay| {
+///         let r = replay.unwrap();
+///         let moves = r.anchors.iter().filter(|a| matches!(a.action, Action::Move { .. })).count();
+///         (r.episode.episode_id.clone(), r.anchors.len(), moves, r.stop_survived)
+///     })
+///     .unwrap();
+/// assert_eq!(summaries.len(), 2);
+/// ```
 #[derive(Clone, Debug)]
 pub struct DataEngine {
     cfg: DataEngineConfig,
