@@ -57,6 +57,21 @@ pub struct AnchorFrame {
     pub endpoints_m: Vec<Option<Vec3>>,
 }
 
+/// Where each integer normalized coordinate lands in the stitched image: per x its stitched column and panel,
+/// per y its row. [`gvln_sim::sensor::StitchedLayout::pixel_from_normalized`] maps x and y separately
+/// (`⌊x·W/1000⌋`, `⌊y·H/1000⌋`), so two 1001-entry tables replace a lookup per coordinate.
+pub(super) fn pixel_luts(layout: &gvln_sim::sensor::StitchedLayout) -> Result<(Vec<(usize, usize)>, Vec<usize>)> {
+    let mut cols = Vec::with_capacity(usize::from(COORD_MAX) + 1);
+    let mut rows = Vec::with_capacity(usize::from(COORD_MAX) + 1);
+    for c in 0..=i64::from(COORD_MAX) {
+        let px = layout.pixel_from_normalized(NormalizedPoint::new(c, 0)?);
+        let (col, _) = layout.stitched_from_panel_pixel(px)?;
+        cols.push((col as usize, px.panel));
+        rows.push(layout.pixel_from_normalized(NormalizedPoint::new(0, c)?).v_px as usize);
+    }
+    Ok((cols, rows))
+}
+
 fn dist(a: Vec3, b: Vec3) -> f64 {
     f64::from((a - b).length())
 }
@@ -325,29 +340,17 @@ impl Anchor {
         let layout = self.rig.layout();
         let w = layout.width_px() as usize;
         let mut cache: Vec<Option<PointScore>> = vec![None; w * layout.height_px() as usize];
+        let (cols, rows) = pixel_luts(layout)?;
         let mut err = None;
         let map = GoalMap::build(cfg, |x, y| {
-            let np = match NormalizedPoint::new(i64::from(x), i64::from(y)) {
-                Ok(p) => p,
-                Err(e) => {
-                    err.get_or_insert(EnvError::from(e));
-                    return PointScore::INVALID;
-                }
-            };
-            let px = layout.pixel_from_normalized(np);
-            let idx = match layout.stitched_from_panel_pixel(px) {
-                Ok((c, r)) => r as usize * w + c as usize,
-                Err(e) => {
-                    err.get_or_insert(EnvError::from(e));
-                    return PointScore::INVALID;
-                }
-            };
+            let (col, panel) = cols[usize::from(x)];
+            let idx = rows[usize::from(y)] * w + col;
             if let Some(s) = cache[idx] {
                 return s;
             }
             let s = match frame.endpoints_m[idx] {
                 None => PointScore::INVALID,
-                Some(e) => match self.geometry_of(&frame, e, px.panel) {
+                Some(e) => match self.geometry_of(&frame, e, panel) {
                     Ok(g) => score_point(&g, frame.kappa, cfg),
                     Err(e) => {
                         err.get_or_insert(e);

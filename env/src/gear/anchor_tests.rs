@@ -227,3 +227,53 @@ fn frame_endpoints_match_the_rig_unprojection() {
     }
     assert!(checked > 1000);
 }
+
+#[test]
+fn non_horizontal_points_occupy_their_cell() {
+    let p = SupportParams::default();
+    // Floor around the agent and, 1 m ahead, a patch 15 cm up: a tread when its points are horizontal, a
+    // wall fragment (lower part hidden) when they are not.
+    let mut floor: Vec<(Vec3, bool)> = Vec::new();
+    for i in 0..20 {
+        for j in -5..5 {
+            let (x, y) = (i as f32 * 0.1 + 0.05, j as f32 * 0.1 + 0.05);
+            if (1.0..1.1).contains(&x) && (0.0..0.1).contains(&y) {
+                continue;
+            }
+            floor.push((Vec3::new(x, y, 0.0), true));
+        }
+    }
+    let patch = Vec3::new(1.05, 0.05, 0.15);
+    let with = |flat: bool| {
+        let mut pts = floor.clone();
+        pts.push((patch, flat));
+        SupportSurface::build_with_normals(pts, Vec3::ZERO, &p)
+    };
+    assert!((with(true).height_at(patch).unwrap() - 0.15).abs() < 1e-6);
+    assert_eq!(with(false).height_at(patch), None);
+    // One non-horizontal point among floor points occupies the whole cell.
+    let mut pts = floor.clone();
+    pts.push((Vec3::new(0.55, 0.05, 0.0), false));
+    let s = SupportSurface::build_with_normals(pts, Vec3::ZERO, &p);
+    assert_eq!(s.height_at(Vec3::new(0.52, 0.02, 0.0)), None);
+    assert_eq!(s.height_at(Vec3::new(0.62, 0.02, 0.0)), Some(0.0));
+}
+
+#[test]
+fn pixel_tables_match_the_layout_for_every_coordinate() {
+    for rig in [
+        CameraRig::groundingvln(GROUNDINGVLN_PITCH_DOWN_RAD).unwrap(),
+        CameraRig::preset("vlm_ce").unwrap(),
+    ] {
+        let layout = rig.layout();
+        let (cols, rows) = super::anchor::pixel_luts(layout).unwrap();
+        for x in 0..=1000u16 {
+            for y in (0..=1000u16).step_by(37).chain([1000]) {
+                let px = layout.pixel_from_normalized(NormalizedPoint::new(i64::from(x), i64::from(y)).unwrap());
+                let (c, r) = layout.stitched_from_panel_pixel(px).unwrap();
+                assert_eq!(cols[usize::from(x)], (c as usize, px.panel), "x = {x}");
+                assert_eq!(rows[usize::from(y)], r as usize, "y = {y}");
+            }
+        }
+    }
+}

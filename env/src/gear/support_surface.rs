@@ -70,15 +70,10 @@ impl SupportSurface {
         agent_m: Vec3,
         params: &SupportParams,
     ) -> SupportSurface {
-        let pts: Vec<((i32, i32), f32)> = points_m
+        let pts: Vec<((i32, i32), f32, bool)> = points_m
             .into_iter()
             .filter(|(p, _)| p.is_finite())
-            // A non-horizontal point occupies its cell: give it an unbounded spread.
-            .flat_map(|(p, flat)| {
-                let k = key(p, params.cell_m);
-                let second = (!flat).then_some((k, f32::INFINITY));
-                std::iter::once((k, p.z)).chain(second)
-            })
+            .map(|(p, flat)| (key(p, params.cell_m), p.z, flat))
             .collect();
         let empty = SupportSurface {
             cell_m: params.cell_m,
@@ -87,19 +82,20 @@ impl SupportSurface {
             ny: 0,
             heights_m: Vec::new(),
         };
-        let Some(&(k0, _)) = pts.first() else { return empty };
+        let Some(&(k0, _, _)) = pts.first() else { return empty };
         let (mut lo, mut hi) = (k0, k0);
-        for &(k, _) in &pts {
+        for &(k, _, _) in &pts {
             lo = (lo.0.min(k.0), lo.1.min(k.1));
             hi = (hi.0.max(k.0), hi.1.max(k.1));
         }
         let (nx, ny) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
         let idx = |k: (i32, i32)| (k.1 - lo.1) as usize * nx + (k.0 - lo.0) as usize;
         let mut span = vec![(f32::INFINITY, f32::NEG_INFINITY); nx * ny];
-        for &(k, z) in &pts {
+        for &(k, z, flat) in &pts {
             let e = &mut span[idx(k)];
             e.0 = e.0.min(z);
-            e.1 = e.1.max(z);
+            // A non-horizontal point occupies its cell: an unbounded spread.
+            e.1 = if flat { e.1.max(z) } else { f32::INFINITY };
         }
         // Candidate height per cell (NaN: empty or occupied).
         let cand: Vec<f32> = span
