@@ -147,28 +147,42 @@ pub fn plot_cases_to(bench: &PlannerBench, report: &BenchReport, cases: &[usize]
     for &c in cases {
         let case = &report.cases[c];
         let house = bench.house(case.house_index)?;
-        let mut map = TopDownMap::new(&house.scene, Some(&house.true_grid), &TopDownMapConfig::default())?;
+        // Twice the default resolution, so four paths and the legend fit.
+        let view = TopDownMapConfig {
+            m_per_px: 0.0125,
+            ..Default::default()
+        };
+        let mut map = TopDownMap::new(&house.scene, Some(&house.true_grid), &view)?;
         map.draw_goal_circle(case.goal_m, bench.config().success_radius_m, [30, 150, 60]);
         let mut legend = Vec::new();
+        let mut failed = Vec::new();
         for (k, name) in names.iter().enumerate() {
             let Some(run) = report.runs.iter().find(|r| r.case == c && r.planner == *name) else {
                 continue;
             };
             let colour = COLOURS[k % COLOURS.len()];
-            map.draw_polyline(&run.trajectory_m, colour, 2.5);
+            map.draw_polyline(&run.trajectory_m, colour, 3.0);
             if let Some(end) = run.trajectory_m.last() {
                 map.draw_marker(*end, Marker::Cross, colour);
             }
-            legend.push((format!("{name} {}", run.outcome.name()), colour));
+            legend.push((name.to_string(), colour));
+            if run.outcome != gvln_env::planner::RunOutcome::Success {
+                failed.push(format!("{name} {}", run.outcome.name()));
+            }
         }
         map.draw_marker(case.start_m, Marker::Start, [40, 160, 40]);
         let entries: Vec<(&str, [u8; 3])> = legend.iter().map(|(s, c)| (s.as_str(), *c)).collect();
         map.draw_legend(&entries);
         let caption = format!(
-            "case {c} {} geodesic {:.1}m doors {}",
+            "case {c} {} geodesic {:.1}m doors {}: {}",
             case.difficulty.name(),
             case.geodesic_m,
-            case.doors
+            case.doors,
+            if failed.is_empty() {
+                "all arrived".to_string()
+            } else {
+                failed.join(", ")
+            }
         );
         let h = map.height_px() as i64;
         map.canvas_mut()
