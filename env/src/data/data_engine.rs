@@ -106,13 +106,18 @@ impl DataEngine {
         let full = closest_approaches(&raw.poses, &route_xy);
         let passed = if full.len() >= 2 { full[full.len() - 2].0 } else { 0 };
         // Never within it: the closest approach after that is where the agent stops.
-        let cut = raw
+        let within = raw
             .poses
             .iter()
             .enumerate()
             .skip(passed)
-            .find(|(_, p)| goal_d(p) <= stopping_radius_m)
+            .find(|(_, p)| goal_d(p) <= stopping_radius_m);
+        let cut = within
             .or_else(|| {
+                if !raw.completed {
+                    // An unfinished replay keeps its whole trajectory (its STOP fails anyway).
+                    return None;
+                }
                 raw.poses
                     .iter()
                     .enumerate()
@@ -133,7 +138,7 @@ impl DataEngine {
                 ..*c
             })
             .collect();
-        let completed = raw.completed || cut < raw.poses.len() - 1;
+        let completed = raw.completed || within.is_some();
         let last = poses.len() - 1;
         let waypoint_steps = closest_approaches(&poses, &route_xy);
         let selector = AnchorSelector::from_config(cfg);

@@ -14,7 +14,9 @@
 //! 1 m of the agent with a clear line on the grid. The replay ends at the goal (within the
 //! executor's arrival radius plus a cell), when the goal is under the camera (within
 //! `blind_radius_m`, not visible: a pitched camera cannot point at it), after
-//! `max_stalled_commands` commands without progress, or when one step of the budget is left.
+//! `max_stalled_commands` commands without progress, or when one step of the budget is left. A goal
+//! under the camera is first approached once through it (a visible floor point beyond it on a
+//! straight line), else by backing off once (turn around, walk 1-2.5 m, turn back) to see it again.
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -76,6 +78,17 @@ const FINAL_APPROACH_M: f32 = 5.0;
 /// Route bearing beyond which the driver turns before moving (the side panels' outer half), radians.
 const TURN_FIRST_RAD: f32 = 1.4;
 
+/// `xy` itself when navigable, else the nearest navigable cell centre: the agent slides along
+/// obstacles, so its centre can sit on a cell the grid's inflation marks blocked, and grid queries
+/// (clear lines, geodesics) from there would all fail.
+fn on_grid(grid: &NavGrid, xy: [f32; 2]) -> [f32; 2] {
+    if grid.is_navigable(xy) {
+        xy
+    } else {
+        grid.snap(xy, None).unwrap_or(xy)
+    }
+}
+
 /// A visible floor pixel (every 4th) whose point lies 0.5-3 m beyond `goal` on a clear straight line
 /// from the agent passing within 0.15 m of it: the line closest to the goal wins, then the shorter.
 fn pass_through_pixel(
@@ -102,7 +115,7 @@ fn pass_through_pixel(
                 continue;
             }
             let off = polyline::point_segment_dist(goal, here, xy);
-            if off > 0.15 || !grid.is_navigable(xy) || !grid.segment_clear(here, xy) {
+            if off > 0.15 || !grid.is_navigable(xy) || !grid.segment_clear(on_grid(grid, here), xy) {
                 continue;
             }
             if best.is_none_or(|b| (off, d) < (b.0, b.1)) {
@@ -113,6 +126,43 @@ fn pass_through_pixel(
     Ok(best.map(|b| b.2))
 }
 
+/// A visible navigable front-panel floor pixel (every 4th) 1-2.5 m ahead on a clear line, the one
+/// nearest 1.5 m: where the back-off walks to.
+fn backoff_pixel(
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+) -> Result<Option<gvln_sim::sensor::NormalizedPoint>> {
+    let here = [pose.x_m, pose.y_m];
+    let l = rig.layout();
+    let wfb = pose.world_from_base();
+    let (x0, w) = (l.panel_x_offset_px(1), l.panel_width_px(1));
+    let mut best: Option<(f32, gvln_sim::sensor::NormalizedPoint)> = None;
+    for row in (0..l.height_px()).step_by(4) {
+        for col in (x0..x0 + w).step_by(4) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let Some(p) = rig.point_from_pixel_depth(&wfb, obs, px)? else {
+                continue;
+            };
+            let xy = [p.x, p.y];
+            let d = polyline::dist(here, xy);
+            if p.z.abs() > 0.06
+                || !(1.0..=2.5).contains(&d)
+                || !grid.is_navigable(xy)
+                || !grid.segment_clear(on_grid(grid, here), xy)
+            {
+                continue;
+            }
+            let score = (d - 1.5).abs();
+            if best.is_none_or(|b| score < b.0) {
+                best = Some((score, l.normalized_from_pixel(px)?));
+            }
+        }
+    }
+    Ok(best.map(|b| b.1))
+}
+
 struct Driver<'c> {
     cfg: &'c DataEngineConfig,
     dense: Vec<[f32; 2]>,
@@ -120,6 +170,16 @@ struct Driver<'c> {
     progress: usize,
     last_turn: Option<TurnDirection>,
     tried_pass_through: bool,
+    backoff: Backoff,
+}
+
+/// The once-per-replay back-off manoeuvre for a goal hidden under the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Backoff {
+    None,
+    TurnedAway,
+    WalkedAway,
+    Done,
 }
 
 impl Driver<'_> {
@@ -128,7 +188,9 @@ impl Driver<'_> {
         let window_end = (self.progress + (12.0 / self.cfg.target_spacing_m) as usize).min(last);
         for i in self.progress..=window_end {
             let p = self.dense[i];
-            if (p[0] - here[0]).hypot(p[1] - here[1]) <= self.cfg.arrival_tolerance_m && grid.segment_clear(here, p) {
+            if (p[0] - here[0]).hypot(p[1] - here[1]) <= self.cfg.arrival_tolerance_m
+                && grid.segment_clear(on_grid(grid, here), p)
+            {
                 self.progress = i;
             }
         }
@@ -199,13 +261,28 @@ impl Driver<'_> {
         if polyline::length_m(&self.dense[self.progress..]) <= FINAL_APPROACH_M {
             end = last;
         }
+        match self.backoff {
+            Backoff::TurnedAway => {
+                if let Some(n) = backoff_pixel(rig, &pose, obs, grid)? {
+                    self.backoff = Backoff::WalkedAway;
+                    return Ok(Some(ExecutorCommand::Move { point: n }));
+                }
+                self.backoff = Backoff::Done;
+                return Ok(Some(ExecutorCommand::TurnAround));
+            }
+            Backoff::WalkedAway => {
+                self.backoff = Backoff::Done;
+                return Ok(Some(ExecutorCommand::TurnAround));
+            }
+            Backoff::None | Backoff::Done => {}
+        }
         let from = (self.progress + 1).min(last);
         if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &self.dense[from..=end])? {
             self.last_turn = None;
             return Ok(Some(ExecutorCommand::Move { point: n }));
         }
         let final_leg = self.progress >= self.dense_wp[self.dense_wp.len().saturating_sub(2)];
-        if final_leg && goal_d <= self.cfg.blind_radius_m && grid.segment_clear(here, goal) {
+        if final_leg && goal_d <= self.cfg.blind_radius_m && grid.segment_clear(on_grid(grid, here), goal) {
             // The goal is under the camera and cannot be pointed at: once, aim at visible floor
             // beyond it on a straight line through it (the stopping radius ends the motion there).
             if !self.tried_pass_through {
@@ -213,6 +290,11 @@ impl Driver<'_> {
                 if let Some(n) = pass_through_pixel(rig, &pose, obs, grid, goal)? {
                     return Ok(Some(ExecutorCommand::Move { point: n }));
                 }
+            }
+            // Failing that, once: back off (turn around, walk away, turn back) to see the goal again.
+            if self.backoff == Backoff::None {
+                self.backoff = Backoff::TurnedAway;
+                return Ok(Some(ExecutorCommand::TurnAround));
             }
             return Ok(None);
         }
@@ -230,7 +312,7 @@ impl Driver<'_> {
         if bearing.abs() > TURN_FIRST_RAD {
             return Ok(Some(self.turn(bearing)));
         }
-        if let Some(path) = grid.shortest_path(here, far) {
+        if let Some(path) = grid.shortest_path(on_grid(grid, here), far) {
             let dense = densify(&path, self.cfg.target_spacing_m);
             if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])? {
                 self.last_turn = None;
@@ -340,6 +422,7 @@ impl Replay {
             progress: 0,
             last_turn: None,
             tried_pass_through: false,
+            backoff: Backoff::None,
         };
         let arrive_m = cfg.executor.arrival_radius_m + cfg.executor.cell_m;
         let mut commands = Vec::new();
