@@ -120,14 +120,14 @@ impl PyVecEnv {
     }
 
     /// Reset the envs where `reset_mask` is true (all when None); `seeds` (one int per env)
-    /// restarts their episode sequences.
+    /// restarts their episode sequences. Returns `(any_done, any_reset)` as `step` does.
     #[pyo3(signature = (reset_mask = None, seeds = None))]
     fn reset(
         &mut self,
         py: Python<'_>,
         reset_mask: Option<&Bound<'_, PyAny>>,
         seeds: Option<Vec<u64>>,
-    ) -> PyResult<()> {
+    ) -> PyResult<(bool, bool)> {
         let mask = reset_mask.map(|m| read_mask(m, self.num_envs)).transpose()?;
         if let Some(s) = &seeds {
             if s.len() != self.num_envs {
@@ -142,16 +142,20 @@ impl PyVecEnv {
         let engine = &mut self.engine;
         enter_engine(
             py,
-            move || with_engine!(engine, v => v.reset(mask.as_deref(), seeds.as_deref())),
+            move || with_engine!(engine, v => v.reset(mask.as_deref(), seeds.as_deref()).map(|_| (v.any_done(), v.any_reset()))),
         )
     }
 
-    /// Step every env; `actions` is an integer array of shape `(num_envs,)`.
-    fn step(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
+    /// Step every env; `actions` is an integer array of shape `(num_envs,)`. Returns `(any_done,
+    /// any_reset)`: whether some episode ended, whether some env was (auto)reset.
+    fn step(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<(bool, bool)> {
         read_actions(actions, &mut self.actions, "actions")?;
         self.after_fork(py)?;
         let (engine, acts) = (&mut self.engine, &self.actions);
-        enter_engine(py, move || with_engine!(engine, v => v.step(acts)))
+        enter_engine(
+            py,
+            move || with_engine!(engine, v => v.step(acts).map(|_| (v.any_done(), v.any_reset()))),
+        )
     }
 
     /// Views on every batch buffer (valid for the env's lifetime, rewritten by each call).

@@ -229,30 +229,45 @@ impl<E: BatchEnv> VecEnv<E> {
         let envs = &mut self.envs;
         let slots = &mut self.slot_out;
         let (rgb, depth, tokens, goal) = (&mut self.rgb, &mut self.depth_m, &mut self.tokens, &mut self.goal);
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
-                .zip(depth.par_chunks_mut(padded(spec.depth_len())))
-                .zip(tokens.par_chunks_mut(padded(spec.tokens)))
-                .zip(goal.par_chunks_mut(padded(spec.goal)))
-                .zip(slots.par_iter_mut())
-                .enumerate()
-                .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| -> Result<()> {
-                    *out = SlotOut::default();
-                    if mask.is_some_and(|m| !m[i]) {
-                        return Ok(());
-                    }
-                    let slot = ObsSlot {
-                        rgb: &mut rgb[..spec.rgb_len()],
-                        depth_m: &mut depth[..spec.depth_len()],
-                        tokens: &mut tokens[..spec.tokens],
-                        goal: &mut goal[..spec.goal],
-                    };
-                    env.batch_reset(seeds.map(|s| s[i]), slot)?;
-                    out.was_reset = true;
-                    Ok(())
-                })
-        })?;
+        let one = |i: usize,
+                   env: &mut E,
+                   rgb: &mut [u8],
+                   depth: &mut [f32],
+                   tokens: &mut [i64],
+                   goal: &mut [f32],
+                   out: &mut SlotOut|
+         -> Result<()> {
+            *out = SlotOut::default();
+            if mask.is_some_and(|m| !m[i]) {
+                return Ok(());
+            }
+            let slot = ObsSlot {
+                rgb: &mut rgb[..spec.rgb_len()],
+                depth_m: &mut depth[..spec.depth_len()],
+                tokens: &mut tokens[..spec.tokens],
+                goal: &mut goal[..spec.goal],
+            };
+            env.batch_reset(seeds.map(|s| s[i]), slot)?;
+            out.was_reset = true;
+            Ok(())
+        };
+        if n == 1 {
+            // One env: no thread hop (the result is the same on any thread).
+            one(0, &mut envs[0], rgb, depth, tokens, goal, &mut slots[0])?;
+        } else {
+            self.pool.install(|| {
+                envs.par_iter_mut()
+                    .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
+                    .zip(depth.par_chunks_mut(padded(spec.depth_len())))
+                    .zip(tokens.par_chunks_mut(padded(spec.tokens)))
+                    .zip(goal.par_chunks_mut(padded(spec.goal)))
+                    .zip(slots.par_iter_mut())
+                    .enumerate()
+                    .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| {
+                        one(i, env, rgb, depth, tokens, goal, out)
+                    })
+            })?;
+        }
         self.started = true;
         self.scatter(true);
         Ok(())
@@ -280,34 +295,49 @@ impl<E: BatchEnv> VecEnv<E> {
         let slots = &mut self.slot_out;
         let needs_reset = &self.needs_reset;
         let (rgb, depth, tokens, goal) = (&mut self.rgb, &mut self.depth_m, &mut self.tokens, &mut self.goal);
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
-                .zip(depth.par_chunks_mut(padded(spec.depth_len())))
-                .zip(tokens.par_chunks_mut(padded(spec.tokens)))
-                .zip(goal.par_chunks_mut(padded(spec.goal)))
-                .zip(slots.par_iter_mut())
-                .enumerate()
-                .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| -> Result<()> {
-                    let slot = ObsSlot {
-                        rgb: &mut rgb[..spec.rgb_len()],
-                        depth_m: &mut depth[..spec.depth_len()],
-                        tokens: &mut tokens[..spec.tokens],
-                        goal: &mut goal[..spec.goal],
-                    };
-                    *out = SlotOut::default();
-                    if needs_reset[i] {
-                        env.batch_reset(None, slot)?;
-                        out.was_reset = true;
-                    } else {
-                        let r = env.batch_step(&actions[i], slot)?;
-                        out.reward = r.reward;
-                        out.terminated = r.terminated;
-                        out.truncated = r.truncated;
-                    }
-                    Ok(())
-                })
-        })?;
+        let one = |i: usize,
+                   env: &mut E,
+                   rgb: &mut [u8],
+                   depth: &mut [f32],
+                   tokens: &mut [i64],
+                   goal: &mut [f32],
+                   out: &mut SlotOut|
+         -> Result<()> {
+            let slot = ObsSlot {
+                rgb: &mut rgb[..spec.rgb_len()],
+                depth_m: &mut depth[..spec.depth_len()],
+                tokens: &mut tokens[..spec.tokens],
+                goal: &mut goal[..spec.goal],
+            };
+            *out = SlotOut::default();
+            if needs_reset[i] {
+                env.batch_reset(None, slot)?;
+                out.was_reset = true;
+            } else {
+                let r = env.batch_step(&actions[i], slot)?;
+                out.reward = r.reward;
+                out.terminated = r.terminated;
+                out.truncated = r.truncated;
+            }
+            Ok(())
+        };
+        if n == 1 {
+            // One env: no thread hop (the result is the same on any thread).
+            one(0, &mut envs[0], rgb, depth, tokens, goal, &mut slots[0])?;
+        } else {
+            self.pool.install(|| {
+                envs.par_iter_mut()
+                    .zip(rgb.par_chunks_mut(padded(spec.rgb_len())))
+                    .zip(depth.par_chunks_mut(padded(spec.depth_len())))
+                    .zip(tokens.par_chunks_mut(padded(spec.tokens)))
+                    .zip(goal.par_chunks_mut(padded(spec.goal)))
+                    .zip(slots.par_iter_mut())
+                    .enumerate()
+                    .try_for_each(|(i, (((((env, rgb), depth), tokens), goal), out))| {
+                        one(i, env, rgb, depth, tokens, goal, out)
+                    })
+            })?;
+        }
         self.scatter(false);
         Ok(())
     }
@@ -390,6 +420,16 @@ impl<E: BatchEnv> VecEnv<E> {
     pub fn spl(&self) -> &[f32] {
         &self.spl
     }
+    /// Whether any env's episode ended in the last call (a STOP or the step limit).
+    pub fn any_done(&self) -> bool {
+        self.terminated.iter().zip(&self.truncated).any(|(a, b)| *a || *b)
+    }
+
+    /// Whether any env was reset by the last call.
+    pub fn any_reset(&self) -> bool {
+        self.was_reset.iter().any(|&r| r)
+    }
+
     /// `[N]` whether the next step autoresets the env.
     pub fn needs_reset(&self) -> &[bool] {
         &self.needs_reset

@@ -207,21 +207,21 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     def _observation(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
 
-    def _infos(self) -> dict[str, Any]:
+    def _infos(self, any_done: bool, any_reset: bool) -> dict[str, Any]:
         v = self._views
-        done = v["terminated"] | v["truncated"]
         infos: dict[str, Any] = {}
         if self.info_level == "full":
             infos["env_id"], infos["_env_id"] = self._env_ids, self._all
             infos["geodesic_distance"], infos["_geodesic_distance"] = v["geodesic_distance"].copy(), self._all
             infos["collisions"], infos["_collisions"] = v["collisions"].copy(), self._all
-        if done.any():
+        if any_done:
+            done = v["terminated"] | v["truncated"]
             infos["success"] = v["success"].copy()
             infos["_success"] = done.copy()
             infos["spl"] = np.where(done, v["spl"], 0.0)
             infos["_spl"] = done.copy()
         reset = v["was_reset"]
-        if reset.any():
+        if any_reset:
             ids = np.full(self.num_envs, None, dtype=object)
             texts = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(reset):
@@ -246,19 +246,19 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
             seeds = [int(s) for s in seed]
-        self._core.reset(mask, seeds)
-        return self._observation(), self._infos()
+        flags = self._core.reset(mask, seeds)
+        return self._observation(), self._infos(*flags)
 
     def step(
         self, actions: np.ndarray
     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        self._core.step(actions)
+        flags = self._core.step(actions)
         v = self._views
         rewards = v["rewards"].astype(np.float64)
         term, trunc = v["terminated"], v["truncated"]
         if self.copy:
             term, trunc = term.copy(), trunc.copy()
-        return self._observation(), rewards, term, trunc, self._infos()
+        return self._observation(), rewards, term, trunc, self._infos(*flags)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode != "rgb_array":
