@@ -12,6 +12,29 @@
 //! Built-ins ([`BuiltinPlanner`]): the executor's grid A* ([`GridAStar`]), any-angle Basic Theta*
 //! ([`ThetaStar`]), incremental D* Lite ([`DStarLite`]) and the privileged geodesic oracle on the
 //! true grid ([`GeodesicOracle`], the reference).
+//!
+//! ```
+//! use gvln_env::planner::{OccupancyGrid, PlanRequest, Planner, ThetaStar, BLOCKED, FREE};
+//! use gvln_sim::robot::PlanarPose;
+//!
+//! // A 2 m x 1 m room of 0.1 m cells with a wall stub across x = 1.0 .. 1.1 m up to y = 0.7 m.
+//! let mut cells = vec![FREE; 20 * 10];
+//! for j in 0..7 {
+//!     cells[j * 20 + 10] = BLOCKED;
+//! }
+//! let grid = OccupancyGrid::new(20, 10, 0.1, [0.0, 0.0], cells)?;
+//! let req = PlanRequest {
+//!     grid: &grid,
+//!     start: PlanarPose::new(0.25, 0.25, 0.0),
+//!     goal_m: [1.75, 0.25],
+//!     unknown_cost: 2.0,
+//! };
+//! let path = ThetaStar.plan(&req)?.expect("round the stub");
+//! assert_eq!((path[0], *path.last().unwrap()), ([0.25, 0.25], [1.75, 0.25]));
+//! assert!(path.windows(2).all(|w| grid.segment_clear(w[0], w[1])));
+//! assert!(path.iter().any(|p| p[1] >= 0.7), "over the stub's end");
+//! # Ok::<(), gvln_env::EnvError>(())
+//! ```
 mod bench_case;
 mod bench_config;
 mod bench_report;
