@@ -308,8 +308,9 @@ impl Driver<'_> {
         let probe = ahead(1.5);
         let bearing = wrap_angle((probe[1] - here[1]).atan2(probe[0] - here[0]) - pose.yaw_rad);
         let far = ahead(4.0);
-        // The route continues outside the view: turn towards it rather than detour over open floor.
-        if bearing.abs() > TURN_FIRST_RAD {
+        // The route continues outside the view: turn towards it rather than detour over open floor
+        // (once: right after a turn the detours below are tried, so turns cannot oscillate).
+        if bearing.abs() > TURN_FIRST_RAD && self.last_turn.is_none() {
             return Ok(Some(self.turn(bearing)));
         }
         if let Some(path) = grid.shortest_path(on_grid(grid, here), far) {
