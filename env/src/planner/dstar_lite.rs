@@ -106,19 +106,27 @@ impl Search {
         step * unit / 1000
     }
 
-    fn neighbours(&self, u: usize) -> impl Iterator<Item = usize> + '_ {
+    /// The in-grid 8-neighbours of `u` (a fixed array and its length: no allocation).
+    fn neighbours(&self, u: usize) -> ([usize; 8], usize) {
         let (w, h) = (self.w() as i64, self.grid.height() as i64);
         let (i, j) = ((u as i64) % w, (u as i64) / w);
-        NEIGHBOURS.iter().filter_map(move |&(di, dj)| {
+        let mut out = [0usize; 8];
+        let mut n = 0;
+        for (di, dj) in NEIGHBOURS {
             let (a, b) = (i + di, j + dj);
-            (a >= 0 && b >= 0 && a < w && b < h).then_some((b * w + a) as usize)
-        })
+            if a >= 0 && b >= 0 && a < w && b < h {
+                out[n] = (b * w + a) as usize;
+                n += 1;
+            }
+        }
+        (out, n)
     }
 
     fn update_vertex(&mut self, u: usize, start: usize) {
         if u != self.goal {
             let mut best = INF;
-            for v in self.neighbours(u).collect::<Vec<_>>() {
+            let (nb, n) = self.neighbours(u);
+            for &v in &nb[..n] {
                 let c = self.cost(u, v);
                 if c < INF {
                     best = best.min(c + self.g[v]);
@@ -157,13 +165,15 @@ impl Search {
             } else if self.g[u] > self.rhs[u] {
                 self.g[u] = self.rhs[u];
                 self.queued[u] = None;
-                for p in self.neighbours(u).collect::<Vec<_>>() {
+                let (nb, n) = self.neighbours(u);
+                for &p in &nb[..n] {
                     self.update_vertex(p, start);
                 }
             } else {
                 self.g[u] = INF;
                 self.update_vertex(u, start);
-                for p in self.neighbours(u).collect::<Vec<_>>() {
+                let (nb, n) = self.neighbours(u);
+                for &p in &nb[..n] {
                     self.update_vertex(p, start);
                 }
             }
@@ -183,7 +193,8 @@ impl Search {
                 return Some((path, total));
             }
             let mut best: Option<(u64, u64, usize)> = None;
-            for v in self.neighbours(cur) {
+            let (nb, n) = self.neighbours(cur);
+            for &v in &nb[..n] {
                 let c = self.cost(cur, v);
                 if c >= INF || self.g[v] >= INF {
                     continue;
@@ -246,7 +257,8 @@ impl DStarLite {
             let mut touched: Vec<usize> = Vec::new();
             for &x in &changed {
                 touched.push(x);
-                touched.extend(st.neighbours(x));
+                let (nb, n) = st.neighbours(x);
+                touched.extend_from_slice(&nb[..n]);
             }
             touched.sort_unstable();
             touched.dedup();
