@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use gvln_env::episode::InstructionStyle;
 use gvln_env::executor::{Executor, ExecutorCommand, ExecutorConfig, PoseSource, SimEnv};
-use gvln_env::gear::{geodesic_route_m, score_output, Anchor, GearConfig, SupportParams};
+use gvln_env::gear::{geodesic_route_m, score_output, Anchor, GearConfig, SupportParams, SupportSurface};
 use gvln_env::policy::{PixelOracle, PixelOracleConfig};
 use gvln_env::protocol::{Action, Decision, MotionTolerances, Target, TurnDirection};
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
@@ -142,6 +142,21 @@ fn time_build(name: &str, a: &Anchor) -> gvln_env::gear::GoalMap {
         std::hint::black_box(a.frame(&cfg, &sp).unwrap());
         frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    let endpoints = a.frame(&cfg, &sp).unwrap().endpoints_m;
+    let mut surf_ms = Vec::new();
+    for _ in 0..20 {
+        let t = Instant::now();
+        std::hint::black_box(SupportSurface::build(
+            endpoints.iter().flatten().copied(),
+            a.agent_m(),
+            &sp,
+        ));
+        surf_ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    println!(
+        "  support surface alone (all points horizontal): median {:.2} ms",
+        median(surf_ms)
+    );
     println!(
         "gear map build, {name} (groundingvln 960x256, 256x68 cells, {} valid): median {:.2} ms, of which the \
          anchor frame (unprojection + normals + support surface) {:.2} ms",
