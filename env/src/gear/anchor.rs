@@ -57,10 +57,13 @@ pub struct AnchorFrame {
     pub endpoints_m: Vec<Option<Vec3>>,
 }
 
+/// Per normalized x: (stitched column, panel); per normalized y: row.
+pub(super) type PixelTables = (Vec<(usize, usize)>, Vec<usize>);
+
 /// Where each integer normalized coordinate lands in the stitched image: per x its stitched column and panel,
 /// per y its row. [`gvln_sim::sensor::StitchedLayout::pixel_from_normalized`] maps x and y separately
 /// (`⌊x·W/1000⌋`, `⌊y·H/1000⌋`), so two 1001-entry tables replace a lookup per coordinate.
-pub(super) fn pixel_luts(layout: &gvln_sim::sensor::StitchedLayout) -> Result<(Vec<(usize, usize)>, Vec<usize>)> {
+pub(super) fn pixel_luts(layout: &gvln_sim::sensor::StitchedLayout) -> Result<PixelTables> {
     let mut cols = Vec::with_capacity(usize::from(COORD_MAX) + 1);
     let mut rows = Vec::with_capacity(usize::from(COORD_MAX) + 1);
     for c in 0..=i64::from(COORD_MAX) {
