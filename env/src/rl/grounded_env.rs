@@ -191,7 +191,13 @@ impl GroundedEnv {
 fn anchor_id(episode_id: &str, decision: u32) -> String {
     let ep: String = episode_id
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || "_.-".contains(c) { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "_.-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     format!("ep{ep}.d{decision}")
 }
