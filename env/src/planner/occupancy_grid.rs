@@ -40,7 +40,7 @@ impl OccupancyGrid {
                 cells.len()
             )));
         }
-        if !(cell_m.is_finite() && cell_m > 0.0) || !(origin_m[0].is_finite() && origin_m[1].is_finite()) {
+        if !(cell_m.is_finite() && cell_m > 0.0 && origin_m[0].is_finite() && origin_m[1].is_finite()) {
             return Err(EnvError::Invalid(format!(
                 "occupancy grid cell_m {cell_m} must be finite and > 0 and origin_m {origin_m:?} finite"
             )));
