@@ -36,9 +36,9 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Data(a) => commands::data::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Episodes(a) => commands::episodes::run(a),
-        Command::Data(a) => commands::data::run(a),
         Command::Gear(a) => commands::gear::run(a),
         Command::House(a) => commands::house::run(a),
         Command::Planners(a) => commands::planners::run(a),
