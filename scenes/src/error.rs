@@ -45,6 +45,14 @@ pub enum SceneError {
         /// The last reason a candidate was rejected.
         reason: String,
     },
+    /// A mesh file (glTF/GLB, OBJ/MTL) could not be imported.
+    #[error("cannot import {path}: {reason}")]
+    Import {
+        /// The file (or `<memory>` for bytes).
+        path: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {

@@ -4,8 +4,11 @@
 //! prism whose segment count keeps the chord error (sagitta) under [`CYLINDER_MAX_SAGITTA_M`], so
 //! a rendered silhouette stays within a few millimetres of the analytic shape. Triangles wind
 //! counter-clockwise seen from outside (outward normals), which renderers use for back-face culling.
+//! [`Shape::Mesh`] parts contribute their [`SceneMesh`] triangles as they are (twice, once per
+//! winding, when double-sided), with flat normals, and their per-vertex colours in
+//! [`TriMesh::colors_rgb`].
 
-use crate::scene::{InstanceId, Material, Part, Scene, Shape};
+use crate::scene::{InstanceId, Material, Part, Scene, SceneMesh, Shape};
 
 /// Largest distance between a cylinder and its polygonal approximation, metres.
 pub const CYLINDER_MAX_SAGITTA_M: f32 = 0.002;
@@ -27,6 +30,9 @@ pub struct TriMesh {
     pub materials: Vec<Material>,
     /// For each object in scene order: the range of triangles it owns.
     pub object_triangles: Vec<std::ops::Range<u32>>,
+    /// Per-vertex sRGB colour, or empty when no part has vertex colours (then every vertex has
+    /// its triangle material's colour). Once non-empty it holds one colour per vertex.
+    pub colors_rgb: Vec<[u8; 3]>,
 }
 
 /// Number of segments for a cylinder of this radius (between 8 and 64).
@@ -43,7 +49,15 @@ impl TriMesh {
         for obj in &scene.objects {
             let start = mesh.triangles.len() as u32;
             for part in &obj.parts {
-                mesh.push_part(part, obj.id);
+                match part.shape {
+                    Shape::Mesh { mesh: m, .. } => {
+                        // a dangling index is a validation error; an unvalidated scene skips it
+                        if let Some(src) = scene.meshes.get(m as usize) {
+                            mesh.push_mesh(src, part.material, obj.id);
+                        }
+                    }
+                    _ => mesh.push_part(part, obj.id),
+                }
             }
             mesh.object_triangles.push(start..mesh.triangles.len() as u32);
         }
@@ -68,7 +82,69 @@ impl TriMesh {
         (self.materials.len() - 1) as u16
     }
 
-    /// Append one part's triangles.
+    /// Append a mesh part's triangles (world frame) with `material`; vertex indices out of
+    /// range and non-finite vertices are skipped (validation rejects them).
+    pub fn push_mesh(&mut self, src: &SceneMesh, material: Material, instance: InstanceId) {
+        let mat = self.material_index(material);
+        let coloured = !src.colors_rgb.is_empty() || !self.colors_rgb.is_empty();
+        if coloured && self.colors_rgb.len() < self.positions_m.len() {
+            self.fill_colors();
+        }
+        let n = src.positions_m.len();
+        for &ti in &spatial_order(src) {
+            let t = &src.triangles[ti as usize];
+            if t.iter().any(|&v| v as usize >= n) {
+                continue;
+            }
+            let p = t.map(|v| src.positions_m[v as usize]);
+            let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+            let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+            let c = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            // degenerate or non-finite triangles have no normal and cover nothing
+            if !(len.is_finite() && len > 0.0) {
+                continue;
+            }
+            let nrm = c.map(|x| x / len);
+            let windings: &[[usize; 3]] = if src.double_sided {
+                &[[0, 1, 2], [0, 2, 1]]
+            } else {
+                &[[0, 1, 2]]
+            };
+            for (w, order) in windings.iter().enumerate() {
+                let base = self.positions_m.len() as u32;
+                let sign = if w == 0 { 1.0 } else { -1.0 };
+                for &k in order {
+                    self.positions_m.push(p[k]);
+                    self.normals.push(nrm.map(|x| sign * x));
+                    if coloured {
+                        let rgb = src.colors_rgb.get(t[k] as usize).copied().unwrap_or(material.rgb);
+                        self.colors_rgb.push(rgb);
+                    }
+                }
+                self.push_tri([base, base + 1, base + 2], instance, mat);
+            }
+        }
+    }
+
+    /// Give every vertex so far its triangle material's colour (the first time a part brings
+    /// vertex colours).
+    fn fill_colors(&mut self) {
+        let mut c = vec![[0u8; 3]; self.positions_m.len()];
+        for (t, &m) in self.triangles.iter().zip(&self.triangle_material) {
+            for &v in t {
+                c[v as usize] = self.materials[m as usize].rgb;
+            }
+        }
+        self.colors_rgb = c;
+    }
+
+    /// Append one primitive part's triangles. A [`Shape::Mesh`] part needs its scene's mesh
+    /// ([`TriMesh::push_mesh`]) and adds nothing here.
     pub fn push_part(&mut self, part: &Part, instance: InstanceId) {
         let mat = self.material_index(part.material);
         let (s, c) = part.yaw_rad.sin_cos();
@@ -142,6 +218,10 @@ impl TriMesh {
                     }
                 }
             }
+            Shape::Mesh { .. } => {}
+        }
+        if !self.colors_rgb.is_empty() {
+            self.colors_rgb.resize(self.positions_m.len(), part.material.rgb);
         }
     }
 
@@ -150,6 +230,44 @@ impl TriMesh {
         self.triangle_instance.push(instance);
         self.triangle_material.push(mat);
     }
+}
+
+/// Triangle indices of `m` in Morton (Z-curve) order of their centroids (10 bits per axis over
+/// the mesh's box): consecutive triangles are then near each other, which keeps a renderer's
+/// culling groups of consecutive triangles small for any file order. Small meshes keep theirs.
+fn spatial_order(m: &SceneMesh) -> Vec<u32> {
+    let all: Vec<u32> = (0..m.triangles.len() as u32).collect();
+    let n = m.positions_m.len();
+    let Some((lo, hi)) = m.bounds_m() else { return all };
+    if m.triangles.len() <= 64 {
+        return all;
+    }
+    let spread = |x: u32| {
+        // 10 bits -> every third bit of 30
+        let mut x = x & 0x3ff;
+        x = (x | (x << 16)) & 0x0300_00ff;
+        x = (x | (x << 8)) & 0x0300_f00f;
+        x = (x | (x << 4)) & 0x030c_30c3;
+        (x | (x << 2)) & 0x0924_9249
+    };
+    let code = |t: &[u32; 3]| -> u32 {
+        if t.iter().any(|&v| v as usize >= n) {
+            return u32::MAX;
+        }
+        let mut c = 0;
+        for k in 0..3 {
+            let mean = t.iter().map(|&v| m.positions_m[v as usize][k]).sum::<f32>() / 3.0;
+            let span = (hi[k] - lo[k]).max(1e-6);
+            let q = (((mean - lo[k]) / span) * 1023.0).clamp(0.0, 1023.0) as u32;
+            c |= spread(q) << k;
+        }
+        c
+    };
+    let codes: Vec<u32> = m.triangles.iter().map(code).collect();
+    let mut order = all;
+    // stable: equal codes keep file order, so the result is deterministic
+    order.sort_by_key(|&i| codes[i as usize]);
+    order
 }
 
 #[cfg(test)]

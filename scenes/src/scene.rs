@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
+pub use crate::scene_mesh::SceneMesh;
 
 /// The scene file format version this build reads and writes.
 pub const SCENE_FORMAT_VERSION: u32 = 1;
@@ -55,6 +56,10 @@ pub struct Scene {
     pub doors: Vec<Door>,
     /// Every solid thing, structure included, each with a unique instance id.
     pub objects: Vec<Object>,
+    /// Triangle meshes referenced by [`Shape::Mesh`] parts (imported scenes); empty for
+    /// generated houses, and then absent from the JSON, so primitive scene files are unchanged.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub meshes: Vec<SceneMesh>,
 }
 
 /// An axis-aligned rectangle in the XY plane, metres.
@@ -254,13 +259,24 @@ pub enum Shape {
         /// Half height, metres, > 0.
         half_height_m: f32,
     },
+    /// World-frame triangles: [`Scene::meshes`]`[mesh]`. The part's `center_m` is the centre of
+    /// the triangles' axis-aligned bounding box and `half_extents_m` its half size (each >= 0: a
+    /// floor mesh may be flat), `yaw_rad` is 0. A consumer that needs only a conservative
+    /// bound (band tests, landmark radii) treats it as that box; renderer, physics and the
+    /// navigation grid use the triangles.
+    Mesh {
+        /// Index into [`Scene::meshes`].
+        mesh: u32,
+        /// Half extents of the world axis-aligned bounding box, metres, all >= 0.
+        half_extents_m: [f32; 3],
+    },
 }
 
 impl Shape {
     /// Half height along world Z, metres.
     pub fn half_height_m(&self) -> f32 {
         match *self {
-            Shape::Box { half_extents_m } => half_extents_m[2],
+            Shape::Box { half_extents_m } | Shape::Mesh { half_extents_m, .. } => half_extents_m[2],
             Shape::Cylinder { half_height_m, .. } => half_height_m,
         }
     }
@@ -316,6 +332,7 @@ impl Scene {
             rooms: Vec::new(),
             doors: Vec::new(),
             objects: Vec::new(),
+            meshes: Vec::new(),
         }
     }
 
@@ -371,10 +388,14 @@ impl Scene {
         Ok(scene)
     }
 
-    /// Load a scene file from disk: our format, or the peer "box house" format (detected by its
-    /// `boxes` key).
+    /// Load a scene file from disk: our format, the peer "box house" format (detected by its
+    /// `boxes` key), or a mesh file (`.glb`, `.gltf`, `.obj`: [`crate::import_scene_file`] with
+    /// default options, i.e. a Y-up file).
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<Scene> {
         let path = path.as_ref();
+        if crate::import::is_mesh_file(path) {
+            return crate::import_scene_file(path, &crate::ImportOptions::default());
+        }
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.display().to_string(),
             source,
@@ -440,6 +461,9 @@ impl Scene {
             check_finite2(&format!("doors[{i}].center_m"), d.center_m)?;
             check_pos(&format!("doors[{i}].width_m"), d.width_m)?;
         }
+        for (i, m) in self.meshes.iter().enumerate() {
+            m.validate(&format!("meshes[{i}]"))?;
+        }
         let mut ids = std::collections::HashSet::new();
         for (i, o) in self.objects.iter().enumerate() {
             if o.id == 0 {
@@ -482,6 +506,45 @@ impl Scene {
                     } => {
                         check_pos(&format!("{f}.shape.radius_m"), radius_m)?;
                         check_pos(&format!("{f}.shape.half_height_m"), half_height_m)?;
+                    }
+                    Shape::Mesh { mesh, half_extents_m } => {
+                        let Some(m) = self.meshes.get(mesh as usize) else {
+                            return Err(SceneError::invalid(
+                                format!("{f}.shape.mesh"),
+                                format!("refers to mesh {mesh}, the scene has {}", self.meshes.len()),
+                            ));
+                        };
+                        if p.yaw_rad != 0.0 {
+                            return Err(SceneError::invalid(
+                                format!("{f}.yaw_rad"),
+                                "must be 0 for a mesh part (its triangles are in the world frame)",
+                            ));
+                        }
+                        for (k, h) in half_extents_m.iter().enumerate() {
+                            if !(h.is_finite() && *h >= 0.0) {
+                                return Err(SceneError::invalid(
+                                    format!("{f}.shape.half_extents_m[{k}]"),
+                                    format!("must be finite and >= 0, found {h}"),
+                                ));
+                            }
+                        }
+                        // consumers cull and band-test with the box: it must hold every vertex
+                        if let Some((lo, hi)) = m.bounds_m() {
+                            for k in 0..3 {
+                                let tol = 1e-4 * (1.0 + p.center_m[k].abs() + half_extents_m[k]);
+                                if lo[k] < p.center_m[k] - half_extents_m[k] - tol
+                                    || hi[k] > p.center_m[k] + half_extents_m[k] + tol
+                                {
+                                    return Err(SceneError::invalid(
+                                        format!("{f}.shape.half_extents_m[{k}]"),
+                                        format!(
+                                            "the box does not hold mesh {mesh} (vertices span [{}, {}])",
+                                            lo[k], hi[k]
+                                        ),
+                                    ));
+                                }
+                            }
+                        }
                     }
                 }
             }

@@ -24,7 +24,7 @@ enum Foot {
 fn foot(p: &Part) -> (Foot, f32, f32) {
     let c = [p.center_m[0], p.center_m[1]];
     match p.shape {
-        Shape::Box { half_extents_m: h } => (
+        Shape::Box { half_extents_m: h } | Shape::Mesh { half_extents_m: h, .. } => (
             Foot::Rect {
                 c,
                 h: [h[0], h[1]],

@@ -69,7 +69,9 @@ mod tests {
                 );
                 for p in &parts {
                     let (hx, hy, hz, circ) = match p.shape {
-                        Shape::Box { half_extents_m: h } => (h[0], h[1], h[2], false),
+                        Shape::Box { half_extents_m: h } | Shape::Mesh { half_extents_m: h, .. } => {
+                            (h[0], h[1], h[2], false)
+                        }
                         Shape::Cylinder {
                             radius_m,
                             half_height_m,

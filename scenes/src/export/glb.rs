@@ -2,8 +2,12 @@
 //!
 //! **Frame change at this boundary:** glTF is Y-up, so every position and normal is rotated by
 //! -90° about X: world `(x, y, z)` (Z up, DESIGN §2) becomes glTF `(x, z, -y)`. One node per object,
-//! named with its label `"{category} {id}"` and carrying `extras = {id, category, room}`; one glTF
-//! material per distinct part colour (base colour converted from sRGB to linear, as glTF wants).
+//! named with its label `"{category} {id}"` and carrying `extras = {id, category, room, collides}`;
+//! one glTF material per distinct part colour (base colour converted from sRGB to linear, as glTF
+//! wants). Mesh parts with vertex colours get a `COLOR_0` attribute (linear) and a white material
+//! of their pattern, so viewers show the colours unscaled. The glTF scene's `extras.gvln` holds
+//! the house's name, seed, bounds, wall height, rooms and doors, which [`crate::import_gltf`]
+//! reads back.
 //! The JSON is assembled as plain data and checked by parsing it into `gltf_json::Root`, so the
 //! output never depends on which optional `gltf-json` features a build enables.
 
@@ -49,6 +53,8 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
         views.len() - 1
     };
     let mut remap = vec![u32::MAX; mesh.positions_m.len()];
+    // white materials (one per pattern) for vertex-coloured primitives, after the part colours
+    let mut white: Vec<crate::scene::Pattern> = Vec::new();
     for (oi, obj) in scene.objects.iter().enumerate() {
         let range = mesh.object_triangles[oi].clone();
         let mut mats: Vec<u16> = mesh.triangle_material[range.start as usize..range.end as usize].to_vec();
@@ -57,6 +63,9 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
         let mut prims = Vec::new();
         for m in mats {
             let (mut pos, mut nrm, mut idx): (Vec<f32>, Vec<f32>, Vec<u32>) = (Vec::new(), Vec::new(), Vec::new());
+            let mut col: Vec<f32> = Vec::new();
+            let mat_rgb = mesh.materials[m as usize].rgb;
+            let mut coloured = false;
             let mut used = Vec::new();
             let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
             for t in range.clone() {
@@ -74,6 +83,10 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
                         }
                         pos.extend_from_slice(&p);
                         nrm.extend_from_slice(&world_to_gltf(mesh.normals[v as usize]));
+                        if let Some(c) = mesh.colors_rgb.get(v as usize) {
+                            coloured |= *c != mat_rgb;
+                            col.extend(c.map(srgb_to_linear));
+                        }
                     }
                     idx.push(remap[v as usize]);
                 }
@@ -97,11 +110,26 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             );
             accessors.push(json!({"bufferView": vn, "componentType": 5126, "count": n_vert, "type": "VEC3"}));
             accessors.push(json!({"bufferView": vi, "componentType": 5125, "count": idx.len(), "type": "SCALAR"}));
-            prims.push(json!({"attributes": {"POSITION": a, "NORMAL": a + 1}, "indices": a + 2,
-                "material": m, "mode": 4}));
+            if coloured && col.len() == pos.len() {
+                let vc = push_view(&mut bin, &f32s(&col), 34962);
+                let ac = accessors.len();
+                accessors.push(json!({"bufferView": vc, "componentType": 5126, "count": n_vert, "type": "VEC3"}));
+                let pattern = mesh.materials[m as usize].pattern;
+                let w = white.iter().position(|p| *p == pattern).unwrap_or_else(|| {
+                    white.push(pattern);
+                    white.len() - 1
+                });
+                prims.push(
+                    json!({"attributes": {"POSITION": a, "NORMAL": a + 1, "COLOR_0": ac}, "indices": a + 2,
+                    "material": mesh.materials.len() + w, "mode": 4}),
+                );
+            } else {
+                prims.push(json!({"attributes": {"POSITION": a, "NORMAL": a + 1}, "indices": a + 2,
+                    "material": m, "mode": 4}));
+            }
         }
         let label = format!("{} {}", obj.category, obj.id);
-        let extras = json!({"id": obj.id, "category": obj.category, "room": obj.room});
+        let extras = json!({"id": obj.id, "category": obj.category, "room": obj.room, "collides": obj.collides});
         if prims.is_empty() {
             nodes.push(json!({"name": label, "extras": extras}));
         } else {
@@ -112,7 +140,7 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     while bin.len() % 4 != 0 {
         bin.push(0);
     }
-    let materials: Vec<Value> = mesh
+    let mut materials: Vec<Value> = mesh
         .materials
         .iter()
         .map(|m| {
@@ -122,10 +150,17 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
                 "metallicFactor": 0.0, "roughnessFactor": 0.9}})
         })
         .collect();
+    for p in &white {
+        materials.push(json!({"name": format!("{p:?} vertex colours"),
+            "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 0.9}}));
+    }
+    let facts = json!({"gvln": {"name": scene.name, "seed": scene.seed, "bounds_m": scene.bounds_m,
+        "wall_height_m": scene.wall_height_m, "rooms": scene.rooms, "doors": scene.doors}});
     let mut doc = json!({
         "asset": {"version": "2.0", "generator": "gvln-scenes"},
         "scene": 0,
-        "scenes": [{"name": scene.name, "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "scenes": [{"name": scene.name, "nodes": (0..nodes.len()).collect::<Vec<_>>(), "extras": facts}],
         "nodes": nodes,
         "meshes": meshes,
         "materials": materials,
@@ -214,7 +249,7 @@ mod tests {
         for p in scene.objects.iter().flat_map(|o| &o.parts) {
             let (s, c) = p.yaw_rad.sin_cos();
             let (hx, hy, hz) = match p.shape {
-                crate::Shape::Box { half_extents_m: h } => {
+                crate::Shape::Box { half_extents_m: h } | crate::Shape::Mesh { half_extents_m: h, .. } => {
                     (c.abs() * h[0] + s.abs() * h[1], s.abs() * h[0] + c.abs() * h[1], h[2])
                 }
                 crate::Shape::Cylinder {

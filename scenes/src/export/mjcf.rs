@@ -5,7 +5,8 @@
 //! Z up like our world, so no frame change). Boxes use MuJoCo's half extents `size="hx hy hz"`,
 //! cylinders `size="r half_height"`; yaw is `euler="0 0 yaw"` with `angle="radian"`. Colliding
 //! objects use default class `collide` (contype = conaffinity = 1), the others class `visual`
-//! (contype = conaffinity = 0).
+//! (contype = conaffinity = 0). A [`Shape::Mesh`] part is an inline `<asset><mesh vertex face>`
+//! named `mesh_{index}` (world-frame vertices) and a `type="mesh"` geom at the origin.
 
 use std::fmt::Write;
 
@@ -27,19 +28,53 @@ pub fn to_mjcf(scene: &Scene) -> String {
     x.push_str("  <default>\n");
     x.push_str("    <default class=\"collide\"><geom contype=\"1\" conaffinity=\"1\"/></default>\n");
     x.push_str("    <default class=\"visual\"><geom contype=\"0\" conaffinity=\"0\"/></default>\n");
-    x.push_str("  </default>\n  <worldbody>\n");
+    x.push_str("  </default>\n");
+    if !scene.meshes.is_empty() {
+        x.push_str("  <asset>\n");
+        for (i, m) in scene.meshes.iter().enumerate() {
+            let mut vert = String::with_capacity(m.positions_m.len() * 24);
+            for p in &m.positions_m {
+                let _ = write!(vert, "{} {} {} ", p[0], p[1], p[2]);
+            }
+            let mut face = String::with_capacity(m.triangles.len() * 18);
+            for t in &m.triangles {
+                let _ = write!(face, "{} {} {} ", t[0], t[1], t[2]);
+            }
+            let _ = writeln!(
+                x,
+                "    <mesh name=\"mesh_{i}\" vertex=\"{}\" face=\"{}\"/>",
+                vert.trim_end(),
+                face.trim_end()
+            );
+        }
+        x.push_str("  </asset>\n");
+    }
+    x.push_str("  <worldbody>\n");
     for o in &scene.objects {
         let name = format!("{}_{}", o.category.replace(' ', "_"), o.id);
         let class = if o.collides { "collide" } else { "visual" };
         let _ = writeln!(x, "    <body name=\"{}\">", escape(&name));
         for (k, p) in o.parts.iter().enumerate() {
             let c = p.material.rgb.map(|v| v as f32 / 255.0);
+            if let Shape::Mesh { mesh, .. } = p.shape {
+                let _ = writeln!(
+                    x,
+                    "      <geom name=\"{}_{k}\" class=\"{class}\" type=\"mesh\" mesh=\"mesh_{mesh}\" \
+                     rgba=\"{} {} {} 1\"/>",
+                    escape(&name),
+                    c[0],
+                    c[1],
+                    c[2]
+                );
+                continue;
+            }
             let (kind, size) = match p.shape {
                 Shape::Box { half_extents_m: h } => ("box", format!("{} {} {}", h[0], h[1], h[2])),
                 Shape::Cylinder {
                     radius_m,
                     half_height_m,
                 } => ("cylinder", format!("{radius_m} {half_height_m}")),
+                Shape::Mesh { .. } => continue, // written above
             };
             let _ = writeln!(
                 x,
@@ -108,6 +143,7 @@ mod tests {
                         assert_eq!(g.attribute("type"), Some("cylinder"));
                         assert_eq!(size, vec![radius_m, half_height_m]);
                     }
+                    Shape::Mesh { .. } => panic!("a generated house has no mesh parts"),
                 }
                 let pos: Vec<f32> = g
                     .attribute("pos")

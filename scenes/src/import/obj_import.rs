@@ -1,0 +1,143 @@
+//! Wavefront OBJ (+ MTL) import ([`import_obj`]) through the `tobj` crate.
+//!
+//! Each OBJ object/group (`o`/`g`) becomes one [`crate::Object`] named by it, one mesh part per
+//! material used. Polygons are fan-triangulated by `tobj`. Colour: MTL `Kd` (taken as linear
+//! RGB, like glTF's factor), times `v x y z r g b` vertex colours where present, times the
+//! `map_Kd` texture sampled at the vertices (OBJ's `v` runs bottom-up).
+
+use std::path::Path;
+
+use super::{
+    build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts, Texture,
+};
+use crate::error::{Result, SceneError};
+use crate::scene::{Material, Pattern, Scene};
+use crate::scene_mesh::SceneMesh;
+
+/// Import an `.obj` file; an `mtllib` it names is read relative to it and must load.
+pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Scene> {
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let err = |reason: String| SceneError::Import {
+        path: shown.clone(),
+        reason,
+    };
+    if !path.is_file() {
+        return Err(err("no such file".into()));
+    }
+    guarded(&shown, || {
+        let load = tobj::LoadOptions {
+            triangulate: true,
+            single_index: true,
+            ignore_points: true,
+            ignore_lines: true,
+        };
+        let (models, materials) = tobj::load_obj(path, &load).map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
+        let names_mtl = std::fs::read_to_string(path)
+            .map(|t| t.lines().any(|l| l.trim_start().starts_with("mtllib")))
+            .unwrap_or(false);
+        let materials = match materials {
+            Ok(m) => m,
+            Err(e) if names_mtl => return Err(err(format!("cannot load its MTL file: {e}"))),
+            Err(_) => Vec::new(),
+        };
+        let base = path.parent().unwrap_or(Path::new("."));
+        let mut textures: Vec<Option<Texture>> = Vec::with_capacity(materials.len());
+        for m in &materials {
+            textures.push(match &m.diffuse_texture {
+                Some(file) if !file.trim().is_empty() => Some(
+                    load_texture(&base.join(file.trim()))
+                        .map_err(|e| err(format!("material {:?}: cannot read texture {file:?}: {e}", m.name)))?,
+                ),
+                _ => None,
+            });
+        }
+        let mut objects: Vec<PendingObject> = Vec::new();
+        for model in &models {
+            let mesh = &model.mesh;
+            let n = mesh.positions.len() / 3;
+            let positions_m: Vec<[f32; 3]> = (0..n)
+                .map(|v| {
+                    options.to_world([
+                        mesh.positions[3 * v],
+                        mesh.positions[3 * v + 1],
+                        mesh.positions[3 * v + 2],
+                    ])
+                })
+                .collect();
+            let mut triangles = Vec::with_capacity(mesh.indices.len() / 3);
+            for t in mesh.indices.chunks_exact(3) {
+                if let Some(bad) = t.iter().find(|&&i| i as usize >= n) {
+                    return Err(err(format!("object {:?}: vertex index {bad} out of range", model.name)));
+                }
+                if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+                    triangles.push([t[0], t[1], t[2]]);
+                }
+            }
+            if triangles.is_empty() {
+                continue;
+            }
+            let mtl = mesh.material_id.and_then(|i| materials.get(i));
+            let kd = mtl.and_then(|m| m.diffuse).unwrap_or([0.8, 0.8, 0.8]);
+            let material = Material::new(kd.map(linear_to_srgb_u8), Pattern::Plain);
+            let tex = mesh.material_id.and_then(|i| textures.get(i)).and_then(|t| t.as_ref());
+            let has_vc = mesh.vertex_color.len() == 3 * n && n > 0;
+            let has_uv = mesh.texcoords.len() == 2 * n && n > 0;
+            let colors_rgb = if has_vc || (tex.is_some() && has_uv) {
+                (0..n)
+                    .map(|v| {
+                        let mut c = kd;
+                        if has_vc {
+                            c = std::array::from_fn(|k| c[k] * mesh.vertex_color[3 * v + k]);
+                        }
+                        if let (Some(t), true) = (tex, has_uv) {
+                            let s = t.sample_linear([mesh.texcoords[2 * v], 1.0 - mesh.texcoords[2 * v + 1]]);
+                            c = std::array::from_fn(|k| c[k] * s[k]);
+                        }
+                        c.map(linear_to_srgb_u8)
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let category = category_from_name(&model.name).unwrap_or_else(|| options.default_category.clone());
+            let part = (
+                SceneMesh {
+                    positions_m,
+                    triangles,
+                    colors_rgb,
+                    double_sided: false,
+                },
+                material,
+            );
+            // tobj splits an object per material: parts of one named object stay together
+            match objects.last_mut() {
+                Some(o) if o.category == category && !model.name.is_empty() => o.meshes.push(part),
+                _ => objects.push(PendingObject {
+                    category,
+                    wanted_id: None,
+                    room: None,
+                    collides: None,
+                    meshes: vec![part],
+                }),
+            }
+        }
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
+        build_scene(
+            &shown,
+            objects,
+            SceneFacts::default(),
+            options.name.clone().unwrap_or(stem),
+        )
+    })
+}
+
+fn load_texture(path: &Path) -> std::result::Result<Texture, String> {
+    let img = image::open(path).map_err(|e| e.to_string())?.to_rgb8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    Ok(Texture {
+        width: w,
+        height: h,
+        rgb: img.pixels().map(|p| p.0).collect(),
+    })
+}

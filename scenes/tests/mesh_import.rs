@@ -1,0 +1,353 @@
+//! Mesh import against independent truths: our own glb export round-tripped, a glTF with a node
+//! hierarchy and an OBJ+MTL written by hand here, and malformed files.
+
+use gvln_scenes::import::{import_gltf_slice, is_mesh_file};
+use gvln_scenes::{
+    import_gltf, import_obj, import_scene_file, HouseGenerator, HouseSpec, ImportOptions, Pattern, Scene, SceneError,
+    Shape, TriMesh, UpAxis,
+};
+
+/// A fresh directory under the system temp dir for one test.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("gvln-mesh-import-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn key(p: [f32; 3]) -> [i64; 3] {
+    p.map(|v| (v * 1e4).round() as i64)
+}
+
+#[test]
+fn own_glb_export_round_trips_ids_labels_rooms_materials_and_triangles() {
+    let gen = HouseGenerator::new(HouseSpec::default()).unwrap();
+    for seed in [2u64, 7] {
+        let scene = gen.generate(seed).unwrap();
+        let back = import_gltf_slice(&gvln_scenes::to_glb(&scene), &ImportOptions::default()).unwrap();
+        assert_eq!(back.name, scene.name);
+        assert_eq!(back.seed, scene.seed);
+        assert_eq!(back.bounds_m, scene.bounds_m);
+        assert_eq!(back.rooms, scene.rooms);
+        assert_eq!(back.doors, scene.doors);
+        assert_eq!(back.objects.len(), scene.objects.len());
+        let (want, got) = (TriMesh::from_scene(&scene), TriMesh::from_scene(&back));
+        assert_eq!(want.len(), got.len());
+        for (k, (a, b)) in scene.objects.iter().zip(&back.objects).enumerate() {
+            assert_eq!(
+                (a.id, &a.category, a.room, a.collides),
+                (b.id, &b.category, b.room, b.collides)
+            );
+            assert!(b.parts.iter().all(|p| matches!(p.shape, Shape::Mesh { .. })));
+            // the same world-frame triangles (as sets of corner triples), whatever the order
+            let tris = |m: &TriMesh, k: usize| {
+                let mut v: Vec<[[i64; 3]; 3]> = m.object_triangles[k]
+                    .clone()
+                    .map(|t| m.triangles[t as usize].map(|i| key(m.positions_m[i as usize])))
+                    .collect();
+                v.sort();
+                v
+            };
+            assert_eq!(tris(&want, k), tris(&got, k), "object {} {}", a.id, a.category);
+            // every part colour and pattern survives (the glb has one primitive per material)
+            let mut pa: Vec<_> = a
+                .parts
+                .iter()
+                .map(|p| (p.material.rgb, p.material.pattern as u8))
+                .collect();
+            let mut pb: Vec<_> = b
+                .parts
+                .iter()
+                .map(|p| (p.material.rgb, p.material.pattern as u8))
+                .collect();
+            pa.sort();
+            pa.dedup();
+            pb.sort();
+            assert_eq!(pa, pb, "object {}", a.id);
+        }
+        // a mesh scene is a scene file like any other
+        let text = back.to_json();
+        assert_eq!(Scene::from_json(&text).unwrap(), back);
+    }
+}
+
+/// A minimal GLB container around a JSON document and a binary chunk.
+fn glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut js = serde_json::to_vec(json).unwrap();
+    while js.len() % 4 != 0 {
+        js.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + js.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&js);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// One triangle (file frame, Y up) under a parent translated by (1, 0, 0) and a child scaled
+/// by 2 (then a mirrored copy): positions compose as T * S * p, the Y-up file becomes Z-up, a
+/// mirror keeps the front face, and the vertex colour times the base colour factor is the colour.
+#[test]
+fn hand_written_gltf_node_hierarchy_colours_and_frames() {
+    let pos: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    // COLOR_0 (linear): pure red, green, blue at the corners
+    let col: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut bin: Vec<u8> = Vec::new();
+    for v in pos.iter().chain(&col) {
+        for x in v {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "Parent", "translation": [1.0, 0.0, 0.0], "children": [1, 2]},
+            {"name": "Chair 3", "mesh": 0, "scale": [2.0, 2.0, 2.0]},
+            {"name": "mirror", "mesh": 0, "scale": [-1.0, 1.0, 1.0]}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 1}, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1.0, 1.0, 1.0]}}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 36}
+        ],
+        "buffers": [{"byteLength": 72}]
+    });
+    let bytes = glb(&doc, &bin);
+    let s = import_gltf_slice(&bytes, &ImportOptions::default()).unwrap();
+    assert_eq!(s.objects.len(), 2);
+    let chair = &s.objects[0];
+    assert_eq!(
+        chair.category, "chair",
+        "the label's trailing number is not part of the category"
+    );
+    assert_eq!(s.objects[1].category, "mirror");
+    let Shape::Mesh { mesh, .. } = chair.parts[0].shape else {
+        panic!()
+    };
+    let m = &s.meshes[mesh as usize];
+    // file (x, y, z) -> parent T(S p) = (1 + 2x, 2y, 2z) -> world (x, -z, y)
+    assert_eq!(m.positions_m, vec![[1.0, 0.0, 0.0], [3.0, 0.0, 0.0], [1.0, 0.0, 2.0]]);
+    // red x 0.5 factor: linear 0.5 -> sRGB 188; green and blue x 1
+    assert_eq!(m.colors_rgb, vec![[188, 0, 0], [0, 255, 0], [0, 0, 255]]);
+    assert_eq!(chair.parts[0].material.rgb, [188, 255, 255]);
+    // front faces: the file's triangle faces +z (towards the viewer), i.e. world -y; the mirrored
+    // copy must face the same way after the winding fix
+    for o in &s.objects {
+        let Shape::Mesh { mesh, .. } = o.parts[0].shape else {
+            panic!()
+        };
+        let [a, b, c] = s.meshes[mesh as usize].triangle(0);
+        let (e1, e2) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let ny = e1[2] * e2[0] - e1[0] * e2[2];
+        assert!(ny < 0.0, "{}: normal y {ny}", o.category);
+    }
+    // our exporter writes the vertex colours back (COLOR_0 with a white material): the same
+    // coloured corners after a second round trip
+    let again = import_gltf_slice(&gvln_scenes::to_glb(&s), &ImportOptions::default()).unwrap();
+    let corners = |sc: &Scene| {
+        let mut v: Vec<([i64; 3], [u8; 3])> = sc
+            .meshes
+            .iter()
+            .flat_map(|m| {
+                m.triangles
+                    .iter()
+                    .flatten()
+                    .map(|&i| (key(m.positions_m[i as usize]), m.colors_rgb[i as usize]))
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(corners(&again), corners(&s));
+    // the same file declared Z-up keeps the coordinates
+    let z = import_gltf_slice(
+        &bytes,
+        &ImportOptions {
+            up_axis: UpAxis::Z,
+            offset_m: [0.0, 0.0, -1.0],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let Shape::Mesh { mesh, .. } = z.objects[0].parts[0].shape else {
+        panic!()
+    };
+    assert_eq!(z.meshes[mesh as usize].positions_m[2], [1.0, 2.0, -1.0]);
+}
+
+const OBJ: &str = "\
+# a 1 m crate standing on a 4 m x 3 m floor, Y up, plus a red marker triangle (vertex colours:
+# tobj wants them on every vertex or on none)
+mtllib room.mtl
+o floor
+v 0 0 0 1 1 1
+v 4 0 0 1 1 1
+v 4 0 -3 1 1 1
+v 0 0 -3 1 1 1
+usemtl oak
+f 1 2 3 4
+o crate
+v 1 0 -1 1 1 1
+v 2 0 -1 1 1 1
+v 2 1 -1 1 1 1
+v 1 1 -1 1 1 1
+v 1 0 -2 1 1 1
+v 2 0 -2 1 1 1
+v 2 1 -2 1 1 1
+v 1 1 -2 1 1 1
+usemtl red
+f 5 6 7 8
+f 6 10 11 7
+f 10 9 12 11
+f 9 5 8 12
+f 8 7 11 12
+f 9 10 6 5
+o marker
+v 3 1 -1 1 0 0
+v 3.5 1 -1 1 0 0
+v 3 1.5 -1 1 0 0
+usemtl oak
+f 13 14 15
+";
+
+const MTL: &str = "\
+newmtl oak
+Kd 0.5 0.25 0.0
+newmtl red
+Kd 1.0 0.0 0.0
+";
+
+#[test]
+fn hand_written_obj_and_mtl() {
+    let dir = temp_dir("obj");
+    let path = dir.join("room.obj");
+    std::fs::write(&path, OBJ).unwrap();
+    std::fs::write(dir.join("room.mtl"), MTL).unwrap();
+    assert!(is_mesh_file(&path));
+    let s = import_scene_file(&path, &ImportOptions::default()).unwrap();
+    assert_eq!(s.name, "room");
+    let cats: Vec<&str> = s.objects.iter().map(|o| o.category.as_str()).collect();
+    assert_eq!(cats, ["floor", "crate", "marker"]);
+    assert_eq!(s.objects.iter().map(|o| o.id).collect::<Vec<_>>(), [1, 2, 3]);
+    assert!(!s.objects[0].collides, "floors are not obstacles");
+    assert!(s.objects[1].collides);
+    let mesh_of = |k: usize| {
+        let Shape::Mesh { mesh, .. } = s.objects[k].parts[0].shape else {
+            panic!()
+        };
+        &s.meshes[mesh as usize]
+    };
+    // quads are split in two; the crate's six faces are twelve triangles
+    assert_eq!(mesh_of(0).triangles.len(), 2);
+    assert_eq!(mesh_of(1).triangles.len(), 12);
+    // Y up -> Z up: file (x, y, z) is world (x, -z, y): the floor spans y in [0, 3] at z = 0
+    let (lo, hi) = mesh_of(0).bounds_m().unwrap();
+    assert_eq!((lo, hi), ([0.0, 0.0, 0.0], [4.0, 3.0, 0.0]));
+    let (lo, hi) = mesh_of(1).bounds_m().unwrap();
+    assert_eq!((lo, hi), ([1.0, 1.0, 0.0], [2.0, 2.0, 1.0]));
+    // the floor faces up (counter-clockwise seen from +z after the axis change)
+    let [a, b, c] = mesh_of(0).triangle(0);
+    assert!((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0.0);
+    // Kd is linear: 0.5 -> 188, 0.25 -> 137 (times white vertex colours)
+    assert_eq!(s.objects[0].parts[0].material.rgb, [188, 137, 0]);
+    assert_eq!(mesh_of(0).colors_rgb, vec![[188, 137, 0]; 4]);
+    assert_eq!(s.objects[1].parts[0].material.pattern, Pattern::Plain);
+    // Kd (0.5, 0.25, 0) times the red vertex colours
+    assert_eq!(mesh_of(2).colors_rgb, vec![[188, 0, 0]; 3]);
+    // bounds: the geometry plus a 5 cm margin
+    assert!((s.bounds_m.min_m[0] + 0.05).abs() < 1e-6 && (s.bounds_m.max_m[1] - 3.05).abs() < 1e-6);
+    // Z up declared: the file's coordinates unchanged
+    let z = import_obj(
+        &path,
+        &ImportOptions {
+            up_axis: UpAxis::Z,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let Shape::Mesh { mesh, .. } = z.objects[0].parts[0].shape else {
+        panic!()
+    };
+    assert_eq!(z.meshes[mesh as usize].positions_m[2], [4.0, 0.0, -3.0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn import_reason(r: gvln_scenes::Result<Scene>) -> String {
+    match r {
+        Err(SceneError::Import { reason, .. }) => reason,
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a bad file was accepted"),
+    }
+}
+
+#[test]
+fn bad_files_are_clear_errors_never_panics() {
+    let dir = temp_dir("bad");
+    let scene = HouseGenerator::new(HouseSpec::default()).unwrap().generate(3).unwrap();
+    let bytes = gvln_scenes::to_glb(&scene);
+    for cut in [0, 4, 12, 20, 100, bytes.len() / 2, bytes.len() - 1] {
+        let r = import_gltf_slice(&bytes[..cut], &ImportOptions::default());
+        assert!(r.is_err(), "cut at {cut}");
+    }
+    let e = import_reason(import_gltf_slice(b"hello, not a mesh", &ImportOptions::default()));
+    assert!(e.contains("not a valid glTF"), "{e}");
+    // a glTF whose index points past its vertices
+    let mut bin = Vec::new();
+    for x in [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    for i in [0u32, 1, 7] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR"}
+        ],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 12}],
+        "buffers": [{"byteLength": 48}]
+    });
+    let e = import_reason(import_gltf_slice(&glb(&doc, &bin), &ImportOptions::default()));
+    assert!(e.contains("index 7 out of range"), "{e}");
+    // files on disk
+    let missing = dir.join("nope.glb");
+    assert!(import_gltf(&missing, &ImportOptions::default()).is_err());
+    let e = import_reason(import_scene_file(dir.join("scene.ply"), &ImportOptions::default()));
+    assert!(e.contains("unknown mesh file extension"), "{e}");
+    let obj = dir.join("bad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    assert!(import_obj(&obj, &ImportOptions::default()).is_err());
+    std::fs::write(&obj, "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("MTL"), "{e}");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("no triangles"), "{e}");
+    std::fs::write(&obj, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    assert!(import_obj(&obj, &ImportOptions::default()).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
