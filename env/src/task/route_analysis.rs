@@ -100,7 +100,9 @@ fn footprint_radius_m(o: &Object) -> f32 {
         .map(|p| {
             let d = ((p.center_m[0] - o.position_m[0]).powi(2) + (p.center_m[1] - o.position_m[1]).powi(2)).sqrt();
             d + match p.shape {
-                Shape::Box { half_extents_m } => half_extents_m[0].hypot(half_extents_m[1]),
+                Shape::Box { half_extents_m } | Shape::Mesh { half_extents_m, .. } => {
+                    half_extents_m[0].hypot(half_extents_m[1])
+                }
                 Shape::Cylinder { radius_m, .. } => radius_m,
             }
         })

@@ -14,9 +14,15 @@ use rand::Rng;
 use super::distance_field::DistanceField;
 use super::nav_grid_config::NavGridConfig;
 use crate::error::{Result, SimError};
+use crate::math::Vec2;
+use crate::physics::{band_footprints, is_closed, Footprint, SolidSlice};
 
 /// Label of a cell that belongs to no component (not navigable).
 pub const NO_COMPONENT: u32 = u32::MAX;
+
+/// Smallest z component of a walkable mesh triangle's unit normal (slopes up to about 45°; the
+/// agent moves in the plane z = 0, so steeper faces near the floor are skirting, not floor).
+const MIN_WALKABLE_NORMAL_Z: f32 = 0.7;
 
 /// Grids above this many cells are refused (a 50 m x 50 m house at 1 cm is 25 M cells).
 const MAX_CELLS: usize = 64 << 20;
@@ -50,6 +56,11 @@ impl NavGrid {
     /// there touches no part of a colliding object: a box blocks when the centre is closer than
     /// the radius to its (oriented) footprint rectangle, a cylinder when the centre distance is
     /// below the sum of radii. Only parts whose z-range overlaps the agent's extent count.
+    ///
+    /// Mesh parts ([`Shape::Mesh`]), of any category: (a) the floor is every upward-facing
+    /// triangle (unit normal z >= 0.7) whose height at the cell centre is within `max_climb_m`
+    /// of z = 0; (b) a triangle of a colliding object blocks the cells within the agent radius of
+    /// the shadow of its piece inside the agent's band, the same footprint physics sweeps.
     ///
     /// Errors: invalid `cfg` (named field), or a grid of more than 64 Mi cells.
     pub fn build(scene: &Scene, cfg: &NavGridConfig) -> Result<NavGrid> {
@@ -88,9 +99,39 @@ impl NavGrid {
             comp_start: vec![0],
         };
         let (lo, hi) = (cfg.max_climb_m, cfg.agent_height_m);
+        let mut fps = Vec::new();
         for obj in &scene.objects {
             let is_floor = obj.category == category::FLOOR;
             for part in &obj.parts {
+                if let Shape::Mesh { mesh, .. } = part.shape {
+                    let Some(m) = scene.meshes.get(mesh as usize) else {
+                        return Err(SimError::config(
+                            "scene.meshes",
+                            format!("a part refers to mesh {mesh}, the scene has {}", scene.meshes.len()),
+                        ));
+                    };
+                    let n = m.positions_m.len();
+                    if obj.collides && is_closed(m) {
+                        if let Some(slice) = SolidSlice::new(m, 0.5 * (lo + hi), obj.id) {
+                            grid.raster_solid_slice(&slice);
+                        }
+                    }
+                    for t in &m.triangles {
+                        if t.iter().any(|&v| v as usize >= n) {
+                            continue;
+                        }
+                        let tri = t.map(|v| m.positions_m[v as usize]);
+                        grid.raster_floor_triangle(tri);
+                        if obj.collides {
+                            fps.clear();
+                            band_footprints(tri, lo, hi, &mut fps);
+                            for fp in &fps {
+                                grid.raster_blocking_footprint(fp);
+                            }
+                        }
+                    }
+                    continue;
+                }
                 let half_h = part.shape.half_height_m();
                 let (bottom, top) = (part.center_m[2] - half_h, part.center_m[2] + half_h);
                 if is_floor && top.abs() <= cfg.max_climb_m {
@@ -108,6 +149,114 @@ impl NavGrid {
         Ok(grid)
     }
 
+    /// Mark as floor the cells whose centre lies under (or on an edge of) an upward-facing mesh
+    /// triangle whose height there is within `max_climb_m` of z = 0.
+    fn raster_floor_triangle(&mut self, tri: [[f32; 3]; 3]) {
+        let e1 = [tri[1][0] - tri[0][0], tri[1][1] - tri[0][1], tri[1][2] - tri[0][2]];
+        let e2 = [tri[2][0] - tri[0][0], tri[2][1] - tri[0][1], tri[2][2] - tri[0][2]];
+        let nz = e1[0] * e2[1] - e1[1] * e2[0];
+        let nx = e1[1] * e2[2] - e1[2] * e2[1];
+        let ny = e1[2] * e2[0] - e1[0] * e2[2];
+        let len = (nx * nx + ny * ny + nz * nz).sqrt();
+        // counter-clockwise seen from above = facing up; steeper than the limit is not walkable
+        if !(len > 0.0 && nz >= MIN_WALKABLE_NORMAL_Z * len) {
+            return;
+        }
+        let climb = self.cfg.max_climb_m;
+        let zs = [tri[0][2], tri[1][2], tri[2][2]];
+        if zs.iter().all(|z| *z > climb) || zs.iter().all(|z| *z < -climb) {
+            return;
+        }
+        let cell = self.cfg.cell_m;
+        let [ox, oy] = self.origin_m;
+        let (x0, x1) = (
+            tri[0][0].min(tri[1][0]).min(tri[2][0]),
+            tri[0][0].max(tri[1][0]).max(tri[2][0]),
+        );
+        let (y0, y1) = (
+            tri[0][1].min(tri[1][1]).min(tri[2][1]),
+            tri[0][1].max(tri[1][1]).max(tri[2][1]),
+        );
+        let i0 = ((x0 - ox) / cell - 0.5).ceil().max(0.0);
+        let i1 = ((x1 - ox) / cell - 0.5).floor().min(self.width as f32 - 1.0);
+        let j0 = ((y0 - oy) / cell - 0.5).ceil().max(0.0);
+        let j1 = ((y1 - oy) / cell - 0.5).floor().min(self.height as f32 - 1.0);
+        if !(i0 <= i1 && j0 <= j1) {
+            return;
+        }
+        // barycentric weights from the xy projection (area 2A = nz > 0)
+        let [a, b, c] = tri;
+        let edge = |p: [f32; 3], q: [f32; 3], x: f32, y: f32| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+        for j in j0 as usize..=j1 as usize {
+            let y = oy + (j as f32 + 0.5) * cell;
+            for i in i0 as usize..=i1 as usize {
+                let x = ox + (i as f32 + 0.5) * cell;
+                let (wa, wb, wc) = (edge(b, c, x, y), edge(c, a, x, y), edge(a, b, x, y));
+                if wa < 0.0 || wb < 0.0 || wc < 0.0 {
+                    continue;
+                }
+                let z = (wa * a[2] + wb * b[2] + wc * c[2]) / nz;
+                if z.abs() <= climb {
+                    self.floor[j * self.width + i] = true;
+                }
+            }
+        }
+    }
+
+    /// Mark as blocked the cells whose centre is closer than the agent radius to the footprint
+    /// (or inside it): the test [`crate::physics::PhysicsWorld::agent_overlaps`] makes.
+    fn raster_blocking_footprint(&mut self, fp: &Footprint) {
+        let r = self.cfg.agent_radius_m;
+        let (lo, hi) = fp.bounds(r);
+        let cell = self.cfg.cell_m;
+        let [ox, oy] = self.origin_m;
+        let i0 = ((lo.x - ox) / cell - 0.5).ceil().max(0.0);
+        let i1 = ((hi.x - ox) / cell - 0.5).floor().min(self.width as f32 - 1.0);
+        let j0 = ((lo.y - oy) / cell - 0.5).ceil().max(0.0);
+        let j1 = ((hi.y - oy) / cell - 0.5).floor().min(self.height as f32 - 1.0);
+        if !(i0 <= i1 && j0 <= j1) {
+            return;
+        }
+        for j in j0 as usize..=j1 as usize {
+            let y = oy + (j as f32 + 0.5) * cell;
+            for i in i0 as usize..=i1 as usize {
+                let x = ox + (i as f32 + 0.5) * cell;
+                let d = fp.distance_and_normal(Vec2::new(x, y)).0;
+                if d < r || d == 0.0 {
+                    self.blocked[j * self.width + i] = true;
+                }
+            }
+        }
+    }
+
+    /// Mark as blocked the cells whose centre is inside a closed mesh's cross-section (the cells
+    /// near its surface are marked from its band footprints).
+    fn raster_solid_slice(&mut self, slice: &SolidSlice) {
+        let cell = self.cfg.cell_m;
+        let [ox, oy] = self.origin_m;
+        let j0 = ((slice.min.y - oy) / cell - 0.5).ceil().max(0.0);
+        let j1 = ((slice.max.y - oy) / cell - 0.5).floor().min(self.height as f32 - 1.0);
+        if j0 > j1 {
+            return;
+        }
+        let (mut scratch, mut spans) = (Vec::new(), Vec::new());
+        for j in j0 as usize..=j1 as usize {
+            let y = oy + (j as f32 + 0.5) * cell;
+            slice.row_intervals(y, &mut scratch, &mut spans);
+            for &(x0, x1) in &spans {
+                // centres strictly inside (x0, x1)
+                let i0 = ((x0 - ox) / cell - 0.5).floor() + 1.0;
+                let i1 = ((x1 - ox) / cell - 0.5).ceil() - 1.0;
+                let (i0, i1) = (i0.max(0.0), i1.min(self.width as f32 - 1.0));
+                if i0 <= i1 {
+                    for i in i0 as usize..=i1 as usize {
+                        self.blocked[j * self.width + i] = true;
+                    }
+                }
+            }
+        }
+    }
+
     /// Call `mark(self, index)` for every cell whose centre is within `inflate` of the part's
     /// footprint (strictly closer, or inside it, when `inclusive` is false; within or on it when
     /// true). Only the cells under the inflated bounding box are visited.
@@ -119,6 +268,8 @@ impl NavGrid {
                 half_extents_m: [hx, hy, _],
             } => (c.abs() * hx + s.abs() * hy, s.abs() * hx + c.abs() * hy),
             Shape::Cylinder { radius_m, .. } => (radius_m, radius_m),
+            // mesh parts are rasterized triangle by triangle in `build`
+            Shape::Mesh { .. } => return,
         };
         let (ex, ey) = (ex + inflate, ey + inflate);
         let cell = self.cfg.cell_m;
@@ -152,6 +303,7 @@ impl NavGrid {
                         let d = ((px * px + py * py).sqrt() - radius_m).max(0.0);
                         d * d
                     }
+                    Shape::Mesh { .. } => f32::INFINITY,
                 };
                 // A centre inside the part is always hit, even for a zero radius.
                 let hit = if inclusive { d2 <= r2 } else { d2 < r2 || d2 == 0.0 };

@@ -4,7 +4,7 @@
 use crate::math::Vec2;
 
 /// The cross-section of an upright part (a box yawed about +Z or a Z-axis cylinder) in the
-/// floor plane, world metres.
+/// floor plane, or the horizontal projection of a piece of a mesh triangle, world metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Footprint {
     /// A rectangle: centre, unit direction of its local x axis, half extents along local x / y.
@@ -23,6 +23,32 @@ pub enum Footprint {
         /// Radius.
         radius: f32,
     },
+    /// A filled triangle, possibly degenerate (a wall triangle seen from above is a segment).
+    Triangle {
+        /// Corners, any winding.
+        v: [Vec2; 3],
+    },
+}
+
+/// Closest point to `p` on the segment `a b`.
+fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+    let ab = b - a;
+    let len2 = ab.dot(ab);
+    if len2 <= 0.0 {
+        return a;
+    }
+    a + ab * ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+}
+
+/// Whether `p` lies strictly inside the triangle (false for a degenerate one).
+fn inside_triangle(p: Vec2, v: &[Vec2; 3]) -> bool {
+    let c = |a: Vec2, b: Vec2| (b - a).perp_dot(p - a);
+    let area = (v[1] - v[0]).perp_dot(v[2] - v[0]);
+    if area == 0.0 || !area.is_finite() {
+        return false;
+    }
+    let s = area.signum();
+    (0..3).all(|k| s * c(v[k], v[(k + 1) % 3]) > 0.0)
 }
 
 /// Cosine below which a contact counts as a tangent graze, not a block (about 0.006°).
@@ -62,6 +88,10 @@ impl Footprint {
                 let ext = Vec2::splat(radius + margin);
                 (center - ext, center + ext)
             }
+            Footprint::Triangle { v } => (
+                v[0].min(v[1]).min(v[2]) - Vec2::splat(margin),
+                v[0].max(v[1]).max(v[2]) + Vec2::splat(margin),
+            ),
         }
     }
 
@@ -96,6 +126,27 @@ impl Footprint {
                 let len = m.length();
                 let n = if len > 0.0 { m / len } else { Vec2::X };
                 ((len - radius).max(0.0), n)
+            }
+            Footprint::Triangle { v } => {
+                let mut best = (f32::INFINITY, Vec2::X, 0usize);
+                for k in 0..3 {
+                    let q = closest_on_segment(p, v[k], v[(k + 1) % 3]);
+                    let d = (p - q).length();
+                    if d < best.0 {
+                        best = (d, p - q, k);
+                    }
+                }
+                let (d, m, k) = best;
+                if inside_triangle(p, &v) {
+                    // out through the nearest edge: its normal pointing away from the third corner
+                    let (a, b) = (v[k], v[(k + 1) % 3]);
+                    let mut n = (b - a).perp().normalize_or(Vec2::X);
+                    if n.dot(v[(k + 2) % 3] - a) > 0.0 {
+                        n = -n;
+                    }
+                    return (0.0, n);
+                }
+                (d, if d > 0.0 { m / d } else { Vec2::X })
             }
         }
     }
@@ -151,6 +202,44 @@ impl Footprint {
                 }
                 best.map(|(t, n)| (t, Self::to_world(axis_x, n)))
             }
+            Footprint::Triangle { v } => {
+                // starting more than `radius` away from a convex set, the disk first touches its
+                // boundary: an edge grown by the radius, or a corner grown to a circle
+                let mut best: Option<(f32, Vec2)> = None;
+                let mut consider = |t: f32, n: Vec2| {
+                    if best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t, n));
+                    }
+                };
+                for k in 0..3 {
+                    let (a, b) = (v[k], v[(k + 1) % 3]);
+                    let ab = b - a;
+                    let len = ab.length();
+                    if len > 0.0 {
+                        let u = ab / len;
+                        // the edge's normal on p's side
+                        let mut n = u.perp();
+                        if n.dot(p - a) < 0.0 {
+                            n = -n;
+                        }
+                        let (s0, ds) = (n.dot(p - a), n.dot(d));
+                        if ds < 0.0 && s0 >= radius {
+                            let t = (radius - s0) / ds;
+                            let along = u.dot(p + d * t - a);
+                            if (0.0..=1.0).contains(&t) && (0.0..=len).contains(&along) {
+                                consider(t, n);
+                            }
+                        }
+                    }
+                    if let Some(t) = ray_circle(p, d, a, radius) {
+                        let n = (p + d * t - a).normalize_or(-d.normalize_or_zero());
+                        if n.dot(d) < -GRAZE * d.length() {
+                            consider(t, n);
+                        }
+                    }
+                }
+                best
+            }
         }
     }
 }
@@ -201,5 +290,51 @@ mod tests {
         assert!((t * 4.0 - 2.5).abs() < 1e-6 && (n - Vec2::NEG_Y).length() < 1e-6);
         assert_eq!(c.distance_and_normal(Vec2::new(0.0, 3.0)).0, 0.0);
         assert!((c.distance_and_normal(Vec2::new(1.0, 3.0)).0 - 0.6).abs() < 1e-6);
+    }
+
+    /// A triangle that is an axis-aligned right triangle equals, on its two legs, the rectangle
+    /// it is half of; a degenerate one (a wall seen from above) is a thin segment.
+    #[test]
+    fn triangle_sweep_matches_rect_faces_and_segments() {
+        let tri = Footprint::Triangle {
+            v: [Vec2::new(1.5, -1.0), Vec2::new(1.5, 1.0), Vec2::new(2.5, 1.0)],
+        };
+        let rect = Footprint::Rect {
+            center: Vec2::new(2.0, 0.0),
+            axis_x: Vec2::X,
+            half: Vec2::new(0.5, 1.0),
+        };
+        // along +x onto the shared face x = 1.5, and down onto the shared face y = 1
+        for (p, d) in [
+            (Vec2::new(0.0, 0.3), Vec2::new(2.0, 0.0)),
+            (Vec2::new(0.0, -0.9), Vec2::new(2.0, 0.0)),
+            (Vec2::new(2.2, 3.0), Vec2::new(0.0, -3.0)),
+            (Vec2::new(0.5, 2.0), Vec2::new(1.0, -1.0).normalize() * 3.0),
+        ] {
+            let (a, b) = (tri.sweep_disk(p, d, 0.1).unwrap(), rect.sweep_disk(p, d, 0.1).unwrap());
+            assert!(
+                (a.0 - b.0).abs() < 1e-5 && (a.1 - b.1).length() < 1e-4,
+                "{p:?}: {a:?} vs {b:?}"
+            );
+        }
+        // beside the hypotenuse (direction (1, 2)): the foot of the perpendicular from (3, 0) is
+        // (2.2, 0.4)
+        let (dist, n) = tri.distance_and_normal(Vec2::new(3.0, 0.0));
+        let want = (Vec2::new(3.0, 0.0) - Vec2::new(2.2, 0.4)).length();
+        assert!((dist - want).abs() < 1e-5 && (n - Vec2::new(2.0, -1.0).normalize()).length() < 1e-4);
+        assert_eq!(tri.distance_and_normal(Vec2::new(1.7, 0.5)).0, 0.0, "inside");
+        let seg = Footprint::Triangle {
+            v: [Vec2::new(0.0, 2.0), Vec2::new(0.0, -2.0), Vec2::new(0.0, 0.5)],
+        };
+        let (t, n) = seg.sweep_disk(Vec2::new(-1.0, 0.0), Vec2::new(2.0, 0.0), 0.2).unwrap();
+        assert!(
+            (t * 2.0 - 0.8).abs() < 1e-5 && (n - Vec2::NEG_X).length() < 1e-5,
+            "{t} {n:?}"
+        );
+        // past its end, grazing the end circle from outside: free
+        assert!(seg
+            .sweep_disk(Vec2::new(-1.0, 2.25), Vec2::new(2.0, 0.0), 0.2)
+            .is_none());
+        assert!((seg.distance_and_normal(Vec2::new(0.3, 1.0)).0 - 0.3).abs() < 1e-6);
     }
 }

@@ -1,10 +1,14 @@
 //! Collision: the scene's static rapier colliders and the agent's shape-cast queries.
 
+mod band_clip;
 mod footprint;
 mod physics_world;
+mod solid_slice;
 
+pub use band_clip::band_footprints;
 pub use footprint::Footprint;
 pub use physics_world::{AgentHit, PhysicsWorld};
+pub use solid_slice::{is_closed, SolidSlice};
 
 #[cfg(test)]
 pub(crate) mod test_support;

@@ -11,7 +11,7 @@ use rapier3d::prelude::RigidBodySet;
 
 use crate::error::{Result, SimError};
 use crate::math::{Pose, Rot3, Vec2, Vec3};
-use crate::physics::Footprint;
+use crate::physics::{band_footprints, is_closed, Footprint, SolidSlice};
 use crate::robot::AgentConfig;
 
 /// Rotation taking parry's Y-axis cylinders to upright (world +Z) ones.
@@ -36,8 +36,8 @@ pub struct AgentHit {
 /// The static collision world of one scene.
 ///
 /// Every part of every object with `collides == true` is one rapier collider (a cuboid for
-/// [`Shape::Box`], an upright cylinder for [`Shape::Cylinder`]) whose `user_data` is its
-/// object's instance id. Floors are not colliders: the agent moves kinematically in the plane
+/// [`Shape::Box`], an upright cylinder for [`Shape::Cylinder`], a triangle mesh for
+/// [`Shape::Mesh`]) whose `user_data` is its object's instance id. Floors are not colliders: the agent moves kinematically in the plane
 /// z = 0, and only obstacles overlapping its band `[max_climb_m, height_m]` block it (the agent's
 /// collision cylinder spans exactly that band, so a rug is stepped over and a lintel passed under
 /// by geometry, not by special cases).
@@ -50,7 +50,9 @@ pub struct AgentHit {
 /// upright (boxes yawed about +Z, Z-axis cylinders) and the agent moves horizontally, so sweeping
 /// its cylinder against the parts that overlap its band is exactly sweeping its disk against
 /// their horizontal [`Footprint`]s. Those are kept in a second [`Bvh`] (the broad phase) and
-/// swept analytically (the narrow phase), which is exact: parry's GJK cylinder–cuboid cast
+/// swept analytically (the narrow phase), which is exact. A mesh triangle's footprint is the
+/// shadow of its piece inside the band ([`band_footprints`]), so mesh obstacles are swept exactly
+/// too (their 3D trimesh colliders serve ray casts). Parry's GJK cylinder–cuboid cast
 /// ([`Self::cast_agent_gjk`], kept as a cross-check) overshoots contacts by millimetres at small
 /// gaps, enough to creep into walls over many ticks. Fields are public, like rapier's
 /// `PhysicsWorld`.
@@ -71,6 +73,9 @@ pub struct PhysicsWorld {
     pub footprints: Vec<(Footprint, InstanceId)>,
     /// Bounding volume tree over `footprints` (leaf index = index into it; z spans [0, 1]).
     pub footprint_bvh: Bvh,
+    /// Cross-sections at mid-band of the closed meshes overlapping the agent's band (their
+    /// inside; their surface is in `footprints`), see [`SolidSlice`].
+    pub solids: Vec<SolidSlice>,
 }
 
 impl PhysicsWorld {
@@ -81,8 +86,31 @@ impl PhysicsWorld {
         let (lo, hi) = agent.collision_band_m();
         let mut colliders = ColliderSet::new();
         let mut footprints = Vec::new();
+        let mut tri_fp = Vec::new();
+        let mut solids = Vec::new();
         for object in scene.objects.iter().filter(|o| o.collides) {
             for part in &object.parts {
+                if let Shape::Mesh { mesh, .. } = part.shape {
+                    // validated above: the index and every vertex index are in range
+                    let m = &scene.meshes[mesh as usize];
+                    if is_closed(m) {
+                        solids.extend(SolidSlice::new(m, 0.5 * (lo + hi), object.id));
+                    }
+                    for t in 0..m.triangles.len() {
+                        tri_fp.clear();
+                        band_footprints(m.triangle(t), lo, hi, &mut tri_fp);
+                        footprints.extend(tri_fp.iter().map(|f| (*f, object.id)));
+                    }
+                    let vertices: Vec<Vec3> = m.positions_m.iter().map(|&p| Vec3::from(p)).collect();
+                    let builder = ColliderBuilder::trimesh(vertices, m.triangles.clone()).map_err(|e| {
+                        SimError::config(
+                            format!("scene.meshes[{mesh}]"),
+                            format!("cannot build a triangle-mesh collider: {e}"),
+                        )
+                    })?;
+                    colliders.insert(builder.user_data(object.id as u128).build());
+                    continue;
+                }
                 let [x, y, z] = part.center_m;
                 let hz = part.shape.half_height_m();
                 if z - hz < hi && z + hz > lo {
@@ -99,6 +127,7 @@ impl PhysicsWorld {
                             center,
                             radius: radius_m,
                         },
+                        Shape::Mesh { .. } => continue, // handled above
                     };
                     footprints.push((fp, object.id));
                 }
@@ -112,6 +141,7 @@ impl PhysicsWorld {
                         half_height_m,
                     } => ColliderBuilder::cylinder(half_height_m, radius_m)
                         .position(Pose::from_parts(Vec3::new(x, y, z), yaw * z_up())),
+                    Shape::Mesh { .. } => continue, // handled above
                 };
                 colliders.insert(builder.user_data(object.id as u128).build());
             }
@@ -136,6 +166,7 @@ impl PhysicsWorld {
             agent_radius_m: agent.radius_m,
             footprints,
             footprint_bvh,
+            solids,
         })
     }
 
@@ -244,6 +275,8 @@ impl PhysicsWorld {
             .filter(|&i| self.footprints[i as usize].0.distance_and_normal(xy).0 < r)
             .min()
             .map(|i| self.footprints[i as usize].1)
+            // deep inside a closed mesh, farther than the radius from its surface
+            .or_else(|| self.solids.iter().find(|s| s.contains(xy)).map(|s| s.instance))
     }
 
     /// [`Self::agent_overlapping`] through rapier's [`QueryPipeline`] (parry's intersection test

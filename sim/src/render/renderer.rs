@@ -141,6 +141,18 @@ impl Renderer {
                     hi = hi.max(p);
                 }
                 let m = mesh.triangle_material[t] as usize;
+                // vertex colours (mesh parts) are averaged in linear light: flat per triangle
+                let base = if mesh.colors_rgb.len() == mesh.positions_m.len() && !mesh.colors_rgb.is_empty() {
+                    let mut c = [0.0f32; 3];
+                    for &i in &mesh.triangles[t] {
+                        for (k, ck) in c.iter_mut().enumerate() {
+                            *ck += shading::srgb_to_linear(mesh.colors_rgb[i as usize][k]) / 3.0;
+                        }
+                    }
+                    c
+                } else {
+                    lin[m]
+                };
                 let light = shading::light_factor(n.to_array());
                 let (tex_u, tex_v) = if n.z.abs() > 0.7 {
                     (Vec3::X, Vec3::Y)
@@ -149,7 +161,7 @@ impl Renderer {
                 };
                 let pattern = mesh.materials[m].pattern;
                 shade.push(TriShade {
-                    k: lin[m].map(|c| shading::linear_to_srgb(c * light) / shading::TEX_ONE),
+                    k: base.map(|c| shading::linear_to_srgb(c * light) / shading::TEX_ONE),
                     tex_u: tex_u * shading::TEX_PER_M,
                     tex_v: tex_v * shading::TEX_PER_M,
                     tex: (pattern != Pattern::Plain).then(|| shading::pattern_index(pattern) as u32 * tex_bytes),

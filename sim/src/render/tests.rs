@@ -196,6 +196,12 @@ fn parry_parts(scene: &Scene) -> Vec<(Box<dyn ParryShape>, Pose, u16)> {
                         o.id,
                     ))
                 }
+                Shape::Mesh { mesh, .. } => {
+                    let m = &scene.meshes[mesh as usize];
+                    let verts: Vec<Vec3> = m.positions_m.iter().map(|&p| Vec3::from(p)).collect();
+                    let tm = parry3d::shape::TriMesh::new(verts, m.triangles.clone()).expect("a valid mesh");
+                    out.push((Box::new(tm), Pose::IDENTITY, o.id));
+                }
             }
         }
     }
@@ -551,6 +557,106 @@ fn depth_only_targets_get_the_full_renders_depth_and_ids_bit_for_bit() {
                     }
                 }
             }
+        }
+    }
+}
+
+/// Our own `scene.glb` of generated houses, imported back as triangle meshes: depth and ids
+/// agree with the primitive scene's render pixel for pixel (within a hair of depth) and with
+/// parry ray casts against the imported triangles.
+#[test]
+fn imported_glb_houses_render_like_the_primitive_scenes() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let cam = CameraSpec::from_hfov(96, 72, 90f32.to_radians(), 0.05, 20.0).unwrap();
+    let (mut same, mut pixels, mut agree, mut total) = (0usize, 0usize, 0, 0);
+    for seed in [1u64, 4, 9] {
+        let scene = gen.generate(seed).unwrap();
+        let glb = gvln_scenes::to_glb(&scene);
+        let imported = gvln_scenes::import::import_gltf_slice(&glb, &Default::default()).unwrap();
+        assert!(!imported.meshes.is_empty());
+        assert_eq!(imported.objects.len(), scene.objects.len());
+        let (a, b) = (Renderer::new(&scene), Renderer::new(&imported));
+        let poses: Vec<Pose> = room_poses(&scene, 0.26).into_iter().take(4).collect();
+        for pose in &poses {
+            let (x, y) = (render_image(&a, &cam, pose), render_image(&b, &cam, pose));
+            for i in 0..x.id.len() {
+                pixels += 1;
+                if x.id[i] == y.id[i] && (x.depth[i] - y.depth[i]).abs() <= 1e-3 * (1.0 + x.depth[i]) {
+                    same += 1;
+                }
+            }
+            // the same colours too: vertex-free meshes keep their material and pattern
+            let close_rgb = x.rgb.iter().zip(&y.rgb).filter(|(p, q)| p.abs_diff(**q) <= 2).count();
+            assert!(
+                close_rgb as f64 >= 0.99 * x.rgb.len() as f64,
+                "{close_rgb}/{}",
+                x.rgb.len()
+            );
+        }
+        let (ag, t) = ray_cast_agreement(&imported, &poses, &cam, 150, seed);
+        agree += ag;
+        total += t;
+    }
+    eprintln!("imported houses: {same}/{pixels} pixels as the primitives, {agree}/{total} parry samples");
+    // shared edges of different triangulations may flip a pixel's tie; nothing more
+    assert!(same as f64 >= 0.998 * pixels as f64, "{same}/{pixels}");
+    assert!(agree as f64 >= 0.995 * total as f64, "{agree}/{total}");
+}
+
+/// A hand-made mesh: a vertex-coloured quad facing the camera shows the average colour of each
+/// triangle's vertices, lit like a primitive face of that colour; a single-sided quad seen from
+/// behind is culled, a double-sided one is not.
+#[test]
+fn mesh_parts_take_vertex_colours_and_cull_back_faces_unless_double_sided() {
+    use gvln_scenes::SceneMesh;
+    // the plane x = 2 facing -x (towards a camera at the origin looking along +x)
+    let quad = |double_sided: bool| SceneMesh {
+        positions_m: vec![[2.0, 3.0, -3.0], [2.0, -3.0, -3.0], [2.0, -3.0, 3.0], [2.0, 3.0, 3.0]],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        colors_rgb: vec![[200, 40, 40]; 4],
+        double_sided,
+    };
+    let cam = CameraSpec::from_hfov(32, 24, 1.0, 0.05, 20.0).unwrap();
+    let facing = Pose::from_parts(
+        Vec3::ZERO,
+        Rot3::from_mat3(&Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X)),
+    );
+    let behind = optical_pose(Vec3::new(4.0, 0.0, 0.0), std::f32::consts::PI, 0.0);
+    let mut reference = scene_of(vec![boxed(5, [2.1, 0.0, 0.0], [0.1, 3.0, 3.0], 0.0)]);
+    reference.objects[0].parts[0].material = Material::new([200, 40, 40], Pattern::Plain);
+    let want = render_image(&Renderer::new(&reference), &cam, &facing);
+    for double_sided in [false, true] {
+        let mut s = scene_of(vec![]);
+        let m = quad(double_sided);
+        let part = m.part(0, Material::new([1, 2, 3], Pattern::Plain)).unwrap();
+        s.meshes.push(m);
+        s.objects.push(Object {
+            id: 5,
+            category: "panel".into(),
+            room: None,
+            position_m: [2.0, 0.0, -3.0],
+            yaw_rad: 0.0,
+            collides: true,
+            parts: vec![part],
+        });
+        s.validate().unwrap();
+        let r = Renderer::new(&s);
+        let img = render_image(&r, &cam, &facing);
+        assert!(img.id.iter().all(|&i| i == 5));
+        assert!(img.depth.iter().all(|d| (d - 2.0).abs() < 1e-4));
+        // the same lit colour (a linear average of equal colours may differ by an ulp)
+        assert!(
+            img.rgb.iter().zip(&want.rgb).all(|(a, b)| a.abs_diff(*b) <= 1),
+            "double_sided = {double_sided}: {:?} vs {:?}",
+            &img.rgb[..6],
+            &want.rgb[..6]
+        );
+        let back = render_image(&r, &cam, &behind);
+        let seen = back.id.iter().filter(|&&i| i == 5).count();
+        if double_sided {
+            assert_eq!(seen, back.id.len());
+        } else {
+            assert_eq!(seen, 0);
         }
     }
 }

@@ -445,6 +445,8 @@ impl TopDownMap {
                     );
                     discs.push((pc, r));
                 }
+                // mesh parts have no analytic footprint; the navigable tint shows their floors
+                Shape::Mesh { .. } => {}
             }
         }
         let (w, h) = (self.canvas.width() as i64, self.canvas.height() as i64);
