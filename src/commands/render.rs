@@ -7,7 +7,7 @@ use clap::Args;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use gvln_scenes::{BoxHouse, HouseGenerator, HouseSpec, Scene};
+use gvln_scenes::{BoxHouse, HouseGenerator, HouseSpec, ImportOptions, Scene, UpAxis};
 use gvln_sim::render::{CameraSpec, RenderScratch, Renderer};
 use gvln_sim::robot::{AgentConfig, PlanarPose};
 use gvln_sim::sensor::npy::write_npy;
@@ -26,9 +26,16 @@ pub struct RenderArgs {
     /// House seed (ignored with --scene).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Render a saved scene instead: our scene.json, or the peers' box-house JSON.
+    /// Render a saved scene instead: our scene.json, the peers' box-house JSON, or a mesh file
+    /// (.glb, .gltf, .obj; a map.png of its navigable area is written too).
     #[arg(long)]
     pub scene: Option<PathBuf>,
+    /// Up axis of a mesh file: y (glTF, Habitat/HM3D scans) or z.
+    #[arg(long, default_value = "y")]
+    pub mesh_up: String,
+    /// Shift a mesh file's world z by this many metres (the agent walks on z = 0).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub mesh_offset_z_m: f32,
     /// Agent pose `x,y,yaw_deg` (default: a navigable point drawn from the seed, or the box
     /// house's first camera pose).
     #[arg(long)]
@@ -102,7 +109,21 @@ fn default_pose(scene: &Scene, seed: u64) -> Result<PlanarPose> {
 pub fn run(args: RenderArgs) -> Result<()> {
     let rig = rig_of(&args)?;
     let noise = DepthNoise::preset(&args.depth_noise)?;
+    let mesh_file = args.scene.as_ref().filter(|p| gvln_scenes::import::is_mesh_file(p));
     let (scene, box_pose) = match &args.scene {
+        Some(path) if mesh_file.is_some() => {
+            let up_axis = match args.mesh_up.to_ascii_lowercase().as_str() {
+                "y" => UpAxis::Y,
+                "z" => UpAxis::Z,
+                other => anyhow::bail!("--mesh-up must be y or z, found {other:?}"),
+            };
+            let options = ImportOptions {
+                up_axis,
+                offset_m: [0.0, 0.0, args.mesh_offset_z_m],
+                ..Default::default()
+            };
+            (gvln_scenes::import_scene_file(path, &options)?, None)
+        }
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
             if BoxHouse::looks_like(&text) {
@@ -142,6 +163,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         h,
     )?;
     write_png_rgb(args.out.join("instance.png"), &instance_colors(&obs.instance), w, h)?;
+    if mesh_file.is_some() {
+        let (map, _) = map_of(&scene, &AgentConfig::r2r_ce())?;
+        super::util::write_file(&args.out.join("map.png"), &map.encode_png()?)?;
+    }
     let (strip, sw, sh) = observation_strip(&obs, DEPTH_VIS_MAX_M)?;
     write_png_rgb(args.out.join("strip.png"), &strip, sw, sh)?;
     if args.npy {
