@@ -5,7 +5,7 @@ use gvln_sim::math::{Pose, Vec3};
 use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
 
 use super::{
-    kappa, project_on_route, score_point, GearConfig, GoalMap, PointGeometry, PointScore, RewardAnchor, SupportParams,
+    kappa, score_point, GearConfig, GoalMap, PointGeometry, PointScore, RewardAnchor, RouteProjector, SupportParams,
     SupportSurface,
 };
 use crate::protocol::{instance_at, nu, Action, Decision, MotionSummary, COORD_MAX};
@@ -55,6 +55,8 @@ pub struct AnchorFrame {
     pub support: SupportSurface,
     /// P_t of every stitched pixel (row-major `[H, W]`), `None` where depth is invalid.
     pub endpoints_m: Vec<Option<Vec3>>,
+    /// The reference route, prepared for s(p) and d⊥(p).
+    pub route: RouteProjector,
 }
 
 /// Per normalized x: (stitched column, panel); per normalized y: row.
@@ -195,20 +197,14 @@ impl Anchor {
             ))
         })?;
         let agent_m = self.agent_m();
-        let proj = |v: Vec3| project_on_route(&self.route_xy_m, [f64::from(v.x), f64::from(v.y)]);
-        let (s_agent_m, _) =
-            proj(agent_m).ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
-        let (s_star_m, _) = proj(target_m).unwrap_or((s_agent_m, 0.0));
+        let route = RouteProjector::new(&self.route_xy_m)
+            .ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
+        let proj = |v: Vec3| route.project([f64::from(v.x), f64::from(v.y)]);
+        let (s_agent_m, _) = proj(agent_m);
+        let (s_star_m, _) = proj(target_m);
         let endpoints_m = self.unproject_all()?;
-        let horizontal = self.horizontal_flags(&endpoints_m, support.min_normal_z);
-        let surface = SupportSurface::build_with_normals(
-            endpoints_m
-                .iter()
-                .zip(&horizontal)
-                .filter_map(|(e, &h)| e.map(|e| (e, h))),
-            agent_m,
-            support,
-        );
+        let horizontal = self.horizontal_test(&endpoints_m, support.min_normal_z);
+        let surface = SupportSurface::build_from_pixels(&endpoints_m, horizontal, agent_m, support);
         Ok(AnchorFrame {
             agent_m,
             target_m,
@@ -217,17 +213,32 @@ impl Anchor {
             kappa: kappa(dist(target_m, agent_m), cfg),
             support: surface,
             endpoints_m,
+            route,
         })
     }
 
-    /// Whether each stitched pixel's surface is horizontal: the unit normal of the cross product of its
+    /// Whether stitched pixel `i`'s surface is horizontal: the unit normal of the cross product of its
     /// horizontal and vertical image-neighbour differences has |n_z| ≥ `min_normal_z`. Of the two
     /// neighbours along an axis (same panel) the nearer endpoint is used, so an occlusion edge does not
     /// bend the normal; a pixel without a neighbour on an axis is not horizontal.
-    fn horizontal_flags(&self, endpoints_m: &[Option<Vec3>], min_normal_z: f32) -> Vec<bool> {
+    pub(super) fn horizontal_test<'e>(
+        &self,
+        endpoints_m: &'e [Option<Vec3>],
+        min_normal_z: f32,
+    ) -> impl FnMut(usize) -> bool + 'e {
         let layout = self.rig.layout();
         let (w, h) = (layout.width_px() as usize, layout.height_px() as usize);
-        let mut out = vec![false; w * h];
+        // Per stitched column: its position in its panel and the panel's width ((0, 0): no panel).
+        let mut cols = vec![(0usize, 0usize); w];
+        for panel in 0..layout.panel_count() {
+            let (x0, pw) = (
+                layout.panel_x_offset_px(panel) as usize,
+                layout.panel_width_px(panel) as usize,
+            );
+            for (u, c) in cols[x0..x0 + pw].iter_mut().enumerate() {
+                *c = (u, pw);
+            }
+        }
         let nearer = |e: Vec3, a: Option<Vec3>, b: Option<Vec3>| match (a, b) {
             (Some(a), Some(b)) => Some(if (a - e).length_squared() <= (b - e).length_squared() {
                 a - e
@@ -238,26 +249,23 @@ impl Anchor {
             (None, Some(b)) => Some(e - b),
             (None, None) => None,
         };
-        for panel in 0..layout.panel_count() {
-            let x0 = layout.panel_x_offset_px(panel) as usize;
-            let pw = layout.panel_width_px(panel) as usize;
-            for row in 0..h {
-                for u in 0..pw {
-                    let i = row * w + x0 + u;
-                    let Some(e) = endpoints_m[i] else { continue };
-                    let right = (u + 1 < pw).then(|| endpoints_m[i + 1]).flatten();
-                    let left = (u > 0).then(|| endpoints_m[i - 1]).flatten();
-                    let down = (row + 1 < h).then(|| endpoints_m[i + w]).flatten();
-                    let up = (row > 0).then(|| endpoints_m[i - w]).flatten();
-                    if let (Some(dh), Some(dv)) = (nearer(e, right, left), nearer(e, down, up)) {
-                        let n = dh.cross(dv);
-                        let len = n.length();
-                        out[i] = len > 0.0 && n.z.abs() >= min_normal_z * len;
-                    }
+        move |i: usize| {
+            let Some(e) = endpoints_m[i] else { return false };
+            let (row, col) = (i / w, i % w);
+            let (u, pw) = cols[col];
+            let right = (u + 1 < pw).then(|| endpoints_m[i + 1]).flatten();
+            let left = (u > 0).then(|| endpoints_m[i - 1]).flatten();
+            let down = (row + 1 < h).then(|| endpoints_m[i + w]).flatten();
+            let up = (row > 0).then(|| endpoints_m[i - w]).flatten();
+            match (nearer(e, right, left), nearer(e, down, up)) {
+                (Some(dh), Some(dv)) => {
+                    let n = dh.cross(dv);
+                    let len = n.length();
+                    len > 0.0 && n.z.abs() >= min_normal_z * len
                 }
+                _ => false,
             }
         }
-        out
     }
 
     /// P_t of every stitched pixel centre (row-major `[H, W]`). The pinhole ray is affine in the pixel
@@ -313,14 +321,18 @@ impl Anchor {
         self.geometry_of(frame, e, panel).map(Some)
     }
 
-    /// The geometry of endpoint `e` seen in stitched panel `panel`.
-    fn geometry_of(&self, frame: &AnchorFrame, e: Vec3, panel: usize) -> Result<PointGeometry> {
-        let in_score_region = match self.gold_action {
+    /// p ∈ F_t for a point in stitched panel `panel`: the front panel for a gold MOVE, any panel otherwise.
+    fn in_score_region(&self, panel: usize) -> bool {
+        match self.gold_action {
             Action::Move { .. } => panel == FRONT_PANEL,
             _ => true,
-        };
-        let (s_m, d_perp_m) = project_on_route(&self.route_xy_m, [f64::from(e.x), f64::from(e.y)])
-            .ok_or_else(|| EnvError::Invalid("gear anchor: the route needs at least 2 points".into()))?;
+        }
+    }
+
+    /// The geometry of endpoint `e` seen in stitched panel `panel`.
+    fn geometry_of(&self, frame: &AnchorFrame, e: Vec3, panel: usize) -> Result<PointGeometry> {
+        let in_score_region = self.in_score_region(panel);
+        let (s_m, d_perp_m) = frame.route.project([f64::from(e.x), f64::from(e.y)]);
         let support_z = frame.support.height_at(e);
         Ok(PointGeometry {
             v_nav: support_z.is_some(),
@@ -344,6 +356,7 @@ impl Anchor {
         let w = layout.width_px() as usize;
         let mut cache: Vec<Option<PointScore>> = vec![None; w * layout.height_px() as usize];
         let (cols, rows) = pixel_luts(layout)?;
+        let in_region = |panel: usize| self.in_score_region(panel);
         let mut err = None;
         let map = GoalMap::build(cfg, |x, y| {
             let (col, panel) = cols[usize::from(x)];
@@ -353,6 +366,12 @@ impl Anchor {
             }
             let s = match frame.endpoints_m[idx] {
                 None => PointScore::INVALID,
+                // V_score needs V_nav and p ∈ F_t: without either, only V_nav is left to find (the side
+                // panels of a gold MOVE, walls, furniture), so the route projection and distances are skipped.
+                Some(e) if !(in_region(panel) && frame.support.height_at(e).is_some()) => PointScore {
+                    v_nav: frame.support.height_at(e).is_some(),
+                    ..PointScore::INVALID
+                },
                 Some(e) => match self.geometry_of(&frame, e, panel) {
                     Ok(g) => score_point(&g, frame.kappa, cfg),
                     Err(e) => {

@@ -259,6 +259,67 @@ fn non_horizontal_points_occupy_their_cell() {
     assert_eq!(s.height_at(Vec3::new(0.62, 0.02, 0.0)), Some(0.0));
 }
 
+/// The lazy per-pixel build (normals asked only in cells that could be support) equals flagging every
+/// pixel first and building from the flags, on the analytic floor-and-wall anchor, with a box on the floor
+/// and a few random invalid pixels (seeded), at every cell of the union of both grids.
+#[test]
+fn support_from_pixels_equals_the_eager_flagged_build() {
+    use rand::{Rng, SeedableRng};
+    let mut a = anchor_with([500, 800], true);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+    for d in a.obs.depth_m.iter_mut() {
+        if rng.random::<f32>() < 0.02 {
+            *d = 0.0;
+        }
+    }
+    let p = SupportParams::default();
+    let frame = a.frame(&GearConfig::default(), &p).unwrap();
+    let mut pts = frame.endpoints_m.clone();
+    // A 40 cm box top 0.5 m up, 2 m ahead: its points are horizontal but far above the floor.
+    for (k, e) in pts.iter_mut().enumerate() {
+        if k % 97 == 0 {
+            *e = Some(Vec3::new(
+                2.0 + (k % 40) as f32 * 0.01,
+                -0.2 + (k % 37) as f32 * 0.01,
+                0.5,
+            ));
+        }
+    }
+    let mut test = a.horizontal_test(&pts, p.min_normal_z);
+    let flags: Vec<bool> = (0..pts.len()).map(&mut test).collect();
+    assert!(flags.iter().any(|&f| f) && flags.iter().any(|&f| !f));
+    let eager = SupportSurface::build_with_normals(
+        pts.iter().zip(&flags).filter_map(|(e, &f)| e.map(|e| (e, f))),
+        frame.agent_m,
+        &p,
+    );
+    let mut asked = 0usize;
+    let mut test = a.horizontal_test(&pts, p.min_normal_z);
+    let lazy = SupportSurface::build_from_pixels(
+        &pts,
+        |i| {
+            asked += 1;
+            test(i)
+        },
+        frame.agent_m,
+        &p,
+    );
+    assert!(eager.len() > 100, "the floor is support: {} cells", eager.len());
+    assert_eq!(eager.len(), lazy.len());
+    for j in -120..120 {
+        for i in -120..120 {
+            let q = Vec3::new((i as f32 + 0.5) * p.cell_m, (j as f32 + 0.5) * p.cell_m, 0.0);
+            assert_eq!(
+                eager.height_at(q).map(f32::to_bits),
+                lazy.height_at(q).map(f32::to_bits),
+                "{q:?}"
+            );
+        }
+    }
+    // The wall's pixels sit in cells whose spread already occupies them: their normals were never needed.
+    assert!(asked < pts.iter().flatten().count(), "asked {asked}");
+}
+
 #[test]
 fn pixel_tables_match_the_layout_for_every_coordinate() {
     for rig in [

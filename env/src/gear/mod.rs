@@ -10,6 +10,7 @@ mod npy_array;
 mod point_quality;
 mod reward;
 mod route_projection;
+mod route_projector;
 mod support_surface;
 
 #[cfg(test)]
@@ -35,4 +36,5 @@ pub use reward::{
     states_incomplete, task_reward, RewardAnchor, RewardBreakdown,
 };
 pub use route_projection::{geodesic_route_m, project_on_route};
+pub use route_projector::RouteProjector;
 pub use support_surface::{SupportParams, SupportSurface};

@@ -52,8 +52,17 @@ impl Default for SupportParams {
     }
 }
 
+/// `x.floor() as i32` without the libm call the baseline x86-64 target makes for `f32::floor` (no SSE4.1
+/// `roundss`): the same value for every finite `x`, saturating alike at the ends of the i32 range.
+#[inline]
+fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t.saturating_sub(i32::from((t as f32) > x))
+}
+
+#[inline]
 fn key(p: Vec3, cell_m: f32) -> (i32, i32) {
-    ((p.x / cell_m).floor() as i32, (p.y / cell_m).floor() as i32)
+    (floor_i32(p.x / cell_m), floor_i32(p.y / cell_m))
 }
 
 impl SupportSurface {
@@ -108,6 +117,87 @@ impl SupportSurface {
                 }
             })
             .collect();
+        Self::flood(&cand, lo, nx, ny, agent_m, params)
+    }
+
+    /// [`SupportSurface::build_with_normals`] over one observation's unprojected pixels (`None` = invalid
+    /// depth), asking `is_horizontal(i)` only for pixels whose cell could still be support (its points span
+    /// at most `flat_tol_m`): wall and furniture cells are occupied by their spread alone, so their normals
+    /// are never needed. The result is the same as flagging every pixel first.
+    pub fn build_from_pixels(
+        points_m: &[Option<Vec3>],
+        mut is_horizontal: impl FnMut(usize) -> bool,
+        agent_m: Vec3,
+        params: &SupportParams,
+    ) -> SupportSurface {
+        const NONE: u32 = u32::MAX;
+        let mut keys: Vec<(i32, i32)> = Vec::with_capacity(points_m.len());
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        let mut any = false;
+        for p in points_m {
+            let k = match p {
+                Some(p) if p.is_finite() => {
+                    let k = key(*p, params.cell_m);
+                    lo = (lo.0.min(k.0), lo.1.min(k.1));
+                    hi = (hi.0.max(k.0), hi.1.max(k.1));
+                    any = true;
+                    k
+                }
+                _ => (0, 0),
+            };
+            keys.push(k);
+        }
+        if !any {
+            return SupportSurface {
+                cell_m: params.cell_m,
+                origin: (0, 0),
+                nx: 0,
+                ny: 0,
+                heights_m: Vec::new(),
+            };
+        }
+        let (nx, ny) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
+        let mut span = vec![(f32::INFINITY, f32::NEG_INFINITY); nx * ny];
+        let mut cells: Vec<u32> = Vec::with_capacity(points_m.len());
+        for (p, &k) in points_m.iter().zip(&keys) {
+            match p {
+                Some(p) if p.is_finite() => {
+                    let c = (k.1 - lo.1) as usize * nx + (k.0 - lo.0) as usize;
+                    let e = &mut span[c];
+                    e.0 = e.0.min(p.z);
+                    e.1 = e.1.max(p.z);
+                    cells.push(c as u32);
+                }
+                _ => cells.push(NONE),
+            }
+        }
+        let mut occupied: Vec<bool> = span
+            .iter()
+            .map(|&(a, b)| !(a <= b && b - a <= params.flat_tol_m))
+            .collect();
+        for (i, &c) in cells.iter().enumerate() {
+            if c != NONE && !occupied[c as usize] && !is_horizontal(i) {
+                occupied[c as usize] = true;
+            }
+        }
+        let cand: Vec<f32> = span
+            .iter()
+            .zip(&occupied)
+            .map(|(&(a, b), &occ)| if occ { f32::NAN } else { 0.5 * (a + b) })
+            .collect();
+        Self::flood(&cand, lo, nx, ny, agent_m, params)
+    }
+
+    /// The 4-connected flood fill from the seed cells near the agent over candidate heights `cand` (NaN:
+    /// empty or occupied) of the `nx` x `ny` grid whose cell (0, 0) has key `lo`.
+    fn flood(
+        cand: &[f32],
+        lo: (i32, i32),
+        nx: usize,
+        ny: usize,
+        agent_m: Vec3,
+        params: &SupportParams,
+    ) -> SupportSurface {
         let mut heights_m = vec![f32::NAN; nx * ny];
         let mut queue = VecDeque::new();
         let r2 = params.seed_radius_m * params.seed_radius_m;
@@ -172,5 +262,29 @@ impl SupportSurface {
     /// No support cell at all.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor_i32;
+
+    /// Against `f32::floor` on integers, half-integers, values a few ulps either side of integers, and
+    /// the saturating ends.
+    #[test]
+    fn floor_i32_matches_f32_floor() {
+        let mut xs = vec![0.0f32, -0.0, 1e-30, -1e-30, 3e9, -3e9, f32::MAX, f32::MIN];
+        for k in -2000..2000 {
+            let x = k as f32 * 0.5;
+            xs.extend([
+                x,
+                f32::from_bits(x.to_bits() + 1),
+                f32::from_bits(x.to_bits().wrapping_sub(1)),
+            ]);
+            xs.push(k as f32 * 0.1 / 0.1);
+        }
+        for x in xs.into_iter().filter(|x| x.is_finite()) {
+            assert_eq!(floor_i32(x), x.floor() as i32, "x = {x:e}");
+        }
     }
 }
