@@ -38,6 +38,10 @@ pub struct EvalArgs {
     /// Evaluate an existing episode file (ours or VLN-CE's; `_gt.json.gz` is read beside it).
     #[arg(long)]
     pub episodes_file: Option<PathBuf>,
+    /// Directory in which the `scene_id`s of a VLN-CE episode file (`mp3d/X/X.glb`) resolve to
+    /// mesh files (.glb, .gltf, .obj; Y up), for episodes that are not on generated houses.
+    #[arg(long)]
+    pub scene_dir: Option<PathBuf>,
     /// Instruction style of generated episodes: r2r, rxr.
     #[arg(long, default_value = "r2r")]
     pub style: String,
@@ -181,6 +185,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             always_render: args.render,
             // videos of the first depth-noise condition only, like --plots
             video_dir: if i == 0 { args.video.clone() } else { None },
+            scene_dir: args.scene_dir.clone(),
             executor: ExecutorConfig {
                 pose,
                 ..Default::default()

@@ -59,6 +59,11 @@ pub struct EvalConfig {
     pub grounding_diagnostics: bool,
     /// Write one animated GIF per episode of a decision policy here (`gvln eval --video DIR`).
     pub video_dir: Option<std::path::PathBuf>,
+    /// Where episodes whose `scene_id` is not a generated house find their mesh
+    /// (`{scene_dir}/{scene_id}`, else `{scene_dir}/{file name of scene_id}`; `.glb`, `.gltf`,
+    /// `.obj`, Y up like Habitat scans). The mesh is shifted so that the first episode's start
+    /// is at z = 0 (the agent walks on that plane; one storey).
+    pub scene_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for EvalConfig {
@@ -76,6 +81,7 @@ impl Default for EvalConfig {
             executor: ExecutorConfig::default(),
             grounding_diagnostics: true,
             video_dir: None,
+            scene_dir: None,
         }
     }
 }
@@ -243,20 +249,32 @@ impl Evaluator {
     ) -> Result<EvalReport> {
         let t0 = std::time::Instant::now();
         // Episodes of one house run in sequence on one house context; houses run in parallel.
-        let mut by_house: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+        let mut by_house: BTreeMap<SceneKey, Vec<usize>> = BTreeMap::new();
         for (i, ep) in set.episodes.iter().enumerate() {
-            by_house.entry(episode_house_seed(ep)?).or_default().push(i);
+            let key = match (&self.cfg.scene_dir, episode_house_seed(ep)) {
+                (_, Ok(seed)) => SceneKey::House(seed),
+                (Some(_), Err(_)) => SceneKey::File(ep.scene_id.clone()),
+                (None, Err(e)) => return Err(e),
+            };
+            by_house.entry(key).or_default().push(i);
         }
         let done = AtomicUsize::new(0);
-        let groups: Vec<(u64, Vec<usize>)> = by_house.into_iter().collect();
+        let groups: Vec<(SceneKey, Vec<usize>)> = by_house.into_iter().collect();
         let results: Vec<Vec<(usize, Result<EpisodeRecord>)>> = groups
             .par_iter()
-            .map(|(seed, idx)| {
-                let ctx = HouseContext::build(&self.cfg.house, &self.cfg.agent, *seed);
+            .map(|(key, idx)| {
+                let ctx = match key {
+                    SceneKey::House(seed) => HouseContext::build(&self.cfg.house, &self.cfg.agent, *seed),
+                    SceneKey::File(id) => self.mesh_context(id, set.episodes[idx[0]].start_position_m[2]),
+                };
+                let seed = match key {
+                    SceneKey::House(s) => s.to_string(),
+                    SceneKey::File(id) => id.clone(),
+                };
                 let mut ctx = match ctx {
                     Ok(c) => c,
                     Err(e) => {
-                        let msg = format!("house {seed}: {e}");
+                        let msg = format!("scene {seed}: {e}");
                         return idx.iter().map(|&i| (i, Err(EnvError::Invalid(msg.clone())))).collect();
                     }
                 };
@@ -283,6 +301,31 @@ impl Evaluator {
         }
         let records: Vec<EpisodeRecord> = records.into_iter().map(|r| r.expect("every episode ran")).collect();
         EvalReport::from_records(name, records, t0.elapsed().as_secs_f64())
+    }
+
+    /// The context of a mesh scene `scene_id` of [`EvalConfig::scene_dir`], shifted by `-floor_z_m`.
+    fn mesh_context(&self, scene_id: &str, floor_z_m: f32) -> Result<HouseContext> {
+        let dir = self.cfg.scene_dir.as_ref().expect("only called with a scene dir");
+        let direct = dir.join(scene_id);
+        let path = if direct.is_file() {
+            direct
+        } else {
+            let name = std::path::Path::new(scene_id).file_name().unwrap_or_default();
+            dir.join(name)
+        };
+        if !path.is_file() {
+            return Err(EnvError::Invalid(format!(
+                "scene `{scene_id}` is neither {} nor {}",
+                dir.join(scene_id).display(),
+                path.display()
+            )));
+        }
+        let options = gvln_scenes::ImportOptions {
+            offset_m: [0.0, 0.0, -floor_z_m],
+            ..Default::default()
+        };
+        let scene = gvln_scenes::import_scene_file(&path, &options)?;
+        HouseContext::from_scene(scene, &self.cfg.agent, hash_str(scene_id))
     }
 
     /// What every episode starts with: the goal (checked to be on the grid), its distance field,
@@ -603,15 +646,22 @@ struct EpisodeStart {
     noise_rng: Pcg64Mcg,
 }
 
+/// How episodes are grouped by scene: a generated house, or a mesh file of the scene dir.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum SceneKey {
+    House(u64),
+    File(String),
+}
+
 /// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
 pub fn episode_house_seed(ep: &Episode) -> Result<u64> {
     ep.house_seed
         .or_else(|| house_seed_of_scene_id(&ep.scene_id))
         .ok_or_else(|| {
             EnvError::Invalid(format!(
-            "episode {}: scene `{}` is not a generated gvln house (scanned scenes need --scene-dir, not yet supported)",
-            ep.episode_id, ep.scene_id
-        ))
+                "episode {}: scene `{}` is not a generated gvln house (mesh scenes need a scene dir: --scene-dir)",
+                ep.episode_id, ep.scene_id
+            ))
         })
 }
 
