@@ -297,12 +297,17 @@ fn an_inward_room_shell_is_walkable_inside() {
 }
 
 /// Frames per second on a ~10⁵-triangle mesh at 320x240 (run with
-/// `cargo test --release -p gvln-sim --test mesh_scene -- --ignored --nocapture`).
+/// `cargo test --release -p gvln-sim --test mesh_scene -- --ignored --nocapture`;
+/// `GVLN_MESH_BENCH_N=380` tessellates ~10⁶ triangles).
 #[test]
 #[ignore]
 fn bench_frames_per_second_on_a_1e5_triangle_mesh() {
     use gvln_sim::render::{CameraSpec, RenderScratch, Renderer, RgbdTarget};
-    let scene = tessellated_room(120, 2);
+    let n = std::env::var("GVLN_MESH_BENCH_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(120);
+    let scene = tessellated_room(n, 2);
     let t0 = std::time::Instant::now();
     let renderer = Renderer::new(&scene);
     let build = t0.elapsed().as_secs_f64();
