@@ -351,3 +351,101 @@ fn bad_files_are_clear_errors_never_panics() {
     assert!(import_obj(&obj, &ImportOptions::default()).is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A 2x1 PNG: left texel red, right texel blue (sRGB).
+fn red_blue_png() -> Vec<u8> {
+    let img = image::RgbImage::from_fn(2, 1, |x, _| {
+        if x == 0 {
+            image::Rgb([255, 0, 0])
+        } else {
+            image::Rgb([0, 0, 255])
+        }
+    });
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+/// Base-colour textures are sampled at the vertices (nearest texel): a triangle whose UVs lie in
+/// the left half gets the left texel's colour, times the base colour factor; the same for an
+/// OBJ's `map_Kd` (whose v runs bottom-up).
+#[test]
+fn textures_are_sampled_at_the_vertices() {
+    let png = red_blue_png();
+    let pos: [[f32; 3]; 6] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [3.0, 0.0, 0.0],
+        [2.0, 1.0, 0.0],
+    ];
+    let uv: [[f32; 2]; 6] = [[0.1, 0.5], [0.2, 0.5], [0.3, 0.5], [0.6, 0.5], [0.8, 0.5], [1.9, 0.5]];
+    let mut bin: Vec<u8> = Vec::new();
+    for v in pos {
+        for x in v {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    for v in uv {
+        for x in v {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    let img_off = bin.len();
+    bin.extend_from_slice(&png);
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"name": "poster", "mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 0.5, 1.0],
+            "baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"bufferView": 2, "mimeType": "image/png"}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 6, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [3.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC2"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 72},
+            {"buffer": 0, "byteOffset": 72, "byteLength": 48},
+            {"buffer": 0, "byteOffset": img_off, "byteLength": png.len()}
+        ],
+        "buffers": [{"byteLength": bin.len()}]
+    });
+    let s = import_gltf_slice(&glb(&doc, &bin), &ImportOptions::default()).unwrap();
+    let Shape::Mesh { mesh, .. } = s.objects[0].parts[0].shape else {
+        panic!()
+    };
+    // red x factor (1, 1, 0.5) stays red; blue x 0.5 (linear) is sRGB 188; u = 1.9 wraps to 0.9
+    let want = [
+        [255, 0, 0],
+        [255, 0, 0],
+        [255, 0, 0],
+        [0, 0, 188],
+        [0, 0, 188],
+        [0, 0, 188],
+    ];
+    assert_eq!(s.meshes[mesh as usize].colors_rgb, want);
+
+    let dir = temp_dir("tex");
+    std::fs::write(dir.join("poster.png"), &png).unwrap();
+    std::fs::write(dir.join("poster.mtl"), "newmtl paper\nKd 1 1 1\nmap_Kd poster.png\n").unwrap();
+    let obj = "mtllib poster.mtl\no poster\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.1 0.9\nvt 0.2 0.9\nvt 0.3 0.9\n\
+               v 2 0 0\nv 3 0 0\nv 2 1 0\nvt 0.6 0.1\nvt 0.7 0.1\nvt 0.8 0.1\nusemtl paper\nf 1/1 2/2 3/3\nf 4/4 5/5 6/6\n";
+    std::fs::write(dir.join("poster.obj"), obj).unwrap();
+    let s = import_obj(dir.join("poster.obj"), &ImportOptions::default()).unwrap();
+    let Shape::Mesh { mesh, .. } = s.objects[0].parts[0].shape else {
+        panic!()
+    };
+    let m = &s.meshes[mesh as usize];
+    // by position: the triangle at x < 1.5 took the left (red) texel
+    for (p, c) in m.positions_m.iter().zip(&m.colors_rgb) {
+        assert_eq!(*c, if p[0] < 1.5 { [255, 0, 0] } else { [0, 0, 255] }, "{p:?}");
+    }
+    let missing = "mtllib poster2.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl paper\nf 1 2 3\n";
+    std::fs::write(dir.join("poster2.mtl"), "newmtl paper\nKd 1 1 1\nmap_Kd nowhere.png\n").unwrap();
+    std::fs::write(dir.join("poster2.obj"), missing).unwrap();
+    let e = import_reason(import_obj(dir.join("poster2.obj"), &ImportOptions::default()));
+    assert!(e.contains("nowhere.png"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
