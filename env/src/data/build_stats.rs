@@ -80,6 +80,9 @@ pub struct BuildStats {
     pub images: usize,
     /// Bytes of image files written.
     pub image_bytes: u64,
+    /// Image references that named an earlier file with the same pixels instead of writing a new one.
+    #[serde(default)]
+    pub images_reused: usize,
     /// The GEAR RL set, when exported.
     pub gear: Option<GearRlSummary>,
     /// The formats written.
@@ -117,14 +120,15 @@ impl BuildStats {
         let (m, t, s) = (get("MOVE"), get("TURN"), get("STOP"));
         let mut out = String::new();
         out.push_str(&format!(
-            "data build: split {}, seed {}, {} episodes -> {} exported ({} samples, {} images, {:.1} MB)\n",
+            "data build: split {}, seed {}, {} episodes -> {} exported ({} samples, {} images, {:.1} MB; {} image references reused an equal file)\n",
             self.split,
             self.seed,
             self.episodes,
             self.episodes_exported,
             self.samples,
             self.images,
-            self.image_bytes as f64 / 1e6
+            self.image_bytes as f64 / 1e6,
+            self.images_reused
         ));
         out.push_str(&format!(
             "  anchors per exported episode: mean {:.2} (min {}, max {}); labelled by the replays: {}\n",

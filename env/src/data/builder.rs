@@ -278,6 +278,7 @@ impl DatasetBuilder {
                 per_episode.push(ex.samples.len());
                 stats.image_bytes += d.image_bytes;
                 stats.images += ex.images.len();
+                stats.images_reused += ex.images_reused;
                 for s in &ex.samples {
                     stats.samples += 1;
                     *stats.action_mix.entry(s.decision.action.name().to_owned()).or_default() += 1;

@@ -14,7 +14,7 @@
 //! An episode whose STOP did not survive — no STOP label from the replay, or the STOP sample filtered — is
 //! dropped whole (no samples, no images).
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 
 use gvln_sim::math::Vec3;
 use gvln_sim::sensor::{Observation, StitchedLayout};
@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use super::anchor_record::AnchorRecord;
 use super::data_engine::hash_str;
 use super::filters::{FilterFailure, SampleFilter};
+use super::image_dedup::ImageDedup;
 use super::replayed_episode::{DropReason, ReplayedEpisode};
 use super::sample::Sample;
 use super::teacher::{apply_teacher, Teacher, TeacherRequest};
@@ -90,6 +91,8 @@ pub struct EpisodeExport {
     pub samples: Vec<Sample>,
     /// The image files of the retained samples.
     pub images: Vec<ImageFile>,
+    /// Image references of the retained samples that named an earlier file with the same pixels.
+    pub images_reused: usize,
     /// Anchors the replay labelled.
     pub anchors: usize,
     /// Samples filtered: `(sample id, failure)`.
@@ -140,7 +143,7 @@ fn mix(a: u64, b: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// PNG bytes of an RGB8 image (fast compression: the export is bound by encoding).
+/// PNG bytes of an RGB8 image (the fastest compression: the export is bound by encoding).
 pub fn encode_png(width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Vec<u8>> {
     let bad = |e: png::EncodingError| EnvError::Invalid(format!("png encoding: {e}"));
     let mut out = Vec::with_capacity(rgb.len() / 4);
@@ -148,7 +151,9 @@ pub fn encode_png(width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Vec<u8>> 
         let mut enc = png::Encoder::new(&mut out, width_px, height_px);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Fast);
+        // fdeflate's ultra-fast mode with the Up filter (`Compression::Fastest`): ~2x faster than `Fast`
+        // (which filters every row adaptively), lossless like every PNG setting.
+        enc.set_compression(png::Compression::Fastest);
         let mut w = enc.write_header().map_err(bad)?;
         w.write_image_data(rgb).map_err(bad)?;
         w.finish().map_err(bad)?;
@@ -245,7 +250,7 @@ impl EpisodeExporter<'_> {
         let mut last_think: Option<String> = None;
         let mut remembered: Vec<String> = Vec::new();
         let mut established: BTreeSet<u32> = BTreeSet::new();
-        let mut written_ctx: BTreeMap<usize, String> = BTreeMap::new();
+        let mut dedup = ImageDedup::new();
         let mut gear = Vec::new();
         let mut stop_ok = false;
         let frame_of = |i: usize| {
@@ -280,41 +285,48 @@ impl EpisodeExporter<'_> {
                 .historical_entities
                 .iter()
                 .all(|e| established.contains(&e.track_id));
+            // The clean variant equals the memory rendering when no mark was drawn: render it only otherwise.
             let (memory_rgb, memory_marks) = render_memory(obs, &replay.rig, &pose, &marks)?;
-            let (clean_rgb, _) = render_memory(obs, &replay.rig, &pose, &[])?;
+            let clean_rgb = if memory_marks > 0 {
+                Some(render_memory(obs, &replay.rig, &pose, &[])?.0)
+            } else {
+                None
+            };
             let dir = format!("images/{eid}");
-            let raw_path = format!("{dir}/{:03}_raw.png", record.index);
-            let memory_path = format!("{dir}/{:03}_memory.png", record.index);
-            let clean_path = format!("{dir}/{:03}_clean.png", record.index);
-            let mut images = vec![
-                ImageFile {
-                    path: raw_path.clone(),
-                    png: encode_png(obs.width_px, obs.height_px, &obs.rgb)?,
-                },
-                ImageFile {
-                    path: memory_path.clone(),
-                    png: encode_png(obs.width_px, obs.height_px, &memory_rgb)?,
-                },
-                ImageFile {
-                    path: clean_path.clone(),
-                    png: encode_png(obs.width_px, obs.height_px, &clean_rgb)?,
-                },
-            ];
+            let (w, h) = (obs.width_px, obs.height_px);
+            let mut images = Vec::new();
+            let raw_path = dedup.file(
+                &format!("{dir}/{:03}_raw.png", record.index),
+                w,
+                h,
+                &obs.rgb,
+                &mut images,
+            )?;
+            let clean_path = dedup.file(
+                &format!("{dir}/{:03}_clean.png", record.index),
+                w,
+                h,
+                clean_rgb.as_deref().unwrap_or(&memory_rgb),
+                &mut images,
+            )?;
+            let memory_path = dedup.file(
+                &format!("{dir}/{:03}_memory.png", record.index),
+                w,
+                h,
+                &memory_rgb,
+                &mut images,
+            )?;
             let mut context_images = Vec::new();
-            let mut new_ctx = Vec::new();
             for &f in record.context_frames.iter().rev().take(MAX_CONTEXT_IMAGES).rev() {
-                if let Some(p) = written_ctx.get(&f) {
-                    context_images.push(p.clone());
-                    continue;
-                }
                 let fo = frame_of(f)?;
                 let step = replay.frame_steps.get(f).copied().unwrap_or(f);
-                let p = format!("{dir}/ctx_{step:05}.png");
-                images.push(ImageFile {
-                    path: p.clone(),
-                    png: encode_png(fo.width_px, fo.height_px, &fo.rgb)?,
-                });
-                new_ctx.push((f, p.clone()));
+                let p = dedup.file(
+                    &format!("{dir}/ctx_{step:05}.png"),
+                    fo.width_px,
+                    fo.height_px,
+                    &fo.rgb,
+                    &mut images,
+                )?;
                 context_images.push(p);
             }
             let sample = Sample {
@@ -344,7 +356,10 @@ impl EpisodeExporter<'_> {
                 }
             }
             match self.filter.check(&sample, Some((obs, layout)), memory_from_past) {
-                Err(f) => out.filtered.push((id, f)),
+                Err(f) => {
+                    dedup.discard();
+                    out.filtered.push((id, f));
+                }
                 Ok(()) => {
                     // The response joins the memory only after its own input was rendered.
                     let previous_reasoning = last_think.replace(sample.decision.think.clone());
@@ -357,7 +372,7 @@ impl EpisodeExporter<'_> {
                     });
                     out.samples.push(sample);
                     out.images.append(&mut images);
-                    written_ctx.extend(new_ctx);
+                    out.images_reused += dedup.commit();
                 }
             }
         }
@@ -365,6 +380,7 @@ impl EpisodeExporter<'_> {
             out.episode_drop = Some(EpisodeDrop::StopFiltered);
             out.samples.clear();
             out.images.clear();
+            out.images_reused = 0;
             gear.clear();
         }
         Ok((out, gear))

@@ -243,3 +243,89 @@ fn filtered_samples_stay_out_of_history_and_a_lost_stop_drops_the_episode() {
     assert!(ex.samples.is_empty() && ex.images.is_empty());
     assert!(ex.filtered.iter().all(|(_, f)| f.reason == FilterReason::TeacherStatus));
 }
+
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let mut r = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size().unwrap()];
+    let info = r.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// The encoder is lossless: images with noise, gradients, flat runs and odd sizes decode to the exact
+/// pixels (the decoder is the png crate's inflate, independent of fdeflate's encoder).
+#[test]
+fn png_encoding_round_trips_exactly() {
+    let mut state = 0x1234_5678_9abc_def0u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 24) as u8
+    };
+    for (w, h) in [(960u32, 256u32), (7, 5), (1, 1), (333, 2)] {
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        for (i, px) in rgb.iter_mut().enumerate() {
+            let x = (i / 3) as u32 % w;
+            let y = (i / 3) as u32 / w;
+            *px = match (y / 2) % 3 {
+                0 => next(),
+                1 => (x * 255 / w.max(1)) as u8,
+                _ => 77,
+            };
+        }
+        let (dw, dh, back) = decode_png(&encode_png(w, h, &rgb).unwrap());
+        assert_eq!((dw, dh), (w, h));
+        assert_eq!(back, rgb, "{w}x{h}");
+    }
+    // A wrong buffer size is an error, not a panic.
+    assert!(encode_png(4, 4, &[0u8; 10]).is_err());
+}
+
+/// No image is encoded twice: a memory rendering without marks is its clean file, a context frame with the
+/// pixels of an earlier anchor's panorama is that panorama's file; every referenced path is a written file,
+/// and no two written files hold the same pixels.
+#[test]
+fn equal_images_are_written_once_and_referenced_by_path() {
+    let a0 = record(0, AnchorKind::Arrival, 0, mv(500));
+    let mut a1 = record(1, AnchorKind::MidDistance, 1, mv(500));
+    // Context frame 3 gets the pixels of anchor 0's frame (the agent stood still in between).
+    a1.context_frames = vec![3];
+    let a2 = record(2, AnchorKind::Final, 2, Action::Stop);
+    let mut r = replay(vec![a0, a1, a2], true);
+    r.frames[3] = frame(90);
+    let (ex, _) = exporter().export(&r).unwrap();
+    assert_eq!(ex.episode_drop, None, "{:?}", ex.filtered);
+    let s = &ex.samples;
+    assert_eq!(s.len(), 3);
+    assert_eq!(s[1].context_images, vec!["images/ep_1/000_raw.png".to_owned()]);
+    for smp in s {
+        assert_eq!(smp.memory_marks, 0);
+        assert_eq!(smp.memory_image, smp.clean_image);
+        assert_ne!(
+            smp.raw_image, smp.clean_image,
+            "the seams make the clean rendering differ"
+        );
+    }
+    let written: std::collections::BTreeMap<&str, Vec<u8>> = ex
+        .images
+        .iter()
+        .map(|i| (i.path.as_str(), decode_png(&i.png).2))
+        .collect();
+    assert_eq!(written.len(), ex.images.len(), "a path written twice");
+    assert_eq!(ex.images.len(), 6, "3 raw + 3 clean");
+    for smp in s {
+        for p in smp.images().iter().chain([&smp.raw_image, &smp.clean_image]) {
+            assert!(written.contains_key(p.as_str()), "{p} is not written");
+        }
+    }
+    assert_eq!(written["images/ep_1/000_raw.png"], frame(90).rgb);
+    let pixels: Vec<&Vec<u8>> = written.values().collect();
+    for i in 0..pixels.len() {
+        for j in i + 1..pixels.len() {
+            assert_ne!(pixels[i], pixels[j], "two files with equal pixels");
+        }
+    }
+}

@@ -18,6 +18,7 @@ mod export;
 mod export_tests;
 mod filters;
 mod gear_rl_set;
+mod image_dedup;
 mod labels;
 mod replay;
 mod replayed_episode;
@@ -49,6 +50,7 @@ pub use gear_rl_set::{
     action_class, candidate_order, gear_slot, pick_class, GearQuota, GearRlSetWriter, GearRlSummary, GearRow, GEAR_DIR,
     GEAR_MIX, GEAR_PROMPTS_FILE, ROWS_PER_EPISODE,
 };
+pub use image_dedup::ImageDedup;
 pub use labels::{LabelAssembler, PixelTarget};
 pub use replay::Replay;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};
