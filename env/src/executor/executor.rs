@@ -287,11 +287,6 @@ fn relative(a: PlanarPose, b: PlanarPose) -> PlanarDelta {
     }
 }
 
-fn to_world(p: PlanarPose, b: Vec3) -> Vec3 {
-    let (s, c) = p.yaw_rad.sin_cos();
-    Vec3::new(p.x_m + c * b.x - s * b.y, p.y_m + s * b.x + c * b.y, b.z)
-}
-
 impl Executor {
     /// An executor for `agent` seeing through `rig`, its odometry drawn from `seed` (validated).
     pub fn new(
@@ -352,16 +347,22 @@ impl Executor {
     /// `pixel_stride`-th pixel; depth 0 or beyond `max_range_m` skipped).
     pub fn integrate(&mut self, obs: &Observation) {
         let (lo, hi) = (self.agent.max_climb_m, self.agent.height_m);
+        // `to_world` with the heading's sine and cosine computed once per frame instead of per ray (the
+        // same arithmetic, so the same bits): integration runs after every primitive step.
+        let e = self.estimate;
+        let (s, c) = e.yaw_rad.sin_cos();
+        let (max_range_m, floor_band_m) = (self.cfg.max_range_m, self.cfg.floor_band_m);
         for r in &self.rays {
             let d = obs.depth_m[r.index];
-            if !(d > 0.0 && d <= self.cfg.max_range_m) {
+            if !(d > 0.0 && d <= max_range_m) {
                 continue;
             }
-            let p = to_world(self.estimate, r.origin + d * r.direction);
-            if p.z.abs() <= self.cfg.floor_band_m {
-                self.map.add_floor(p);
-            } else if p.z > lo && p.z < hi {
-                self.map.add_obstacle(p);
+            let b = r.origin + d * r.direction;
+            let xy = [e.x_m + c * b.x - s * b.y, e.y_m + s * b.x + c * b.y];
+            if b.z.abs() <= floor_band_m {
+                self.map.add_hit(xy, true);
+            } else if b.z > lo && b.z < hi {
+                self.map.add_hit(xy, false);
             }
         }
     }
@@ -484,6 +485,8 @@ impl Executor {
                 }
             }
             ExecutorCommand::Move { point } => {
+                // The goal pixel's depth window needs the full frame (a no-op unless strided depth is on).
+                env.ensure_full_depth()?;
                 let obs: &Observation = env.obs;
                 match self.goal_from_pixel(obs, point)? {
                     None => m.reason = StopReason::NoDepth,

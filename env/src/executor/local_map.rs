@@ -44,6 +44,20 @@ pub struct LocalMap {
 /// Largest side the map may grow to, metres (a house fits many times over; bounds memory).
 const MAX_SIDE_M: f32 = 200.0;
 
+/// `x.floor() as i64` without the libm call (`floorf` is not inlined on baseline x86-64 and the
+/// executor bins every back-projected pixel): truncate, then step down when that rounded a negative
+/// non-integer up. Equal for every f32: integers (every |x| ≥ 2^23 is one) convert exactly, NaN gives 0
+/// and infinities saturate in both.
+#[inline]
+fn floor_i64(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 impl LocalMap {
     /// An empty map of `cell_m` cells centred on `center_m` (world xy, metres), initially
     /// `side_m` wide; it grows when points fall outside.
@@ -83,8 +97,8 @@ impl LocalMap {
 
     /// Cell indices of `xy` relative to the current cell (0, 0), possibly outside the extent.
     fn raw_cell(&self, xy: [f32; 2]) -> (i64, i64) {
-        let i = ((xy[0] - self.origin_m[0]) / self.cell_m).floor() as i64 - self.offset[0];
-        let j = ((xy[1] - self.origin_m[1]) / self.cell_m).floor() as i64 - self.offset[1];
+        let i = floor_i64((xy[0] - self.origin_m[0]) / self.cell_m) - self.offset[0];
+        let j = floor_i64((xy[1] - self.origin_m[1]) / self.cell_m) - self.offset[1];
         (i, j)
     }
 
@@ -160,6 +174,28 @@ impl LocalMap {
         self.ensure_contains(xy)
     }
 
+    /// Record a floor-support (`floor`) or obstacle hit at world `xy`, metres: the same as
+    /// [`LocalMap::add_floor`] / [`LocalMap::add_obstacle`] with the cell computed once when `xy` is
+    /// inside the extent (the executor's integration calls this for every back-projected pixel).
+    #[inline]
+    pub fn add_hit(&mut self, xy: [f32; 2], floor: bool) {
+        let (i, j) = self.raw_cell(xy);
+        let (i, j) = if i >= 0 && j >= 0 && (i as usize) < self.width && (j as usize) < self.height {
+            (i as usize, j as usize)
+        } else if self.ensure_contains(xy) {
+            self.cell_of(xy).expect("just grown")
+        } else {
+            return;
+        };
+        let k = j * self.width + i;
+        let cell = if floor {
+            &mut self.floor_hits[k]
+        } else {
+            &mut self.obstacle_hits[k]
+        };
+        *cell = cell.saturating_add(1);
+    }
+
     /// Record a floor-support point (world frame, metres).
     pub fn add_floor(&mut self, p: Vec3) {
         if self.ensure_contains([p.x, p.y]) {
@@ -229,7 +265,9 @@ impl LocalMap {
         let g0 = self.cell_of(goal)?;
         let near_start = |i: usize, j: usize| {
             let c = self.cell_center(i, j);
-            (c[0] - start[0]).hypot(c[1] - start[1]) <= free_radius_m
+            let (dx, dy) = (c[0] - start[0], c[1] - start[1]);
+            // hypot(dx, dy) >= max(|dx|, |dy|): the cheap test decides most cells A* expands exactly.
+            dx.abs() <= free_radius_m && dy.abs() <= free_radius_m && dx.hypot(dy) <= free_radius_m
         };
         // Near the start only the obstacle cells themselves block (the agent may stand closer to
         // a wall than the inflation radius and must be able to leave).
@@ -364,6 +402,45 @@ pub fn grid_astar(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The libm-free floor equals `floor() as i64` on edge cases and a dense sweep of the range the
+    /// map bins (cells of 5 cm within ±200 m, and beyond).
+    #[test]
+    fn floor_i64_equals_libm_floor() {
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0e-30,
+            1.0e-30,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            -8_388_609.0,
+            1.0e19,
+            -1.0e19,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+        ];
+        let mut v = -4100.0f32;
+        while v < 4100.0 {
+            xs.push(v);
+            xs.push(f32::from_bits(v.to_bits() + 1));
+            xs.push(f32::from_bits(v.to_bits().saturating_sub(1)));
+            v += 0.013;
+        }
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
+        }
+    }
 
     #[test]
     fn growth_keeps_contents_and_plans_around_a_wall() {

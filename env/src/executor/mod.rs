@@ -5,13 +5,16 @@
 //!   [`ExecutedMotion`] (distance, signed heading change, collisions, steps, [`StopReason`]) out.
 //! * [`LocalMap`]: the occupancy grid accumulated from every observed depth frame, and its A*.
 //! * [`SimEnv`]: the simulated robot (true pose, physics, rendering with depth noise, step log).
+//! * [`StridedDepth`]: depth at the executor's sampled pixels only (the data engine's replay).
 #[allow(clippy::module_inception)]
 mod executor;
 mod local_map;
 mod sim_env;
+mod strided_depth;
 #[cfg(test)]
 mod tests;
 
 pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
 pub use local_map::{grid_astar, CellState, LocalMap};
 pub use sim_env::SimEnv;
+pub use strided_depth::StridedDepth;

@@ -8,7 +8,8 @@ use gvln_sim::robot::{PlanarPose, PrimitiveAction, StepOutcome};
 use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
 use gvln_sim::world::World;
 
-use crate::error::Result;
+use crate::error::{EnvError, Result};
+use crate::executor::StridedDepth;
 
 /// One episode's simulated robot. Every primitive step moves the TRUE agent, appends its position
 /// to `positions_m`, and renders a fresh observation (depth noise applied), so the executor and
@@ -46,6 +47,12 @@ pub struct SimEnv<'a> {
     /// Render depth only (no shading, RGB and instance ids left stale) after each step: for
     /// consumers that read nothing but depth, like the data engine's replay (false by default).
     pub depth_only: bool,
+    /// With `depth_only`: render depth only at the executor's sampled pixels after each step
+    /// ([`SimEnv::enable_strided_depth`]); the full frame is rendered on demand by
+    /// [`SimEnv::ensure_full_depth`] (None by default: every step renders the full frame).
+    strided: Option<StridedDepth>,
+    /// Whether `obs.depth_m` holds the full frame of the current pose (false after a strided render).
+    full_depth: bool,
     z_m: f32,
 }
 
@@ -81,15 +88,51 @@ impl<'a> SimEnv<'a> {
             frame: 0,
             step_log: Vec::new(),
             depth_only: false,
+            strided: None,
+            full_depth: false,
             z_m,
         };
         env.render()?;
         Ok(env)
     }
 
+    /// After each step, render depth only at every `strided.stride()`-th stitched row and column (the
+    /// pixels [`crate::executor::Executor::integrate`] reads when its `pixel_stride` is the same), and
+    /// the full frame only when [`SimEnv::ensure_full_depth`] asks for it: for a driver that reads the
+    /// frame only at decisions (the data engine's replay). Needs `depth_only` and no depth noise (a
+    /// re-render would draw new noise for the same frame); errors otherwise.
+    pub fn enable_strided_depth(&mut self, strided: StridedDepth) -> Result<()> {
+        if !self.depth_only || self.depth_noise != DepthNoise::None {
+            return Err(EnvError::Invalid(
+                "strided depth needs depth_only rendering without depth noise".into(),
+            ));
+        }
+        self.strided = Some(strided);
+        Ok(())
+    }
+
+    /// Make `obs.depth_m` the full frame of the current pose: re-render it if the last render was
+    /// strided (same frame number: the executor's integration of the strided render stands).
+    pub fn ensure_full_depth(&mut self) -> Result<()> {
+        if !self.full_depth {
+            let pose = self.world.agent_pose();
+            self.rig
+                .render_depth(self.renderer, &pose.world_from_base(), self.obs, self.scratch, false)?;
+            self.full_depth = true;
+        }
+        Ok(())
+    }
+
     /// Re-render the observation at the current true pose.
     pub fn render(&mut self) -> Result<()> {
         let pose = self.world.agent_pose();
+        if let (true, Some(sd)) = (self.depth_only, self.strided.as_mut()) {
+            sd.render(self.renderer, self.rig, &pose.world_from_base(), self.obs, self.scratch)?;
+            self.full_depth = false;
+            self.frame += 1;
+            return Ok(());
+        }
+        self.full_depth = true;
         if self.depth_only {
             self.rig
                 .render_depth(self.renderer, &pose.world_from_base(), self.obs, self.scratch, false)?;
