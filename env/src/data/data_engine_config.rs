@@ -79,6 +79,10 @@ pub struct DataEngineConfig {
     pub broad_labels: Vec<String>,
     /// Between-anchor context frames kept per anchor (paper: 3 context frames).
     pub context_frames: usize,
+    /// The replay renders depth only at the executor's sampled pixels between decisions and the full
+    /// frame at each decision (`crate::executor::StridedDepth`; ours: the executor reads nothing else,
+    /// ~5x less rasterization per step). False renders every step in full.
+    pub strided_depth: bool,
     /// Consecutive executor commands without progress along the route before the replay gives up.
     pub max_stalled_commands: usize,
     /// The agent (must equal the one the episodes were generated for).
@@ -131,6 +135,7 @@ impl Default for DataEngineConfig {
                 .map(|s| s.to_string())
                 .collect(),
             context_frames: 3,
+            strided_depth: true,
             max_stalled_commands: 8,
             agent: AgentConfig::r2r_ce(),
             executor: ExecutorConfig::default(),

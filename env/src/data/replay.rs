@@ -22,7 +22,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use gvln_sim::frames::wrap_angle;
-use gvln_sim::nav::NavGrid;
+use gvln_sim::nav::{DistanceField, NavGrid};
 use gvln_sim::render::{RenderScratch, Renderer};
 use gvln_sim::robot::{PlanarPose, PrimitiveAction};
 use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
@@ -30,8 +30,8 @@ use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
 use super::{DataEngineConfig, ReplayCommand, ResampledRoute};
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
-use crate::executor::{Executor, ExecutorCommand, SimEnv};
-use crate::policy::{best_visible_floor, densify, ground_point_visible};
+use crate::executor::{Executor, ExecutorCommand, SimEnv, StridedDepth};
+use crate::policy::{densify, ground_point_visible};
 use crate::protocol::TurnDirection;
 use crate::route::polyline;
 use crate::task::{mix, HouseContext};
@@ -163,8 +163,76 @@ fn backoff_pixel(
     Ok(best.map(|b| b.1))
 }
 
+/// The grid distance field towards `toward` (None if it cannot be built), from `fields` or built and kept.
+fn field_towards<'f>(
+    fields: &'f mut Vec<([u32; 2], Option<DistanceField>)>,
+    grid: &NavGrid,
+    toward: [f32; 2],
+) -> Option<&'f DistanceField> {
+    let key = [toward[0].to_bits(), toward[1].to_bits()];
+    let at = match fields.iter().position(|(k, _)| *k == key) {
+        Some(i) => i,
+        None => {
+            // A few fields suffice (the stalled target repeats); bound the memory (one f32 per cell each).
+            if fields.len() >= 8 {
+                fields.remove(0);
+            }
+            fields.push((key, DistanceField::from_goal(grid, toward).ok()));
+            fields.len() - 1
+        }
+    };
+    fields[at].1.as_ref()
+}
+
+/// `crate::policy::best_visible_floor` (the same scan, the same result) with the distance field towards
+/// `toward` taken from `fields`: the driver falls back to it while stalled at one progress point, so it
+/// asks for the field of the same route point again and again, and building one is a Dijkstra over the
+/// whole house grid.
+fn best_visible_floor_cached(
+    fields: &mut Vec<([u32; 2], Option<DistanceField>)>,
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+    toward: [f32; 2],
+    min_m: f32,
+) -> Result<Option<gvln_sim::sensor::NormalizedPoint>> {
+    let Some(field) = field_towards(fields, grid, toward) else {
+        return Ok(None);
+    };
+    let here = [pose.x_m, pose.y_m];
+    let Some(d_here) = field
+        .distance_m(here)
+        .or_else(|| grid.snap(here, None).and_then(|s| field.distance_m(s)))
+    else {
+        return Ok(None);
+    };
+    let l = rig.layout();
+    let world_from_base = pose.world_from_base();
+    let mut best: Option<(f32, gvln_sim::sensor::NormalizedPoint)> = None;
+    for row in (0..l.height_px()).step_by(4) {
+        for col in (0..l.width_px()).step_by(4) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let Some(p) = rig.point_from_pixel_depth(&world_from_base, obs, px)? else {
+                continue;
+            };
+            let xy = [p.x, p.y];
+            if p.z.abs() > 0.06 || (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m || !grid.is_navigable(xy) {
+                continue;
+            }
+            let Some(d) = field.distance_m(xy) else { continue };
+            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
+                best = Some((d, l.normalized_from_pixel(px)?));
+            }
+        }
+    }
+    Ok(best.map(|b| b.1))
+}
+
 struct Driver<'c> {
     cfg: &'c DataEngineConfig,
+    /// Distance fields already built this replay, by target point (see `best_visible_floor_cached`).
+    fields: Vec<([u32; 2], Option<DistanceField>)>,
     dense: Vec<[f32; 2]>,
     dense_wp: Vec<usize>,
     progress: usize,
@@ -313,14 +381,18 @@ impl Driver<'_> {
         if bearing.abs() > TURN_FIRST_RAD && self.last_turn.is_none() {
             return Ok(Some(self.turn(bearing)));
         }
-        if let Some(path) = grid.shortest_path(on_grid(grid, here), far) {
+        // `grid.shortest_path(here, far)` is exactly the field towards `far` walked from here: share the
+        // field with the fallback below and with later decisions aiming at the same point.
+        let path = field_towards(&mut self.fields, grid, far).and_then(|f| f.path_from(grid, on_grid(grid, here)));
+        if let Some(path) = path {
             let dense = densify(&path, self.cfg.target_spacing_m);
             if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])? {
                 self.last_turn = None;
                 return Ok(Some(ExecutorCommand::Move { point: n }));
             }
         }
-        if let Some((n, _)) = best_visible_floor(rig, &pose, obs, grid, far, self.cfg.min_target_m)? {
+        if let Some(n) = best_visible_floor_cached(&mut self.fields, rig, &pose, obs, grid, far, self.cfg.min_target_m)?
+        {
             self.last_turn = None;
             return Ok(Some(ExecutorCommand::Move { point: n }));
         }
@@ -407,8 +479,13 @@ impl Replay {
             cfg.max_steps,
             s[2],
         )?;
-        // The driver and the executor read depth only; anchor frames are rendered in full later.
+        // The driver and the executor read depth only; anchor frames are rendered in full later. Between
+        // decisions only the executor's integration reads the frame: depth is rendered at its sampled
+        // pixels only, and in full before each decision.
         env.depth_only = true;
+        if cfg.strided_depth {
+            env.enable_strided_depth(StridedDepth::new(rig, cfg.executor.pixel_stride)?)?;
+        }
         let mut exec = Executor::new(
             cfg.executor.clone(),
             &cfg.agent,
@@ -418,6 +495,7 @@ impl Replay {
         )?;
         let mut driver = Driver {
             cfg,
+            fields: Vec::new(),
             dense,
             dense_wp,
             progress: 0,
@@ -434,6 +512,7 @@ impl Replay {
                 break;
             }
             exec.sync(&env)?;
+            env.ensure_full_depth()?;
             let pose = env.true_pose();
             let cmd = {
                 let obs: &Observation = env.obs;
