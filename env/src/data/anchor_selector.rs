@@ -436,6 +436,32 @@ mod tests {
         }
     }
 
+    /// Why built corpora hold almost no mid-distance anchors (3 in 4,556 samples): the rule measures
+    /// travel since the previous *candidate*, and resampled routes put a route point (an arrival) every
+    /// `total / 9` m (≥ 1 m) or at most 3 m apart, so a 3 m stretch without a candidate needs a detour or
+    /// missed route points. 10 m straight with arrivals every 1.25 m: none; the same with the middle
+    /// route points missed (closest approach 1.5 m): mid-distance anchors 3 m after the last arrival.
+    #[test]
+    fn mid_distance_anchors_only_where_no_candidate_for_3_m() {
+        let acts = vec![F; 40];
+        let poses = drive(&acts);
+        let dense: Vec<(usize, f32)> = (0..=8).map(|k| (5 * k, 0.0)).collect();
+        let (c, _) = sel().select(&poses, &acts, &dense);
+        assert!(c.iter().all(|c| c.kind != AnchorKind::MidDistance), "{c:?}");
+        assert_eq!(c.iter().filter(|c| c.kind == AnchorKind::Arrival).count(), 8);
+        // Route points 2-6 missed: arrivals at steps 0 and 5, the final at 40; mids 3 m (12 steps) apart from 5.
+        let missed: Vec<(usize, f32)> = (0..=8)
+            .map(|k| (5 * k, if (2..=6).contains(&k) { 1.5 } else { 0.0 }))
+            .collect();
+        let (c, _) = sel().select(&poses, &acts, &missed);
+        let mids: Vec<usize> = c
+            .iter()
+            .filter(|c| c.kind == AnchorKind::MidDistance)
+            .map(|c| c.step)
+            .collect();
+        assert_eq!(mids, vec![17, 29]);
+    }
+
     /// An arrival 1 step (0.25 m) before a pre-turn is near-static and removed, handing its waypoint
     /// to the pre-turn anchor; a missed waypoint (closest approach 1.5 m) gets no arrival.
     #[test]
