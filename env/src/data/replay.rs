@@ -239,6 +239,8 @@ struct Driver<'c> {
     last_turn: Option<TurnDirection>,
     tried_pass_through: bool,
     backoff: Backoff,
+    /// The progress point at which the driver last walked to open floor for a new view.
+    repositioned_at: Option<usize>,
 }
 
 /// The once-per-replay back-off manoeuvre for a goal hidden under the camera.
@@ -396,6 +398,16 @@ impl Driver<'_> {
             self.last_turn = None;
             return Ok(Some(ExecutorCommand::Move { point: n }));
         }
+        // Already turned since the last MOVE and still nothing to walk to (the route bends round a corner
+        // nearer than the visible floor): once per progress point, walk to open floor ahead for a new view
+        // instead of spinning in place until the replay gives up.
+        if self.last_turn.is_some() && self.repositioned_at != Some(self.progress) {
+            if let Some(n) = backoff_pixel(rig, &pose, obs, grid)? {
+                self.repositioned_at = Some(self.progress);
+                self.last_turn = None;
+                return Ok(Some(ExecutorCommand::Move { point: n }));
+            }
+        }
         Ok(Some(self.turn(bearing)))
     }
 
@@ -502,6 +514,7 @@ impl Replay {
             last_turn: None,
             tried_pass_through: false,
             backoff: Backoff::None,
+            repositioned_at: None,
         };
         let arrive_m = cfg.executor.arrival_radius_m + cfg.executor.cell_m;
         let mut commands = Vec::new();
