@@ -354,15 +354,19 @@ impl Anchor {
         let frame = self.frame(cfg, support)?;
         let layout = self.rig.layout();
         let w = layout.width_px() as usize;
-        let mut cache: Vec<Option<PointScore>> = vec![None; w * layout.height_px() as usize];
+        // Per stitched pixel, 1 + the index of its score in `scores` (0: not scored yet). Four bytes a pixel
+        // rather than a 16-byte `Option<PointScore>`: the fresh pages of a large per-build buffer cost
+        // page faults (glibc returns freed heap tops to the OS), which dominated some builds.
+        let mut cache: Vec<u32> = vec![0; w * layout.height_px() as usize];
+        let mut scores: Vec<PointScore> = Vec::with_capacity(1 << 16);
         let (cols, rows) = pixel_luts(layout)?;
         let in_region = |panel: usize| self.in_score_region(panel);
         let mut err = None;
         let map = GoalMap::build(cfg, |x, y| {
             let (col, panel) = cols[usize::from(x)];
             let idx = rows[usize::from(y)] * w + col;
-            if let Some(s) = cache[idx] {
-                return s;
+            if cache[idx] != 0 {
+                return scores[cache[idx] as usize - 1];
             }
             let s = match frame.endpoints_m[idx] {
                 None => PointScore::INVALID,
@@ -380,7 +384,8 @@ impl Anchor {
                     }
                 },
             };
-            cache[idx] = Some(s);
+            scores.push(s);
+            cache[idx] = scores.len() as u32;
             s
         });
         match err {

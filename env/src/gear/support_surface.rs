@@ -131,21 +131,15 @@ impl SupportSurface {
         params: &SupportParams,
     ) -> SupportSurface {
         const NONE: u32 = u32::MAX;
-        let mut keys: Vec<(i32, i32)> = Vec::with_capacity(points_m.len());
+        // Two passes over the points (the bounds, then the cells), recomputing each key rather than storing
+        // it: one 4-byte cell index per pixel is the only per-pixel buffer.
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
         let mut any = false;
-        for p in points_m {
-            let k = match p {
-                Some(p) if p.is_finite() => {
-                    let k = key(*p, params.cell_m);
-                    lo = (lo.0.min(k.0), lo.1.min(k.1));
-                    hi = (hi.0.max(k.0), hi.1.max(k.1));
-                    any = true;
-                    k
-                }
-                _ => (0, 0),
-            };
-            keys.push(k);
+        for p in points_m.iter().flatten().filter(|p| p.is_finite()) {
+            let k = key(*p, params.cell_m);
+            lo = (lo.0.min(k.0), lo.1.min(k.1));
+            hi = (hi.0.max(k.0), hi.1.max(k.1));
+            any = true;
         }
         if !any {
             return SupportSurface {
@@ -159,9 +153,10 @@ impl SupportSurface {
         let (nx, ny) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
         let mut span = vec![(f32::INFINITY, f32::NEG_INFINITY); nx * ny];
         let mut cells: Vec<u32> = Vec::with_capacity(points_m.len());
-        for (p, &k) in points_m.iter().zip(&keys) {
+        for p in points_m {
             match p {
                 Some(p) if p.is_finite() => {
+                    let k = key(*p, params.cell_m);
                     let c = (k.1 - lo.1) as usize * nx + (k.0 - lo.0) as usize;
                     let e = &mut span[c];
                     e.0 = e.0.min(p.z);
