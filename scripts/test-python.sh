@@ -15,7 +15,7 @@ fi
 VENV="$(cd "$VENV" && pwd)"
 PY="$VENV/bin/python"
 # Only installs what is missing (fast when the venv is warm).
-"$PY" -m pip install -q maturin numpy gymnasium stable-baselines3 pytest mypy ruff ray
+"$PY" -m pip install -q maturin numpy gymnasium stable-baselines3 pytest mypy ruff ray trl
 
 echo "== pip install ./py (maturin, release build)"
 "$PY" -m pip install -q --force-reinstall --no-deps ./py
