@@ -31,7 +31,7 @@ use super::{DataEngineConfig, ReplayCommand, ResampledRoute};
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
 use crate::executor::{Executor, ExecutorCommand, SimEnv, StridedDepth};
-use crate::policy::{densify, ground_point_visible};
+use crate::policy::{best_visible_floor_in, densify, ground_point_visible};
 use crate::protocol::TurnDirection;
 use crate::route::polyline;
 use crate::task::{mix, HouseContext};
@@ -200,33 +200,7 @@ fn best_visible_floor_cached(
     let Some(field) = field_towards(fields, grid, toward) else {
         return Ok(None);
     };
-    let here = [pose.x_m, pose.y_m];
-    let Some(d_here) = field
-        .distance_m(here)
-        .or_else(|| grid.snap(here, None).and_then(|s| field.distance_m(s)))
-    else {
-        return Ok(None);
-    };
-    let l = rig.layout();
-    let world_from_base = pose.world_from_base();
-    let mut best: Option<(f32, gvln_sim::sensor::NormalizedPoint)> = None;
-    for row in (0..l.height_px()).step_by(4) {
-        for col in (0..l.width_px()).step_by(4) {
-            let px = l.panel_pixel_from_stitched(col, row)?;
-            let Some(p) = rig.point_from_pixel_depth(&world_from_base, obs, px)? else {
-                continue;
-            };
-            let xy = [p.x, p.y];
-            if p.z.abs() > 0.06 || (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m || !grid.is_navigable(xy) {
-                continue;
-            }
-            let Some(d) = field.distance_m(xy) else { continue };
-            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
-                best = Some((d, l.normalized_from_pixel(px)?));
-            }
-        }
-    }
-    Ok(best.map(|b| b.1))
+    Ok(best_visible_floor_in(field, rig, pose, obs, grid, min_m)?.map(|(n, _)| n))
 }
 
 struct Driver<'c> {

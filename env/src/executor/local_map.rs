@@ -49,7 +49,7 @@ const MAX_SIDE_M: f32 = 200.0;
 /// non-integer up. Equal for every f32: integers (every |x| ≥ 2^23 is one) convert exactly, NaN gives 0
 /// and infinities saturate in both.
 #[inline]
-fn floor_i64(x: f32) -> i64 {
+pub(crate) fn floor_i64(x: f32) -> i64 {
     let t = x as i64;
     if (t as f32) > x {
         t.saturating_sub(1)

@@ -15,6 +15,7 @@ mod strided_depth;
 mod tests;
 
 pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
+pub(crate) use local_map::floor_i64;
 pub use local_map::{grid_astar, CellState, LocalMap};
 pub use sim_env::SimEnv;
 pub use strided_depth::StridedDepth;

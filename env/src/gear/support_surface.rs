@@ -4,6 +4,8 @@ use std::collections::VecDeque;
 
 use gvln_sim::math::Vec3;
 
+use crate::executor::floor_i64;
+
 /// A horizontal grid (world XY, `cell_m` squares) of support heights connected to the agent.
 ///
 /// Every valid depth pixel is unprojected to the world. A grid cell is a support candidate when its points
@@ -52,12 +54,10 @@ impl Default for SupportParams {
     }
 }
 
-/// `x.floor() as i32` without the libm call the baseline x86-64 target makes for `f32::floor` (no SSE4.1
-/// `roundss`): the same value for every finite `x`, saturating alike at the ends of the i32 range.
+/// `x.floor() as i32` (saturating) without the libm call: the executor's [`floor_i64`], clamped.
 #[inline]
 fn floor_i32(x: f32) -> i32 {
-    let t = x as i32;
-    t.saturating_sub(i32::from((t as f32) > x))
+    floor_i64(x).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
 }
 
 #[inline]

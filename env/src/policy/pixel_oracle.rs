@@ -569,6 +569,19 @@ pub(crate) fn best_visible_floor(
     let Ok(field) = DistanceField::from_goal(grid, toward) else {
         return Ok(None);
     };
+    best_visible_floor_in(&field, rig, pose, obs, grid, min_m)
+}
+
+/// [`best_visible_floor`] with the distance field towards the target already built (callers that ask
+/// for the same target repeatedly keep its field).
+pub(crate) fn best_visible_floor_in(
+    field: &DistanceField,
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+    min_m: f32,
+) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
     let here = [pose.x_m, pose.y_m];
     let Some(d_here) = field
         .distance_m(here)
