@@ -1,19 +1,12 @@
 //! `gvln eval` end to end: the summary has the documented keys, and the per-episode JSON lines
 //! carry enough to recompute the metrics independently (issue 4).
 
+mod common;
+
 use std::process::Command;
 
 fn gvln(args: &[&str]) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_gvln"))
-        .args(args)
-        .output()
-        .expect("run gvln");
-    assert!(
-        out.status.success(),
-        "gvln {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    common::run_gvln(args)
 }
 
 #[test]

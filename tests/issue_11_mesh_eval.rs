@@ -4,6 +4,8 @@
 //! replaced by our own `scene.glb` exports under `mp3d/{name}/{name}.glb`, and a start height
 //! of 0.3 m (a scan's floor is rarely at 0), which the loader must take as the floor.
 
+mod common;
+
 use std::process::Command;
 
 use gvln_env::episode::InstructionStyle;
@@ -11,16 +13,7 @@ use gvln_env::task::Split;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator};
 
 fn gvln(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_gvln"))
-        .args(args)
-        .output()
-        .expect("run gvln");
-    assert!(
-        out.status.success(),
-        "gvln {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::gvln_stdout(args)
 }
 
 fn summary(dir: &std::path::Path, file: &std::path::Path, scene_dir: Option<&std::path::Path>) -> serde_json::Value {

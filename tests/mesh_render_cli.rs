@@ -1,19 +1,10 @@
 //! `gvln render --scene scene.glb` end to end: the glb `gvln house` writes renders like the
 //! house's scene.json from the same pose, and a map.png of the mesh scene is written (issue 11).
 
-use std::process::Command;
+mod common;
 
 fn gvln(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_gvln"))
-        .args(args)
-        .output()
-        .expect("run gvln");
-    assert!(
-        out.status.success(),
-        "gvln {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    common::gvln_stdout(args)
 }
 
 /// The u16 payload of an .npy file we wrote (header length at bytes 8..10, format 1.0).

@@ -27,6 +27,36 @@ pub struct SceneMesh {
 }
 
 impl SceneMesh {
+    /// The closed axis-aligned box `lo`..`hi` as 12 outward-wound (counter-clockwise seen from outside)
+    /// triangles over its 8 corners, without colours: the simplest closed mesh, for tests and fixtures.
+    pub fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> SceneMesh {
+        let corner = |i: usize| {
+            [
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ]
+        };
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let triangles = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        SceneMesh {
+            positions_m: (0..8).map(corner).collect(),
+            triangles,
+            colors_rgb: Vec::new(),
+            double_sided: false,
+        }
+    }
+
     /// Axis-aligned bounds `(min, max)` of the vertices that triangles use, or `None` if there are
     /// no triangles. Indices out of range are skipped (see [`SceneMesh::validate`]).
     pub fn bounds_m(&self) -> Option<([f32; 3], [f32; 3])> {

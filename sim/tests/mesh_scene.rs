@@ -125,36 +125,10 @@ fn imported_houses_collide_the_same() {
 
 /// Axis-aligned box as 12 outward-wound triangles.
 fn box_mesh(lo: [f32; 3], hi: [f32; 3]) -> SceneMesh {
-    let c = |i: usize| {
-        [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut triangles = Vec::new();
-    for q in quads {
-        triangles.push([q[0], q[1], q[2]]);
-        triangles.push([q[0], q[2], q[3]]);
-    }
-    SceneMesh {
-        positions_m: (0..8).map(c).collect(),
-        triangles,
-        colors_rgb: Vec::new(),
-        double_sided: false,
-    }
+    SceneMesh::cuboid(lo, hi)
 }
 
-/// A 4 m x 4 m floor mesh (any category: it faces up at z = 0) with a 1 m cube in the middle and
-/// a 45°-rotated... no: a ramp-free room. Navigable area = floor minus the cube grown by the
+/// A 4 m x 4 m floor mesh (any category: it faces up at z = 0) with a 1 m cube in the middle. Navigable area = floor minus the cube grown by the
 /// agent radius (a rounded square: (1 + 2r)² - (4 - π) r²), within the cells' discretisation.
 #[test]
 fn hand_made_mesh_room_has_the_analytic_navigable_area() {
