@@ -161,6 +161,45 @@ fn fresh_build_passes_the_audit_and_reads_as_trainers_expect() {
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("gear/manifest.json")).unwrap()).unwrap();
     assert_eq!(gear.lines().count() as u64, manifest["anchors"].as_u64().unwrap());
+    // Each GEAR anchor carries its prompt: the response as gold text, and the prompt's context
+    // images as arrays equal to the PNG files the prompt row names (decoded here independently).
+    let set = gvln_env::gear::GearSet::open(dir.join("gear")).unwrap();
+    let responses: BTreeMap<String, String> = std::fs::read_to_string(dir.join("samples.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            (
+                v["id"].as_str().unwrap().to_owned(),
+                v["response"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    let mut with_context = 0;
+    for line in gear.lines() {
+        let row: serde_json::Value = serde_json::from_str(line).unwrap();
+        let id = row["anchor_id"].as_str().unwrap();
+        let meta = set.meta(id).unwrap();
+        assert_eq!(meta["gold_text"].as_str(), Some(responses[id].as_str()), "{id}");
+        let images: Vec<&str> = row["images"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap())
+            .collect();
+        let context = set.context_images(id).unwrap();
+        assert_eq!(context.len() + 1, images.len(), "{id}");
+        for (arr, rel) in context.iter().zip(&images) {
+            let mut r = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.join(rel)).unwrap()))
+                .read_info()
+                .unwrap();
+            let mut buf = vec![0; r.output_buffer_size().unwrap()];
+            let info = r.next_frame(&mut buf).unwrap();
+            assert_eq!(arr, &buf[..info.buffer_size()], "{id} {rel}");
+        }
+        with_context += usize::from(!context.is_empty());
+    }
+    assert!(with_context > 0, "some GEAR anchor has context images");
 }
 
 #[test]

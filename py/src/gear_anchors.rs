@@ -243,6 +243,17 @@ impl PyGearAnchorSet {
         Ok(PyArray1::from_slice(py, &o.rgb).reshape([h, w, 3])?.into_any())
     }
 
+    /// `anchor`'s prompt context images (earlier decision steps, oldest first), `[K, H, W, 3]`
+    /// uint8 with `K <= 3` (a copy; `K = 0` for an anchor without context).
+    fn context_images<'py>(&self, py: Python<'py>, anchor: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let i = self.resolve(anchor)?;
+        let a = &self.set.anchors()[i];
+        let (h, w) = (a.anchor.obs.height_px as usize, a.anchor.obs.width_px as usize);
+        let c = a.context_images();
+        let flat: Vec<u8> = c.iter().flat_map(|x| x.iter().copied()).collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([c.len(), h, w, 3])?.into_any())
+    }
+
     /// The pixel oracle's gold output (protocol text) at `anchor` (None for GEAR-set anchors,
     /// which store only the gold action).
     fn gold_text(&self, anchor: &Bound<'_, PyAny>) -> PyResult<Option<String>> {

@@ -71,6 +71,30 @@ def test_plain_class_prompts_and_step(live: _core.GearAnchorSet) -> None:
     assert [p["anchor_index"] for p in ga.prompts()] == [2, 3], "step moves to the next anchors"
 
 
+def test_prompts_carry_the_earlier_views_as_context_images(live: _core.GearAnchorSet, tmp_path: Path) -> None:
+    # ids end in ".d{k}": decision k of an episode shows the min(k, 3) earlier views (the last one
+    # the previous anchor's own), then its own; a first decision has no context
+    ga = gvln.gear.GearAnchors(1, anchors=live, image_urls=True)
+    seen = 0
+    for i, aid in enumerate(live.ids):
+        k = int(aid.rsplit(".d", 1)[1])
+        p = ga._prompt(i)
+        assert len(p["images"]) == min(k, 3) + 1 and live.context_images(i).shape == (min(k, 3), 256, 960, 3)
+        assert np.array_equal(p["images"][-1], live.image(i))
+        urls = [c for m in p["messages"] if isinstance(m["content"], list) for c in m["content"]]
+        assert sum(c["type"] == "image_url" for c in urls) == len(p["images"]), "one image part per image"
+        if k > 0:
+            assert np.array_equal(p["images"][-2], live.image(i - 1))
+            seen += 1
+    assert seen > 0, "some anchor has context"
+    # kept through a GEAR-set round trip
+    live.save(str(tmp_path / "g"))
+    disk = gvln.gear.open_set(tmp_path / "g")
+    for i in range(len(live)):
+        assert np.array_equal(disk.context_images(i), live.context_images(i))
+        assert json.loads(disk.prompt_json(i)) == json.loads(live.prompt_json(i))
+
+
 def test_make_vec_gear_anchors(live: _core.GearAnchorSet) -> None:
     venv = gymnasium.make_vec("gvln/GearAnchors-v0", num_envs=2, anchors=live)
     obs, infos = venv.reset(seed=3)

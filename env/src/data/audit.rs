@@ -75,18 +75,9 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
-/// Decodes a PNG fully; `Err` says why it fails.
+/// Decodes a PNG fully (8-bit RGB, as the export writes); `Err` says why it fails.
 fn decode_png(path: &Path) -> std::result::Result<(u32, u32), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
-        .read_info()
-        .map_err(|e| format!("not a PNG: {e}"))?;
-    let size = reader.output_buffer_size().ok_or("PNG too large")?;
-    let mut buf = vec![0; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| format!("PNG does not decode: {e}"))?;
-    Ok((info.width, info.height))
+    super::gear_rl_set::decode_png_rgb(path).map(|(w, h, _)| (w, h))
 }
 
 /// Audits the export in `dir` (module docs). `Err` only when `samples.jsonl` cannot be read at all; every

@@ -123,6 +123,7 @@ pub struct GearRlSummary {
 /// Writes `DIR/gear/` and `DIR/gear_prompts.jsonl` (module docs).
 #[derive(Debug)]
 pub struct GearRlSetWriter {
+    root: PathBuf,
     set: GearSetWriter,
     prompts_path: PathBuf,
     prompts: BufWriter<File>,
@@ -145,6 +146,7 @@ impl GearRlSetWriter {
         let prompts_path = dir.join(GEAR_PROMPTS_FILE);
         let prompts = BufWriter::new(File::create(&prompts_path).map_err(|e| io(&prompts_path, e))?);
         Ok(Self {
+            root: dir.to_path_buf(),
             set,
             prompts_path,
             prompts,
@@ -183,8 +185,10 @@ impl GearRlSetWriter {
         Ok(taken)
     }
 
-    /// Writes one row: the anchor and map into the GEAR set under the sample id, the prompt row into
-    /// `gear_prompts.jsonl`.
+    /// Writes one row: the anchor and map into the GEAR set under the sample id, with the prompt's
+    /// parts in `meta` (`instruction`, `subtasks`, `history`, `gold_text` = the exported response)
+    /// and its context images (decoded from the export's PNG files, which must already be written)
+    /// as the anchor's `context.npy`; the prompt row into `gear_prompts.jsonl`.
     pub fn push(&mut self, row: &GearRow) -> Result<()> {
         let s = &row.sample;
         let meta = serde_json::json!({
@@ -192,9 +196,28 @@ impl GearRlSetWriter {
             "anchor_index": s.anchor_index,
             "anchor_kind": s.anchor_kind,
             "split": self.split,
+            "instruction": s.instruction,
+            "subtasks": s.subtasks,
+            "history": s.history,
+            "gold_text": s.response,
+            "prompt_images": s.images(),
         });
+        let (w, h) = (row.anchor.obs.width_px, row.anchor.obs.height_px);
+        let mut context = Vec::with_capacity(s.context_images.len());
+        for rel in &s.context_images {
+            let path = self.root.join(rel);
+            let (cw, ch, rgb) = decode_png_rgb(&path).map_err(|e| io(&path, e))?;
+            if (cw, ch) != (w, h) {
+                return Err(io(
+                    &path,
+                    format!("context image is {cw}x{ch}, the anchor's stitched view is {w}x{h}"),
+                ));
+            }
+            context.push(rgb);
+        }
+        let context: Vec<&[u8]> = context.iter().map(Vec::as_slice).collect();
         self.set
-            .push_with_categories(&row.anchor, &row.map, &s.id, meta, &row.categories)?;
+            .push_with_context(&row.anchor, &row.map, &s.id, meta, &row.categories, &context)?;
         let gold = serde_json::to_value(&s.decision.action).map_err(|e| io(&self.prompts_path, e))?;
         let line = serde_json::json!({
             "anchor_id": s.id,
@@ -228,6 +251,28 @@ impl GearRlSetWriter {
             gear_set,
         })
     }
+}
+
+/// Decodes an 8-bit RGB PNG (what the export writes) into `(width, height, rgb)`; `Err` says why
+/// a file does not qualify.
+pub(crate) fn decode_png_rgb(path: &Path) -> std::result::Result<(u32, u32, Vec<u8>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .map_err(|e| format!("not a PNG: {e}"))?;
+    let size = reader.output_buffer_size().ok_or("PNG too large")?;
+    let mut buf = vec![0; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| format!("PNG does not decode: {e}"))?;
+    if (info.color_type, info.bit_depth) != (png::ColorType::Rgb, png::BitDepth::Eight) {
+        return Err(format!(
+            "PNG is {:?} {:?}, an 8-bit RGB image is needed",
+            info.color_type, info.bit_depth
+        ));
+    }
+    buf.truncate(info.buffer_size());
+    Ok((info.width, info.height, buf))
 }
 
 #[cfg(test)]

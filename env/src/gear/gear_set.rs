@@ -10,6 +10,8 @@
 //! DIR/anchors/<id>/q.npy         |u1 [68, 256]   quantized Q_{t,j} = round(255·Q)
 //! DIR/anchors/<id>/valid.npy     |u1 [68, 256]   V_{t,j} (0/1)
 //! DIR/anchors/<id>/nav.npy       |u1 [68, 256]   V^nav_{t,j} (0/1)
+//! DIR/anchors/<id>/context.npy   |u1 [K, H, W, 3] the prompt's K <= 3 earlier stitched images, oldest first
+//!                                                 (only when K > 0; `files.context` names it)
 //! ```
 
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -92,6 +94,10 @@ pub struct GearSetFiles {
     pub valid: String,
     /// `|u1 [68, 256]` V^nav_{t,j}.
     pub nav: String,
+    /// `|u1 [K, H, W, 3]` the prompt's context images (earlier decision steps, oldest first);
+    /// absent when the anchor has none (and in sets written before context images were stored).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub context: Option<String>,
 }
 
 /// The annotated (gold) cell j(p̄) of a target-bearing anchor, as stored.
@@ -148,6 +154,9 @@ pub struct GearSetRecord {
     pub gold_cell: Option<GoldCellRecord>,
     /// Number of cells with V_{t,j} = 1.
     pub valid_cells: usize,
+    /// K, the number of context images in `files.context` (0 when there are none).
+    #[serde(default)]
+    pub context_images: usize,
     /// Free-form caller metadata (episode id, split, step, ...).
     pub meta: serde_json::Value,
 }
@@ -258,7 +267,36 @@ impl GearSetWriter {
         meta: serde_json::Value,
         instance_categories: &BTreeMap<u16, String>,
     ) -> Result<()> {
+        self.push_with_context(anchor, map, anchor_id, meta, instance_categories, &[])
+    }
+
+    /// [`GearSetWriter::push_with_categories`] also storing the prompt's context images (at most
+    /// [`crate::protocol::MAX_CONTEXT_IMAGES`] stitched RGB images of earlier decision steps, oldest
+    /// first, each the anchor's `W x H`), so a reader can rebuild the prompt the policy saw.
+    pub fn push_with_context(
+        &mut self,
+        anchor: &Anchor,
+        map: &GoalMap,
+        anchor_id: &str,
+        meta: serde_json::Value,
+        instance_categories: &BTreeMap<u16, String>,
+        context_rgb: &[&[u8]],
+    ) -> Result<()> {
         check_id(anchor_id)?;
+        let max = crate::protocol::MAX_CONTEXT_IMAGES;
+        if context_rgb.len() > max {
+            return Err(EnvError::Invalid(format!(
+                "gear set: anchor `{anchor_id}` has {} context images, at most {max} are allowed",
+                context_rgb.len()
+            )));
+        }
+        let n_rgb = anchor.obs.rgb.len();
+        if let Some(k) = context_rgb.iter().position(|c| c.len() != n_rgb) {
+            return Err(EnvError::Invalid(format!(
+                "gear set: anchor `{anchor_id}`'s context image {k} has {} bytes, the anchor's stitched RGB has {n_rgb}",
+                context_rgb[k].len()
+            )));
+        }
         if self.ids.contains(anchor_id) {
             return Err(EnvError::Invalid(format!(
                 "gear set: anchor id `{anchor_id}` is used twice"
@@ -286,6 +324,7 @@ impl GearSetWriter {
             q: rel("q"),
             valid: rel("valid"),
             nav: rel("nav"),
+            context: (!context_rgb.is_empty()).then(|| rel("context")),
         };
         let adir = self.dir.join("anchors").join(anchor_id);
         std::fs::create_dir_all(&adir).map_err(|e| io_err(&adir, e))?;
@@ -298,6 +337,9 @@ impl GearSetWriter {
         put(&self.dir, &files.q, &map.q_u8(), &[MAP_H, MAP_W])?;
         put(&self.dir, &files.valid, &map.valid_mask(), &[MAP_H, MAP_W])?;
         put(&self.dir, &files.nav, &map.nav_mask(), &[MAP_H, MAP_W])?;
+        if let Some(c) = &files.context {
+            put(&self.dir, c, &context_rgb.concat(), &[context_rgb.len(), h, w, 3])?;
+        }
 
         let cfg = GearConfig::default();
         let gold_cell = anchor.gold_action.target().map(|t| {
@@ -334,6 +376,7 @@ impl GearSetWriter {
             instance_categories: instance_categories.clone(),
             gold_cell,
             valid_cells,
+            context_images: context_rgb.len(),
             meta,
         };
         let line = serde_json::to_string(&record)
@@ -512,6 +555,31 @@ impl GearSet {
             previous_reasoning: r.previous_reasoning.clone(),
             recent_motion: r.recent_motion,
         })
+    }
+
+    /// The stored context images of `id` (stitched RGB, `W*H*3` bytes each, oldest first; empty
+    /// when the anchor has none). Errors on a record whose count exceeds the protocol's limit or
+    /// whose array has the wrong dtype or shape.
+    pub fn context_images(&self, id: &str) -> Result<Vec<Vec<u8>>> {
+        let r = self.record(id)?;
+        let k = r.context_images;
+        let max = crate::protocol::MAX_CONTEXT_IMAGES;
+        if k > max {
+            return Err(EnvError::Invalid(format!(
+                "gear set anchor `{id}`: {k} context images recorded, at most {max} are allowed"
+            )));
+        }
+        let (w, h) = (r.width_px as usize, r.height_px as usize);
+        match (&r.files.context, k) {
+            (None, 0) => Ok(Vec::new()),
+            (Some(rel), k) if k > 0 => {
+                let all: Vec<u8> = self.read(rel, &[k, h, w, 3])?;
+                Ok(all.chunks_exact(3 * w * h).map(<[u8]>::to_vec).collect())
+            }
+            (f, k) => Err(EnvError::Invalid(format!(
+                "gear set anchor `{id}`: context_images = {k} but files.context is {f:?}"
+            ))),
+        }
     }
 
     /// The stored goal map of `id`.

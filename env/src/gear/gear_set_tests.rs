@@ -268,3 +268,45 @@ fn goal_map_from_parts_checks_lengths_and_masks() {
     let e = GoalMap::from_parts(&q, &v, &bad).unwrap_err().to_string();
     assert!(e.contains("row 1, col 2"), "{e}");
 }
+
+#[test]
+fn context_images_round_trip_and_bad_ones_are_errors() {
+    let dir = temp_dir("context");
+    let anchors = anchors();
+    let maps: Vec<GoalMap> = anchors.iter().map(build_map).collect();
+    let n = anchors[0].obs.rgb.len();
+    let imgs: Vec<Vec<u8>> = (0..3u8)
+        .map(|k| (0..n).map(|i| (i as u8).wrapping_mul(3).wrapping_add(k)).collect())
+        .collect();
+    let refs: Vec<&[u8]> = imgs.iter().map(Vec::as_slice).collect();
+    let mut w = GearSetWriter::create(&dir).unwrap();
+    let meta = serde_json::Value::Null;
+    w.push_with_context(&anchors[0], &maps[0], "two", meta.clone(), &categories(), &refs[..2])
+        .unwrap();
+    w.push_with_context(&anchors[1], &maps[1], "none", meta.clone(), &categories(), &[])
+        .unwrap();
+    let four = [refs[0], refs[1], refs[2], refs[0]];
+    let e = w
+        .push_with_context(&anchors[2], &maps[2], "four", meta.clone(), &categories(), &four)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("4 context images") && e.contains("at most 3"), "{e}");
+    let short = [&refs[0][1..]];
+    let e = w
+        .push_with_context(&anchors[2], &maps[2], "short", meta, &categories(), &short)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("context image 0") && e.contains(&n.to_string()), "{e}");
+    w.finish().unwrap();
+
+    let set = GearSet::open(&dir).unwrap();
+    assert_eq!(set.len(), 2, "rejected anchors are not written");
+    assert_eq!(set.context_images("two").unwrap(), imgs[..2].to_vec());
+    assert!(set.context_images("none").unwrap().is_empty());
+    assert!(set.record("none").unwrap().files.context.is_none());
+    // the array on disk is numpy's [K, H, W, 3]
+    let (h, w) = (anchors[0].obs.height_px as usize, anchors[0].obs.width_px as usize);
+    let raw: Vec<u8> = super::npy_array::read_npy(&dir.join("anchors/two/context.npy"), &[2, h, w, 3]).unwrap();
+    assert_eq!(raw, imgs[..2].concat());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

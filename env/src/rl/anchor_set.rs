@@ -126,8 +126,8 @@ impl AnchorSet {
     }
 
     /// Write the set as a GEAR set at `dir` ([`crate::gear::GearSetWriter`], with each anchor's
-    /// instance categories; meta: `instruction`, `subtasks`, `history`, `gold_text`), so it can be
-    /// reopened with [`AnchorSet::open`].
+    /// instance categories and context images; meta: `instruction`, `subtasks`, `history`,
+    /// `gold_text`), so it can be reopened with [`AnchorSet::open`].
     pub fn save(&self, dir: &std::path::Path) -> Result<crate::gear::GearSetSummary> {
         let mut w = crate::gear::GearSetWriter::create(dir)?;
         for a in &self.anchors {
@@ -143,7 +143,8 @@ impl AnchorSet {
                 "history": a.history,
                 "gold_text": a.gold.as_ref().map(|g| g.to_text()),
             });
-            w.push_with_categories(&a.anchor, &a.map, &a.id, meta, &cats)?;
+            let context: Vec<&[u8]> = a.context_images().iter().map(|c| c.as_slice()).collect();
+            w.push_with_context(&a.anchor, &a.map, &a.id, meta, &cats, &context)?;
         }
         w.finish()
     }

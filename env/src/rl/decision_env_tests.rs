@@ -301,11 +301,39 @@ fn group_advantages_match_hand_worked_values() {
 fn anchor_set_survives_a_gear_set_round_trip() {
     let cfg = grounded_cfg(500);
     let set = AnchorSet::from_live(&cfg, 3, 1, 5).unwrap();
+    assert_eq!(set.len(), 3);
     let dir = std::env::temp_dir().join(format!("gvln_rl_gear_set_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(set.save(&dir).unwrap().anchors, 3);
     let back = AnchorSet::open(&dir, cfg.gear.clone(), cfg.motion_tolerances).unwrap();
     assert_eq!(back.len(), 3);
+    // Consecutive decisions of one episode (ids end in `.d{k}`): decision k's prompt shows the
+    // min(k, 3) earlier views, the last of them the previous anchor's own image (paired with the
+    // history turns); a new episode starts with none.
+    let mut with_context = 0;
+    for (i, a) in set.anchors().iter().enumerate() {
+        let k: usize = a.id.rsplit(".d").next().unwrap().parse().unwrap();
+        let n = k.min(3);
+        assert_eq!(a.context_images().len(), n, "{}", a.id);
+        assert_eq!(a.history.len(), n);
+        if k > 0 {
+            assert_eq!(*a.context_images()[n - 1], set.anchors()[i - 1].anchor.obs.rgb);
+            with_context += 1;
+        }
+        let images = a
+            .messages()
+            .unwrap()
+            .iter()
+            .map(|m| {
+                serde_json::to_string(m)
+                    .unwrap()
+                    .matches("data:image/png;base64,")
+                    .count()
+            })
+            .sum::<usize>();
+        assert_eq!(images, n + 1, "context images + the current view");
+    }
+    assert!(with_context > 0, "the set has an anchor with context");
     for (a, b) in set.anchors().iter().zip(back.anchors()) {
         assert_eq!(a.id, b.id);
         assert_eq!(a.map, b.map);
@@ -316,6 +344,7 @@ fn anchor_set_survives_a_gear_set_round_trip() {
             let (i, j) = (set.find(&a.id).unwrap(), back.find(&b.id).unwrap());
             assert_eq!(set.score(i, text).unwrap(), back.score(j, text).unwrap());
         }
+        assert_eq!(a.context_images(), b.context_images());
         assert_eq!(a.messages().unwrap(), b.messages().unwrap());
     }
     std::fs::remove_dir_all(&dir).unwrap();

@@ -7,7 +7,7 @@ use crate::error::{EnvError, Result};
 use crate::executor::ExecutorCommand;
 use crate::gear::{Anchor, RewardBreakdown};
 use crate::policy::PixelOracle;
-use crate::protocol::{parse_decision, MotionSummary, MAX_HISTORY_TURNS};
+use crate::protocol::{parse_decision, MotionSummary, MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS};
 use crate::rl::live_anchor::{instance_categories, GearScore, InvalidReason};
 use crate::rl::{
     BatchEnv, EnvStatus, GroundedEnvConfig, HouseCache, LiveAnchor, ObsSlot, ObsSpec, PixelGoalEnv, StepResult,
@@ -33,6 +33,9 @@ pub struct GroundedEnv {
     categories: Option<(u64, Arc<Vec<Option<String>>>)>,
     here: Option<LiveAnchor>,
     history: Vec<String>,
+    /// The stitched RGB of the last (up to 3) states where a valid output was executed: the
+    /// context images of the next prompt, paired with `history`.
+    context: std::collections::VecDeque<Arc<Vec<u8>>>,
     previous_reasoning: Option<String>,
     last_score: Option<GearScore>,
 }
@@ -55,6 +58,7 @@ impl GroundedEnv {
             categories: None,
             here: None,
             history: Vec::new(),
+            context: std::collections::VecDeque::new(),
             previous_reasoning: None,
             last_score: None,
         })
@@ -79,6 +83,7 @@ impl GroundedEnv {
     pub fn reset(&mut self, seed: Option<u64>, out: ObsSlot<'_>) -> Result<()> {
         self.here = None;
         self.history.clear();
+        self.context.clear();
         self.previous_reasoning = None;
         self.last_score = None;
         self.oracle = None;
@@ -141,7 +146,8 @@ impl GroundedEnv {
             ep.instruction.subtasks.iter().map(|s| s.text.clone()).collect(),
             self.history.clone(),
             &self.cfg.gear,
-        )
+        )?
+        .with_context_images(self.context.iter().cloned().collect())
     }
 
     /// Parse, score and execute one output (type docs); write the new observation. The reward is
@@ -167,7 +173,8 @@ impl GroundedEnv {
             }
             Ok(d) => {
                 let (cfg, tol) = (self.cfg.gear.clone(), self.cfg.motion_tolerances);
-                let breakdown = self.anchor_here()?.score_decision(&d, &cfg, &tol);
+                let here = self.anchor_here()?;
+                let breakdown = here.score_decision(&d, &cfg, &tol);
                 let cmd = ExecutorCommand::from_action(&d.action)?;
                 let mut r = self.inner.step(cmd, out)?;
                 r.reward = breakdown.total as f32;
@@ -175,12 +182,18 @@ impl GroundedEnv {
                     breakdown,
                     invalid_reason: None,
                 });
+                // this state's image joins the context only after its own prompt was built; the
+                // anchor of the state just left is dropped, so its frame is moved, not copied
+                let here = self.here.take().expect("built above");
                 self.history.push(text.to_string());
+                self.context.push_back(Arc::new(here.anchor.obs.rgb));
                 if self.history.len() > MAX_HISTORY_TURNS {
                     self.history.remove(0);
                 }
+                if self.context.len() > MAX_CONTEXT_IMAGES {
+                    self.context.pop_front();
+                }
                 self.previous_reasoning = Some(d.think);
-                self.here = None;
                 Ok(r)
             }
         }

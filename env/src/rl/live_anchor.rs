@@ -64,6 +64,9 @@ pub struct LiveAnchor {
     pub subtasks: Vec<String>,
     /// Up to 3 previous valid outputs (full text), oldest first: the prompt's history.
     pub history: Vec<String>,
+    /// Up to 3 stitched RGB images of earlier decision steps (each the size of `anchor.obs.rgb`),
+    /// oldest first: the prompt's context images. Set with [`LiveAnchor::with_context_images`].
+    context_images: Vec<Arc<Vec<u8>>>,
     reward_anchor: RewardAnchor,
 }
 
@@ -92,7 +95,7 @@ impl LiveAnchor {
             .get("gold_text")
             .and_then(|v| v.as_str())
             .and_then(|t| crate::protocol::parse_decision(t).ok());
-        Ok(LiveAnchor {
+        LiveAnchor {
             id: id.to_string(),
             anchor,
             map,
@@ -102,8 +105,10 @@ impl LiveAnchor {
             instruction: meta.get("instruction").and_then(|v| v.as_str()).map(str::to_string),
             subtasks: strings("subtasks"),
             history: strings("history"),
+            context_images: Vec::new(),
             reward_anchor,
-        })
+        }
+        .with_context_images(set.context_images(id)?.into_iter().map(Arc::new).collect())
     }
 
     /// Assemble an anchor; builds the goal map when the gold action has a target (a gold pixel
@@ -139,8 +144,38 @@ impl LiveAnchor {
             instruction,
             subtasks,
             history,
+            context_images: Vec::new(),
             reward_anchor,
         })
+    }
+
+    /// The anchor with `images` as its prompt's context images (earlier decision steps' stitched
+    /// RGB, oldest first). Errors on more than [`crate::protocol::MAX_CONTEXT_IMAGES`] or on an
+    /// image whose size differs from the anchor's observation.
+    pub fn with_context_images(mut self, images: Vec<Arc<Vec<u8>>>) -> Result<Self> {
+        let max = crate::protocol::MAX_CONTEXT_IMAGES;
+        if images.len() > max {
+            return Err(EnvError::Invalid(format!(
+                "anchor {}: {} context images, at most {max} are allowed",
+                self.id,
+                images.len()
+            )));
+        }
+        let n = self.anchor.obs.rgb.len();
+        if let Some(k) = images.iter().position(|i| i.len() != n) {
+            return Err(EnvError::Invalid(format!(
+                "anchor {}: context image {k} has {} bytes, the stitched RGB has {n}",
+                self.id,
+                images[k].len()
+            )));
+        }
+        self.context_images = images;
+        Ok(self)
+    }
+
+    /// The prompt's context images (stitched RGB, oldest first).
+    pub fn context_images(&self) -> &[Arc<Vec<u8>>] {
+        &self.context_images
     }
 
     /// The reward-side view of the anchor.
@@ -178,7 +213,8 @@ impl LiveAnchor {
     }
 
     /// The chat messages of this decision's prompt ([`build_messages`]: system protocol,
-    /// instruction and subtasks, history, the current stitched image as a PNG data URL).
+    /// instruction and subtasks, history, the context images and the current stitched image as
+    /// PNG data URLs).
     pub fn messages(&self) -> Result<Vec<ChatMessage>> {
         let Some(instruction) = &self.instruction else {
             return Err(EnvError::Invalid(format!(
@@ -188,12 +224,18 @@ impl LiveAnchor {
         };
         let o = &self.anchor.obs;
         let img = RgbImage::new(o.width_px, o.height_px, &o.rgb).map_err(|e| EnvError::Invalid(e.to_string()))?;
+        let context = self
+            .context_images
+            .iter()
+            .map(|c| RgbImage::new(o.width_px, o.height_px, c))
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .map_err(|e| EnvError::Invalid(e.to_string()))?;
         let subtasks: Vec<String> = self.subtasks.iter().filter(|s| !s.trim().is_empty()).cloned().collect();
         build_messages(&PromptInput {
             instruction,
             subtasks: &subtasks,
             history: &self.history,
-            context_images: &[],
+            context_images: &context,
             current: img,
         })
         .map_err(|e| EnvError::Invalid(format!("anchor {}: prompt: {e}", self.id)))

@@ -1,15 +1,15 @@
 //! [`NavEnv`]: the VLN-CE task as a reinforcement-learning environment (primitive actions,
 //! stitched RGB-D + instruction tokens, shaped reward), writing observations into caller buffers.
 
+use std::cell::RefCell;
 use std::sync::{Arc, Mutex};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use gvln_sim::nav::DistanceField;
-use gvln_sim::render::RenderScratch;
+use gvln_sim::render::{RenderScratch, RgbdTarget};
 use gvln_sim::robot::{Agent, PlanarPose, PrimitiveAction};
-use gvln_sim::sensor::Observation;
 
 use crate::episode::{Episode, GroundTruth, Vocabulary};
 use crate::error::{EnvError, Result};
@@ -76,9 +76,13 @@ pub struct NavEnv {
     seed: u64,
     next_episode: u64,
     running: Option<Running>,
-    obs: Observation,
-    scratch: RenderScratch,
     tokens: Vec<i64>,
+}
+
+thread_local! {
+    /// One render scratch and instance-id buffer per worker thread, shared by every env the thread
+    /// steps (each render clears what it reads, so sharing cannot leak state between envs).
+    static RENDER_SCRATCH: RefCell<(RenderScratch, Vec<u16>)> = RefCell::new((RenderScratch::default(), Vec::new()));
 }
 
 /// Vocabularies built so far, keyed by what determines them (building one generates episodes).
@@ -139,7 +143,6 @@ impl NavEnv {
     ) -> Result<Self> {
         let agent = Agent::new(resolved.agent.clone())?;
         let gen = EpisodeGenerator::new(resolved.gen.clone())?;
-        let obs = Observation::for_rig(&resolved.rig);
         let tokens = vec![
             0;
             if kind == ObsKind::Vln {
@@ -160,8 +163,6 @@ impl NavEnv {
             vocab,
             next_episode: 0,
             running: None,
-            obs,
-            scratch: RenderScratch::default(),
             tokens,
         })
     }
@@ -341,30 +342,25 @@ impl NavEnv {
         let house = &r.house;
         let pose = self.agent.pose();
         let rig = &self.resolved.rig;
-        if out.rgb.is_empty() {
-            // depth-only observers (PointNav): no shading; depth bits equal a full render's
-            rig.render_depth(
-                &house.renderer,
-                &pose.world_from_base(),
-                &mut self.obs,
-                &mut self.scratch,
-                false,
-            )?;
-        } else {
-            rig.render(
-                &house.renderer,
-                &pose.world_from_base(),
-                &mut self.obs,
-                &mut self.scratch,
-            )?;
-        }
+        let (w, h) = (rig.layout().width_px(), rig.layout().height_px());
+        // Render straight into the caller's slot with this thread's scratch: a batch of N envs on
+        // T threads keeps T render buffers hot instead of N, plus no intermediate frame to copy
+        // (at 8 envs of 960x256 the per-env copies overflowed the L3 cache).
+        RENDER_SCRATCH.with_borrow_mut(|(scratch, instance)| -> Result<()> {
+            let mut target = if out.rgb.is_empty() {
+                // depth-only observers (PointNav): no shading; depth bits equal a full render's
+                RgbdTarget::depth_only(&mut *out.depth_m, None, w, h)?
+            } else {
+                // the instance ids are not part of the observation, but the RGB path writes them
+                instance.resize(w as usize * h as usize, 0);
+                RgbdTarget::new(&mut *out.rgb, &mut *out.depth_m, instance, w, h)?
+            };
+            rig.render_into(&house.renderer, &pose.world_from_base(), &mut target, scratch)?;
+            Ok(())
+        })?;
         self.resolved
             .depth_noise
-            .apply_to_observation(rig, &mut self.obs, &mut r.noise_rng)?;
-        if !out.rgb.is_empty() {
-            out.rgb.copy_from_slice(&self.obs.rgb);
-        }
-        out.depth_m.copy_from_slice(&self.obs.depth_m);
+            .apply_to_depth(rig, out.depth_m, &mut r.noise_rng)?;
         out.tokens.copy_from_slice(&self.tokens);
         if out.goal.len() == 2 {
             let (dx, dy) = (r.goal_xy[0] - pose.x_m, r.goal_xy[1] - pose.y_m);

@@ -629,12 +629,13 @@ class GroundedVectorEnv(DecisionVectorEnv):
 class GearAnchorsVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
     """``gvln/GearAnchors-v0`` (vector entry point only): each sub-env holds one GEAR anchor, a
     one-step bandit for GRPO sampling loops. ``reset()`` returns ``obs = {"image": [N, H, W, 3]
-    uint8, "anchor_index": [N] int64}`` and ``infos["prompt"]`` (N chat-message lists) and
-    ``infos["anchor_id"]``; ``step(completions)`` takes G completions per anchor (a list of N lists
-    of str) and returns ``(next_obs, rewards [N, G], terminations (all True), truncations,
-    infos)`` with ``infos["breakdowns"]`` (N lists of G dicts), ``infos["advantages"]`` ([N, G],
-    GEAR's group-relative advantages) and the next anchors' prompts. Built by
-    :class:`gvln.gear.GearAnchors` (see it for the arguments)."""
+    uint8, "anchor_index": [N] int64}`` and ``infos["prompt"]`` (N chat-message lists),
+    ``infos["images"]`` (N lists of the prompt's images in order: up to 3 context images of earlier
+    decisions, then the current view) and ``infos["anchor_id"]``. ``step(completions)`` takes G
+    completions per anchor (a list of N lists of str) and returns ``(next_obs, rewards [N, G],
+    terminations (all True), truncations, infos)`` with ``infos["breakdowns"]`` (N lists of G
+    dicts), ``infos["advantages"]`` ([N, G], GEAR's group-relative advantages) and the next
+    anchors' prompts. Built by :class:`gvln.gear.GearAnchors` (see it for the arguments)."""
 
     metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -661,7 +662,11 @@ class GearAnchorsVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
             "image": np.stack([p["images"][-1] for p in prompts]),
             "anchor_index": np.array([p["anchor_index"] for p in prompts], dtype=np.int64),
         }
-        infos = {"prompt": [p["messages"] for p in prompts], "anchor_id": [p["anchor_id"] for p in prompts]}
+        infos = {
+            "prompt": [p["messages"] for p in prompts],
+            "images": [p["images"] for p in prompts],
+            "anchor_id": [p["anchor_id"] for p in prompts],
+        }
         return obs, infos
 
     def reset(

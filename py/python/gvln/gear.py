@@ -194,7 +194,8 @@ class GearAnchors:
 
     A prompt is ``{"anchor_id", "anchor_index", "messages", "images"}``: ``messages`` the OpenAI
     chat messages (image parts as PNG data URLs when ``image_urls``, else ``{"type": "image"}``
-    placeholders), ``images`` the stitched RGB arrays (uint8 HxWx3) in order. GEAR-set anchors
+    placeholders), ``images`` the stitched RGB arrays (uint8 HxWx3) in the messages' order: up to 3
+    context images of earlier decision steps, then the current view. GEAR-set anchors
     carry their prompt in the export's ``gear_prompts.jsonl`` (read when present), else only the
     image.
     """
@@ -274,7 +275,8 @@ class GearAnchors:
                 content = m.get("content")
                 if isinstance(content, list):
                     m["content"] = [{"type": "image"} if c.get("type") == "image_url" else c for c in content]
-        p = {"anchor_id": aid, "anchor_index": i, "messages": messages, "images": [image]}
+        images = [*self.set.context_images(i), image]
+        p = {"anchor_id": aid, "anchor_index": i, "messages": messages, "images": images}
         self._prompts[i] = p
         return p
 

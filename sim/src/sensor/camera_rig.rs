@@ -258,8 +258,11 @@ impl CameraRig {
         self.render_into(renderer, world_from_base, &mut target, scratch)
     }
 
-    /// Render every panel into its band of `target` (sized for the stitched view).
-    fn render_into(
+    /// Render every panel into its band of `target`, a caller-owned buffer set sized for the
+    /// stitched view (e.g. a vector env's output arrays, so no intermediate [`Observation`] is
+    /// filled and copied). [`CameraRig::render`] and [`CameraRig::render_depth`] call it.
+    /// Errors on a non-finite pose or a target of the wrong size.
+    pub fn render_into(
         &self,
         renderer: &Renderer,
         world_from_base: &Pose,
@@ -268,6 +271,17 @@ impl CameraRig {
     ) -> Result<()> {
         if !world_from_base.is_finite() {
             return Err(SimError::config("world_from_base", "must be finite"));
+        }
+        let (w, h) = (self.layout.width_px(), self.layout.height_px());
+        if (target.image_width_px(), target.image_height_px()) != (w, h) {
+            return Err(SimError::config(
+                "render target",
+                format!(
+                    "is {}x{} but the rig's stitched view is {w}x{h}",
+                    target.image_width_px(),
+                    target.image_height_px()
+                ),
+            ));
         }
         for (i, cam) in self.cameras.iter().enumerate() {
             target.set_x_offset(self.layout.panel_x_offset_px(i));

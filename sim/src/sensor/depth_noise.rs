@@ -165,8 +165,8 @@ impl DepthNoise {
     /// rows top to bottom, so the draw order is fixed). Errors if `obs` is not sized for `rig`.
     pub fn apply_to_observation(&self, rig: &CameraRig, obs: &mut Observation, rng: &mut Pcg64Mcg) -> Result<()> {
         let l = rig.layout();
-        let (w, h) = (l.width_px() as usize, l.height_px() as usize);
-        if (obs.width_px as usize, obs.height_px as usize) != (w, h) || obs.depth_m.len() != w * h {
+        let (w, h) = (l.width_px(), l.height_px());
+        if (obs.width_px, obs.height_px) != (w, h) {
             return Err(SimError::config(
                 "observation",
                 format!(
@@ -175,12 +175,28 @@ impl DepthNoise {
                 ),
             ));
         }
+        self.apply_to_depth(rig, &mut obs.depth_m, rng)
+    }
+
+    /// [`DepthNoise::apply_to_observation`] on a bare stitched depth buffer of `rig` (`[H, W]`,
+    /// row-major), for callers that render straight into their own buffers; the same values are
+    /// drawn in the same order. Errors if the buffer's length is not `W*H`.
+    pub fn apply_to_depth(&self, rig: &CameraRig, depth_m: &mut [f32], rng: &mut Pcg64Mcg) -> Result<()> {
+        let l = rig.layout();
+        let (w, h) = (l.width_px() as usize, l.height_px() as usize);
+        if depth_m.len() != w * h {
+            return Err(SimError::BufferSize {
+                name: "depth_m",
+                got: depth_m.len(),
+                expected: w * h,
+            });
+        }
         if *self == DepthNoise::None {
             return Ok(());
         }
         for (i, cam) in rig.cameras().iter().enumerate() {
             let (x0, pw) = (l.panel_x_offset_px(i) as usize, l.panel_width_px(i) as usize);
-            for row in obs.depth_m.chunks_exact_mut(w) {
+            for row in depth_m.chunks_exact_mut(w) {
                 self.apply(&mut row[x0..x0 + pw], cam.spec().fx_px, rng)?;
             }
         }
@@ -414,6 +430,33 @@ mod tests {
         assert!(DepthNoise::d435()
             .apply_to_observation(&rig, &mut small, &mut Pcg64Mcg::seed_from_u64(2))
             .is_err());
+    }
+
+    #[test]
+    fn bare_depth_buffer_gets_the_observations_noise() {
+        // The same draws in the same order as on an Observation, and a clear error on a buffer
+        // of the wrong length (also for the no-noise preset, which must not hide a size bug).
+        let rig = CameraRig::preset("groundingvln").unwrap();
+        let mut obs = Observation::for_rig(&rig);
+        for (i, z) in obs.depth_m.iter_mut().enumerate() {
+            *z = 0.3 + (i % 97) as f32 * 0.05;
+        }
+        let mut bare = obs.depth_m.clone();
+        DepthNoise::d435()
+            .apply_to_observation(&rig, &mut obs, &mut Pcg64Mcg::seed_from_u64(9))
+            .unwrap();
+        DepthNoise::d435()
+            .apply_to_depth(&rig, &mut bare, &mut Pcg64Mcg::seed_from_u64(9))
+            .unwrap();
+        assert!(bare.iter().zip(&obs.depth_m).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_ne!(bare, Observation::for_rig(&rig).depth_m);
+        for noise in [DepthNoise::None, DepthNoise::d435()] {
+            let e = noise
+                .apply_to_depth(&rig, &mut bare[1..], &mut Pcg64Mcg::seed_from_u64(9))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("depth_m"), "{e}");
+        }
     }
 
     #[test]
