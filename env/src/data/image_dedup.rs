@@ -30,18 +30,24 @@ pub struct ImageDedup {
     pending_reused: usize,
 }
 
-/// A fast 64-bit hash of the pixels and the size (word-wise multiply-rotate; not cryptographic: a match is
-/// confirmed by comparing the bytes).
+/// A fast 64-bit hash of the pixels and the size (word-wise multiply-rotate in four independent lanes,
+/// so the multiplies overlap instead of forming one chain through the image; not cryptographic: a match
+/// is confirmed by comparing the bytes).
 fn content_hash(width_px: u32, height_px: u32, rgb: &[u8]) -> u64 {
     const K: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut h = (u64::from(width_px) << 32 | u64::from(height_px)).wrapping_mul(K);
-    let mut words = rgb.chunks_exact(8);
-    for w in &mut words {
-        let v = u64::from_le_bytes(w.try_into().expect("8 bytes"));
-        h = (h ^ v).wrapping_mul(K).rotate_left(27);
+    let mix = |h: u64, v: u64| (h ^ v).wrapping_mul(K).rotate_left(27);
+    let seed = (u64::from(width_px) << 32 | u64::from(height_px)).wrapping_mul(K);
+    let mut lanes = [seed, seed ^ 1, seed ^ 2, seed ^ 3];
+    let mut blocks = rgb.chunks_exact(32);
+    for b in &mut blocks {
+        for (k, lane) in lanes.iter_mut().enumerate() {
+            let v = u64::from_le_bytes(b[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+            *lane = mix(*lane, v);
+        }
     }
-    for &b in words.remainder() {
-        h = (h ^ u64::from(b)).wrapping_mul(K).rotate_left(27);
+    let mut h = lanes.iter().fold(0u64, |h, &l| mix(h, l));
+    for &b in blocks.remainder() {
+        h = mix(h, u64::from(b));
     }
     h ^ (rgb.len() as u64)
 }

@@ -24,7 +24,7 @@ use gvln_sim::robot::{AgentConfig, PlanarPose, PrimitiveAction};
 use gvln_sim::sensor::{CameraRig, NoisyOdometry, NormalizedPoint, Observation, OdometryNoise, PlanarDelta};
 
 use crate::error::{EnvError, Result};
-use crate::executor::{LocalMap, SimEnv};
+use crate::executor::{IntegrationParams, LocalMap, RayBatch, SimEnv};
 use crate::protocol::{Action, TurnDirection};
 
 /// Where the executor's pose comes from.
@@ -247,20 +247,13 @@ pub struct ExecutedMotion {
     pub goal_m: Option<[f32; 3]>,
 }
 
-/// One sampled pixel's ray in the agent base frame.
-#[derive(Clone, Copy, Debug)]
-struct BaseRay {
-    index: usize,
-    origin: Vec3,
-    direction: Vec3,
-}
-
 /// The low-level executor of one episode (reset it per episode).
 pub struct Executor {
     cfg: ExecutorConfig,
     agent: AgentConfig,
     rig: CameraRig,
-    rays: Vec<BaseRay>,
+    /// The sampled pixels' rays in the base frame.
+    rays: RayBatch,
     map: LocalMap,
     odometry: Option<NoisyOdometry>,
     estimate: PlanarPose,
@@ -304,11 +297,11 @@ impl Executor {
             for col in (0..l.width_px()).step_by(cfg.pixel_stride as usize) {
                 let px = l.panel_pixel_from_stitched(col, row)?;
                 let r = rig.ray_in_base(px.centre())?;
-                rays.push(BaseRay {
-                    index: row as usize * l.width_px() as usize + col as usize,
-                    origin: r.origin_m,
-                    direction: r.direction,
-                });
+                rays.push((
+                    row as usize * l.width_px() as usize + col as usize,
+                    r.origin_m,
+                    r.direction,
+                ));
             }
         }
         let odometry = match cfg.pose {
@@ -320,7 +313,7 @@ impl Executor {
             cfg,
             agent: agent.clone(),
             rig: rig.clone(),
-            rays,
+            rays: RayBatch::new(rays),
             odometry,
             estimate: start,
             last_true: start,
@@ -346,25 +339,21 @@ impl Executor {
     /// Integrate a depth frame taken at the current estimated pose into the map (every
     /// `pixel_stride`-th pixel; depth 0 or beyond `max_range_m` skipped).
     pub fn integrate(&mut self, obs: &Observation) {
-        let (lo, hi) = (self.agent.max_climb_m, self.agent.height_m);
-        // `to_world` with the heading's sine and cosine computed once per frame instead of per ray (the
-        // same arithmetic, so the same bits): integration runs after every primitive step.
+        // Batched (`RayBatch`): the same arithmetic ray by ray, so the same map bit for bit; the
+        // integration runs after every primitive step.
         let e = self.estimate;
-        let (s, c) = e.yaw_rad.sin_cos();
-        let (max_range_m, floor_band_m) = (self.cfg.max_range_m, self.cfg.floor_band_m);
-        for r in &self.rays {
-            let d = obs.depth_m[r.index];
-            if !(d > 0.0 && d <= max_range_m) {
-                continue;
-            }
-            let b = r.origin + d * r.direction;
-            let xy = [e.x_m + c * b.x - s * b.y, e.y_m + s * b.x + c * b.y];
-            if b.z.abs() <= floor_band_m {
-                self.map.add_hit(xy, true);
-            } else if b.z > lo && b.z < hi {
-                self.map.add_hit(xy, false);
-            }
-        }
+        let (sin, cos) = e.yaw_rad.sin_cos();
+        let p = IntegrationParams {
+            x_m: e.x_m,
+            y_m: e.y_m,
+            sin,
+            cos,
+            max_range_m: self.cfg.max_range_m,
+            floor_band_m: self.cfg.floor_band_m,
+            lo_m: self.agent.max_climb_m,
+            hi_m: self.agent.height_m,
+        };
+        self.rays.integrate(&mut self.map, &obs.depth_m, &p);
     }
 
     /// Integrate the env's current frame unless it already was.

@@ -196,6 +196,30 @@ impl LocalMap {
         *cell = cell.saturating_add(1);
     }
 
+    /// The binning geometry: origin of the original cell (0, 0), the current offset, the size in
+    /// cells and the cell size (for the executor's batched integration, `RayBatch`).
+    pub(crate) fn binning(&self) -> ([f32; 2], [i64; 2], (usize, usize), f32) {
+        (self.origin_m, self.offset, (self.width, self.height), self.cell_m)
+    }
+
+    /// Count one floor-support (`floor`) or obstacle hit in cell `k` (`j * width + i`, in the extent):
+    /// what [`LocalMap::add_hit`] does once it has found the cell.
+    #[inline]
+    pub(crate) fn count_hit(&mut self, k: usize, floor: bool) {
+        let cell = if floor {
+            &mut self.floor_hits[k]
+        } else {
+            &mut self.obstacle_hits[k]
+        };
+        *cell = cell.saturating_add(1);
+    }
+
+    /// Whether both maps hold the same hit counts (tests).
+    #[cfg(test)]
+    pub(crate) fn hits_equal(&self, other: &LocalMap) -> bool {
+        self.floor_hits == other.floor_hits && self.obstacle_hits == other.obstacle_hits
+    }
+
     /// Record a floor-support point (world frame, metres).
     pub fn add_floor(&mut self, p: Vec3) {
         if self.ensure_contains([p.x, p.y]) {

@@ -9,6 +9,7 @@
 #[allow(clippy::module_inception)]
 mod executor;
 mod local_map;
+mod ray_batch;
 mod sim_env;
 mod strided_depth;
 #[cfg(test)]
@@ -17,5 +18,6 @@ mod tests;
 pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
 pub(crate) use local_map::floor_i64;
 pub use local_map::{grid_astar, CellState, LocalMap};
+pub(crate) use ray_batch::{IntegrationParams, RayBatch};
 pub use sim_env::SimEnv;
 pub use strided_depth::StridedDepth;
