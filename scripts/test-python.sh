@@ -15,7 +15,10 @@ fi
 VENV="$(cd "$VENV" && pwd)"
 PY="$VENV/bin/python"
 # Only installs what is missing (fast when the venv is warm).
-"$PY" -m pip install -q maturin numpy gymnasium stable-baselines3 pytest mypy ruff ray trl
+"$PY" -m pip install -q maturin numpy gymnasium stable-baselines3 pytest mypy ruff ray trl trimesh pillow
+
+echo "== a textured GLB written by trimesh, imported and rendered by gvln (cargo test, now that trimesh is here)"
+GVLN_TEST_PYTHON="$PY" cargo test -q -p gvln-sim --test python_textured_mesh
 
 echo "== pip install ./py (maturin, release build)"
 "$PY" -m pip install -q --force-reinstall --no-deps ./py

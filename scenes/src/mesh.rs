@@ -8,6 +8,7 @@
 //! winding, when double-sided), with flat normals, and their per-vertex colours in
 //! [`TriMesh::colors_rgb`].
 
+use crate::mesh_texture::MeshTexture;
 use crate::scene::{InstanceId, Material, Part, Scene, SceneMesh, Shape};
 
 /// Largest distance between a cylinder and its polygonal approximation, metres.
@@ -33,6 +34,14 @@ pub struct TriMesh {
     /// Per-vertex sRGB colour, or empty when no part has vertex colours (then every vertex has
     /// its triangle material's colour). Once non-empty it holds one colour per vertex.
     pub colors_rgb: Vec<[u8; 3]>,
+    /// Per-vertex texture coordinates (see [`MeshTexture`]): empty when no part is textured,
+    /// else one per vertex (`[0, 0]` on untextured parts).
+    pub uvs: Vec<[f32; 2]>,
+    /// The textured parts' textures.
+    pub textures: Vec<MeshTexture>,
+    /// Index into [`TriMesh::textures`] of each triangle (`None`: untextured): empty when no
+    /// part is textured, else one entry per triangle.
+    pub triangle_texture: Vec<Option<u32>>,
 }
 
 /// Number of segments for a cylinder of this radius (between 8 and 64).
@@ -91,6 +100,20 @@ impl TriMesh {
             self.fill_colors();
         }
         let n = src.positions_m.len();
+        // a texture needs one finite UV per vertex (validation); otherwise the part is untextured
+        let texture = src.texture.as_ref().filter(|t| {
+            t.validate("").is_ok() && src.uvs.len() == n && src.uvs.iter().flatten().all(|c| c.is_finite())
+        });
+        let tex_index = texture.map(|t| {
+            self.textures.push(t.clone());
+            (self.textures.len() - 1) as u32
+        });
+        if tex_index.is_some() {
+            self.uvs.resize(self.positions_m.len(), [0.0; 2]);
+            self.triangle_texture.resize(self.triangles.len(), None);
+        }
+        // once a part is textured, every vertex has a UV and every triangle a texture entry
+        let textured = !self.textures.is_empty();
         for &ti in &spatial_order(src) {
             let t = &src.triangles[ti as usize];
             if t.iter().any(|&v| v as usize >= n) {
@@ -125,8 +148,19 @@ impl TriMesh {
                         let rgb = src.colors_rgb.get(t[k] as usize).copied().unwrap_or(material.rgb);
                         self.colors_rgb.push(rgb);
                     }
+                    if textured {
+                        let uv = if tex_index.is_some() {
+                            src.uvs[t[k] as usize]
+                        } else {
+                            [0.0; 2]
+                        };
+                        self.uvs.push(uv);
+                    }
                 }
                 self.push_tri([base, base + 1, base + 2], instance, mat);
+                if textured {
+                    *self.triangle_texture.last_mut().expect("pushed above") = tex_index;
+                }
             }
         }
     }
@@ -223,12 +257,18 @@ impl TriMesh {
         if !self.colors_rgb.is_empty() {
             self.colors_rgb.resize(self.positions_m.len(), part.material.rgb);
         }
+        if !self.textures.is_empty() {
+            self.uvs.resize(self.positions_m.len(), [0.0; 2]);
+        }
     }
 
     fn push_tri(&mut self, t: [u32; 3], instance: InstanceId, mat: u16) {
         self.triangles.push(t);
         self.triangle_instance.push(instance);
         self.triangle_material.push(mat);
+        if !self.textures.is_empty() {
+            self.triangle_texture.push(None);
+        }
     }
 }
 

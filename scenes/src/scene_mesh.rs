@@ -8,9 +8,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
+use crate::mesh_texture::MeshTexture;
 use crate::scene::{Material, Part, Shape};
 
-/// Triangles in the world frame, with optional per-vertex colours.
+/// Triangles in the world frame, with optional per-vertex colours and an optional base-colour
+/// texture mapped through per-vertex UVs (glTF `TEXCOORD_0`, OBJ `vt`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneMesh {
@@ -24,6 +26,14 @@ pub struct SceneMesh {
     /// Both faces are visible (glTF `doubleSided`); otherwise back faces are culled.
     #[serde(default)]
     pub double_sided: bool,
+    /// Per-vertex texture coordinates in glTF's convention (see [`MeshTexture`]); empty, or one
+    /// per vertex when there is a texture.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub uvs: Vec<[f32; 2]>,
+    /// Base-colour texture sampled per pixel through [`SceneMesh::uvs`], multiplied by the vertex
+    /// (or material) colour; `None`: no texture.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<MeshTexture>,
 }
 
 impl SceneMesh {
@@ -54,6 +64,8 @@ impl SceneMesh {
             triangles,
             colors_rgb: Vec::new(),
             double_sided: false,
+            uvs: Vec::new(),
+            texture: None,
         }
     }
 
@@ -128,6 +140,35 @@ impl SceneMesh {
                     self.colors_rgb.len()
                 ),
             ));
+        }
+        match (&self.texture, self.uvs.len()) {
+            (None, 0) => {}
+            (None, _) => {
+                return Err(SceneError::invalid(
+                    format!("{field}.uvs"),
+                    "texture coordinates without a texture",
+                ))
+            }
+            (Some(t), k) => {
+                t.validate(&format!("{field}.texture"))?;
+                if k != n {
+                    return Err(SceneError::invalid(
+                        format!("{field}.uvs"),
+                        format!("has {k} texture coordinates for {n} vertices (a texture needs one per vertex)"),
+                    ));
+                }
+                if let Some((i, j)) = self
+                    .uvs
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, uv)| (0..2).find(|&j| !uv[j].is_finite()).map(|j| (i, j)))
+                {
+                    return Err(SceneError::invalid(
+                        format!("{field}.uvs[{i}][{j}]"),
+                        format!("must be finite, found {}", self.uvs[i][j]),
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -366,11 +366,11 @@ fn red_blue_png() -> Vec<u8> {
     out.into_inner()
 }
 
-/// Base-colour textures are sampled at the vertices (nearest texel): a triangle whose UVs lie in
-/// the left half gets the left texel's colour, times the base colour factor; the same for an
-/// OBJ's `map_Kd` (whose v runs bottom-up).
+/// Base-colour textures are kept with the UVs for per-pixel sampling: the decoded RGBA texels
+/// of the PNG, the file's TEXCOORD_0 as they are, the base colour factor in the material (no
+/// vertex colours); an OBJ's `map_Kd` likewise, with its bottom-up `vt` flipped to top-down.
 #[test]
-fn textures_are_sampled_at_the_vertices() {
+fn textures_are_kept_with_their_uvs() {
     let png = red_blue_png();
     let pos: [[f32; 3]; 6] = [
         [0.0, 0.0, 0.0],
@@ -416,16 +416,19 @@ fn textures_are_sampled_at_the_vertices() {
     let Shape::Mesh { mesh, .. } = s.objects[0].parts[0].shape else {
         panic!()
     };
-    // red x factor (1, 1, 0.5) stays red; blue x 0.5 (linear) is sRGB 188; u = 1.9 wraps to 0.9
-    let want = [
-        [255, 0, 0],
-        [255, 0, 0],
-        [255, 0, 0],
-        [0, 0, 188],
-        [0, 0, 188],
-        [0, 0, 188],
-    ];
-    assert_eq!(s.meshes[mesh as usize].colors_rgb, want);
+    let m = &s.meshes[mesh as usize];
+    let red_blue = gvln_scenes::MeshTexture::new(2, 1, vec![255, 0, 0, 255, 0, 0, 255, 255]).unwrap();
+    assert_eq!(m.texture.as_ref(), Some(&red_blue));
+    assert_eq!(m.uvs, uv);
+    assert!(m.colors_rgb.is_empty());
+    // factor (1, 1, 0.5) linear: 0.5 is sRGB 188
+    assert_eq!(s.objects[0].parts[0].material.rgb, [255, 255, 188]);
+    // u = 0.1 samples the left texel, 1.9 wraps to 0.9: the right one
+    assert_eq!(red_blue.sample_rgb(uv[0][0], uv[0][1]), [255, 0, 0]);
+    assert_eq!(red_blue.sample_rgb(uv[5][0], uv[5][1]), [0, 0, 255]);
+    // the scene survives JSON with its texture
+    let back: Scene = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+    assert_eq!(back.meshes, s.meshes);
 
     let dir = temp_dir("tex");
     std::fs::write(dir.join("poster.png"), &png).unwrap();
@@ -438,14 +441,123 @@ fn textures_are_sampled_at_the_vertices() {
         panic!()
     };
     let m = &s.meshes[mesh as usize];
-    // by position: the triangle at x < 1.5 took the left (red) texel
-    for (p, c) in m.positions_m.iter().zip(&m.colors_rgb) {
-        assert_eq!(*c, if p[0] < 1.5 { [255, 0, 0] } else { [0, 0, 255] }, "{p:?}");
+    assert_eq!(m.texture.as_ref(), Some(&red_blue));
+    // by position (file y is world z): vt (0.1, 0.9) at x = 0 becomes (0.1, 0.1), vt (0.6, 0.1) at x = 2 (0.6, 0.9)
+    for (p, uv) in m.positions_m.iter().zip(&m.uvs) {
+        let want = match (p[0] as i32, p[2] as i32) {
+            (0, 0) => [0.1, 0.1],
+            (1, 0) => [0.2, 0.1],
+            (0, 1) => [0.3, 0.1],
+            (2, 0) => [0.6, 0.9],
+            (3, 0) => [0.7, 0.9],
+            _ => [0.8, 0.9],
+        };
+        assert!(
+            (uv[0] - want[0]).abs() < 1e-6 && (uv[1] - want[1]).abs() < 1e-6,
+            "{p:?}: {uv:?}"
+        );
     }
     let missing = "mtllib poster2.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl paper\nf 1 2 3\n";
     std::fs::write(dir.join("poster2.mtl"), "newmtl paper\nKd 1 1 1\nmap_Kd nowhere.png\n").unwrap();
     std::fs::write(dir.join("poster2.obj"), missing).unwrap();
     let e = import_reason(import_obj(dir.join("poster2.obj"), &ImportOptions::default()));
     assert!(e.contains("nowhere.png"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An HM3D-style semantic mesh written in the test: triangles painted with the key colours of a
+/// `*.semantic.txt` become one object per annotated object with its category and id; a colour
+/// the table lacks becomes one object of the default category (then ids are 1..n in table
+/// order); malformed tables are errors naming the line.
+#[test]
+fn hm3d_semantic_files_label_objects_by_vertex_colour() {
+    use gvln_scenes::import::{import_hm3d_semantic, SemanticTable};
+    // four triangles in the plane z = 0 (file y up: world z = file y), non-indexed; keys:
+    // chair 0x0a8014 (two triangles), wall 0xff0001, and an unlisted 0x010203
+    let keys: [[u8; 3]; 4] = [[0x0a, 0x80, 0x14], [0x0a, 0x80, 0x14], [0xff, 0x00, 0x01], [1, 2, 3]];
+    let mut bin = Vec::new();
+    for t in 0..4 {
+        let x = 2.0 * t as f32;
+        for p in [[x, 0.0, 0.0], [x + 1.0, 0.0, 0.0], [x, 0.0, -1.0]] {
+            for c in p {
+                bin.extend_from_slice(&f32::to_le_bytes(c));
+            }
+        }
+    }
+    let col_off = bin.len();
+    for k in keys {
+        for _ in 0..3 {
+            bin.extend_from_slice(&[k[0], k[1], k[2], 255]);
+        }
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 1}}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 12, "type": "VEC3", "min": [0.0, 0.0, -1.0], "max": [7.0, 0.0, 0.0]},
+            {"bufferView": 1, "componentType": 5121, "normalized": true, "count": 12, "type": "VEC4"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": col_off},
+            {"buffer": 0, "byteOffset": col_off, "byteLength": 48}
+        ],
+        "buffers": [{"byteLength": bin.len()}]
+    });
+    let dir = temp_dir("semantic");
+    std::fs::write(dir.join("x.semantic.glb"), glb(&doc, &bin)).unwrap();
+    let txt = "HM3D Semantic Annotations\n7,0A8014,\"Chair\",2\n12,FF0001,\"wall, painted\",-1\n";
+    std::fs::write(dir.join("x.semantic.txt"), txt).unwrap();
+    let s = import_hm3d_semantic(
+        dir.join("x.semantic.glb"),
+        dir.join("x.semantic.txt"),
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    let got: Vec<(u16, &str, usize)> = s
+        .objects
+        .iter()
+        .map(|o| {
+            let Shape::Mesh { mesh, .. } = o.parts[0].shape else {
+                panic!()
+            };
+            (o.id, o.category.as_str(), s.meshes[mesh as usize].triangles.len())
+        })
+        .collect();
+    // the unlisted colour forces sequential ids
+    assert_eq!(got, [(1, "chair", 2), (2, "wall, painted", 1), (3, "mesh", 1)]);
+    // the chair's triangles are the first two (x in [0, 3]), in the world frame (z = file y = 0)
+    let Shape::Mesh { mesh, .. } = s.objects[0].parts[0].shape else {
+        panic!()
+    };
+    let m = &s.meshes[mesh as usize];
+    assert!(m
+        .positions_m
+        .iter()
+        .all(|p| p[0] <= 3.0 && p[2] == 0.0 && (0.0..=1.0).contains(&p[1])));
+    // without the unlisted triangle the file's ids are kept
+    let txt3 = format!("{txt}3,010203,\"rug\",0\n");
+    std::fs::write(dir.join("y.semantic.txt"), txt3).unwrap();
+    let s = import_hm3d_semantic(
+        dir.join("x.semantic.glb"),
+        dir.join("y.semantic.txt"),
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    let ids: Vec<(u16, &str)> = s.objects.iter().map(|o| (o.id, o.category.as_str())).collect();
+    assert_eq!(ids, [(7, "chair"), (12, "wall, painted"), (3, "rug")]);
+    // bad tables: the line is named
+    for (bad, want) in [
+        ("1,0A80,\"chair\",0", "line 1: colour"),
+        ("x\n0,0A8014,\"chair\",0", "line 2: object id"),
+        (
+            "1,0A8014,\"chair\",0\n2,0A8014,\"sofa\",1",
+            "line 2: colour 0A8014 repeated",
+        ),
+        ("1,0A8014,chair,0", "line 1: expected"),
+        ("header only", "no annotated object"),
+    ] {
+        let e = SemanticTable::parse(bad, "t.txt").unwrap_err().to_string();
+        assert!(e.contains(want), "{bad:?}: {e}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

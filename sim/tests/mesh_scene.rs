@@ -138,6 +138,7 @@ fn hand_made_mesh_room_has_the_analytic_navigable_area() {
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         colors_rgb: Vec::new(),
         double_sided: false,
+        ..Default::default()
     };
     // a cube, and a shelf board hovering above the agent (2 m): not an obstacle
     let meshes = [
@@ -270,6 +271,61 @@ fn an_inward_room_shell_is_walkable_inside() {
     assert!((4.0 + 5.0 * hit.toi - (8.0 - r)).abs() < 1e-3, "{hit:?}");
 }
 
+/// CPU time of this thread, seconds (Linux `/proc/thread-self/schedstat`), for benchmarks on a
+/// shared machine; `None` elsewhere.
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
+/// FNV-1a over the frames of `renderer` from 36 poses in the tessellated room (RGB, depth bits,
+/// ids), at `w` x `h`.
+fn room_frames_hash(renderer: &gvln_sim::render::Renderer, w: u32, h: u32) -> u64 {
+    use gvln_sim::render::{CameraSpec, RenderScratch, RgbdTarget};
+    let cam = CameraSpec::from_hfov(w, h, 90f32.to_radians(), 0.05, 20.0).unwrap();
+    let n = (w * h) as usize;
+    let (mut rgb, mut depth, mut id) = (vec![0u8; 3 * n], vec![0f32; n], vec![0u16; n]);
+    let mut scratch = RenderScratch::default();
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |b: u8| hash = (hash ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    for p in room_bench_poses() {
+        let mut target = RgbdTarget::new(&mut rgb, &mut depth, &mut id, w, h).unwrap();
+        renderer.render(&cam, &p, &mut target, &mut scratch).unwrap();
+        rgb.iter().for_each(|&b| eat(b));
+        depth.iter().flat_map(|d| d.to_bits().to_le_bytes()).for_each(&mut eat);
+        id.iter().flat_map(|i| i.to_le_bytes()).for_each(&mut eat);
+    }
+    hash
+}
+
+/// The benchmark's camera poses: optical frames 1.25 m up on a 1.5 m circle, every 10 degrees.
+fn room_bench_poses() -> Vec<gvln_sim::math::Pose> {
+    // optical (x right, y down, z forward) from base (x fwd, z up)
+    let optical = gvln_sim::math::Pose::from_parts(
+        Vec3::new(0.0, 0.0, 1.25),
+        gvln_sim::math::Rot3::from_mat3(&gvln_sim::math::Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X)),
+    );
+    (0..36)
+        .map(|k| {
+            let yaw = k as f32 * 10f32.to_radians();
+            gvln_sim::robot::PlanarPose::new(4.0 + 1.5 * yaw.cos(), 4.0 + 1.5 * yaw.sin(), yaw).world_from_base()
+                * optical
+        })
+        .collect()
+}
+
+/// The culling shortcuts for large meshes (group and triangle occlusion tests, the tiny-triangle
+/// path) change no bit: the tessellated room renders the same as with occlusion culling off and
+/// the scalar kernels (the plain reference loop).
+#[test]
+fn large_mesh_culling_changes_no_bit() {
+    use gvln_sim::render::Renderer;
+    let scene = tessellated_room(90, 3);
+    let fast = Renderer::new(&scene);
+    let plain = Renderer::new(&scene).with_occlusion_culling(false).with_simd(false);
+    assert_eq!(room_frames_hash(&fast, 96, 72), room_frames_hash(&plain, 96, 72));
+}
+
 /// Frames per second on a ~10⁵-triangle mesh at 320x240 (run with
 /// `cargo test --release -p gvln-sim --test mesh_scene -- --ignored --nocapture`;
 /// `GVLN_MESH_BENCH_N=380` tessellates ~10⁶ triangles).
@@ -282,40 +338,54 @@ fn bench_frames_per_second_on_a_1e5_triangle_mesh() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(120);
     let scene = tessellated_room(n, 2);
+    if let Ok(path) = std::env::var("GVLN_MESH_BENCH_MJCF") {
+        // the same triangles for the MuJoCo peer (benches/peers/bench_mujoco_mesh.py)
+        std::fs::write(&path, gvln_scenes::to_mjcf(&scene)).unwrap();
+        println!("wrote {path}");
+    }
     let t0 = std::time::Instant::now();
     let renderer = Renderer::new(&scene);
     let build = t0.elapsed().as_secs_f64();
     let cam = CameraSpec::from_hfov(320, 240, 90f32.to_radians(), 0.05, 20.0).unwrap();
     let (mut rgb, mut depth, mut id) = (vec![0u8; 320 * 240 * 3], vec![0f32; 320 * 240], vec![0u16; 320 * 240]);
     let mut scratch = RenderScratch::default();
-    let poses: Vec<gvln_sim::math::Pose> = (0..36)
-        .map(|k| {
-            let yaw = k as f32 * 10f32.to_radians();
-            gvln_sim::robot::PlanarPose::new(4.0 + 1.5 * yaw.cos(), 4.0 + 1.5 * yaw.sin(), yaw).world_from_base()
-        })
-        .collect();
-    // optical frame 1.25 m up, level: optical (x right, y down, z forward) from base (x fwd, z up)
-    let optical = gvln_sim::math::Pose::from_parts(
-        Vec3::new(0.0, 0.0, 1.25),
-        gvln_sim::math::Rot3::from_mat3(&gvln_sim::math::Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X)),
-    );
-    let mut frames = 0;
-    let t = std::time::Instant::now();
-    while t.elapsed().as_secs_f64() < 3.0 {
-        for p in &poses {
-            let mut target = RgbdTarget::new(&mut rgb, &mut depth, &mut id, 320, 240).unwrap();
-            renderer
-                .render(&cam, &(*p * optical), &mut target, &mut scratch)
-                .unwrap();
-            frames += 1;
+    let poses = room_bench_poses();
+    // the same-run reference: the plain loop (no occlusion culling), same kernels
+    let plain = renderer.clone().with_occlusion_culling(false);
+    let mut fps = Vec::new();
+    let mut cpu_fps = Vec::new();
+    for r in [&renderer, &plain] {
+        let mut frames = 0;
+        let t = std::time::Instant::now();
+        let c0 = thread_cpu_s();
+        while t.elapsed().as_secs_f64() < 3.0 {
+            for p in &poses {
+                let mut target = RgbdTarget::new(&mut rgb, &mut depth, &mut id, 320, 240).unwrap();
+                r.render(&cam, p, &mut target, &mut scratch).unwrap();
+                frames += 1;
+            }
         }
+        fps.push(frames as f64 / t.elapsed().as_secs_f64());
+        cpu_fps.push(c0.zip(thread_cpu_s()).map(|(a, b)| frames as f64 / (b - a)));
+        assert!(depth.iter().all(|d| *d > 0.0), "the shell surrounds the camera");
     }
-    let secs = t.elapsed().as_secs_f64();
-    assert!(depth.iter().all(|d| *d > 0.0), "the shell surrounds the camera");
+    let (h_fast, h_plain) = (
+        room_frames_hash(&renderer, 320, 240),
+        room_frames_hash(&plain, 320, 240),
+    );
+    assert_eq!(h_fast, h_plain);
+    if let [Some(a), Some(b)] = cpu_fps[..] {
+        println!(
+            "per CPU second of this thread: {a:.1} frames (plain loop {b:.1}, ratio {:.2})",
+            a / b
+        );
+    }
     println!(
-        "{} triangles, renderer build {:.3} s: {:.1} frames/s at 320x240 ({frames} frames, {secs:.2} s)",
+        "{} triangles, renderer build {:.3} s: {:.1} frames/s wall at 320x240 (plain loop without occlusion culling: {:.1}, ratio {:.2}); frames hash {h_fast:016x}",
         renderer.triangle_count(),
         build,
-        frames as f64 / secs
+        fps[0],
+        fps[1],
+        fps[0] / fps[1]
     );
 }

@@ -12,10 +12,9 @@ use std::path::Path;
 use gltf::mesh::Mode;
 use serde_json::Value;
 
-use super::{
-    build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts, Texture,
-};
+use super::{build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts};
 use crate::error::{Result, SceneError};
+use crate::mesh_texture::MeshTexture;
 use crate::scene::{Material, Pattern, Scene};
 use crate::scene_mesh::SceneMesh;
 
@@ -57,7 +56,7 @@ fn import_bytes(
         } else {
             Vec::new()
         };
-        let textures: Vec<Option<Texture>> = images.iter().map(to_texture).collect();
+        let textures: Vec<Option<MeshTexture>> = images.iter().map(to_texture).collect();
         let mut objects = Vec::new();
         let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
             Some(s) => s.nodes().collect(),
@@ -120,7 +119,7 @@ fn det3(m: &[[f32; 4]; 4]) -> f32 {
         + m[2][0] * (m[0][1] * m[1][2] - m[1][1] * m[0][2])
 }
 
-fn to_texture(d: &gltf::image::Data) -> Option<Texture> {
+fn to_texture(d: &gltf::image::Data) -> Option<MeshTexture> {
     use gltf::image::Format;
     let (w, h) = (d.width as usize, d.height as usize);
     let (channels, bytes_per) = match d.format {
@@ -141,20 +140,18 @@ fn to_texture(d: &gltf::image::Data) -> Option<Texture> {
     }
     // 16-bit channels are little-endian: the high byte is the second
     let byte = |px: &[u8], c: usize| px[c * bytes_per + bytes_per - 1];
-    let rgb = d
+    let rgba = d
         .pixels
         .chunks_exact(stride)
         .take(w * h)
-        .map(|px| match channels {
-            1 | 2 => [byte(px, 0); 3],
-            _ => [byte(px, 0), byte(px, 1), byte(px, 2)],
+        .flat_map(|px| match channels {
+            1 => [byte(px, 0), byte(px, 0), byte(px, 0), 255],
+            2 => [byte(px, 0), byte(px, 0), byte(px, 0), byte(px, 1)],
+            3 => [byte(px, 0), byte(px, 1), byte(px, 2), 255],
+            _ => [byte(px, 0), byte(px, 1), byte(px, 2), byte(px, 3)],
         })
         .collect();
-    Some(Texture {
-        width: w,
-        height: h,
-        rgb,
-    })
+    MeshTexture::new(d.width, d.height, rgba).ok()
 }
 
 fn extras_value(e: &gltf::json::Extras) -> Option<Value> {
@@ -199,7 +196,7 @@ fn read_node(
     mesh: &gltf::Mesh,
     m: &[[f32; 4]; 4],
     buffers: &[gltf::buffer::Data],
-    textures: &[Option<Texture>],
+    textures: &[Option<MeshTexture>],
     options: &ImportOptions,
     shown: &str,
 ) -> Result<(usize, PendingObject)> {
@@ -270,32 +267,31 @@ fn read_node(
         let f = pbr.base_color_factor();
         let factor = [f[0], f[1], f[2]];
         let material = Material::new(factor.map(linear_to_srgb_u8), pattern_from_name(mat.name()));
-        // per-vertex linear colour: factor x COLOR_0 x texture at the vertex
+        // per-vertex linear colour: factor x COLOR_0; the texture multiplies it per pixel
         let vcol: Option<Vec<[f32; 3]>> = reader.read_colors(0).map(|c| c.into_rgb_f32().collect());
         let tex = pbr.base_color_texture().and_then(|info| {
             let img = info.texture().source().index();
             let t = textures.get(img)?.as_ref()?;
             let uv: Vec<[f32; 2]> = reader.read_tex_coords(info.tex_coord())?.into_f32().collect();
-            Some((t, uv))
+            // a texture needs one finite UV per vertex; a primitive without is shown untextured
+            (uv.len() == n && uv.iter().flatten().all(|c| c.is_finite())).then(|| (t.clone(), uv))
         });
-        let colors_rgb = if vcol.is_some() || tex.is_some() {
-            (0..n)
-                .map(|v| {
-                    let mut c = factor;
-                    if let Some(vc) = vcol.as_ref().and_then(|vc| vc.get(v)) {
-                        c = std::array::from_fn(|k| c[k] * vc[k]);
-                    }
-                    if let Some((t, uv)) = &tex {
-                        if let Some(uv) = uv.get(v) {
-                            let s = t.sample_linear(*uv);
-                            c = std::array::from_fn(|k| c[k] * s[k]);
-                        }
-                    }
-                    c.map(linear_to_srgb_u8)
-                })
-                .collect()
-        } else {
-            Vec::new()
+        let colors_rgb = match &vcol {
+            // semantic keys: the stored bytes exactly
+            Some(_) if options.raw_vertex_colors => reader
+                .read_colors(0)
+                .map(|c| c.into_rgb_u8().collect::<Vec<[u8; 3]>>())
+                .filter(|c| c.len() == n)
+                .unwrap_or_default(),
+            Some(vc) if vc.len() == n => vc
+                .iter()
+                .map(|c| std::array::from_fn::<f32, 3, _>(|k| factor[k] * c[k]).map(linear_to_srgb_u8))
+                .collect(),
+            _ => Vec::new(),
+        };
+        let (texture, uvs) = match tex {
+            Some((t, uv)) => (Some(t), uv),
+            None => (None, Vec::new()),
         };
         meshes.push((
             SceneMesh {
@@ -303,6 +299,8 @@ fn read_node(
                 triangles,
                 colors_rgb,
                 double_sided: mat.double_sided(),
+                uvs,
+                texture,
             },
             material,
         ));

@@ -33,6 +33,10 @@ pub struct ImportOptions {
     pub name: Option<String>,
     /// Category of objects the file gives no name or label to.
     pub default_category: String,
+    /// glTF only: keep `COLOR_0` as its 8-bit values (no base-colour factor, no linear-to-sRGB
+    /// conversion), for semantic meshes whose vertex colours are object keys
+    /// ([`crate::import::import_hm3d_semantic`]). Default `false`.
+    pub raw_vertex_colors: bool,
 }
 
 impl Default for ImportOptions {
@@ -42,6 +46,7 @@ impl Default for ImportOptions {
             offset_m: [0.0; 3],
             name: None,
             default_category: "mesh".to_string(),
+            raw_vertex_colors: false,
         }
     }
 }

@@ -10,18 +10,20 @@
 //!
 //! What is read, for both formats: triangles (polygons fan-triangulated), object names as
 //! categories, per-vertex colours, the base colour (glTF `baseColorFactor`, MTL `Kd`, taken as
-//! linear RGB), and the base-colour texture **sampled at the vertices** (nearest texel, repeat):
-//! the renderer shades flat per triangle, so a texture finer than the mesh is blurred to it.
+//! linear RGB), and the base-colour texture kept with the `TEXCOORD_0` UVs
+//! ([`crate::MeshTexture`]; the renderer samples it per pixel, nearest texel, repeat).
 //! Files written by our own exporter ([`crate::to_glb`]) carry their instance ids, categories,
 //! rooms, collision flags, patterns and the house's rooms, doors and bounds, and round-trip them.
 
 mod gltf_import;
 mod import_options;
 mod obj_import;
+mod semantic_table;
 
 pub use gltf_import::{import_gltf, import_gltf_slice};
 pub use import_options::{ImportOptions, UpAxis};
 pub use obj_import::import_obj;
+pub use semantic_table::{import_hm3d_semantic, SemanticEntry, SemanticTable};
 
 use crate::error::{Result, SceneError};
 use crate::scene::{category, Door, InstanceId, Material, Object, Rect, Room, Scene};
@@ -220,36 +222,4 @@ pub(crate) fn linear_to_srgb_u8(l: f32) -> u8 {
         1.055 * l.powf(1.0 / 2.4) - 0.055
     };
     (255.0 * s).round().clamp(0.0, 255.0) as u8
-}
-
-/// sRGB 8-bit to linear [0, 1].
-pub(crate) fn srgb_u8_to_linear(c: u8) -> f32 {
-    let s = c as f32 / 255.0;
-    if s <= 0.04045 {
-        s / 12.92
-    } else {
-        ((s + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// A decoded base-colour texture, sRGB 8-bit RGB, row-major from the top (glTF's v = 0).
-pub(crate) struct Texture {
-    pub width: usize,
-    pub height: usize,
-    pub rgb: Vec<[u8; 3]>,
-}
-
-impl Texture {
-    /// Linear RGB of the nearest texel to `(u, v)`, repeating outside [0, 1].
-    pub fn sample_linear(&self, uv: [f32; 2]) -> [f32; 3] {
-        if self.width == 0 || self.height == 0 || !(uv[0].is_finite() && uv[1].is_finite()) {
-            return [1.0; 3];
-        }
-        let wrap = |t: f32, n: usize| -> usize {
-            let f = t - t.floor();
-            ((f * n as f32) as usize).min(n - 1)
-        };
-        let (i, j) = (wrap(uv[0], self.width), wrap(uv[1], self.height));
-        self.rgb[j * self.width + i].map(srgb_u8_to_linear)
-    }
 }

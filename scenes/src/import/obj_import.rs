@@ -2,15 +2,15 @@
 //!
 //! Each OBJ object/group (`o`/`g`) becomes one [`crate::Object`] named by it, one mesh part per
 //! material used. Polygons are fan-triangulated by `tobj`. Colour: MTL `Kd` (taken as linear
-//! RGB, like glTF's factor), times `v x y z r g b` vertex colours where present, times the
-//! `map_Kd` texture sampled at the vertices (OBJ's `v` runs bottom-up).
+//! RGB, like glTF's factor), times `v x y z r g b` vertex colours where present, and the
+//! `map_Kd` texture kept with the `vt` UVs (flipped to glTF's top-down `v`) for per-pixel
+//! sampling.
 
 use std::path::Path;
 
-use super::{
-    build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts, Texture,
-};
+use super::{build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts};
 use crate::error::{Result, SceneError};
+use crate::mesh_texture::MeshTexture;
 use crate::scene::{Material, Pattern, Scene};
 use crate::scene_mesh::SceneMesh;
 
@@ -42,7 +42,7 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             Err(_) => Vec::new(),
         };
         let base = path.parent().unwrap_or(Path::new("."));
-        let mut textures: Vec<Option<Texture>> = Vec::with_capacity(materials.len());
+        let mut textures: Vec<Option<MeshTexture>> = Vec::with_capacity(materials.len());
         for m in &materials {
             textures.push(match &m.diffuse_texture {
                 Some(file) if !file.trim().is_empty() => Some(
@@ -83,22 +83,25 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             let tex = mesh.material_id.and_then(|i| textures.get(i)).and_then(|t| t.as_ref());
             let has_vc = mesh.vertex_color.len() == 3 * n && n > 0;
             let has_uv = mesh.texcoords.len() == 2 * n && n > 0;
-            let colors_rgb = if has_vc || (tex.is_some() && has_uv) {
+            let colors_rgb = if has_vc {
                 (0..n)
                     .map(|v| {
-                        let mut c = kd;
-                        if has_vc {
-                            c = std::array::from_fn(|k| c[k] * mesh.vertex_color[3 * v + k]);
-                        }
-                        if let (Some(t), true) = (tex, has_uv) {
-                            let s = t.sample_linear([mesh.texcoords[2 * v], 1.0 - mesh.texcoords[2 * v + 1]]);
-                            c = std::array::from_fn(|k| c[k] * s[k]);
-                        }
-                        c.map(linear_to_srgb_u8)
+                        std::array::from_fn::<f32, 3, _>(|k| kd[k] * mesh.vertex_color[3 * v + k])
+                            .map(linear_to_srgb_u8)
                     })
                     .collect()
             } else {
                 Vec::new()
+            };
+            // OBJ's v runs bottom-up, glTF's (ours) top-down
+            let (texture, uvs) = match tex {
+                Some(t) if has_uv && mesh.texcoords.iter().all(|c| c.is_finite()) => (
+                    Some(t.clone()),
+                    (0..n)
+                        .map(|v| [mesh.texcoords[2 * v], 1.0 - mesh.texcoords[2 * v + 1]])
+                        .collect(),
+                ),
+                _ => (None, Vec::new()),
             };
             let category = category_from_name(&model.name).unwrap_or_else(|| options.default_category.clone());
             let part = (
@@ -107,6 +110,8 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
                     triangles,
                     colors_rgb,
                     double_sided: false,
+                    uvs,
+                    texture,
                 },
                 material,
             );
@@ -132,12 +137,8 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
     })
 }
 
-fn load_texture(path: &Path) -> std::result::Result<Texture, String> {
-    let img = image::open(path).map_err(|e| e.to_string())?.to_rgb8();
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    Ok(Texture {
-        width: w,
-        height: h,
-        rgb: img.pixels().map(|p| p.0).collect(),
-    })
+fn load_texture(path: &Path) -> std::result::Result<MeshTexture, String> {
+    let img = image::open(path).map_err(|e| e.to_string())?.to_rgba8();
+    let (w, h) = (img.width(), img.height());
+    MeshTexture::new(w, h, img.into_raw()).map_err(|e| e.to_string())
 }

@@ -62,6 +62,30 @@ impl OcclusionTiles {
         true
     }
 
+    /// A lower bound (bits) of the smallest 1/z stored in the tiles meeting pixel columns
+    /// `x0..=x1`, rows `y0..=y1`: a surface whose 1/z stays below it there is hidden. Dirty
+    /// tiles are not recomputed: writes only raise stored 1/z, so a stale minimum is a lower
+    /// bound and the test stays conservative, without re-reading 256 pixels per test (the
+    /// per-triangle [`OcclusionTiles::hides_box`] refreshes them). Stops early (returning the
+    /// running minimum) once it is `<= floor`.
+    pub(crate) fn box_min(&self, x: (usize, usize), y: (usize, usize), floor: u32) -> u32 {
+        let mut m = u32::MAX;
+        for ty in y.0 / TILE_PX..=y.1 / TILE_PX {
+            for tx in x.0 / TILE_PX..=x.1 / TILE_PX {
+                m = m.min(self.min[ty * self.tiles_x + tx]);
+                if m <= floor {
+                    return m;
+                }
+            }
+        }
+        m
+    }
+
+    /// Count one group or triangle skipped as hidden (for tests).
+    pub(crate) fn note_skipped(&mut self) {
+        self.skipped += 1;
+    }
+
     /// Note that pixel columns `x.0..=x.1`, rows `y.0..=y.1` may have been written.
     #[inline(always)]
     pub(crate) fn mark_box(&mut self, x: (usize, usize), y: (usize, usize)) {

@@ -192,6 +192,38 @@ pub(crate) fn raster_scalar(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], ti
     }
 }
 
+/// [`raster_scalar`] for a triangle whose bounding box holds a few pixels: each pixel tested
+/// with the per-pixel coverage definition (which [`row_span`] reproduces exactly), the same
+/// depth test.
+#[inline(always)]
+pub(crate) fn raster_tiny(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], tiles: Option<&mut OcclusionTiles>) {
+    let mut wrote = false;
+    for y in s.y0..=s.y1 {
+        let py = y as f32 + 0.5;
+        let rb = [0, 1, 2].map(|k| s.b[k] * py + s.c[k]);
+        let zrow = s.plane[1] * py + s.plane[2];
+        let row = y * s.w;
+        for x in s.x0 as usize..=s.x1 as usize {
+            let px = x as f32 + 0.5;
+            if !(0..3).all(|k| s.a[k] * px + rb[k] >= s.thr[k]) {
+                continue;
+            }
+            let iz = s.plane[0] * px + zrow;
+            let i = row + x;
+            let old = inv_z[i];
+            if iz > old || (iz == old && (s.tri as i32) < (tri[i] as i32)) {
+                inv_z[i] = iz;
+                tri[i] = s.tri;
+                wrote = true;
+            }
+        }
+    }
+    // only tiles actually written need their farthest depth recomputed
+    if let (true, Some(t)) = (wrote, tiles) {
+        t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
+    }
+}
+
 /// Constants of one run of pixels showing one triangle, for the resolve pass.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RunShade {
@@ -644,6 +676,7 @@ mod tests {
         let mut want = (vec![0.05f32; n], vec![u32::MAX; n]);
         let mut scalar = want.clone();
         let mut simd = want.clone();
+        let mut tiny = want.clone();
         let tris = triangles(&mut rng, w as f32, h as f32);
         for (t, v) in tris.iter().enumerate() {
             // planes with equal depths across triangles, so ties are decided by id
@@ -673,12 +706,15 @@ mod tests {
                 }
             }
             raster_scalar(&s, &mut scalar.0, &mut scalar.1, None);
+            raster_tiny(&s, &mut tiny.0, &mut tiny.1, None);
             #[cfg(target_arch = "x86_64")]
             if avx2_available() {
                 // SAFETY: AVX2 was detected; the buffers have PAD spare elements.
                 unsafe { avx2::raster(&s, &mut simd.0, &mut simd.1, None) };
             }
         }
+        assert_eq!(tiny.1, want.1);
+        assert!(tiny.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));
         assert_eq!(scalar.1, want.1);
         assert!(scalar.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));
         assert!(want.1.iter().filter(|&&t| t != u32::MAX).count() > (w * h) as usize / 2);

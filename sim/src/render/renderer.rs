@@ -10,9 +10,12 @@
 //!    that triangles sharing an edge tile it without gaps or double hits;
 //! 4. resolve: one pass over the pixels writes depth (z, metres), instance id and the shaded colour
 //!    of the visible fragment only (world position = camera + z * ray; flat light per triangle,
-//!    procedural pattern in world coordinates).
+//!    procedural pattern in world coordinates). Textured mesh triangles sample their image per
+//!    pixel at the UV of that world point: UVs are affine on the triangle's plane, so evaluating
+//!    the affine map at the exact ray-plane intersection is the perspective-correct barycentric
+//!    interpolation (nearest texel, repeat wrap).
 
-use gvln_scenes::{InstanceId, Pattern, Scene, TriMesh};
+use gvln_scenes::{InstanceId, MeshTexture, Pattern, Scene, TriMesh};
 
 use crate::error::{Result, SimError};
 use crate::math::{Mat3, Pose, Vec3};
@@ -43,7 +46,53 @@ struct TriShade {
     tex_v: Vec3,
     /// Byte offset of the pattern texture in [`shading::textures`], `None` for plain colour.
     tex: Option<u32>,
+    /// Index into [`Renderer::uv_maps`] for a textured mesh triangle (then `k` is the lit sRGB
+    /// colour divided by 255, and `tex` is `None`).
+    uv: Option<u32>,
     instance: InstanceId,
+}
+
+/// The affine map from world points on a textured triangle's plane to texel coordinates.
+#[derive(Clone, Copy, Debug)]
+struct UvMap {
+    /// A vertex of the triangle, and its texel coordinates (UV times the image size).
+    origin: Vec3,
+    st0: [f32; 2],
+    /// World gradients (texels per metre, in the plane) of the two texel coordinates.
+    gs: Vec3,
+    gt: Vec3,
+    /// Index into [`Renderer::mesh_textures`].
+    image: u32,
+}
+
+impl UvMap {
+    /// The map of triangle `v` with texel coordinates `st`, or `None` if it is not finite
+    /// (a degenerate triangle). Solved in f64: `g = a e1 + b e2` with `g·e1 = ds1`, `g·e2 = ds2`.
+    fn new(v: [Vec3; 3], st: [[f32; 2]; 3], image: u32) -> Option<UvMap> {
+        let d = |a: Vec3| [a.x as f64, a.y as f64, a.z as f64];
+        let (e1, e2) = (d(v[1] - v[0]), d(v[2] - v[0]));
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (a11, a12, a22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+        let det = a11 * a22 - a12 * a12;
+        let grad = |k: usize| {
+            let (d1, d2) = ((st[1][k] - st[0][k]) as f64, (st[2][k] - st[0][k]) as f64);
+            let a = (a22 * d1 - a12 * d2) / det;
+            let b = (a11 * d2 - a12 * d1) / det;
+            Vec3::new(
+                (a * e1[0] + b * e2[0]) as f32,
+                (a * e1[1] + b * e2[1]) as f32,
+                (a * e1[2] + b * e2[2]) as f32,
+            )
+        };
+        let (gs, gt) = (grad(0), grad(1));
+        (gs.is_finite() && gt.is_finite() && st[0].iter().all(|c| c.is_finite())).then_some(UvMap {
+            origin: v[0],
+            st0: st[0],
+            gs,
+            gt,
+            image,
+        })
+    }
 }
 
 /// A group of triangles culled together by its bounding box.
@@ -53,6 +102,12 @@ struct ObjectBounds {
     half: Vec3,
     tris: std::ops::Range<u32>,
 }
+
+/// Smallest pixel bounding box (pixels) whose triangle gets its own occlusion test.
+const OCCLUSION_TEST_MIN_PX: usize = 64;
+
+/// Largest pixel bounding box (pixels) drawn by testing each pixel instead of row spans.
+const TINY_TRIANGLE_PX: usize = 4;
 
 /// Triangles per frustum-culling group (a box has 12).
 const CULL_GROUP_TRIANGLES: u32 = 12;
@@ -91,6 +146,9 @@ pub struct Renderer {
     geom: Vec<TriGeom>,
     shade: Vec<TriShade>,
     objects: Vec<ObjectBounds>,
+    /// Texel maps of textured mesh triangles, and their images.
+    uv_maps: Vec<UvMap>,
+    mesh_textures: Vec<MeshTexture>,
     textures: &'static [u8],
     simd: bool,
     occlusion: bool,
@@ -115,6 +173,7 @@ impl Renderer {
         let mut geom = Vec::with_capacity(mesh.len());
         let mut shade = Vec::with_capacity(mesh.len());
         let mut objects = Vec::new();
+        let mut uv_maps = Vec::new();
         let tex_bytes = (shading::TEX_SIZE * shading::TEX_SIZE) as u32;
         let lin: Vec<[f32; 3]> = mesh
             .materials
@@ -160,11 +219,31 @@ impl Renderer {
                     (Vec3::new(-n.y, n.x, 0.0).normalize(), Vec3::Z)
                 };
                 let pattern = mesh.materials[m].pattern;
+                // a textured mesh triangle: its image replaces the procedural pattern
+                let uv = mesh.triangle_texture.get(t).copied().flatten().and_then(|image| {
+                    let img = mesh.textures.get(image as usize)?;
+                    let (sw, sh) = (img.width_px as f32, img.height_px as f32);
+                    let st = mesh.triangles[t].map(|i| {
+                        let uv = mesh.uvs.get(i as usize).copied().unwrap_or([0.0; 2]);
+                        [uv[0] * sw, uv[1] * sh]
+                    });
+                    let map = UvMap::new(v, st, image)?;
+                    uv_maps.push(map);
+                    Some((uv_maps.len() - 1) as u32)
+                });
+                let (scale, tex) = match uv {
+                    Some(_) => (255.0, None),
+                    None => (
+                        shading::TEX_ONE,
+                        (pattern != Pattern::Plain).then(|| shading::pattern_index(pattern) as u32 * tex_bytes),
+                    ),
+                };
                 shade.push(TriShade {
-                    k: base.map(|c| shading::linear_to_srgb(c * light) / shading::TEX_ONE),
+                    k: base.map(|c| shading::linear_to_srgb(c * light) / scale),
                     tex_u: tex_u * shading::TEX_PER_M,
                     tex_v: tex_v * shading::TEX_PER_M,
-                    tex: (pattern != Pattern::Plain).then(|| shading::pattern_index(pattern) as u32 * tex_bytes),
+                    tex,
+                    uv,
                     instance: mesh.triangle_instance[t],
                 });
             }
@@ -201,6 +280,8 @@ impl Renderer {
             geom,
             shade,
             objects,
+            uv_maps,
+            mesh_textures: mesh.textures,
             textures: shading::textures(),
             simd: raster::avx2_available(),
             occlusion: true,
@@ -347,6 +428,15 @@ impl Renderer {
             return false;
         };
         let (xa, xb, ya, yb) = (x0 + 0.5, x1 + 0.5, y0 + 0.5, y1 + 0.5);
+        let (bx, by) = ((x0 as usize, x1 as usize), (y0 as usize, y1 as usize));
+        // the farthest stored depth first (a possibly stale lower bound): where nothing is drawn
+        // yet (1/far) no group can be hidden, and one front face reaching it ends the test,
+        // before most planes are set up
+        let floor = (1.0 / f.far).to_bits();
+        let min = scratch.tiles.box_min(bx, by, floor);
+        if min <= floor {
+            return false;
+        }
         let mut bound = 0.0f32;
         for t in obj.tris.clone() {
             let g = &self.geom[t as usize];
@@ -363,13 +453,17 @@ impl Renderer {
             let at = |x: f32, y: f32| pa * x + (pb * y + pc);
             let peak = at(xa, ya).max(at(xb, ya)).max(at(xa, yb)).max(at(xb, yb));
             let b = peak + 1e-5 * (pa.abs() * xb + pb.abs() * yb + pc.abs());
-            if b.is_nan() {
+            // stored 1/z are positive: integer order of the bits is float order
+            if b.is_nan() || (b > 0.0 && b.to_bits() >= min) {
                 return false;
             }
             bound = bound.max(b);
         }
-        let (bx, by) = ((x0 as usize, x1 as usize), (y0 as usize, y1 as usize));
-        scratch.tiles.hides_box(&scratch.inv_z, bx, by, bound)
+        let hidden = bound > 0.0 && bound.to_bits() < min;
+        if hidden {
+            scratch.tiles.note_skipped();
+        }
+        hidden
     }
 
     #[inline(always)]
@@ -468,6 +562,13 @@ impl Renderer {
                     continue;
                 }
                 let s = &self.shade[t as usize];
+                if let Some(ui) = s.uv {
+                    inst[x..e].fill(s.instance);
+                    let m = &self.uv_maps[ui as usize];
+                    self.resolve_textured(f, m, s.k, (row_dir, step), (x, e), inv_z, rgb, depth);
+                    x = e;
+                    continue;
+                }
                 let run = RunShade {
                     k: s.k,
                     cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
@@ -493,6 +594,48 @@ impl Renderer {
                     x += 1;
                 }
             }
+        }
+    }
+
+    /// Colour and depth of the pixels `run.0..run.1` of a row showing one textured triangle:
+    /// texel coordinates `c + z (a + x b)` at the world point `eye + z (row_dir + x step)`,
+    /// nearest texel with repeat wrap, colour `k * texel` (sRGB, like the patterns' gamma-space
+    /// product).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn resolve_textured(
+        &self,
+        f: &Frame,
+        m: &UvMap,
+        k: [f32; 3],
+        (row_dir, step): (Vec3, Vec3),
+        run: (usize, usize),
+        inv_z: &[f32],
+        rgb: &mut [u8],
+        depth: &mut [f32],
+    ) {
+        let img = &self.mesh_textures[m.image as usize];
+        let (w, h) = (img.width_px as i64, img.height_px as i64);
+        let rel = f.eye - m.origin;
+        let (cs, as_, bs) = (m.st0[0] + m.gs.dot(rel), m.gs.dot(row_dir), m.gs.dot(step));
+        let (ct, at, bt) = (m.st0[1] + m.gt.dot(rel), m.gt.dot(row_dir), m.gt.dot(step));
+        for x in run.0..run.1 {
+            // the same division as the untextured kernels, so depth is bit-identical
+            let z = 1.0 / inv_z[x];
+            let xf = x as f32;
+            let s = cs + z * (as_ + xf * bs);
+            let t = ct + z * (at + xf * bt);
+            let (i, j) = if s.is_finite() && t.is_finite() {
+                ((s.floor() as i64).rem_euclid(w), (t.floor() as i64).rem_euclid(h))
+            } else {
+                (0, 0)
+            };
+            let o = 4 * (j * w + i) as usize;
+            let px = &img.rgba[o..o + 3];
+            for c in 0..3 {
+                rgb[3 * x + c] = (k[c] * px[c] as f32 + 0.5).min(255.0) as u8;
+            }
+            depth[x] = z;
         }
     }
 
@@ -534,7 +677,9 @@ impl Renderer {
         let Some(setup) = TriSetup::new(s.map(|p| [p.x, p.y]), plane, t, f.w, f.h) else {
             return;
         };
-        if self.occlusion {
+        let box_px = (setup.x1 - setup.x0 + 1.0) as usize * (setup.y1 + 1 - setup.y0);
+        // the per-triangle occlusion test costs more than drawing a few pixels
+        if self.occlusion && box_px >= OCCLUSION_TEST_MIN_PX {
             // the largest 1/z the kernels can compute at a pixel centre of the box: the affine
             // plane's maximum over the box corners, plus far more than the rounding of either
             // evaluation (a few ulps of the terms' magnitudes)
@@ -548,6 +693,12 @@ impl Renderer {
             if scratch.tiles.hides_box(&scratch.inv_z, bx, by, peak + slack) {
                 return;
             }
+        }
+        if box_px <= TINY_TRIANGLE_PX {
+            // a few pixels: the per-pixel definition directly, cheaper than span setup
+            let tiles = self.occlusion.then_some(&mut scratch.tiles);
+            raster::raster_tiny(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles);
+            return;
         }
         #[cfg(target_arch = "x86_64")]
         if self.simd {
@@ -584,6 +735,7 @@ struct Frame {
     cx: f32,
     cy: f32,
     near: f32,
+    far: f32,
     w: u32,
     h: u32,
     /// Frustum planes in the optical frame, `n · p + o >= 0` inside.
@@ -613,6 +765,7 @@ impl Frame {
             cx: c.cx_px,
             cy: c.cy_px,
             near: c.near_m,
+            far: c.far_m,
             w: c.width_px,
             h: c.height_px,
             planes_world_abs: planes.map(|(n, _)| (rot * n).abs()),

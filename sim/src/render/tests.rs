@@ -615,6 +615,7 @@ fn mesh_parts_take_vertex_colours_and_cull_back_faces_unless_double_sided() {
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         colors_rgb: vec![[200, 40, 40]; 4],
         double_sided,
+        ..Default::default()
     };
     let cam = CameraSpec::from_hfov(32, 24, 1.0, 0.05, 20.0).unwrap();
     let facing = Pose::from_parts(
@@ -659,4 +660,180 @@ fn mesh_parts_take_vertex_colours_and_cull_back_faces_unless_double_sided() {
             assert_eq!(seen, 0);
         }
     }
+}
+
+/// An 8x8 texture whose texel (i, j) has red 16 + 28 i, green 16 + 28 j: every texel distinct.
+fn palette_texture() -> gvln_scenes::MeshTexture {
+    let rgba = (0..64u32)
+        .flat_map(|k| [(16 + 28 * (k % 8)) as u8, (16 + 28 * (k / 8)) as u8, 200, 255])
+        .collect();
+    gvln_scenes::MeshTexture::new(8, 8, rgba).unwrap()
+}
+
+/// The parallelogram `p0`, `p0 + e1`, `p0 + e1 + e2`, `p0 + e2` (front face on the side of
+/// `e1 x e2`) with UVs `(0, 0)`, `(uv_max[0], 0)`, `uv_max`, `(0, uv_max[1])`, as a white
+/// textured mesh scene (instance 9).
+fn textured_quad(p0: [f64; 3], e1: [f64; 3], e2: [f64; 3], uv_max: [f32; 2]) -> Scene {
+    use gvln_scenes::SceneMesh;
+    let at = |a: f64, b: f64| std::array::from_fn(|k| (p0[k] + a * e1[k] + b * e2[k]) as f32);
+    let m = SceneMesh {
+        positions_m: vec![at(0.0, 0.0), at(1.0, 0.0), at(1.0, 1.0), at(0.0, 1.0)],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        uvs: vec![[0.0, 0.0], [uv_max[0], 0.0], uv_max, [0.0, uv_max[1]]],
+        texture: Some(palette_texture()),
+        ..Default::default()
+    };
+    let mut s = scene_of(vec![]);
+    let part = m.part(0, Material::new([255, 255, 255], Pattern::Tiles)).unwrap();
+    s.meshes.push(m);
+    s.objects.push(Object {
+        id: 9,
+        category: "poster".into(),
+        room: None,
+        position_m: part.center_m,
+        yaw_rad: 0.0,
+        collides: true,
+        parts: vec![part],
+    });
+    s.validate().unwrap();
+    s
+}
+
+/// Per pixel of a textured quad, the texel an exact ray-plane intersection selects (analytic, in
+/// f64) against the rendered colour, and against what screen-space (affine) interpolation of the
+/// UVs over the projected triangles would select. Returns (pixels checked, pixels where the
+/// affine texel differs).
+fn check_texels(p0: [f64; 3], e1: [f64; 3], e2: [f64; 3], uv_max: [f32; 2], pose: &Pose) -> (usize, usize) {
+    let scene = textured_quad(p0, e1, e2, uv_max);
+    let cam = CameraSpec::from_hfov(64, 48, 1.2, 0.05, 40.0).unwrap();
+    let img = render_image(&Renderer::new(&scene), &cam, pose);
+    let tex = palette_texture();
+    let d = |v: Vec3| [v.x as f64, v.y as f64, v.z as f64];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let n = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    // the renderer's flat light for a white surface, as sRGB / 255
+    let nl = (dot(n, n)).sqrt();
+    let light = shading::light_factor([(n[0] / nl) as f32, (n[1] / nl) as f32, (n[2] / nl) as f32]);
+    let k = shading::linear_to_srgb(light) / 255.0;
+    let eye = d(pose.translation);
+    // (s, r) in the parallelogram's edge coordinates (e1, e2 orthogonal here)
+    let coords = |p: [f64; 3]| {
+        let q = sub(p, p0);
+        (dot(q, e1) / dot(e1, e1), dot(q, e2) / dot(e2, e2))
+    };
+    let texel_of = |s: f64, r: f64| {
+        let (u, v) = (s * uv_max[0] as f64 * 8.0, r * uv_max[1] as f64 * 8.0);
+        let near_edge = |t: f64| (t - t.round()).abs() < 2e-3;
+        (!near_edge(u) && !near_edge(v))
+            .then(|| (u.floor().rem_euclid(8.0) as usize, v.floor().rem_euclid(8.0) as usize))
+    };
+    // screen positions of the corners, for the affine comparison
+    let corner: [[f64; 3]; 4] = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+        .map(|(a, b)| std::array::from_fn(|k| p0[k] + a * e1[k] + b * e2[k]));
+    let cam_of = |p: [f64; 3]| {
+        let q = pose.rotation.inverse() * (Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) - pose.translation);
+        (
+            cam.cx_px as f64 + cam.fx_px as f64 * q.x as f64 / q.z as f64,
+            cam.cy_px as f64 + cam.fy_px as f64 * q.y as f64 / q.z as f64,
+        )
+    };
+    let scr = corner.map(cam_of);
+    let uvc = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let affine = |x: f64, y: f64| {
+        for tri in [[0, 1, 2], [0, 2, 3]] {
+            let [a, b, c] = tri.map(|i| scr[i]);
+            let area = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+            let l1 = ((x - a.0) * (c.1 - a.1) - (y - a.1) * (c.0 - a.0)) / area;
+            let l2 = ((b.0 - a.0) * (y - a.1) - (b.1 - a.1) * (x - a.0)) / area;
+            if l1 >= 0.0 && l2 >= 0.0 && l1 + l2 <= 1.0 {
+                let w = [1.0 - l1 - l2, l1, l2];
+                let s = (0..3).map(|j| w[j] * uvc[tri[j]][0]).sum::<f64>();
+                let r = (0..3).map(|j| w[j] * uvc[tri[j]][1]).sum::<f64>();
+                return Some((s, r));
+            }
+        }
+        None
+    };
+    let (mut checked, mut affine_wrong) = (0, 0);
+    for y in 0..cam.height_px as usize {
+        for x in 0..cam.width_px as usize {
+            let i = y * cam.width_px as usize + x;
+            let ray = d(world_ray(&cam, pose, x as f32 + 0.5, y as f32 + 0.5));
+            let t = dot(n, sub(p0, eye)) / dot(n, ray);
+            let p: [f64; 3] = std::array::from_fn(|k| eye[k] + t * ray[k]);
+            let (s, r) = coords(p);
+            let margin = 1e-3;
+            let inside = t > 0.0 && (margin..1.0 - margin).contains(&s) && (margin..1.0 - margin).contains(&r);
+            let outside = t <= 0.0 || s < -margin || s > 1.0 + margin || r < -margin || r > 1.0 + margin;
+            if outside {
+                assert_eq!(img.id[i], 0, "pixel ({x}, {y}) misses the quad");
+                continue;
+            }
+            if !inside {
+                continue;
+            }
+            assert_eq!(img.id[i], 9, "pixel ({x}, {y}) hits the quad");
+            let Some((ti, tj)) = texel_of(s, r) else { continue };
+            let o = 4 * (tj * 8 + ti);
+            let want: [u8; 3] = std::array::from_fn(|c| (k * tex.rgba[o + c] as f32 + 0.5).min(255.0) as u8);
+            assert_eq!(
+                &img.rgb[3 * i..3 * i + 3],
+                &want,
+                "pixel ({x}, {y}): texel ({ti}, {tj})"
+            );
+            checked += 1;
+            if let Some((sa, ra)) = affine(x as f64 + 0.5, y as f64 + 0.5) {
+                if texel_of(sa, ra) != Some((ti, tj)) {
+                    affine_wrong += 1;
+                }
+            }
+        }
+    }
+    (checked, affine_wrong)
+}
+
+/// Per-pixel texture sampling is perspective-correct: the colour of every pixel of a textured
+/// quad is the texel under the exact ray-plane intersection, for a quad facing the camera and a
+/// floor quad seen at a grazing angle (where screen-space interpolation picks a different texel
+/// on most pixels).
+#[test]
+fn textured_quads_show_the_texel_under_each_pixel() {
+    let facing = Pose::from_parts(
+        Vec3::ZERO,
+        Rot3::from_mat3(&Mat3::from_cols(-Vec3::Y, -Vec3::Z, Vec3::X)),
+    );
+    // the wall x = 2 facing -x, UVs repeating 3 x 2 times
+    let (checked, affine_wrong) =
+        check_texels([2.0, 1.5, -1.0], [0.0, -3.0, 0.0], [0.0, 0.0, 2.0], [3.0, 2.0], &facing);
+    assert!(checked > 1200, "{checked}");
+    // parallel to the image plane, screen-space interpolation is exact: the comparison is sound
+    assert_eq!(affine_wrong, 0);
+    // a 4 m x 12 m floor 1 m below the camera, looking 0.3 rad down
+    let down = optical_pose(Vec3::ZERO, 0.0, 0.3);
+    let (checked, affine_wrong) = check_texels([0.3, 2.0, -1.0], [0.0, -4.0, 0.0], [12.0, 0.0, 0.0], [2.0, 6.0], &down);
+    assert!(checked > 1000, "{checked}");
+    assert!(
+        affine_wrong * 2 > checked,
+        "affine interpolation would be wrong on only {affine_wrong} of {checked}"
+    );
+}
+
+/// Textured meshes keep the renderer's other guarantees: the SIMD and scalar paths, and
+/// occlusion culling on or off, give the same image; depth is the plane's.
+#[test]
+fn textured_meshes_render_alike_on_every_path() {
+    let scene = textured_quad([2.0, 1.5, -1.0], [0.0, -3.0, 0.0], [0.0, 0.0, 2.0], [3.0, 2.0]);
+    let cam = CameraSpec::from_hfov(64, 48, 1.2, 0.05, 40.0).unwrap();
+    let pose = optical_pose(Vec3::new(0.2, 0.1, 0.0), 0.1, 0.05);
+    let r = Renderer::new(&scene);
+    let a = render_image(&r, &cam, &pose);
+    let b = render_image(&r.clone().with_simd(false).with_occlusion_culling(false), &cam, &pose);
+    assert_eq!(a.rgb, b.rgb);
+    assert_eq!(a.id, b.id);
+    assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
