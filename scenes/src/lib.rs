@@ -14,8 +14,10 @@ pub mod export;
 pub mod gen;
 pub mod import;
 pub mod mesh;
+pub mod mesh_texture;
 pub mod scene;
 pub mod scene_mesh;
+pub mod staircase;
 
 pub use box_house::BoxHouse;
 pub use error::{Result, SceneError};
@@ -23,11 +25,13 @@ pub use export::{to_glb, to_mjcf};
 pub use gen::{HouseGenerator, HouseSpec};
 pub use import::{import_gltf, import_obj, import_scene_file, ImportOptions, UpAxis};
 pub use mesh::TriMesh;
+pub use mesh_texture::MeshTexture;
 pub use scene::{
-    category, Door, InstanceId, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, WallAxis,
+    category, Door, InstanceId, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, Storey, WallAxis,
     SCENE_FORMAT_TAG, SCENE_FORMAT_VERSION,
 };
 pub use scene_mesh::SceneMesh;
+pub use staircase::{Flight, Landing, Staircase};
 
 /// Everything a consumer usually needs.
 pub mod prelude {

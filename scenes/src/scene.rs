@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
 pub use crate::scene_mesh::SceneMesh;
+use crate::staircase::Staircase;
 
 /// The scene file format version this build reads and writes.
 pub const SCENE_FORMAT_VERSION: u32 = 1;
@@ -30,6 +31,11 @@ pub mod category {
     pub const WALL: &str = "wall";
     /// Window panes set into walls (a wall feature).
     pub const WINDOW: &str = "window";
+    /// Stair treads and landings of a multi-storey house: walkable support surfaces like floors
+    /// (not colliders; the agent climbs them), and a landmark instructions may name.
+    pub const STAIRS: &str = "stairs";
+    /// Railings guarding the stairwell opening of an upper floor (colliding).
+    pub const RAILING: &str = "railing";
     /// Structure categories; everything else is furniture or a wall feature.
     pub const STRUCTURE: [&str; 3] = [FLOOR, CEILING, WALL];
 }
@@ -60,6 +66,22 @@ pub struct Scene {
     /// generated houses, and then absent from the JSON, so primitive scene files are unchanged.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub meshes: Vec<SceneMesh>,
+    /// The storeys of a multi-storey house, ground floor first; empty for a single-storey scene
+    /// (everything on z = 0), and then absent from the JSON, so such scene files are unchanged.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub storeys: Vec<Storey>,
+    /// Staircases joining the storeys (their treads are objects of category
+    /// [`category::STAIRS`]; this is their analytic description for navigation and text).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stairs: Vec<Staircase>,
+}
+
+/// One storey of a multi-storey house.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Storey {
+    /// Height of the storey's finished floor (top of its slab) above the ground floor, metres.
+    pub floor_z_m: f32,
 }
 
 /// An axis-aligned rectangle in the XY plane, metres.
@@ -168,6 +190,14 @@ pub struct Room {
     pub name: String,
     /// Rectangles whose union is the room's floor area, measured to the walls' centre lines.
     pub rects: Vec<Rect>,
+    /// Index into [`Scene::storeys`] of the room's storey (0, and absent from the JSON, for the
+    /// ground floor and single-storey scenes).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub storey: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Room {
@@ -207,6 +237,10 @@ pub struct Door {
     pub axis: WallAxis,
     /// An open-plan connection: the wall between the rooms is left out over this span.
     pub open_plan: bool,
+    /// Index into [`Scene::storeys`] of the door's storey (0, and absent from the JSON, on the
+    /// ground floor).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub storey: u32,
 }
 
 /// A solid thing with an instance id: a piece of structure, furniture or a wall feature.
@@ -333,6 +367,8 @@ impl Scene {
             doors: Vec::new(),
             objects: Vec::new(),
             meshes: Vec::new(),
+            storeys: Vec::new(),
+            stairs: Vec::new(),
         }
     }
 
@@ -415,6 +451,78 @@ impl Scene {
         })
     }
 
+    /// Whether the scene has more than one storey (then the agent's support height varies).
+    pub fn is_multi_storey(&self) -> bool {
+        self.storeys.len() > 1
+    }
+
+    /// Storeys: ground floor at 0, strictly increasing; rooms, doors and staircases refer to
+    /// existing storeys, and each staircase climbs exactly to the next storey's floor.
+    fn validate_storeys(&self) -> Result<()> {
+        for (i, s) in self.storeys.iter().enumerate() {
+            let prev = if i == 0 {
+                None
+            } else {
+                Some(self.storeys[i - 1].floor_z_m)
+            };
+            let ok = s.floor_z_m.is_finite()
+                && match prev {
+                    None => s.floor_z_m == 0.0,
+                    Some(p) => s.floor_z_m > p,
+                };
+            if !ok {
+                return Err(SceneError::invalid(
+                    format!("storeys[{i}].floor_z_m"),
+                    format!(
+                        "must be finite, 0 for the ground floor and increasing upwards, found {}",
+                        s.floor_z_m
+                    ),
+                ));
+            }
+        }
+        let n = self.storeys.len().max(1) as u32;
+        for (i, r) in self.rooms.iter().enumerate() {
+            if r.storey >= n {
+                return Err(SceneError::invalid(
+                    format!("rooms[{i}].storey"),
+                    format!("refers to storey {}, the scene has {n}", r.storey),
+                ));
+            }
+        }
+        for (i, d) in self.doors.iter().enumerate() {
+            if d.storey >= n {
+                return Err(SceneError::invalid(
+                    format!("doors[{i}].storey"),
+                    format!("refers to storey {}, the scene has {n}", d.storey),
+                ));
+            }
+        }
+        for (i, st) in self.stairs.iter().enumerate() {
+            let f = format!("stairs[{i}]");
+            st.validate(&f)?;
+            let from = st.from_storey as usize;
+            if from + 1 >= self.storeys.len() {
+                return Err(SceneError::invalid(
+                    format!("{f}.from_storey"),
+                    format!(
+                        "a staircase needs a storey above storey {from}; the scene has {}",
+                        self.storeys.len()
+                    ),
+                ));
+            }
+            let (z0, z1) = (self.storeys[from].floor_z_m, self.storeys[from + 1].floor_z_m);
+            let first = st.flights[0].foot_m[2];
+            let last = st.flights.last().map_or(0.0, |l| l.foot_m[2] + l.height_m());
+            if (first - z0).abs() > 1e-4 || (last - z1).abs() > 1e-4 {
+                return Err(SceneError::invalid(
+                    format!("{f}.flights"),
+                    format!("must climb from {z0} to {z1} m, found {first} to {last} m"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Check every invariant consumers rely on; the error names the first offending field.
     pub fn validate(&self) -> Result<()> {
         if self.format != SCENE_FORMAT_TAG {
@@ -431,6 +539,7 @@ impl Scene {
         }
         check_rect("bounds_m", &self.bounds_m)?;
         check_pos("wall_height_m", self.wall_height_m)?;
+        self.validate_storeys()?;
         let mut room_ids = std::collections::HashSet::new();
         for (i, r) in self.rooms.iter().enumerate() {
             if !room_ids.insert(r.id) {
@@ -601,6 +710,7 @@ mod tests {
             kind: RoomKind::Kitchen,
             name: "kitchen".into(),
             rects: vec![Rect::new([0.0, 0.0], [4.0, 3.0])],
+            storey: 0,
         });
         s.objects.push(Object {
             id: 1,

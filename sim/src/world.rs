@@ -2,7 +2,7 @@
 
 use gvln_scenes::Scene;
 
-use crate::error::Result;
+use crate::error::{Result, SimError};
 use crate::physics::PhysicsWorld;
 use crate::robot::{Agent, AgentConfig, PlanarPose, PrimitiveAction, StepOutcome};
 
@@ -48,13 +48,67 @@ impl World {
     /// Place the agent at rest at `(x_m, y_m)` (world, metres) with heading `yaw_rad`. Errors,
     /// leaving the pose unchanged, if a component is not finite or the agent would overlap an
     /// obstacle there.
+    ///
+    /// In a multi-storey scene the agent stays on its current storey: its feet go to the support
+    /// under `(x_m, y_m)` reachable from its current height ([`Self::set_agent_pose_at_height`]).
     pub fn set_agent_pose(&mut self, x_m: f32, y_m: f32, yaw_rad: f32) -> Result<()> {
+        if self.physics.storeys.is_some() {
+            return self.set_agent_pose_at_height(x_m, y_m, self.agent.z_m, yaw_rad);
+        }
         let pose = PlanarPose::new(x_m, y_m, yaw_rad);
         let mut probe = self.agent.clone();
         probe.set_pose_unchecked(pose)?;
         self.physics.check_agent_free(pose.xy())?;
         self.agent = probe;
         Ok(())
+    }
+
+    /// Place the agent at rest at `(x_m, y_m)` with its feet on the highest support surface at
+    /// most `max_climb_m` above `z_m` (floor, tread, landing). Errors, leaving the pose
+    /// unchanged, on a non-finite component, no support there, or an obstacle in the way. In a
+    /// single-storey scene only `z_m == 0` is valid (the agent lives on z = 0).
+    pub fn set_agent_pose_at_height(&mut self, x_m: f32, y_m: f32, z_m: f32, yaw_rad: f32) -> Result<()> {
+        let pose = PlanarPose::new(x_m, y_m, yaw_rad);
+        let Some(st) = &self.physics.storeys else {
+            if z_m != 0.0 {
+                return Err(SimError::OutOfRange(format!(
+                    "agent height {z_m} m in a single-storey scene (only 0 is valid)"
+                )));
+            }
+            return self.set_agent_pose(x_m, y_m, yaw_rad);
+        };
+        if !z_m.is_finite() {
+            return Err(SimError::OutOfRange(format!("agent height {z_m} is not finite")));
+        }
+        let mut probe = self.agent.clone();
+        probe.set_pose_unchecked(pose)?;
+        let Some(z) = st.support_z(pose.xy(), z_m) else {
+            return Err(SimError::OutOfRange(format!(
+                "no floor or stair under ({x_m}, {y_m}) at most {} m above {z_m} m",
+                st.max_climb_m
+            )));
+        };
+        if let Some(id) = st.agent_overlapping(pose.xy(), z) {
+            return Err(SimError::OutOfRange(format!(
+                "agent at ({x_m}, {y_m}, {z}) overlaps obstacle instance {id}"
+            )));
+        }
+        probe.z_m = z;
+        self.agent = probe;
+        Ok(())
+    }
+
+    /// `world_from_base` of the agent with its feet at [`Self::agent_z_m`] (what a camera rig
+    /// mounted on the agent renders from; equal to the planar pose's in a single-storey scene).
+    pub fn agent_world_from_base(&self) -> crate::math::Pose {
+        let mut p = self.agent.pose().world_from_base();
+        p.translation.z = self.agent.z_m;
+        p
+    }
+
+    /// Height of the agent's feet, metres (0 in a single-storey scene).
+    pub fn agent_z_m(&self) -> f32 {
+        self.agent.z_m
     }
 
     /// The agent's pose.

@@ -24,6 +24,10 @@ pub struct HouseArgs {
     /// Agent preset whose navigable area the map shows (r2r_ce, rxr_ce).
     #[arg(long, default_value = "r2r_ce")]
     pub agent: String,
+    /// Storeys (1 or 2); 2 adds a stair hall and an upper floor (docs/storeys.md). The map shows
+    /// the ground floor.
+    #[arg(long, default_value_t = 1)]
+    pub storeys: u32,
 }
 
 /// Build the map picture of a scene with the navigable area of `agent`.
@@ -36,7 +40,11 @@ pub fn map_of(scene: &Scene, agent: &AgentConfig) -> Result<(TopDownMap, NavGrid
 /// Run `gvln house`.
 pub fn run(args: HouseArgs) -> Result<()> {
     let agent = AgentConfig::preset(&args.agent)?;
-    let scene = HouseGenerator::new(HouseSpec::default())?.generate(args.seed)?;
+    let spec = HouseSpec {
+        storeys: args.storeys,
+        ..HouseSpec::default()
+    };
+    let scene = HouseGenerator::new(spec)?.generate(args.seed)?;
     ensure_dir(&args.out)?;
     scene.save(args.out.join("scene.json"))?;
     write_file(&args.out.join("scene.glb"), &gvln_scenes::export::to_glb(&scene))?;
@@ -63,7 +71,11 @@ pub fn run(args: HouseArgs) -> Result<()> {
         args.out.display()
     );
     for r in &scene.rooms {
-        println!("  {:<14} {:>5.1} m2", r.name, r.area_m2());
+        if scene.is_multi_storey() {
+            println!("  {:<18} {:>5.1} m2  storey {}", r.name, r.area_m2(), r.storey);
+        } else {
+            println!("  {:<14} {:>5.1} m2", r.name, r.area_m2());
+        }
     }
     Ok(())
 }

@@ -40,6 +40,10 @@ pub struct RenderArgs {
     /// house's first camera pose).
     #[arg(long)]
     pub pose: Option<String>,
+    /// Height of the agent's feet, metres (a multi-storey house's upper floor or a stair tread;
+    /// the rig's mount height is added to it).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub z_m: f32,
     /// Camera rig preset: groundingvln, vlm_ce, r2r_ce.
     #[arg(long, default_value = "groundingvln")]
     pub rig: String,
@@ -146,12 +150,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let renderer = Renderer::new(&scene);
     let mut obs = Observation::for_rig(&rig);
-    rig.render(
-        &renderer,
-        &pose.world_from_base(),
-        &mut obs,
-        &mut RenderScratch::default(),
-    )?;
+    anyhow::ensure!(args.z_m.is_finite(), "--z-m must be finite, found {}", args.z_m);
+    let mut world_from_base = pose.world_from_base();
+    world_from_base.translation.z += args.z_m;
+    rig.render(&renderer, &world_from_base, &mut obs, &mut RenderScratch::default())?;
     noise.apply_to_observation(&rig, &mut obs, &mut Pcg64Mcg::seed_from_u64(args.seed))?;
     let (w, h) = (obs.width_px, obs.height_px);
     ensure_dir(&args.out)?;

@@ -6,8 +6,11 @@ use rand_pcg::Pcg64Mcg;
 use super::floorplan::{pick_kinds, Floorplan};
 use super::furnisher::{Aabb2, Furnisher, Run};
 use super::house_spec::HouseSpec;
+use super::stair_hall::StairHall;
 use crate::error::{Result, SceneError};
-use crate::scene::{category, Door, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, WallAxis};
+use crate::scene::{
+    category, Door, Material, Object, Part, Pattern, Rect, Room, RoomKind, Scene, Shape, Storey, WallAxis,
+};
 
 /// Generates houses from a validated [`HouseSpec`]; cheap to clone and share across threads.
 ///
@@ -253,6 +256,7 @@ impl HouseGenerator {
                 width_m: u1 - u0,
                 axis: if s.along_x { WallAxis::X } else { WallAxis::Y },
                 open_plan,
+                storey: 0,
             });
             openings.push(Opening {
                 seg: k,
@@ -262,6 +266,38 @@ impl HouseGenerator {
             });
         }
 
+        // two storeys: a stair hall against the south wall, entered by one more door
+        let hall = if sp.storeys == 2 {
+            let south: Vec<(usize, f32, f32)> = segs
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.along_x && s.line == 0 && s.a.is_none() && s.b.is_some())
+                .map(|(k, s)| (k, s.s as f32 * cell, s.e as f32 * cell))
+                .collect();
+            let hall = StairHall::plan(&south, sp.wall_height_m, t, sp.door_width_m.0, rng)?;
+            let (k, u0, u1) = hall.door;
+            doors.push(Door {
+                id: doors.len() as u32,
+                rooms: [Some(n as u32), segs[k].b.map(|r| r as u32)],
+                center_m: [0.5 * (u0 + u1), 0.0],
+                width_m: u1 - u0,
+                axis: WallAxis::X,
+                open_plan: false,
+                storey: 0,
+            });
+            openings.push(Opening {
+                seg: k,
+                u0,
+                u1,
+                open_plan: false,
+            });
+            Some(hall)
+        } else {
+            None
+        };
+        // room ids: ground rooms 0..n, then (two storeys) the stair hall n, the upper rooms
+        // n+1..=2n over the ground rooms, the upper landing 2n+1
+        let up = |r: usize| (n + 1 + r) as u32;
         let mut scene = Scene::empty(
             format!("house-{seed}"),
             Rect::new([-ht, -ht], [w as f32 * cell + ht, h as f32 * cell + ht]),
@@ -283,9 +319,79 @@ impl HouseGenerator {
                 kind: *kind,
                 name,
                 rects: plan.room_rects(r),
+                storey: 0,
             });
         }
         let paint: Vec<[u8; 3]> = (0..n).map(|_| PAINT[rng.random_range(0..PAINT.len())]).collect();
+        let mut upper_kinds = Vec::new();
+        let mut paint_up = Vec::new();
+        let mut hall_paint = EXTERIOR;
+        if let Some(hall) = &hall {
+            let door_room = segs[hall.door.0].b;
+            upper_kinds = (0..n)
+                .map(|r| {
+                    if Some(r) == door_room {
+                        RoomKind::Hallway
+                    } else {
+                        [
+                            RoomKind::Bedroom,
+                            RoomKind::Bedroom,
+                            RoomKind::Bathroom,
+                            RoomKind::Office,
+                        ][rng.random_range(0..4)]
+                    }
+                })
+                .collect();
+            let mut name = |kind: RoomKind| {
+                let c = counts.entry(kind).or_insert(0);
+                *c += 1;
+                if *c == 1 {
+                    kind.noun().to_string()
+                } else {
+                    format!("{} {}", kind.noun(), c)
+                }
+            };
+            scene.rooms.push(Room {
+                id: n as u32,
+                kind: RoomKind::Hallway,
+                name: "stair hall".into(),
+                rects: vec![hall.rect()],
+                storey: 0,
+            });
+            for (r, kind) in upper_kinds.iter().enumerate() {
+                let name = name(*kind);
+                scene.rooms.push(Room {
+                    id: up(r),
+                    kind: *kind,
+                    name,
+                    rects: plan.room_rects(r),
+                    storey: 1,
+                });
+            }
+            scene.rooms.push(Room {
+                id: up(n),
+                kind: RoomKind::Hallway,
+                name: "upstairs landing".into(),
+                rects: vec![hall.rect()],
+                storey: 1,
+            });
+            // the same door graph upstairs, plus the stair hall's door on both storeys
+            let ground: Vec<Door> = scene.doors.clone();
+            for d in ground {
+                let lift = |r: Option<u32>| r.map(|r| if r == n as u32 { up(n) } else { up(r as usize) });
+                scene.doors.push(Door {
+                    id: scene.doors.len() as u32,
+                    rooms: [lift(d.rooms[0]), lift(d.rooms[1])],
+                    storey: 1,
+                    ..d
+                });
+            }
+            paint_up = (0..n).map(|_| PAINT[rng.random_range(0..PAINT.len())]).collect();
+            hall_paint = PAINT[rng.random_range(0..PAINT.len())];
+            scene.storeys = vec![Storey { floor_z_m: 0.0 }, Storey { floor_z_m: hall.z1 }];
+            scene.stairs = vec![hall.stairs.clone()];
+            scene.bounds_m.min_m[1] = -hall.depth - ht;
+        }
 
         // floors and ceilings
         // instance ids are 1.. in push order: structure first, then furniture
@@ -315,17 +421,8 @@ impl HouseGenerator {
             yaw_rad: 0.0,
             material: m,
         };
-        for (r, room) in scene.rooms.clone().iter().enumerate() {
-            let floor = match room.kind {
-                RoomKind::Kitchen | RoomKind::Bathroom | RoomKind::Laundry => {
-                    let tiles = [[220, 220, 215], [180, 185, 190], [235, 225, 205], [120, 125, 130]];
-                    Material::new(tiles[rng.random_range(0..tiles.len())], Pattern::Tiles)
-                }
-                _ => {
-                    let wood = [[160, 115, 75], [185, 145, 100], [120, 85, 55], [200, 170, 130]];
-                    Material::new(wood[rng.random_range(0..wood.len())], Pattern::Planks)
-                }
-            };
+        for (r, room) in scene.rooms.clone().iter().enumerate().take(n) {
+            let floor = floor_material(room.kind, rng);
             let c = room.rects[0].center_m();
             let parts = room.rects.iter().map(|x| slab(x, -0.025, floor)).collect();
             push(
@@ -354,78 +451,199 @@ impl HouseGenerator {
             );
         }
 
-        // walls: one object per maximal straight run; two half-thickness leaves coloured per side
         let wh = sp.wall_height_m;
         let dh = sp.door_height_m;
+        if let Some(hall) = &hall {
+            let ceil = Material::new([245, 245, 242], Pattern::Plain);
+            let z1 = hall.z1;
+            let hall_floor = Material::new([150, 150, 148], Pattern::Noise);
+            let hr = hall.rect();
+            push(
+                &mut scene,
+                category::FLOOR,
+                Some(n as u32),
+                [hr.center_m()[0], hr.center_m()[1], 0.0],
+                0.0,
+                false,
+                vec![slab(&hr, -0.025, hall_floor)],
+            );
+            for (r, kind) in upper_kinds.iter().enumerate() {
+                let floor = floor_material(*kind, rng);
+                let rects = plan.room_rects(r);
+                let c = rects[0].center_m();
+                let parts = rects.iter().map(|x| slab(x, z1 - 0.025, floor)).collect();
+                push(
+                    &mut scene,
+                    category::FLOOR,
+                    Some(up(r)),
+                    [c[0], c[1], z1],
+                    0.0,
+                    false,
+                    parts,
+                );
+                let parts = rects.iter().map(|x| slab(x, z1 + wh + 0.025, ceil)).collect();
+                push(
+                    &mut scene,
+                    category::CEILING,
+                    Some(up(r)),
+                    [c[0], c[1], z1 + wh],
+                    0.0,
+                    false,
+                    parts,
+                );
+            }
+            let parts = hall
+                .upper_floor()
+                .iter()
+                .map(|x| slab(x, z1 - 0.025, hall_floor))
+                .collect();
+            push(
+                &mut scene,
+                category::FLOOR,
+                Some(up(n)),
+                [hr.center_m()[0], hr.center_m()[1], z1],
+                0.0,
+                false,
+                parts,
+            );
+            push(
+                &mut scene,
+                category::CEILING,
+                Some(up(n)),
+                [hr.center_m()[0], hr.center_m()[1], z1 + wh],
+                0.0,
+                false,
+                vec![slab(&hr, z1 + wh + 0.025, ceil)],
+            );
+        }
+
+        // walls: one object per maximal straight run; two half-thickness leaves coloured per side
+        // (a second storey repeats them from the ground walls' top to its ceiling)
         let is_open = |k: usize| openings.iter().any(|o| o.seg == k && o.open_plan);
-        let mut k = 0;
-        while k < segs.len() {
-            if is_open(k) {
-                k += 1;
-                continue;
-            }
-            let mut e = k + 1;
-            while e < segs.len()
-                && !is_open(e)
-                && segs[e].along_x == segs[k].along_x
-                && segs[e].line == segs[k].line
-                && segs[e].s == segs[e - 1].e
-            {
-                e += 1;
-            }
-            let mut parts = Vec::new();
-            let s0 = segs[k];
-            let line_m = s0.line as f32 * cell;
-            let mut leaf = |u0: f32, u1: f32, z0: f32, z1: f32, side: f32, rgb: [u8; 3]| {
-                if u1 - u0 < 1e-4 {
-                    return;
+        // (object z, leaf bottom, leaf top, lintel bottom, room paints) per storey
+        let levels: Vec<WallLevel> = match &hall {
+            None => vec![(0.0, 0.0, wh, dh, &paint[..])],
+            Some(hall) => vec![
+                (0.0, 0.0, wh, dh, &paint[..]),
+                (hall.z1, wh, hall.z1 + wh, hall.z1 + dh, &paint_up[..]),
+            ],
+        };
+        for &(zpos, zb, zt, zl, pal) in &levels {
+            let mut k = 0;
+            while k < segs.len() {
+                if is_open(k) {
+                    k += 1;
+                    continue;
                 }
-                let across = line_m + side * 0.5 * ht;
-                let (cx, cy, hx, hy) = if s0.along_x {
-                    (0.5 * (u0 + u1), across, 0.5 * (u1 - u0), 0.5 * ht)
-                } else {
-                    (across, 0.5 * (u0 + u1), 0.5 * ht, 0.5 * (u1 - u0))
-                };
-                parts.push(Part {
-                    shape: Shape::Box {
-                        half_extents_m: [hx, hy, 0.5 * (z1 - z0)],
-                    },
-                    center_m: [cx, cy, 0.5 * (z0 + z1)],
-                    yaw_rad: 0.0,
-                    material: Material::new(rgb, Pattern::Paint),
-                });
-            };
-            for (si, seg) in segs.iter().enumerate().take(e).skip(k) {
-                let mut a = seg.s as f32 * cell;
-                let mut b = seg.e as f32 * cell;
-                if si == k {
-                    a -= ht;
+                let mut e = k + 1;
+                while e < segs.len()
+                    && !is_open(e)
+                    && segs[e].along_x == segs[k].along_x
+                    && segs[e].line == segs[k].line
+                    && segs[e].s == segs[e - 1].e
+                {
+                    e += 1;
                 }
-                if si == e - 1 {
-                    b += ht;
-                }
-                let mut gaps: Vec<(f32, f32)> = openings.iter().filter(|o| o.seg == si).map(|o| (o.u0, o.u1)).collect();
-                gaps.sort_by(|x, y| x.0.total_cmp(&y.0));
-                for (side, room) in [(-1.0f32, seg.a), (1.0, seg.b)] {
-                    let rgb = room.map_or(EXTERIOR, |r| paint[r]);
-                    let mut u = a;
-                    for &(g0, g1) in &gaps {
-                        leaf(u, g0, 0.0, wh, side, rgb);
-                        leaf(g0, g1, dh, wh, side, rgb);
-                        u = g1;
+                let mut parts = Vec::new();
+                let s0 = segs[k];
+                let line_m = s0.line as f32 * cell;
+                let mut leaf = |u0: f32, u1: f32, z0: f32, z1: f32, side: f32, rgb: [u8; 3]| {
+                    if u1 - u0 < 1e-4 {
+                        return;
                     }
-                    leaf(u, b, 0.0, wh, side, rgb);
+                    let across = line_m + side * 0.5 * ht;
+                    let (cx, cy, hx, hy) = if s0.along_x {
+                        (0.5 * (u0 + u1), across, 0.5 * (u1 - u0), 0.5 * ht)
+                    } else {
+                        (across, 0.5 * (u0 + u1), 0.5 * ht, 0.5 * (u1 - u0))
+                    };
+                    parts.push(Part {
+                        shape: Shape::Box {
+                            half_extents_m: [hx, hy, 0.5 * (z1 - z0)],
+                        },
+                        center_m: [cx, cy, 0.5 * (z0 + z1)],
+                        yaw_rad: 0.0,
+                        material: Material::new(rgb, Pattern::Paint),
+                    });
+                };
+                for (si, seg) in segs.iter().enumerate().take(e).skip(k) {
+                    let mut a = seg.s as f32 * cell;
+                    let mut b = seg.e as f32 * cell;
+                    if si == k {
+                        a -= ht;
+                    }
+                    if si == e - 1 {
+                        b += ht;
+                    }
+                    let mut gaps: Vec<(f32, f32)> =
+                        openings.iter().filter(|o| o.seg == si).map(|o| (o.u0, o.u1)).collect();
+                    gaps.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    for (side, room) in [(-1.0f32, seg.a), (1.0, seg.b)] {
+                        let rgb = room.map_or(EXTERIOR, |r| pal[r]);
+                        let mut u = a;
+                        for &(g0, g1) in &gaps {
+                            leaf(u, g0, zb, zt, side, rgb);
+                            leaf(g0, g1, zl, zt, side, rgb);
+                            u = g1;
+                        }
+                        leaf(u, b, zb, zt, side, rgb);
+                    }
+                }
+                let (a, b) = (segs[k].s as f32 * cell, segs[e - 1].e as f32 * cell);
+                let mid = 0.5 * (a + b);
+                let pos = if s0.along_x {
+                    [mid, line_m, zpos]
+                } else {
+                    [line_m, mid, zpos]
+                };
+                push(&mut scene, category::WALL, None, pos, 0.0, true, parts);
+                k = e;
+            }
+        }
+        if let Some(hall) = &hall {
+            let hall_mat = Material::new(hall_paint, Pattern::Paint);
+            let boxed = |p: &super::stair_hall::Slab, m: Material| Part {
+                shape: Shape::Box {
+                    half_extents_m: [0.5 * p.rect.width_m(), 0.5 * p.rect.depth_m(), 0.5 * (p.z1 - p.z0)],
+                },
+                center_m: [p.rect.center_m()[0], p.rect.center_m()[1], 0.5 * (p.z0 + p.z1)],
+                yaw_rad: 0.0,
+                material: m,
+            };
+            let hr = hall.rect().center_m();
+            let tread = Material::new([170, 130, 90], Pattern::Planks);
+            let parts = hall.stair_blocks().iter().map(|b| boxed(b, tread)).collect();
+            let foot = hall.stairs.flights[0].foot_m;
+            push(&mut scene, category::STAIRS, Some(n as u32), foot, 0.0, false, parts);
+            let parts = hall.outer_walls(t, wh).iter().map(|b| boxed(b, hall_mat)).collect();
+            push(&mut scene, category::WALL, None, [hr[0], hr[1], 0.0], 0.0, true, parts);
+            let rail = Material::new([90, 70, 55], Pattern::Plain);
+            for (piece, is_rail) in hall.dividers(t) {
+                let c = piece.rect.center_m();
+                if is_rail {
+                    let part = boxed(&piece, rail);
+                    push(
+                        &mut scene,
+                        category::RAILING,
+                        Some(up(n)),
+                        [c[0], c[1], piece.z0],
+                        0.0,
+                        true,
+                        vec![part],
+                    );
+                } else {
+                    let part = boxed(&piece, hall_mat);
+                    push(
+                        &mut scene,
+                        category::WALL,
+                        None,
+                        [c[0], c[1], 0.0],
+                        0.0,
+                        true,
+                        vec![part],
+                    );
                 }
             }
-            let (a, b) = (segs[k].s as f32 * cell, segs[e - 1].e as f32 * cell);
-            let mid = 0.5 * (a + b);
-            let pos = if s0.along_x {
-                [mid, line_m, 0.0]
-            } else {
-                [line_m, mid, 0.0]
-            };
-            push(&mut scene, category::WALL, None, pos, 0.0, true, parts);
-            k = e;
         }
 
         // door clearance zones (whole house) and, per room, the points in front of its doors
@@ -447,19 +665,7 @@ impl HouseGenerator {
             .collect();
         let has_dining = plan.kinds.contains(&RoomKind::DiningRoom);
         for r in 0..n {
-            let mut pts = Vec::new();
-            for d in &scene.doors {
-                for (side, room) in [(-1.0f32, d.rooms[0]), (1.0, d.rooms[1])] {
-                    if room == Some(r as u32) {
-                        let off = side * (ht + 0.45);
-                        pts.push(if d.axis == WallAxis::X {
-                            [d.center_m[0], d.center_m[1] + off]
-                        } else {
-                            [d.center_m[0] + off, d.center_m[1]]
-                        });
-                    }
-                }
-            }
+            let pts = door_clear_points(scene.doors.iter(), r as u32, ht);
             let runs = room_runs(&plan, &segs, &openings, r);
             let mut f = Furnisher::new(&plan, r, runs, t, wh, &zones, &pts);
             f.furnish(rng, sp.furniture_density, sp.windows, has_dining);
@@ -480,8 +686,56 @@ impl HouseGenerator {
                 );
             }
         }
+        if let Some(hall) = &hall {
+            let z1 = hall.z1;
+            let mut plan_up = plan.clone();
+            plan_up.kinds = upper_kinds.clone();
+            for r in 0..n {
+                let pts = door_clear_points(scene.doors.iter().filter(|d| d.storey == 1), up(r), ht);
+                let runs = room_runs(&plan, &segs, &openings, r);
+                let mut f = Furnisher::new(&plan_up, r, runs, t, wh, &zones, &pts);
+                f.furnish(rng, sp.furniture_density, sp.windows, false);
+                for p in f.placed {
+                    let variant = rng.random::<u64>();
+                    let mut parts = p.spec.build(p.size_m, p.base_m, p.yaw_rad, variant);
+                    for part in &mut parts {
+                        part.center_m[2] += z1;
+                    }
+                    if scene.objects.len() + 1 >= u16::MAX as usize {
+                        return Err("more than 65534 objects".into());
+                    }
+                    let base = [p.base_m[0], p.base_m[1], p.base_m[2] + z1];
+                    push(
+                        &mut scene,
+                        p.spec.name,
+                        Some(up(r)),
+                        base,
+                        p.yaw_rad,
+                        p.spec.collides,
+                        parts,
+                    );
+                }
+            }
+        }
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
+    }
+}
+
+/// Wall leaves of one storey: object z, leaf bottom, leaf top, lintel bottom, room paints.
+type WallLevel<'a> = (f32, f32, f32, f32, &'a [[u8; 3]]);
+
+/// A floor finish for a room of `kind`: tiles in wet rooms, planks elsewhere.
+fn floor_material(kind: RoomKind, rng: &mut Pcg64Mcg) -> Material {
+    match kind {
+        RoomKind::Kitchen | RoomKind::Bathroom | RoomKind::Laundry => {
+            let tiles = [[220, 220, 215], [180, 185, 190], [235, 225, 205], [120, 125, 130]];
+            Material::new(tiles[rng.random_range(0..tiles.len())], Pattern::Tiles)
+        }
+        _ => {
+            let wood = [[160, 115, 75], [185, 145, 100], [120, 85, 55], [200, 170, 130]];
+            Material::new(wood[rng.random_range(0..wood.len())], Pattern::Planks)
+        }
     }
 }
 
@@ -523,4 +777,23 @@ fn room_runs(plan: &Floorplan, segs: &[Seg], openings: &[Opening], r: usize) -> 
         runs.push(run);
     }
     runs
+}
+
+/// The points in front of each of `room`'s doors (on its side, `ht + 0.45` m from the door line)
+/// that furniture must keep clear, in door order.
+fn door_clear_points<'a>(doors: impl Iterator<Item = &'a Door>, room: u32, ht: f32) -> Vec<[f32; 2]> {
+    let mut pts = Vec::new();
+    for d in doors {
+        for (side, r) in [(-1.0f32, d.rooms[0]), (1.0, d.rooms[1])] {
+            if r == Some(room) {
+                let off = side * (ht + 0.45);
+                pts.push(if d.axis == WallAxis::X {
+                    [d.center_m[0], d.center_m[1] + off]
+                } else {
+                    [d.center_m[0] + off, d.center_m[1]]
+                });
+            }
+        }
+    }
+    pts
 }

@@ -31,6 +31,15 @@ pub struct HouseSpec {
     pub windows: bool,
     /// Candidate floor plans tried per seed (with derived sub-seeds) before giving up (>= 1).
     pub max_attempts: u32,
+    /// Number of storeys, 1 or 2. With 2 the house gets a stair hall along its south side (a
+    /// straight or L-shaped staircase) and an upper floor over the same footprint; see
+    /// `docs/storeys.md`. Left out of the JSON when 1, so single-storey spec files are unchanged.
+    #[serde(skip_serializing_if = "is_one")]
+    pub storeys: u32,
+}
+
+fn is_one(v: &u32) -> bool {
+    *v == 1
 }
 
 impl Default for HouseSpec {
@@ -47,6 +56,7 @@ impl Default for HouseSpec {
             furniture_density: 1.0,
             windows: true,
             max_attempts: 32,
+            storeys: 1,
         }
     }
 }
@@ -96,6 +106,9 @@ impl HouseSpec {
         finite_in("door_height_m", self.door_height_m, 1.9, self.wall_height_m - 0.1)?;
         finite_in("open_plan_prob", self.open_plan_prob, 0.0, 1.0)?;
         finite_in("furniture_density", self.furniture_density, 0.0, 3.0)?;
+        if !(1..=2).contains(&self.storeys) {
+            return Err(bad("storeys", format!("must be 1 or 2, found {}", self.storeys)));
+        }
         if self.max_attempts < 1 {
             return Err(bad("max_attempts", "must be >= 1, found 0".into()));
         }

@@ -22,6 +22,7 @@ mod furnisher;
 mod house_generator;
 mod house_spec;
 mod room_program;
+mod stair_hall;
 
 pub use house_generator::HouseGenerator;
 pub use house_spec::HouseSpec;

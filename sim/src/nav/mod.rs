@@ -33,11 +33,13 @@
 //! ```
 
 mod distance_field;
+mod layered_nav_grid;
 mod nav_grid;
 mod nav_grid_config;
 #[cfg(test)]
 mod tests;
 
 pub use distance_field::DistanceField;
+pub use layered_nav_grid::LayeredNavGrid;
 pub use nav_grid::{path_length_m, NavGrid, NO_COMPONENT};
 pub use nav_grid_config::NavGridConfig;

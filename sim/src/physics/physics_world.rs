@@ -11,7 +11,7 @@ use rapier3d::prelude::RigidBodySet;
 
 use crate::error::{Result, SimError};
 use crate::math::{Pose, Rot3, Vec2, Vec3};
-use crate::physics::{band_footprints, is_closed, Footprint, SolidSlice};
+use crate::physics::{band_footprints, is_closed, Footprint, SolidSlice, StoreySupport};
 use crate::robot::AgentConfig;
 
 /// Rotation taking parry's Y-axis cylinders to upright (world +Z) ones.
@@ -76,6 +76,9 @@ pub struct PhysicsWorld {
     /// Cross-sections at mid-band of the closed meshes overlapping the agent's band (their
     /// inside; their surface is in `footprints`), see [`SolidSlice`].
     pub solids: Vec<SolidSlice>,
+    /// Height-aware queries of a multi-storey scene (`None` for a single-storey one, whose agent
+    /// stays on z = 0 and uses the planar queries above unchanged).
+    pub storeys: Option<StoreySupport>,
 }
 
 impl PhysicsWorld {
@@ -167,6 +170,11 @@ impl PhysicsWorld {
             footprints,
             footprint_bvh,
             solids,
+            storeys: if scene.is_multi_storey() {
+                Some(StoreySupport::new(scene, agent)?)
+            } else {
+                None
+            },
         })
     }
 
@@ -189,6 +197,24 @@ impl PhysicsWorld {
     /// The agent cylinder's pose when standing at `xy` (its heading is irrelevant: it is round).
     pub fn agent_pose_at(&self, xy: Vec2) -> Pose {
         Pose::from_parts(Vec3::new(xy.x, xy.y, self.agent_z_m), z_up())
+    }
+
+    /// [`Self::cast_agent`] for an agent whose feet are at height `z_m`: in a multi-storey scene
+    /// the obstacles are those overlapping its band at that height ([`StoreySupport`]); in a
+    /// single-storey scene `z_m` is ignored and this is exactly [`Self::cast_agent`].
+    pub fn cast_agent_at(&self, from: Vec2, z_m: f32, motion: Vec2) -> Option<AgentHit> {
+        match &self.storeys {
+            Some(s) => s.cast_agent(from, z_m, motion),
+            None => self.cast_agent(from, motion),
+        }
+    }
+
+    /// [`Self::agent_overlapping`] for feet at height `z_m` (see [`Self::cast_agent_at`]).
+    pub fn agent_overlapping_at(&self, xy: Vec2, z_m: f32) -> Option<InstanceId> {
+        match &self.storeys {
+            Some(s) => s.agent_overlapping(xy, z_m),
+            None => self.agent_overlapping(xy),
+        }
     }
 
     /// Sweep the agent cylinder from `from` (world xy, metres) along the horizontal `motion`

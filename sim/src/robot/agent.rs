@@ -9,6 +9,9 @@ use crate::math::Vec2;
 use crate::physics::PhysicsWorld;
 use crate::robot::{AgentConfig, DiffDrive, PlanarPose, PrimitiveAction};
 
+/// Spacing of the support probes along a motion in a multi-storey scene, metres.
+const SUPPORT_PROBE_M: f32 = 0.01;
+
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepOutcome {
@@ -56,6 +59,10 @@ pub struct Agent {
     pub collision_count: u64,
     /// Whether the last step was clipped.
     pub previous_step_collided: bool,
+    /// Height of the agent's feet (its support surface), metres: always 0 in a single-storey
+    /// scene; in a multi-storey one it follows floors, treads and landings
+    /// ([`crate::physics::StoreySupport`]).
+    pub z_m: f32,
 }
 
 impl Agent {
@@ -68,6 +75,7 @@ impl Agent {
             drive,
             collision_count: 0,
             previous_step_collided: false,
+            z_m: 0.0,
         })
     }
 
@@ -91,8 +99,13 @@ impl Agent {
     }
 
     /// Collide-and-slide the agent from `from` along `motion` (world, metres) without changing
-    /// its state.
+    /// its state (at its current feet height [`Self::z_m`]).
     pub fn slide(&self, physics: &PhysicsWorld, from: Vec2, motion: Vec2) -> Slide {
+        self.slide_at(physics, from, self.z_m, motion)
+    }
+
+    /// [`Self::slide`] with the feet at height `z_m` (ignored in a single-storey scene).
+    pub fn slide_at(&self, physics: &PhysicsWorld, from: Vec2, z_m: f32, motion: Vec2) -> Slide {
         let skin = self.config.skin_m;
         let mut pos = from;
         let mut rem = motion;
@@ -110,7 +123,7 @@ impl Agent {
             }
             // Cast a skin further than the motion, so a motion ending closer than the skin to an
             // obstacle is clipped too and the agent never comes to rest touching it.
-            let Some(hit) = physics.cast_agent(pos, rem * (1.0 + skin / len)) else {
+            let Some(hit) = physics.cast_agent_at(pos, z_m, rem * (1.0 + skin / len)) else {
                 pos += rem;
                 out.travelled_m += len;
                 break;
@@ -152,7 +165,46 @@ impl Agent {
 
     /// Move by `motion` (world, metres) with collide-and-slide and update the pose.
     fn translate(&mut self, physics: &PhysicsWorld, motion: Vec2, outcome: &mut StepOutcome) -> bool {
-        let s = self.slide(physics, self.drive.pose.xy(), motion);
+        let mut s = self.slide(physics, self.drive.pose.xy(), motion);
+        if let Some(st) = &physics.storeys {
+            // follow the support along the chord of the slide (sub-steps are short); a missing
+            // support or a drop deeper than max climb stops the agent like a wall, 1 mm short
+            let from = self.drive.pose.xy();
+            let chord = s.end - from;
+            let n = (chord.length() / SUPPORT_PROBE_M).ceil().max(1.0) as u32;
+            let mut z = self.z_m;
+            let mut end = s.end;
+            let mut blocked = false;
+            for i in 1..=n {
+                let p = from + chord * (i as f32 / n as f32);
+                match st.step_height(p, z) {
+                    Some(h) => z = h,
+                    None => {
+                        // bisect the edge between the last supported sample and this one
+                        let (mut a, mut b) = ((i - 1) as f32 / n as f32, i as f32 / n as f32);
+                        for _ in 0..12 {
+                            let m = 0.5 * (a + b);
+                            match st.step_height(from + chord * m, z) {
+                                Some(h) => {
+                                    a = m;
+                                    z = h;
+                                }
+                                None => b = m,
+                            }
+                        }
+                        end = from + chord * a;
+                        blocked = true;
+                        break;
+                    }
+                }
+            }
+            if blocked {
+                s.travelled_m = (end - from).length();
+                s.end = end;
+                s.contacts += 1;
+            }
+            self.z_m = z;
+        }
         self.drive.pose.x_m = s.end.x;
         self.drive.pose.y_m = s.end.y;
         outcome.moved_m += s.travelled_m;

@@ -1,0 +1,220 @@
+//! [`LayeredNavGrid`]: the 2.5-D navigable grid of a multi-storey scene.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use gvln_scenes::Scene;
+
+use crate::error::{Result, SimError};
+use crate::math::Vec2;
+use crate::physics::StoreySupport;
+use crate::robot::AgentConfig;
+
+/// A navigable grid with one layer per support height: a node is a grid cell together with a
+/// height the agent's feet can stand at there (a floor, a tread, a landing), free of obstacles
+/// for the agent's band at that height ([`StoreySupport`], the rule the physics moves by). Two
+/// nodes of 8-neighbouring cells are joined when the agent steps from one to the other
+/// ([`StoreySupport::step_height`]: a riser within max climb, no drop deeper than it), so stair
+/// cells connect the floors and geodesics cross storeys.
+///
+/// Edge cost is the horizontal cell distance, multiplied on a flight by its slope factor
+/// `hypot(run, height) / run` (the length along the stairs' walking line); single-storey scenes
+/// keep [`crate::nav::NavGrid`], which this type does not change.
+#[derive(Clone, Debug)]
+pub struct LayeredNavGrid {
+    /// Cell size, metres.
+    pub cell_m: f32,
+    /// World xy of cell (0, 0)'s minimum corner, metres.
+    pub origin: Vec2,
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// Node heights (feet), metres; nodes of cell `c` are `cell_nodes[c]..cell_nodes[c + 1]`.
+    pub node_z_m: Vec<f32>,
+    /// Cell of each node.
+    pub node_cell: Vec<u32>,
+    /// Prefix offsets of each cell's nodes in `node_z_m` (length `nx * ny + 1`).
+    pub cell_nodes: Vec<u32>,
+    /// Slope factor of each node's cell (1 off the stairs).
+    pub node_slope: Vec<f32>,
+    support: StoreySupport,
+}
+
+#[derive(Copy, Clone, PartialEq)]
+struct Entry(f32, u32);
+impl Eq for Entry {}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // min-heap on distance, ties by node index (deterministic)
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl LayeredNavGrid {
+    /// Build the grid of a multi-storey `scene` for `agent` with square cells of `cell_m`
+    /// metres over the scene bounds. Errors on a single-storey scene (use
+    /// [`crate::nav::NavGrid`]), a bad config, or a non-positive cell size.
+    pub fn build(scene: &Scene, agent: &AgentConfig, cell_m: f32) -> Result<Self> {
+        agent.validate()?;
+        scene.validate()?;
+        if !scene.is_multi_storey() {
+            return Err(SimError::config(
+                "scene.storeys",
+                "a layered grid needs a multi-storey scene; single-storey scenes use NavGrid",
+            ));
+        }
+        if !(cell_m.is_finite() && cell_m > 0.0) {
+            return Err(SimError::config(
+                "cell_m",
+                format!("must be finite and > 0, found {cell_m}"),
+            ));
+        }
+        let support = StoreySupport::new(scene, agent)?;
+        let b = scene.bounds_m;
+        let origin = Vec2::new(b.min_m[0], b.min_m[1]);
+        let nx = (b.width_m() / cell_m).ceil() as usize;
+        let ny = (b.depth_m() / cell_m).ceil() as usize;
+        let mut node_z_m = Vec::new();
+        let mut node_cell = Vec::new();
+        let mut node_slope = Vec::new();
+        let mut cell_nodes = Vec::with_capacity(nx * ny + 1);
+        let mut tops: Vec<f32> = Vec::new();
+        for c in 0..nx * ny {
+            cell_nodes.push(node_z_m.len() as u32);
+            let p = origin + Vec2::new(((c % nx) as f32 + 0.5) * cell_m, ((c / nx) as f32 + 0.5) * cell_m);
+            tops.clear();
+            tops.extend(
+                support
+                    .supports
+                    .iter()
+                    .filter(|(f, _)| f.distance_and_normal(p).0 <= 0.0)
+                    .map(|(_, t)| *t),
+            );
+            tops.sort_by(f32::total_cmp);
+            tops.dedup();
+            let slope = scene
+                .stairs
+                .iter()
+                .flat_map(|s| s.flights.iter())
+                .find(|f| f.surface_z_m([p.x, p.y]).is_some())
+                .map_or(1.0, |f| f.slope_length_m() / f.run_m());
+            for &h in &tops {
+                // a standing height: the surface reached from itself, with the band free
+                if support.support_z(p, h) == Some(h) && support.agent_overlapping(p, h).is_none() {
+                    node_z_m.push(h);
+                    node_cell.push(c as u32);
+                    node_slope.push(slope);
+                }
+            }
+        }
+        cell_nodes.push(node_z_m.len() as u32);
+        Ok(LayeredNavGrid {
+            cell_m,
+            origin,
+            nx,
+            ny,
+            node_z_m,
+            node_cell,
+            cell_nodes,
+            node_slope,
+            support,
+        })
+    }
+
+    /// Number of nodes.
+    pub fn num_nodes(&self) -> usize {
+        self.node_z_m.len()
+    }
+
+    /// World xy of a node's cell centre.
+    pub fn node_xy(&self, n: usize) -> Vec2 {
+        let c = self.node_cell[n] as usize;
+        self.origin
+            + Vec2::new(
+                ((c % self.nx) as f32 + 0.5) * self.cell_m,
+                ((c / self.nx) as f32 + 0.5) * self.cell_m,
+            )
+    }
+
+    /// The node at world `(xy, z)`: in the cell holding `xy`, the node whose height is nearest
+    /// `z` and within max climb of it; `None` off the grid or where the agent cannot stand.
+    pub fn node_at(&self, xy: Vec2, z: f32) -> Option<usize> {
+        let q = (xy - self.origin) / self.cell_m;
+        if !(q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.nx && (q.y as usize) < self.ny) {
+            return None;
+        }
+        let c = q.x as usize + q.y as usize * self.nx;
+        (self.cell_nodes[c] as usize..self.cell_nodes[c + 1] as usize)
+            .filter(|&n| (self.node_z_m[n] - z).abs() <= self.support.max_climb_m + 1e-4)
+            .min_by(|&a, &b| (self.node_z_m[a] - z).abs().total_cmp(&(self.node_z_m[b] - z).abs()))
+    }
+
+    /// Neighbours of node `n` with their edge costs, metres.
+    fn neighbours(&self, n: usize, out: &mut Vec<(usize, f32)>) {
+        out.clear();
+        let c = self.node_cell[n] as usize;
+        let (i, j) = ((c % self.nx) as isize, (c / self.nx) as isize);
+        let z = self.node_z_m[n];
+        for (di, dj) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+            let (a, b) = (i + di, j + dj);
+            if a < 0 || b < 0 || a >= self.nx as isize || b >= self.ny as isize {
+                continue;
+            }
+            let m = a as usize + b as usize * self.nx;
+            let p = self.origin + Vec2::new((a as f32 + 0.5) * self.cell_m, (b as f32 + 0.5) * self.cell_m);
+            let Some(h) = self.support.step_height(p, z) else {
+                continue;
+            };
+            let found = (self.cell_nodes[m] as usize..self.cell_nodes[m + 1] as usize).find(|&k| self.node_z_m[k] == h);
+            if let Some(k) = found {
+                let d = if di != 0 && dj != 0 {
+                    std::f32::consts::SQRT_2
+                } else {
+                    1.0
+                } * self.cell_m;
+                let slope = 0.5 * (self.node_slope[n] + self.node_slope[k]);
+                out.push((k, d * slope));
+            }
+        }
+    }
+
+    /// Geodesic distance from node `from` to every node (Dijkstra), metres; `f32::INFINITY`
+    /// where unreachable.
+    pub fn distances_from(&self, from: usize) -> Vec<f32> {
+        let mut dist = vec![f32::INFINITY; self.num_nodes()];
+        let mut heap = BinaryHeap::new();
+        let mut nb = Vec::new();
+        dist[from] = 0.0;
+        heap.push(Entry(0.0, from as u32));
+        while let Some(Entry(d, n)) = heap.pop() {
+            let n = n as usize;
+            if d > dist[n] {
+                continue;
+            }
+            self.neighbours(n, &mut nb);
+            for &(k, w) in &nb {
+                let nd = d + w;
+                if nd < dist[k] {
+                    dist[k] = nd;
+                    heap.push(Entry(nd, k as u32));
+                }
+            }
+        }
+        dist
+    }
+
+    /// Geodesic distance between world points `(a, za)` and `(b, zb)` (feet heights), metres,
+    /// measured between their nodes; `None` when either is not on the grid or they are not
+    /// connected.
+    pub fn geodesic_m(&self, a: Vec2, za: f32, b: Vec2, zb: f32) -> Option<f32> {
+        let (na, nb) = (self.node_at(a, za)?, self.node_at(b, zb)?);
+        let d = self.distances_from(na)[nb];
+        d.is_finite().then_some(d)
+    }
+}
