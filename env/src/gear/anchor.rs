@@ -82,6 +82,27 @@ fn dist(a: Vec3, b: Vec3) -> f64 {
 }
 
 impl Anchor {
+    /// Checks a prompt's context images against this anchor (`who` names the anchor in the
+    /// error): at most [`crate::protocol::MAX_CONTEXT_IMAGES`], each as many bytes as the
+    /// anchor's stitched RGB. `lens` are the images' byte lengths, oldest first.
+    pub fn check_context_images(&self, who: &str, lens: &[usize]) -> Result<()> {
+        let max = crate::protocol::MAX_CONTEXT_IMAGES;
+        if lens.len() > max {
+            return Err(EnvError::Invalid(format!(
+                "{who}: {} context images, at most {max} are allowed",
+                lens.len()
+            )));
+        }
+        let n = self.obs.rgb.len();
+        if let Some(k) = lens.iter().position(|&l| l != n) {
+            return Err(EnvError::Invalid(format!(
+                "{who}: context image {k} has {} bytes, the stitched RGB has {n}",
+                lens[k]
+            )));
+        }
+        Ok(())
+    }
+
     /// The anchor at a live closed-loop state: the true `pose`, the rendered `obs` of `rig`, the episode's
     /// `reference_path_m` (world, only x/y are used) and the gold decision there (e.g. from
     /// [`crate::policy::PixelOracle::gold`]), whose action, subtask and evidence labels (the teacher

@@ -283,20 +283,8 @@ impl GearSetWriter {
         context_rgb: &[&[u8]],
     ) -> Result<()> {
         check_id(anchor_id)?;
-        let max = crate::protocol::MAX_CONTEXT_IMAGES;
-        if context_rgb.len() > max {
-            return Err(EnvError::Invalid(format!(
-                "gear set: anchor `{anchor_id}` has {} context images, at most {max} are allowed",
-                context_rgb.len()
-            )));
-        }
-        let n_rgb = anchor.obs.rgb.len();
-        if let Some(k) = context_rgb.iter().position(|c| c.len() != n_rgb) {
-            return Err(EnvError::Invalid(format!(
-                "gear set: anchor `{anchor_id}`'s context image {k} has {} bytes, the anchor's stitched RGB has {n_rgb}",
-                context_rgb[k].len()
-            )));
-        }
+        let lens: Vec<usize> = context_rgb.iter().map(|c| c.len()).collect();
+        anchor.check_context_images(&format!("gear set: anchor `{anchor_id}`"), &lens)?;
         if self.ids.contains(anchor_id) {
             return Err(EnvError::Invalid(format!(
                 "gear set: anchor id `{anchor_id}` is used twice"

@@ -153,22 +153,9 @@ impl LiveAnchor {
     /// RGB, oldest first). Errors on more than [`crate::protocol::MAX_CONTEXT_IMAGES`] or on an
     /// image whose size differs from the anchor's observation.
     pub fn with_context_images(mut self, images: Vec<Arc<Vec<u8>>>) -> Result<Self> {
-        let max = crate::protocol::MAX_CONTEXT_IMAGES;
-        if images.len() > max {
-            return Err(EnvError::Invalid(format!(
-                "anchor {}: {} context images, at most {max} are allowed",
-                self.id,
-                images.len()
-            )));
-        }
-        let n = self.anchor.obs.rgb.len();
-        if let Some(k) = images.iter().position(|i| i.len() != n) {
-            return Err(EnvError::Invalid(format!(
-                "anchor {}: context image {k} has {} bytes, the stitched RGB has {n}",
-                self.id,
-                images[k].len()
-            )));
-        }
+        let lens: Vec<usize> = images.iter().map(|i| i.len()).collect();
+        self.anchor
+            .check_context_images(&format!("anchor {}", self.id), &lens)?;
         self.context_images = images;
         Ok(self)
     }

@@ -1,7 +1,10 @@
 //! [`Footprint`]: the horizontal cross-section of an upright obstacle, with the exact disk sweep
 //! and overlap tests the agent's planar motion needs.
 
-use crate::math::Vec2;
+use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::parry::partitioning::Bvh;
+
+use crate::math::{Vec2, Vec3};
 
 /// The cross-section of an upright part (a box yawed about +Z or a Z-axis cylinder) in the
 /// floor plane, or the horizontal projection of a piece of a mesh triangle, world metres.
@@ -242,6 +245,40 @@ impl Footprint {
             }
         }
     }
+}
+
+/// The box a footprint BVH stores for the planar rectangle `(min, max)` (z spans [0, 1]: the
+/// BVHs of the physics are planar).
+pub(crate) fn planar_aabb((min, max): (Vec2, Vec2)) -> Aabb {
+    Aabb::new(Vec3::new(min.x, min.y, 0.0), Vec3::new(max.x, max.y, 1.0))
+}
+
+/// The first footprint a disk of radius `r` swept from `from` along `motion` touches, over the
+/// leaves of `bvh` (built with [`planar_aabb`]); `footprint(leaf)` gives a leaf's footprint, or
+/// `None` to skip it. Returns `(toi, normal, leaf)`; ties go to the lower leaf, so results never
+/// depend on traversal order.
+pub(crate) fn first_disk_hit<'a>(
+    bvh: &Bvh,
+    from: Vec2,
+    motion: Vec2,
+    r: f32,
+    footprint: impl Fn(usize) -> Option<&'a Footprint>,
+) -> Option<(f32, Vec2, usize)> {
+    let swept = planar_aabb((
+        from.min(from + motion) - Vec2::splat(r),
+        from.max(from + motion) + Vec2::splat(r),
+    ));
+    let mut best: Option<(f32, Vec2, usize)> = None;
+    for leaf in bvh.leaves(|node| node.aabb().intersects(&swept)) {
+        let leaf = leaf as usize;
+        let Some(fp) = footprint(leaf) else { continue };
+        if let Some((t, n)) = fp.sweep_disk(from, motion, r) {
+            if best.is_none_or(|(bt, _, bi)| t < bt || (t == bt && leaf < bi)) {
+                best = Some((t, n, leaf));
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]

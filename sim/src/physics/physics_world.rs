@@ -11,6 +11,7 @@ use rapier3d::prelude::RigidBodySet;
 
 use crate::error::{Result, SimError};
 use crate::math::{Pose, Rot3, Vec2, Vec3};
+use crate::physics::footprint::{first_disk_hit, planar_aabb};
 use crate::physics::{band_footprints, is_closed, Footprint, SolidSlice, StoreySupport};
 use crate::robot::AgentConfig;
 
@@ -227,20 +228,7 @@ impl PhysicsWorld {
             return None;
         }
         let r = self.agent_radius_m;
-        let swept = planar_aabb((
-            from.min(from + motion) - Vec2::splat(r),
-            from.max(from + motion) + Vec2::splat(r),
-        ));
-        let mut best: Option<(f32, Vec2, usize)> = None;
-        for leaf in self.footprint_bvh.leaves(|node| node.aabb().intersects(&swept)) {
-            let (fp, _) = &self.footprints[leaf as usize];
-            if let Some((t, n)) = fp.sweep_disk(from, motion, r) {
-                // ties go to the lower index, so results never depend on traversal order
-                if best.is_none_or(|(bt, _, bi)| t < bt || (t == bt && (leaf as usize) < bi)) {
-                    best = Some((t, n, leaf as usize));
-                }
-            }
-        }
+        let best = first_disk_hit(&self.footprint_bvh, from, motion, r, |i| Some(&self.footprints[i].0));
         best.map(|(t, n, i)| {
             let c = from + motion * t - n * r;
             AgentHit {
@@ -347,10 +335,6 @@ impl PhysicsWorld {
 }
 
 /// A planar box as a 3D AABB with z in [0, 1] (the footprint tree is planar).
-fn planar_aabb((min, max): (Vec2, Vec2)) -> Aabb {
-    Aabb::new(Vec3::new(min.x, min.y, 0.0), Vec3::new(max.x, max.y, 1.0))
-}
-
 fn instance_of(c: &Collider) -> InstanceId {
     c.user_data as InstanceId
 }

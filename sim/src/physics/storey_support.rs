@@ -7,6 +7,7 @@ use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
 
 use crate::error::{Result, SimError};
 use crate::math::{Vec2, Vec3};
+use crate::physics::footprint::{first_disk_hit, planar_aabb};
 use crate::physics::{AgentHit, Footprint};
 use crate::robot::AgentConfig;
 
@@ -51,10 +52,6 @@ fn footprint_of(shape: &Shape, center: Vec2, yaw: f32) -> Option<Footprint> {
         }),
         Shape::Mesh { .. } => None,
     }
-}
-
-fn planar_aabb((min, max): (Vec2, Vec2)) -> Aabb {
-    Aabb::new(Vec3::new(min.x, min.y, 0.0), Vec3::new(max.x, max.y, 1.0))
 }
 
 impl StoreySupport {
@@ -128,22 +125,10 @@ impl StoreySupport {
             return None;
         }
         let r = self.radius_m;
-        let swept = planar_aabb((
-            from.min(from + motion) - Vec2::splat(r),
-            from.max(from + motion) + Vec2::splat(r),
-        ));
-        let mut best: Option<(f32, Vec2, usize)> = None;
-        for leaf in self.obstacle_bvh.leaves(|node| node.aabb().intersects(&swept)) {
-            let (fp, z0, z1, _) = &self.obstacles[leaf as usize];
-            if !self.in_band(z, *z0, *z1) {
-                continue;
-            }
-            if let Some((t, n)) = fp.sweep_disk(from, motion, r) {
-                if best.is_none_or(|(bt, _, bi)| t < bt || (t == bt && (leaf as usize) < bi)) {
-                    best = Some((t, n, leaf as usize));
-                }
-            }
-        }
+        let best = first_disk_hit(&self.obstacle_bvh, from, motion, r, |i| {
+            let (fp, z0, z1, _) = &self.obstacles[i];
+            self.in_band(z, *z0, *z1).then_some(fp)
+        });
         best.map(|(t, n, i)| {
             let c = from + motion * t - n * r;
             AgentHit {
