@@ -5,7 +5,9 @@ use gvln_scenes::{
     category, Flight, HouseGenerator, HouseSpec, Material, Object, Part, Pattern, Rect, Scene, Shape, Storey,
 };
 use gvln_sim::math::Vec2;
-use gvln_sim::nav::LayeredNavGrid;
+use std::sync::Arc;
+
+use gvln_sim::nav::{GoalField, LayeredDistanceField, LayeredNavGrid};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
 use gvln_sim::world::World;
 
@@ -312,4 +314,114 @@ fn layered_grid_refuses_single_storey_scenes() {
     let flat = Scene::empty("flat", Rect::new([-5.0, -5.0], [5.0, 5.0]), 2.6);
     assert!(LayeredNavGrid::build(&flat, &AgentConfig::r2r_ce(), 0.05).is_err());
     assert!(LayeredNavGrid::build(&platform_scene(0.2), &AgentConfig::r2r_ce(), 0.0).is_err());
+}
+
+fn path_length_3d(p: &[[f32; 3]]) -> f32 {
+    p.windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2)).sqrt())
+        .sum()
+}
+
+#[test]
+fn layered_field_up_a_straight_staircase_is_the_walking_line() {
+    let house = house_with_flights(1);
+    let f = house.stairs[0].flights[0];
+    let z1 = house.storeys[1].floor_z_m;
+    let cell = 0.05;
+    let g = Arc::new(LayeredNavGrid::build(&house, &AgentConfig::r2r_ce(), cell).unwrap());
+    let u = Vec2::from(f.direction);
+    let foot = Vec2::new(f.foot_m[0], f.foot_m[1]);
+    let a = foot - u * 0.6;
+    let b = foot + u * (f.run_m() + 0.6);
+    let field = LayeredDistanceField::from_goal(g.clone(), b.into(), z1).unwrap();
+    assert!((field.goal_m()[2] - z1).abs() < 1e-5, "goal on the upper floor");
+    let want = 0.6 + f.run_m().hypot(f.height_m()) + 0.6;
+    let d = field.distance_m(a.into(), 0.0).expect("the foot reaches the top");
+    eprintln!("field: {d} m, analytic {want} m");
+    assert!((d - want).abs() < 2.0 * cell, "field {d} want {want}");
+    // halfway up the flight (feet on the tread there): the rest of the walking line
+    let mid_along = 0.5 * f.run_m();
+    let mid = foot + u * mid_along;
+    let mid_z = f.foot_m[2] + ((mid_along / f.tread_m).floor() + 1.0) * f.rise_m;
+    let dm = field.distance_m(mid.into(), mid_z).unwrap();
+    let want_mid = 0.5 * f.run_m().hypot(f.height_m()) + 0.6;
+    assert!((dm - want_mid).abs() < 2.0 * cell, "mid-flight {dm} want {want_mid}");
+    // at the goal and right below it: 0 upstairs, the walk round by the stairs downstairs
+    assert!(field.distance_m(b.into(), z1).unwrap() < 1e-3);
+    if let Some(below) = field.distance_m(b.into(), 0.0) {
+        assert!(below > want, "below the goal {below} must exceed the climb {want}");
+    }
+    // the same through the enum
+    let gf = GoalField::Layered(field.clone());
+    assert_eq!(gf.distance_m([a.x, a.y, 0.0]), Some(d));
+    assert_eq!(gf.goal_m(), field.goal_m());
+    // the path: from the foot at z 0 to the top at z1, never descending, as long as the field
+    let path = field.path_from(a.into(), 0.0).unwrap();
+    assert_eq!(path[0], [a.x, a.y, 0.0]);
+    assert_eq!(*path.last().unwrap(), [b.x, b.y, z1]);
+    for w in path.windows(2) {
+        assert!(w[1][2] >= w[0][2] - 1e-5, "descends: {path:?}");
+    }
+    let len = path_length_3d(&path);
+    assert!((len - want).abs() < 3.0 * cell, "path {len} want {want}: {path:?}");
+    // heights along the path are the treads' (every tread top is within a riser of it)
+    let pts: Vec<Vec2> = path.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+    let zs = g.heights_along(&pts, 0.0).unwrap();
+    for (p, z) in path.iter().zip(&zs) {
+        assert!((p[2] - z).abs() < 1e-5, "{p:?} vs {z}");
+    }
+}
+
+#[test]
+fn layered_field_on_one_floor_is_euclidean_in_the_open() {
+    // the hand-made platform scene: open floor round a 0.2 m platform
+    let scene = platform_scene(0.2);
+    let g = Arc::new(LayeredNavGrid::build(&scene, &AgentConfig::r2r_ce(), 0.05).unwrap());
+    let goal = [-2.0f32, -1.0];
+    let field = LayeredDistanceField::from_goal(g.clone(), goal, 0.0).unwrap();
+    // in open floor the field is the straight line, including diagonals (fast marching, not
+    // an 8-neighbour graph, whose diagonal error would be up to 8 %)
+    for (x, y) in [
+        (-2.0f32, 1.5f32),
+        (0.0, -2.5),
+        (-0.3, 0.6),
+        (-3.5, -2.5),
+        (-4.0, 3.0),
+        (1.0, -4.0),
+    ] {
+        let want = (x - goal[0]).hypot(y - goal[1]);
+        let d = field.distance_m([x, y], 0.0).unwrap();
+        eprintln!("({x}, {y}): {d} vs {want}");
+        assert!((d - want).abs() < 0.02 * want + 0.01, "({x}, {y}): {d} vs {want}");
+    }
+    assert!(LayeredDistanceField::from_goal(g.clone(), [f32::NAN, 0.0], 0.0).is_err());
+    assert!(LayeredDistanceField::from_goal(g.clone(), [100.0, 0.0], 0.0).is_err());
+    assert!(
+        LayeredDistanceField::from_goal(g, goal, 1.5).is_err(),
+        "nothing to stand on at 1.5 m"
+    );
+}
+
+#[test]
+fn layered_field_up_an_l_staircase_crosses_the_landing() {
+    let house = house_with_flights(2);
+    let st = &house.stairs[0];
+    let (f1, f2) = (st.flights[0], st.flights[1]);
+    let z1 = house.storeys[1].floor_z_m;
+    let g = Arc::new(LayeredNavGrid::build(&house, &AgentConfig::r2r_ce(), 0.05).unwrap());
+    let a = Vec2::new(f1.foot_m[0], f1.foot_m[1]) - Vec2::from(f1.direction) * 0.6;
+    let b = Vec2::new(f2.foot_m[0], f2.foot_m[1]) + Vec2::from(f2.direction) * (f2.run_m() + 0.6);
+    let field = LayeredDistanceField::from_goal(g, b.into(), z1).unwrap();
+    let d = field.distance_m(a.into(), 0.0).unwrap();
+    let lo = 1.2 + f1.slope_length_m() + f2.slope_length_m();
+    let hi = lo + f1.width_m + 0.15;
+    eprintln!("L field: {d} m, bounds [{lo}, {hi}] m");
+    assert!(d > lo - 0.1 && d < hi, "field {d} not in [{lo}, {hi}]");
+    let path = field.path_from(a.into(), 0.0).unwrap();
+    let landing_z = st.landings[0].z_m;
+    assert!(
+        path.iter().any(|p| (p[2] - landing_z).abs() < 1e-4),
+        "the path has a vertex on the landing at {landing_z}: {path:?}"
+    );
+    assert!((path_length_3d(&path) - d).abs() < 0.1, "{path:?}");
 }

@@ -38,8 +38,18 @@ pub struct LayeredNavGrid {
     pub cell_nodes: Vec<u32>,
     /// Slope factor of each node's cell (1 off the stairs).
     pub node_slope: Vec<f32>,
+    /// Neighbour node of each node in the 8 directions of [`LAYERED_DIRS`] ([`NO_NODE`] where
+    /// the agent cannot step), computed once at build: every search reads it.
+    edges: Vec<[u32; 8]>,
     support: StoreySupport,
 }
+
+/// The 8 neighbour directions `(di, dj)` of [`LayeredNavGrid::neighbour`], axis ones first
+/// (`-x, +x, -y, +y`, then the diagonals).
+pub const LAYERED_DIRS: [(isize, isize); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)];
+
+/// "No neighbour" in the edge table.
+const NO_NODE: u32 = u32::MAX;
 
 #[derive(Copy, Clone, PartialEq)]
 struct Entry(f32, u32);
@@ -114,7 +124,7 @@ impl LayeredNavGrid {
             }
         }
         cell_nodes.push(node_z_m.len() as u32);
-        Ok(LayeredNavGrid {
+        let mut grid = LayeredNavGrid {
             cell_m,
             origin,
             nx,
@@ -123,8 +133,180 @@ impl LayeredNavGrid {
             node_cell,
             cell_nodes,
             node_slope,
+            edges: Vec::new(),
             support,
-        })
+        };
+        grid.edges = (0..grid.num_nodes()).map(|n| grid.compute_edges(n)).collect();
+        Ok(grid)
+    }
+
+    /// The neighbour node of `n` in each of the [`LAYERED_DIRS`], by the physics' step rule.
+    fn compute_edges(&self, n: usize) -> [u32; 8] {
+        let mut out = [NO_NODE; 8];
+        let c = self.node_cell[n] as usize;
+        let (i, j) = ((c % self.nx) as isize, (c / self.nx) as isize);
+        let z = self.node_z_m[n];
+        for (d, (di, dj)) in LAYERED_DIRS.into_iter().enumerate() {
+            let (a, b) = (i + di, j + dj);
+            if a < 0 || b < 0 || a >= self.nx as isize || b >= self.ny as isize {
+                continue;
+            }
+            let m = a as usize + b as usize * self.nx;
+            let p = self.origin + Vec2::new((a as f32 + 0.5) * self.cell_m, (b as f32 + 0.5) * self.cell_m);
+            let Some(h) = self.support.step_height(p, z) else {
+                continue;
+            };
+            let found = (self.cell_nodes[m] as usize..self.cell_nodes[m + 1] as usize).find(|&k| self.node_z_m[k] == h);
+            if let Some(k) = found {
+                out[d] = k as u32;
+            }
+        }
+        out
+    }
+
+    /// The neighbour of node `n` in direction `LAYERED_DIRS[dir]`, if the agent steps there.
+    pub fn neighbour(&self, n: usize, dir: usize) -> Option<usize> {
+        let k = self.edges[n][dir];
+        (k != NO_NODE).then_some(k as usize)
+    }
+
+    /// Highest step the agent climbs (and deepest it steps down), metres.
+    pub fn max_climb_m(&self) -> f32 {
+        self.support.max_climb_m
+    }
+
+    /// Index `i + j * nx` of the cell holding world `xy`, `None` off the grid.
+    pub fn cell_of(&self, xy: Vec2) -> Option<usize> {
+        let q = (xy - self.origin) / self.cell_m;
+        if !(q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.nx && (q.y as usize) < self.ny) {
+            return None;
+        }
+        Some(q.x as usize + q.y as usize * self.nx)
+    }
+
+    /// The nodes of cell `c`.
+    pub fn cell_node_range(&self, c: usize) -> std::ops::Range<usize> {
+        self.cell_nodes[c] as usize..self.cell_nodes[c + 1] as usize
+    }
+
+    /// The node an agent with feet at `z` reaches by stepping into cell `c`: the highest node at
+    /// most max climb above `z`, if it is not more than max climb below it (the step rule of
+    /// [`StoreySupport::step_height`] over standable heights).
+    pub fn step_node(&self, c: usize, z: f32) -> Option<usize> {
+        let climb = self.support.max_climb_m + 1e-4;
+        self.cell_node_range(c)
+            .rev()
+            .find(|&k| self.node_z_m[k] <= z + climb)
+            .filter(|&k| self.node_z_m[k] >= z - climb)
+    }
+
+    /// Whether the agent walks the straight segment from `a` (feet at node height `za`) to `b`
+    /// staying on standable nodes, stepping as the physics does: samples every quarter cell,
+    /// each must be in a cell with a node reachable from the previous one's height. Returns the
+    /// feet height at `b`, `None` when the segment is not walkable.
+    pub fn segment_clear(&self, a: Vec2, za: f32, b: Vec2) -> Option<f32> {
+        let mut nodes = Vec::new();
+        self.segment_nodes(a, za, b, &mut nodes)
+            .then(|| self.node_z_m[*nodes.last().expect("a walkable segment has its start node")])
+    }
+
+    /// The nodes the agent stands on walking the straight segment from `a` (feet at `za`) to
+    /// `b`, in order, each once (see [`Self::segment_clear`]); returns whether it is walkable
+    /// (`out` then ends with `b`'s node).
+    pub fn segment_nodes(&self, a: Vec2, za: f32, b: Vec2, out: &mut Vec<usize>) -> bool {
+        out.clear();
+        let Some(mut c) = self.cell_of(a) else { return false };
+        let Some(mut n) = self.step_node(c, za) else {
+            return false;
+        };
+        out.push(n);
+        let len = (b - a).length();
+        let steps = (len / (0.25 * self.cell_m)).ceil().max(1.0) as usize;
+        for k in 1..=steps {
+            let p = a + (b - a) * (k as f32 / steps as f32);
+            let Some(cp) = self.cell_of(p) else { return false };
+            if cp != c {
+                let Some(m) = self.step_node(cp, self.node_z_m[n]) else {
+                    return false;
+                };
+                (c, n) = (cp, m);
+                out.push(n);
+            }
+        }
+        true
+    }
+
+    /// Feet heights along the polyline `points` walked from feet height `z0` at its first
+    /// point (each segment by [`Self::segment_clear`]); `None` where it is not walkable.
+    pub fn heights_along(&self, points: &[Vec2], z0: f32) -> Option<Vec<f32>> {
+        let first = *points.first()?;
+        let mut z = self.node_z_m[self.step_node(self.cell_of(first)?, z0)?];
+        let mut out = Vec::with_capacity(points.len());
+        out.push(z);
+        for w in points.windows(2) {
+            z = self.segment_clear(w[0], z, w[1])?;
+            out.push(z);
+        }
+        Some(out)
+    }
+
+    /// The node nearest `xy` (by cell-centre distance, within `max_cells` cells) whose height is
+    /// within max climb of `z`: where an agent pushed off the standable cells (sliding along a
+    /// wall) steers from. `None` when there is none that close.
+    pub fn snap(&self, xy: Vec2, z: f32, max_cells: usize) -> Option<usize> {
+        if let Some(n) = self.node_at(xy, z) {
+            return Some(n);
+        }
+        let q = (xy - self.origin) / self.cell_m;
+        let (ci, cj) = (q.x.floor() as isize, q.y.floor() as isize);
+        let r = max_cells as isize;
+        let mut best: Option<(f32, usize)> = None;
+        for j in cj - r..=cj + r {
+            for i in ci - r..=ci + r {
+                if i < 0 || j < 0 || i >= self.nx as isize || j >= self.ny as isize {
+                    continue;
+                }
+                let c = i as usize + j as usize * self.nx;
+                for k in self.cell_node_range(c) {
+                    if (self.node_z_m[k] - z).abs() > self.support.max_climb_m + 1e-4 {
+                        continue;
+                    }
+                    let d = (self.node_xy(k) - xy).length();
+                    if best.is_none_or(|(bd, bk)| d < bd || (d == bd && k < bk)) {
+                        best = Some((d, k));
+                    }
+                }
+            }
+        }
+        best.map(|(_, k)| k)
+    }
+
+    /// Connected component label of every node (labels `0..`, by increasing first node index)
+    /// and the number of nodes of each component.
+    pub fn components(&self) -> (Vec<u32>, Vec<usize>) {
+        let mut label = vec![u32::MAX; self.num_nodes()];
+        let mut sizes = Vec::new();
+        let mut stack = Vec::new();
+        for s in 0..self.num_nodes() {
+            if label[s] != u32::MAX {
+                continue;
+            }
+            let l = sizes.len() as u32;
+            let mut size = 0;
+            label[s] = l;
+            stack.push(s);
+            while let Some(n) = stack.pop() {
+                size += 1;
+                for &k in &self.edges[n] {
+                    if k != NO_NODE && label[k as usize] == u32::MAX {
+                        label[k as usize] = l;
+                        stack.push(k as usize);
+                    }
+                }
+            }
+            sizes.push(size);
+        }
+        (label, sizes)
     }
 
     /// Number of nodes.
@@ -145,11 +327,7 @@ impl LayeredNavGrid {
     /// The node at world `(xy, z)`: in the cell holding `xy`, the node whose height is nearest
     /// `z` and within max climb of it; `None` off the grid or where the agent cannot stand.
     pub fn node_at(&self, xy: Vec2, z: f32) -> Option<usize> {
-        let q = (xy - self.origin) / self.cell_m;
-        if !(q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.nx && (q.y as usize) < self.ny) {
-            return None;
-        }
-        let c = q.x as usize + q.y as usize * self.nx;
+        let c = self.cell_of(xy)?;
         (self.cell_nodes[c] as usize..self.cell_nodes[c + 1] as usize)
             .filter(|&n| (self.node_z_m[n] - z).abs() <= self.support.max_climb_m + 1e-4)
             .min_by(|&a, &b| (self.node_z_m[a] - z).abs().total_cmp(&(self.node_z_m[b] - z).abs()))
@@ -158,29 +336,15 @@ impl LayeredNavGrid {
     /// Neighbours of node `n` with their edge costs, metres.
     fn neighbours(&self, n: usize, out: &mut Vec<(usize, f32)>) {
         out.clear();
-        let c = self.node_cell[n] as usize;
-        let (i, j) = ((c % self.nx) as isize, (c / self.nx) as isize);
-        let z = self.node_z_m[n];
-        for (di, dj) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
-            let (a, b) = (i + di, j + dj);
-            if a < 0 || b < 0 || a >= self.nx as isize || b >= self.ny as isize {
-                continue;
-            }
-            let m = a as usize + b as usize * self.nx;
-            let p = self.origin + Vec2::new((a as f32 + 0.5) * self.cell_m, (b as f32 + 0.5) * self.cell_m);
-            let Some(h) = self.support.step_height(p, z) else {
-                continue;
-            };
-            let found = (self.cell_nodes[m] as usize..self.cell_nodes[m + 1] as usize).find(|&k| self.node_z_m[k] == h);
-            if let Some(k) = found {
-                let d = if di != 0 && dj != 0 {
-                    std::f32::consts::SQRT_2
-                } else {
-                    1.0
-                } * self.cell_m;
-                let slope = 0.5 * (self.node_slope[n] + self.node_slope[k]);
-                out.push((k, d * slope));
-            }
+        for (d, (di, dj)) in LAYERED_DIRS.into_iter().enumerate() {
+            let Some(k) = self.neighbour(n, d) else { continue };
+            let d = if di != 0 && dj != 0 {
+                std::f32::consts::SQRT_2
+            } else {
+                1.0
+            } * self.cell_m;
+            let slope = 0.5 * (self.node_slope[n] + self.node_slope[k]);
+            out.push((k, d * slope));
         }
     }
 

@@ -1,6 +1,8 @@
 //! The navigation grid and geodesics: which cells an upright cylindrical agent can occupy
 //! ([`NavGrid`], built from scene geometry alone), geodesic distance fields to a goal by fast
 //! marching ([`DistanceField`]) and line-of-sight-smoothed shortest paths. World XY, metres.
+//! Multi-storey scenes use the layered grid and field ([`LayeredNavGrid`],
+//! [`LayeredDistanceField`]); [`GoalField`] is either kind behind one query.
 //!
 //! ```
 //! use gvln_scenes::{Material, Object, Part, Pattern, Rect, Scene, Shape};
@@ -33,6 +35,8 @@
 //! ```
 
 mod distance_field;
+mod goal_field;
+mod layered_distance_field;
 mod layered_nav_grid;
 mod nav_grid;
 mod nav_grid_config;
@@ -40,6 +44,8 @@ mod nav_grid_config;
 mod tests;
 
 pub use distance_field::DistanceField;
-pub use layered_nav_grid::LayeredNavGrid;
+pub use goal_field::GoalField;
+pub use layered_distance_field::LayeredDistanceField;
+pub use layered_nav_grid::{LayeredNavGrid, LAYERED_DIRS};
 pub use nav_grid::{path_length_m, NavGrid, NO_COMPONENT};
 pub use nav_grid_config::NavGridConfig;
