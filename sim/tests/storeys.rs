@@ -365,11 +365,19 @@ fn layered_field_up_a_straight_staircase_is_the_walking_line() {
     let len = path_length_3d(&path);
     assert!((len - want).abs() < 3.0 * cell, "path {len} want {want}: {path:?}");
     // heights along the path are the treads' (every tread top is within a riser of it)
-    let pts: Vec<Vec2> = path.iter().map(|p| Vec2::new(p[0], p[1])).collect();
-    let zs = g.heights_along(&pts, 0.0).unwrap();
+    let at: Vec<(usize, f32)> = (0..path.len()).map(|k| (k, 0.0)).collect();
+    let zs = g.heights_along(&path, &at).unwrap();
     for (p, z) in path.iter().zip(&zs) {
         assert!((p[2] - z).abs() < 1e-5, "{p:?} vs {z}");
     }
+    // halfway along the flight segment: the tread there (within one riser of the analytic
+    // height at the sample, which is the cell centre's)
+    let k = path.iter().position(|p| p[2] > 0.0).unwrap() - 1;
+    let zm = g.heights_along(&path, &[(k, 0.5)]).unwrap()[0];
+    let (pa, pb) = (path[k], path[k + 1]);
+    let pm = [(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0];
+    let analytic = f.surface_z_m(pm).unwrap();
+    assert!((zm - analytic).abs() <= f.rise_m + 1e-4, "{zm} vs {analytic}");
 }
 
 #[test]

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use gvln_scenes::HouseSpec;
-use gvln_sim::nav::DistanceField;
+use gvln_sim::nav::{DistanceField, GoalField};
 use gvln_sim::render::{RenderScratch, Renderer};
 use gvln_sim::robot::{AgentConfig, PrimitiveAction};
 use gvln_sim::sensor::{CameraRig, DepthNoise, Observation};
@@ -328,18 +328,25 @@ impl Evaluator {
         HouseContext::from_scene(scene, &self.cfg.agent, hash_str(scene_id))
     }
 
-    /// What every episode starts with: the goal (checked to be on the grid), its distance field,
-    /// the agent at the start pose, and the seeds derived from the evaluation seed and episode id.
+    /// What every episode starts with: the goal (checked to be on the grid), its distance field
+    /// (layered on a multi-storey scene, where z is the feet height), the agent at the start
+    /// pose, and the seeds derived from the evaluation seed and episode id.
     fn begin_episode(&self, ctx: &mut HouseContext, ep: &Episode) -> Result<EpisodeStart> {
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        if ctx.grid.component_of(goal).is_none() {
-            return Err(fail(format!("goal {goal:?} is not on the navigable grid")));
-        }
-        let field = DistanceField::from_goal(&ctx.grid, goal)?;
+        let field = match ctx.layered {
+            Some(_) => ctx
+                .goal_field(ep.goal_position_m)
+                .map_err(|e| fail(format!("goal {:?}: {e}", ep.goal_position_m)))?,
+            None => {
+                if ctx.grid.component_of(goal).is_none() {
+                    return Err(fail(format!("goal {goal:?} is not on the navigable grid")));
+                }
+                GoalField::Planar(DistanceField::from_goal(&ctx.grid, goal)?)
+            }
+        };
         let start = ep.start_position_m;
-        ctx.world
-            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
+        ctx.place_agent(start, ep.start_heading_rad)
             .map_err(|e| fail(format!("start pose: {e}")))?;
         let ep_seed = mix(&[self.cfg.seed, hash_str(&ep.episode_id)]);
         let noise_rng = Pcg64Mcg::seed_from_u64(mix(&[ep_seed, 0x006e_6f69_7365]));
@@ -428,6 +435,7 @@ impl Evaluator {
                     scene,
                     grid,
                     goal_field: &field,
+                    agent_z_m: env.world.agent_z_m(),
                 },
             };
             let reply = policy.decide(&input)?;
@@ -519,7 +527,7 @@ impl Evaluator {
         &self,
         ctx: &HouseContext,
         ep: &Episode,
-        field: &DistanceField,
+        field: &GoalField,
         gt_locations: Option<&[[f32; 3]]>,
         positions: Vec<[f32; 3]>,
         stop_called: bool,
@@ -529,24 +537,25 @@ impl Evaluator {
     ) -> Result<EpisodeRecord> {
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        let goal_comp = ctx
-            .grid
-            .component_of(goal)
-            .ok_or_else(|| fail(format!("goal {goal:?} is not on the navigable grid")))?;
+        // The planar grid's component of the goal, where off-grid positions are snapped to (a
+        // layered field snaps within its own layers and needs none).
+        let goal_comp = match field {
+            GoalField::Planar(_) => Some(
+                ctx.grid
+                    .component_of(goal)
+                    .ok_or_else(|| fail(format!("goal {goal:?} is not on the navigable grid")))?,
+            ),
+            GoalField::Layered(_) => None,
+        };
         let reference: Vec<[f32; 3]> = match gt_locations {
             Some(l) if !l.is_empty() => l.to_vec(),
             _ => ep.reference_path_m.clone(),
         };
         // Off-grid positions (sliding, noise) are snapped to the goal's component first, so every
-        // metric is finite.
+        // metric is finite. On a multi-storey scene z is the feet height and picks the layer: a
+        // point right below an upstairs goal is the walk round by the stairs away from it.
         let grid = &ctx.grid;
-        let geodesic = |p: [f32; 3]| -> f32 {
-            let xy = [p[0], p[1]];
-            field
-                .distance_m(xy)
-                .or_else(|| grid.snap(xy, Some(goal_comp)).and_then(|s| field.distance_m(s)))
-                .unwrap_or(f32::NAN)
-        };
+        let geodesic = |p: [f32; 3]| -> f32 { field.distance_snapped_m(p, grid, goal_comp).unwrap_or(f32::NAN) };
         let trace = EpisodeTrace {
             positions_m: &positions,
             stop_called,
@@ -609,6 +618,7 @@ impl Evaluator {
                     scene: &ctx.scene,
                     grid: &ctx.grid,
                     goal_field: &field,
+                    agent_z_m: ctx.world.agent_z_m(),
                 },
             };
             let action = policy.act(&input)?;
@@ -621,7 +631,12 @@ impl Evaluator {
             let out = ctx.world.step_primitive(action);
             collisions += out.collided as u32;
             let p = ctx.world.agent_pose();
-            positions.push([p.x_m, p.y_m, start[2]]);
+            // z: the feet height in a multi-storey world, the episode's (planar) z otherwise
+            let z = match ctx.layered {
+                Some(_) => ctx.world.agent_z_m(),
+                None => start[2],
+            };
+            positions.push([p.x_m, p.y_m, z]);
         }
         let decisions = policy.decisions();
         self.finish_record(
@@ -641,7 +656,7 @@ impl Evaluator {
 /// The common start of an episode run (see `Evaluator::begin_episode`).
 struct EpisodeStart {
     goal: [f32; 2],
-    field: DistanceField,
+    field: GoalField,
     ep_seed: u64,
     noise_rng: Pcg64Mcg,
 }

@@ -8,3 +8,6 @@ pub use episode_record::EpisodeRecord;
 pub use episode_video::EpisodeVideo;
 pub use evaluator::{episode_house_seed, EvalConfig, EvalReport, Evaluator};
 pub use grounding_diagnostics::{DiagnosticsSummary, GroundingDiagnostics};
+
+#[cfg(test)]
+mod storey_tests;

@@ -9,7 +9,7 @@ use rand::seq::IndexedRandom;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 
-use super::route_facts::{Landmark, Leg, RouteFacts, Side, Turn};
+use super::route_facts::{Landmark, Leg, RouteFacts, Side, StairDirection, StairPlace, Turn};
 use crate::episode::InstructionStyle;
 use crate::error::{EnvError, Result};
 
@@ -171,12 +171,14 @@ enum Detail {
     Rich,
 }
 
-/// Group legs into at most `max_groups` subtasks: a turn or a room change starts a new subtask,
-/// straight legs within one room join the previous one; then the shortest neighbours merge.
+/// Group legs into at most `max_groups` subtasks: a turn, a room change or a flight of stairs
+/// starts a new subtask, straight legs within one room join the previous one; then the
+/// shortest neighbours merge.
 fn group_legs(legs: &[Leg], max_groups: usize) -> Vec<(usize, usize)> {
     let mut groups: Vec<(usize, usize)> = Vec::new();
     for (i, leg) in legs.iter().enumerate() {
-        let starts_new = i == 0 || leg.turn != Turn::Straight || legs[i - 1].enters_room.is_some();
+        let starts_new =
+            i == 0 || leg.turn != Turn::Straight || legs[i - 1].enters_room.is_some() || leg.stairs.is_some();
         match groups.last_mut() {
             Some(g) if !starts_new => g.1 = i,
             _ => groups.push((i, i)),
@@ -288,8 +290,29 @@ fn leg_clauses(
         }
     }
     if let Some(t) = turn_phrase(leg.turn, detail, rng) {
-        checklist.push(leg.turn.checklist_phrase().unwrap_or("turn").to_string());
-        clauses.push(t);
+        let item = leg.turn.checklist_phrase().unwrap_or("turn").to_string();
+        // after a flight the turn is placed: "at the top of the stairs turn left"
+        match leg.after_stairs.map(|p| stair_place_phrase(p, detail, rng)) {
+            Some((place, short)) => {
+                checklist.push(format!("{item} {short}"));
+                clauses.push(format!("{place} {t}"));
+            }
+            None => {
+                checklist.push(item);
+                clauses.push(t);
+            }
+        }
+    }
+    if let Some(dir) = leg.stairs {
+        let (clause, item) = stairs_clause(dir, detail, rng);
+        clauses.push(clause);
+        checklist.push(item);
+        if let Some(room) = &leg.enters_room {
+            let verb = pick_d(rng, detail, &["enter", "go into", "walk into", "step into"]);
+            clauses.push(format!("{verb} {}", article(room)));
+            checklist.push(format!("enter {}", article(room)));
+        }
+        return;
     }
     let max_landmarks = match detail {
         Detail::Terse => 0,
@@ -327,6 +350,77 @@ fn leg_clauses(
         clauses.push(c);
         checklist.push(format!("enter {}", article(room)));
     }
+}
+
+/// Where a turn after a flight happens: (the clause's opening, the checklist's suffix).
+fn stair_place_phrase(place: StairPlace, detail: Detail, rng: &mut Pcg64Mcg) -> (&'static str, &'static str) {
+    match place {
+        StairPlace::Top => (
+            pick_d(
+                rng,
+                detail,
+                &[
+                    "at the top of the stairs",
+                    "at the top of the stairs,",
+                    "once you reach the top of the stairs,",
+                ],
+            ),
+            "at the top of the stairs",
+        ),
+        StairPlace::Bottom => (
+            pick_d(
+                rng,
+                detail,
+                &[
+                    "at the bottom of the stairs",
+                    "at the bottom of the stairs,",
+                    "once you reach the bottom of the stairs,",
+                ],
+            ),
+            "at the bottom of the stairs",
+        ),
+        StairPlace::Landing => (
+            pick_d(
+                rng,
+                detail,
+                &["at the landing", "on the landing", "at the landing of the stairs,"],
+            ),
+            "at the landing",
+        ),
+    }
+}
+
+/// The clause of a leg that walks a flight and its checklist item ("go up the stairs").
+fn stairs_clause(dir: StairDirection, detail: Detail, rng: &mut Pcg64Mcg) -> (String, String) {
+    let (verbs, item): (&[&str], &str) = match dir {
+        StairDirection::Up => (
+            &[
+                "go up the stairs",
+                "walk up the stairs",
+                "climb the stairs",
+                "head up the stairs",
+            ],
+            "go up the stairs",
+        ),
+        StairDirection::Down => (
+            &[
+                "go down the stairs",
+                "walk down the stairs",
+                "head down the stairs",
+                "take the stairs down",
+            ],
+            "go down the stairs",
+        ),
+    };
+    let mut c = pick_d(rng, detail, verbs).to_string();
+    if detail == Detail::Rich {
+        let to = match dir {
+            StairDirection::Up => pick(rng, &["", " to the next floor", " all the way up"]),
+            StairDirection::Down => pick(rng, &["", " to the floor below", " all the way down"]),
+        };
+        c.push_str(to);
+    }
+    (c, item.to_string())
 }
 
 fn motion_with_landmarks(lms: &[&Landmark], detail: Detail, length_m: f32, rng: &mut Pcg64Mcg) -> String {
@@ -508,6 +602,8 @@ mod tests {
                         })
                         .collect(),
                     length_m: rng.random_range(1.0..6.0),
+                    stairs: None,
+                    after_stairs: None,
                 }
             })
             .collect();

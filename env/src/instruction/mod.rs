@@ -3,4 +3,4 @@ mod instruction_writer;
 mod route_facts;
 
 pub use instruction_writer::{InstructionWriter, WrittenInstruction, WrittenSubtask};
-pub use route_facts::{Landmark, Leg, RouteFacts, Side, Turn};
+pub use route_facts::{Landmark, Leg, RouteFacts, Side, StairDirection, StairPlace, Turn};

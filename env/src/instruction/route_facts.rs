@@ -83,6 +83,28 @@ pub struct Landmark {
     pub instance: u16,
 }
 
+/// Which way a leg walks a stair flight.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StairDirection {
+    /// Climbs ("go up the stairs").
+    Up,
+    /// Descends ("go down the stairs").
+    Down,
+}
+
+/// Where a leg starts when the leg before it walked a flight.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StairPlace {
+    /// On the upper floor after climbing ("at the top of the stairs").
+    Top,
+    /// On the lower floor after descending ("at the bottom of the stairs").
+    Bottom,
+    /// On a landing between two flights ("at the landing").
+    Landing,
+}
+
 /// One leg of the route: from reference waypoint `waypoint_start` to `waypoint_end`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Leg {
@@ -98,8 +120,14 @@ pub struct Leg {
     pub enters_room: Option<String>,
     /// Landmarks visible along the leg, nearest first.
     pub landmarks: Vec<Landmark>,
-    /// Length of the leg, metres.
+    /// Length of the leg, metres (horizontal).
     pub length_m: f32,
+    /// The flight this leg climbs or descends, if it walks one (legs of a single storey: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stairs: Option<StairDirection>,
+    /// Where the leg starts when the previous leg walked a flight.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after_stairs: Option<StairPlace>,
 }
 
 /// Everything the writer may say about a route.

@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use gvln_scenes::Scene;
-use gvln_sim::nav::{DistanceField, NavGrid};
+use gvln_sim::nav::{GoalField, NavGrid};
 use gvln_sim::robot::{AgentConfig, PlanarPose, PrimitiveAction};
 use gvln_sim::sensor::{CameraRig, Observation};
 
@@ -24,8 +24,10 @@ pub struct Oracle<'a> {
     pub scene: &'a Scene,
     /// The navigable grid.
     pub grid: &'a NavGrid,
-    /// Geodesic distance field of the episode's goal.
-    pub goal_field: &'a DistanceField,
+    /// Geodesic distance field of the episode's goal (layered on a multi-storey scene).
+    pub goal_field: &'a GoalField,
+    /// The agent's true feet height, metres (0 on one storey): where it stands in a layered field.
+    pub agent_z_m: f32,
 }
 
 /// What a policy sees at one step.
@@ -189,9 +191,12 @@ impl Policy for ShortestPathPolicy {
     }
     fn act(&mut self, input: &StepInput) -> Result<PrimitiveAction> {
         self.decisions += 1;
-        Ok(self
-            .follower
-            .next_action(input.oracle.grid, input.oracle.goal_field, input.pose))
+        Ok(self.follower.next_action_towards(
+            input.oracle.grid,
+            input.oracle.goal_field,
+            input.pose,
+            input.oracle.agent_z_m,
+        ))
     }
     fn decisions(&self) -> u32 {
         self.decisions

@@ -3,7 +3,7 @@
 //! for ground-truth action sequences.
 
 use gvln_sim::frames::wrap_angle;
-use gvln_sim::nav::{DistanceField, NavGrid};
+use gvln_sim::nav::{DistanceField, GoalField, LayeredDistanceField, NavGrid};
 use gvln_sim::robot::{PlanarPose, PrimitiveAction};
 
 /// Follows the shortest path to one goal.
@@ -48,7 +48,43 @@ impl ShortestPathFollower {
         }) else {
             return PrimitiveAction::Stop;
         };
-        let target = lookahead_point(&path, self.lookahead_m);
+        self.steer(&path, pose)
+    }
+
+    /// The next action from `pose` with feet at `z_m` towards a layered field's goal (the
+    /// geodesic may climb or descend stairs; the physics lifts the feet, the follower only
+    /// steers). `Stop` at the goal, or when no standable node near the pose reaches it.
+    pub fn next_action_layered(&self, field: &LayeredDistanceField, pose: PlanarPose, z_m: f32) -> PrimitiveAction {
+        let here = [pose.x_m, pose.y_m];
+        if field.distance_m(here, z_m).is_some_and(|d| d < self.goal_radius_m) {
+            return PrimitiveAction::Stop;
+        }
+        // `path_from` snaps a pose pushed off the standable cells to the nearest node.
+        let Some(path) = field.path_from(here, z_m) else {
+            return PrimitiveAction::Stop;
+        };
+        let path: Vec<[f32; 2]> = path.iter().map(|p| [p[0], p[1]]).collect();
+        self.steer(&path, pose)
+    }
+
+    /// The next action towards either kind of goal field (`z_m` is read by a layered one only).
+    pub fn next_action_towards(
+        &self,
+        grid: &NavGrid,
+        field: &GoalField,
+        pose: PlanarPose,
+        z_m: f32,
+    ) -> PrimitiveAction {
+        match field {
+            GoalField::Planar(f) => self.next_action(grid, f, pose),
+            GoalField::Layered(f) => self.next_action_layered(f, pose, z_m),
+        }
+    }
+
+    /// Turn towards, or step to, the point `lookahead_m` along `path` (which starts at the pose).
+    fn steer(&self, path: &[[f32; 2]], pose: PlanarPose) -> PrimitiveAction {
+        let here = [pose.x_m, pose.y_m];
+        let target = lookahead_point(path, self.lookahead_m);
         let desired = (target[1] - here[1]).atan2(target[0] - here[0]);
         let err = wrap_angle(desired - pose.yaw_rad);
         if err > self.heading_tolerance_rad {

@@ -236,15 +236,47 @@ impl LayeredNavGrid {
         true
     }
 
-    /// Feet heights along the polyline `points` walked from feet height `z0` at its first
-    /// point (each segment by [`Self::segment_clear`]); `None` where it is not walkable.
-    pub fn heights_along(&self, points: &[Vec2], z0: f32) -> Option<Vec<f32>> {
-        let first = *points.first()?;
-        let mut z = self.node_z_m[self.step_node(self.cell_of(first)?, z0)?];
-        let mut out = Vec::with_capacity(points.len());
+    /// Feet heights along the polyline `path` (3-D points, z = feet height at each vertex, as
+    /// [`crate::nav::LayeredDistanceField::path_from`] returns) at the points `at` of it, given
+    /// as `(segment index, fraction along it in [0, 1])`: each segment is walked once as
+    /// [`Self::segment_clear`] does and a point takes the height of the walk's sample nearest
+    /// it. `None` when a segment is not walkable from its first vertex's height.
+    pub fn heights_along(&self, path: &[[f32; 3]], at: &[(usize, f32)]) -> Option<Vec<f32>> {
+        let mut profiles: Vec<Option<Vec<f32>>> = vec![None; path.len().saturating_sub(1)];
+        let mut out = Vec::with_capacity(at.len());
+        for &(k, t) in at {
+            if k + 1 >= path.len() {
+                // the last vertex itself
+                out.push(path.last()?[2]);
+                continue;
+            }
+            if profiles[k].is_none() {
+                let (a, b) = (path[k], path[k + 1]);
+                profiles[k] = Some(self.segment_profile(Vec2::new(a[0], a[1]), a[2], Vec2::new(b[0], b[1]))?);
+            }
+            let prof = profiles[k].as_ref().expect("just filled");
+            let i = (t.clamp(0.0, 1.0) * (prof.len() - 1) as f32).round() as usize;
+            out.push(prof[i]);
+        }
+        Some(out)
+    }
+
+    /// The feet height at every sample of the walk of [`Self::segment_clear`] (the start's
+    /// first), `None` when the segment is not walkable.
+    fn segment_profile(&self, a: Vec2, za: f32, b: Vec2) -> Option<Vec<f32>> {
+        let mut c = self.cell_of(a)?;
+        let mut z = self.node_z_m[self.step_node(c, za)?];
+        let len = (b - a).length();
+        let steps = (len / (0.25 * self.cell_m)).ceil().max(1.0) as usize;
+        let mut out = Vec::with_capacity(steps + 1);
         out.push(z);
-        for w in points.windows(2) {
-            z = self.segment_clear(w[0], z, w[1])?;
+        for k in 1..=steps {
+            let p = a + (b - a) * (k as f32 / steps as f32);
+            let cp = self.cell_of(p)?;
+            if cp != c {
+                z = self.node_z_m[self.step_node(cp, z)?];
+                c = cp;
+            }
             out.push(z);
         }
         Some(out)

@@ -1,0 +1,119 @@
+//! Evaluation and metrics on two-storey houses: geodesics across floors, success only on the
+//! goal's floor, the shortest-path oracle climbing the stairs in the closed loop.
+
+use gvln_scenes::HouseSpec;
+use gvln_sim::nav::{DistanceField, GoalField};
+use gvln_sim::robot::AgentConfig;
+
+use super::*;
+use crate::episode::{EpisodeSet, InstructionStyle};
+use crate::metrics::{episode_metrics, EpisodeTrace, MetricsConfig};
+use crate::policy::BuiltinPolicy;
+use crate::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
+
+fn two_storey() -> HouseSpec {
+    HouseSpec {
+        storeys: 2,
+        ..HouseSpec::default()
+    }
+}
+
+fn cross_floor_episodes(n: usize) -> EpisodeSet {
+    let gen = EpisodeGenerator::new(EpisodeGenConfig {
+        house: two_storey(),
+        episodes_per_house: 4,
+        cross_floor_fraction: 1.0,
+        ..EpisodeGenConfig::default()
+    })
+    .unwrap();
+    gen.generate(Split::ValUnseen, n, InstructionStyle::R2r, 5).unwrap()
+}
+
+#[test]
+fn ending_right_below_an_upstairs_goal_is_not_a_success() {
+    let set = cross_floor_episodes(8);
+    let ep = set
+        .episodes
+        .iter()
+        .find(|e| {
+            // an upstairs goal with standable ground floor right below it
+            let ctx = HouseContext::build(&two_storey(), &AgentConfig::r2r_ce(), e.house_seed.unwrap()).unwrap();
+            let g = e.goal_position_m;
+            g[2] > 1.0
+                && ctx
+                    .layered
+                    .as_ref()
+                    .unwrap()
+                    .node_at([g[0], g[1]].into(), 0.0)
+                    .is_some()
+        })
+        .expect("an upstairs goal above ground-floor floor among 8 episodes");
+    let ctx = HouseContext::build(&two_storey(), &AgentConfig::r2r_ce(), ep.house_seed.unwrap()).unwrap();
+    let field = ctx.goal_field(ep.goal_position_m).unwrap();
+    assert!(matches!(field, GoalField::Layered(_)));
+    let g = ep.goal_position_m;
+    let below = [g[0], g[1], 0.0];
+    let gt = set.ground_truth_of(&ep.episode_id).unwrap();
+    let geodesic = |p: [f32; 3]| field.distance_snapped_m(p, &ctx.grid, None).unwrap();
+    // by the stairs, not the 2.7 m straight up
+    let d_below = geodesic(below);
+    assert!(d_below > 3.0, "below the goal: {d_below} m");
+    let cfg = MetricsConfig::default();
+    let run = |end: [f32; 3]| {
+        let mut pos = gt.locations_m.clone();
+        pos.push(end);
+        pos.push(end); // STOP repeats the position
+        let trace = EpisodeTrace {
+            positions_m: &pos,
+            stop_called: true,
+            collisions: 0,
+            decisions: 0,
+            reference_locations_m: &gt.locations_m,
+        };
+        episode_metrics(&trace, &geodesic, &cfg).unwrap()
+    };
+    let at_goal = run(g);
+    assert!(at_goal.success && at_goal.ne_m < 0.01, "{at_goal:?}");
+    assert!((at_goal.d0_m - f64::from(ep.geodesic_distance_m.unwrap())).abs() < 1e-6);
+    assert!(at_goal.ndtw > 0.95, "the reference itself: {}", at_goal.ndtw);
+    let under = run(below);
+    assert!(!under.success && under.spl == 0.0 && under.sdtw == 0.0, "{under:?}");
+    assert!((under.ne_m - f64::from(d_below)).abs() < 1e-6);
+    // nDTW is 3-D: the jump straight down costs its 2.7 m in the DTW sum
+    assert!(under.ndtw < at_goal.ndtw);
+    // the planar field of the ground floor would call the same point a success
+    let planar = DistanceField::from_goal(&ctx.grid, [g[0], g[1]]).unwrap();
+    assert!(planar.distance_m([g[0], g[1]]).unwrap() < 0.01);
+}
+
+#[test]
+fn shortest_path_oracle_crosses_floors_in_the_evaluator() {
+    let set = cross_floor_episodes(8);
+    let ev = Evaluator::new(EvalConfig {
+        house: two_storey(),
+        grounding_diagnostics: false,
+        ..EvalConfig::default()
+    })
+    .unwrap();
+    let report = ev.run(&set, &BuiltinPolicy::ShortestPath, None).unwrap();
+    println!("{}", report.summary.table("shortest-path, cross-floor"));
+    for (r, ep) in report.records.iter().zip(&set.episodes) {
+        let end = *r.positions_m.last().unwrap();
+        assert!(
+            r.metrics.success,
+            "episode {}: {:?} ends at {end:?}",
+            ep.episode_id, r.metrics
+        );
+        assert!(
+            (end[2] - ep.goal_position_m[2]).abs() < 1e-4,
+            "episode {} ends at height {} (goal {})",
+            ep.episode_id,
+            end[2],
+            ep.goal_position_m[2]
+        );
+        assert!((r.metrics.d0_m - f64::from(ep.geodesic_distance_m.unwrap())).abs() < 1e-4);
+        // the feet went through the flight: heights strictly between the floors
+        assert!(r.positions_m.iter().any(|p| p[2] > 0.5 && p[2] < 2.0));
+        assert!(r.metrics.spl > 0.7, "SPL {}", r.metrics.spl);
+    }
+}
