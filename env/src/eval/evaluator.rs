@@ -594,7 +594,9 @@ impl Evaluator {
         while steps < self.cfg.max_steps {
             let pose = ctx.world.agent_pose();
             if render {
-                self.rig.render(renderer, &pose.world_from_base(), obs, scratch)?;
+                // At the feet height (0 on one storey: the planar pose's bits).
+                self.rig
+                    .render(renderer, &ctx.world.agent_world_from_base(), obs, scratch)?;
                 self.cfg
                     .depth_noise
                     .apply_to_observation(&self.rig, obs, &mut noise_rng)?;

@@ -13,6 +13,12 @@
 //!   recomputed when new depth puts an obstacle on its next `replan_check_m`.
 //! * Pose: ground truth, or dead reckoning through [`NoisyOdometry`] (the true motion moves the
 //!   agent; the estimate feeds back-projection, the map and the follower).
+//! * Multi-storey worlds: the cameras ride on the feet height (the sim's, as RTAB-Map's 3-D pose
+//!   would give it; the odometry model stays planar), the map is in elevation mode
+//!   ([`LocalMap::enable_elevation`]: support heights, obstacles above them, A* over steps within
+//!   the climb), a MOVE's pixel is the nearest valid pixel of the window whose cell is not an
+//!   obstacle, its goal keeps the point's height, and arrival also needs the feet within the climb
+//!   of that height. One storey: all of this is off and everything is bit for bit planar.
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -257,8 +263,14 @@ pub struct Executor {
     map: LocalMap,
     odometry: Option<NoisyOdometry>,
     estimate: PlanarPose,
+    /// Feet height of the estimate, metres: the true one (the sim measures it directly, as
+    /// RTAB-Map's 3-D pose would; the odometry model is planar), 0 on one storey.
+    estimate_z_m: f32,
     last_true: PlanarPose,
     integrated_frame: Option<u64>,
+    /// Nearest distance at which a sampled ray meets the feet plane, metres (the cameras' blind
+    /// disc; the elevation planner's slope credit, [`LocalMap::plan`]).
+    blind_radius_m: f32,
 }
 
 fn compose(p: PlanarPose, d: PlanarDelta) -> PlanarPose {
@@ -304,6 +316,20 @@ impl Executor {
                 ));
             }
         }
+        let blind_radius_m = rays
+            .iter()
+            .filter(|(_, o, d)| d.z < -1e-6 && o.z > 0.0)
+            .map(|(_, o, d)| {
+                let t = -o.z / d.z;
+                (o.x + t * d.x).hypot(o.y + t * d.y)
+            })
+            .fold(f32::INFINITY, f32::min);
+        // A rig that never looks down sees no floor: no slope credit at all.
+        let blind_radius_m = if blind_radius_m.is_finite() {
+            blind_radius_m
+        } else {
+            0.0
+        };
         let odometry = match cfg.pose {
             PoseSource::Gt => None,
             PoseSource::NoisyOdometry => Some(cfg.odometry_noise.start(&mut Pcg64Mcg::seed_from_u64(seed))?),
@@ -316,8 +342,10 @@ impl Executor {
             rays: RayBatch::new(rays),
             odometry,
             estimate: start,
+            estimate_z_m: 0.0,
             last_true: start,
             integrated_frame: None,
+            blind_radius_m,
         })
     }
 
@@ -329,6 +357,18 @@ impl Executor {
     /// The pose estimate (ground truth with [`PoseSource::Gt`]).
     pub fn estimated_pose(&self) -> PlanarPose {
         self.estimate
+    }
+
+    /// The feet height of the pose estimate, metres (0 on one storey).
+    pub fn estimated_z_m(&self) -> f32 {
+        self.estimate_z_m
+    }
+
+    /// `world_from_base` of the estimate at its feet height (what the cameras are posed from).
+    fn estimate_world_from_base(&self) -> gvln_sim::math::Pose {
+        let mut p = self.estimate.world_from_base();
+        p.translation.z = self.estimate_z_m;
+        p
     }
 
     /// The accumulated local map.
@@ -353,7 +393,12 @@ impl Executor {
             lo_m: self.agent.max_climb_m,
             hi_m: self.agent.height_m,
         };
-        self.rays.integrate(&mut self.map, &obs.depth_m, &p);
+        if self.map.has_elevation() {
+            self.rays
+                .integrate_elevated(&mut self.map, &obs.depth_m, &p, self.estimate_z_m);
+        } else {
+            self.rays.integrate(&mut self.map, &obs.depth_m, &p);
+        }
     }
 
     /// Integrate the env's current frame unless it already was.
@@ -376,6 +421,12 @@ impl Executor {
     /// Update the estimate from the true motion since the last call (through the odometry model).
     fn track(&mut self, env: &SimEnv) -> Result<()> {
         let now = env.true_pose();
+        self.estimate_z_m = env.true_z_m();
+        if env.is_multi_storey() && !self.map.has_elevation() {
+            // Before the first integration (track runs before observe): the map is still empty.
+            self.map
+                .enable_elevation(self.agent.max_climb_m, self.agent.height_m, self.blind_radius_m)?;
+        }
         match &self.odometry {
             None => self.estimate = now,
             Some(odo) => {
@@ -389,13 +440,21 @@ impl Executor {
 
     /// The world goal of a MOVE's pixel (estimated frame), or `None` (see the module docs).
     pub fn goal_from_pixel(&self, obs: &Observation, point: NormalizedPoint) -> Result<Option<Vec3>> {
+        Ok(self.goal_and_level(obs, point)?.map(|(g, _)| g))
+    }
+
+    /// [`Executor::goal_from_pixel`] and whether the goal's height is a support height the feet
+    /// must reach (elevation mode, a ground pixel); else the goal is at the feet height.
+    fn goal_and_level(&self, obs: &Observation, point: NormalizedPoint) -> Result<Option<(Vec3, bool)>> {
         let l = self.rig.layout();
         let px = l.pixel_from_normalized(point);
         let (col, row) = l.stitched_from_panel_pixel(px)?;
         let half = (self.cfg.depth_window_px / 2) as i64;
-        let pose = self.estimate.world_from_base();
+        let pose = self.estimate_world_from_base();
+        let feet_z = self.estimate_z_m;
         let mut best_ground: Option<(i64, Vec3)> = None;
         let mut best_any: Option<(i64, Vec3)> = None;
+        let elevation = self.map.has_elevation();
         for dv in -half..=half {
             for du in -half..=half {
                 let (c, r) = (col as i64 + du, row as i64 + dv);
@@ -407,7 +466,14 @@ impl Executor {
                     continue;
                 };
                 let d2 = du * du + dv * dv;
-                if p.z.abs() <= self.cfg.floor_band_m {
+                // "Ground": near the feet height on one storey; with elevation any point whose
+                // cell is not an obstacle (a tread or landing ahead is ground too).
+                let ground = if elevation {
+                    self.map.state_at([p.x, p.y]) != super::CellState::Obstacle
+                } else {
+                    (p.z - feet_z).abs() <= self.cfg.floor_band_m
+                };
+                if ground {
                     if best_ground.is_none_or(|(b, _)| d2 < b) {
                         best_ground = Some((d2, p));
                     }
@@ -416,17 +482,25 @@ impl Executor {
                 }
             }
         }
-        if let Some((_, p)) = best_ground.or(best_any) {
-            return Ok(Some(Vec3::new(p.x, p.y, 0.0)));
+        if let Some((_, p)) = best_ground {
+            // The goal keeps the point's height with elevation; on one storey it is the floor.
+            return Ok(Some((
+                Vec3::new(p.x, p.y, if elevation { p.z } else { feet_z }),
+                elevation,
+            )));
         }
-        // No depth at all: the pixel ray's floor intersection, if it looks down.
+        if let Some((_, p)) = best_any {
+            return Ok(Some((Vec3::new(p.x, p.y, feet_z), false)));
+        }
+        // No depth at all: the pixel ray's intersection with the floor plane under the feet, if it
+        // looks down.
         let ray = self.rig.world_ray_from_normalized(&pose, point)?;
         let dir = ray.direction;
         if dir.z < -1e-6 {
-            let t = -ray.origin_m.z / dir.z;
+            let t = -(ray.origin_m.z - feet_z) / dir.z;
             let p = ray.origin_m + t * dir;
             if (p - ray.origin_m).length() <= 10.0 {
-                return Ok(Some(Vec3::new(p.x, p.y, 0.0)));
+                return Ok(Some((Vec3::new(p.x, p.y, feet_z), false)));
             }
         }
         Ok(None)
@@ -477,11 +551,11 @@ impl Executor {
                 // The goal pixel's depth window needs the full frame (a no-op unless strided depth is on).
                 env.ensure_full_depth()?;
                 let obs: &Observation = env.obs;
-                match self.goal_from_pixel(obs, point)? {
+                match self.goal_and_level(obs, point)? {
                     None => m.reason = StopReason::NoDepth,
-                    Some(goal) => {
+                    Some((goal, level)) => {
                         m.goal_m = Some([goal.x, goal.y, goal.z]);
-                        m.reason = self.drive_to([goal.x, goal.y], env, &mut m)?;
+                        m.reason = self.drive_to(goal, level, env, &mut m)?;
                     }
                 }
             }
@@ -521,6 +595,7 @@ impl Executor {
                     self.cfg.unknown_cost,
                     free_radius_m,
                     self.cfg.goal_snap_m,
+                    self.estimate_z_m,
                 )
             })
     }
@@ -556,7 +631,11 @@ impl Executor {
         false
     }
 
-    fn drive_to(&mut self, goal: [f32; 2], env: &mut SimEnv, m: &mut ExecutedMotion) -> Result<StopReason> {
+    /// Drive to `goal_m`; with `level` the feet must also end within the climb of its height
+    /// (standing over or under a tread or landing on another level is not arriving).
+    fn drive_to(&mut self, goal_m: Vec3, level: bool, env: &mut SimEnv, m: &mut ExecutedMotion) -> Result<StopReason> {
+        let goal = [goal_m.x, goal_m.y];
+        let level_ok = |ex: &Self| !level || (ex.estimate_z_m - goal_m.z).abs() <= ex.agent.max_climb_m;
         let tol = 0.5 * self.agent.turn_angle_rad + 1e-4;
         let mut path: Option<Vec<[f32; 2]>> = None;
         let mut steps = 0usize;
@@ -566,7 +645,7 @@ impl Executor {
         }
         loop {
             let here = [self.estimate.x_m, self.estimate.y_m];
-            if (goal[0] - here[0]).hypot(goal[1] - here[1]) <= self.cfg.arrival_radius_m {
+            if (goal[0] - here[0]).hypot(goal[1] - here[1]) <= self.cfg.arrival_radius_m && level_ok(self) {
                 return Ok(StopReason::Arrived);
             }
             if env.steps_left() == 0 || steps >= self.cfg.max_move_steps {

@@ -9,6 +9,18 @@
 //! radius plus a margin and lets A* cross unknown cells at a higher cost (`unknown_cost`), since
 //! the camera cannot see the floor right in front of the agent and a goal is often reached across
 //! a stretch never observed as floor.
+//!
+//! Elevation mode ([`LocalMap::enable_elevation`], the executor turns it on in multi-storey
+//! worlds only, so single-storey maps and plans are bit for bit the planar ones): a cell holds the
+//! height span `[lo, hi]` of the points seen in it below the agent's head (feet + `height_m` at
+//! the time of the frame). A span taller than `max_climb_m` is an obstacle (a wall, a railing, a
+//! table over its floor); a flatter one is support at height `hi` (floor, tread, landing, or a
+//! riser cell holding two treads). A* carries the support height along the path and enters a
+//! support cell only within `max_climb_m` of it, crossing unknown cells at the height it came
+//! with: risers within the climb are walkable, landing edges and deeper drops are not. A point
+//! more than `height_m` outside a cell's span starts the cell over (another storey's surface,
+//! visible only now that the agent is on its side: a floor under a slab once the agent stands on
+//! the slab), so a map keeps the layer the agent last saw.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -39,7 +51,50 @@ pub struct LocalMap {
     height: usize,
     floor_hits: Vec<u16>,
     obstacle_hits: Vec<u16>,
+    /// Per-cell height spans (elevation mode only, module docs).
+    elevation: Option<Elevation>,
 }
+
+/// The per-cell height spans of elevation mode (metres; `lo > hi`: nothing seen).
+#[derive(Clone, Debug, PartialEq)]
+struct Elevation {
+    max_climb_m: f32,
+    layer_gap_m: f32,
+    blind_radius_m: f32,
+    lo_m: Vec<f32>,
+    hi_m: Vec<f32>,
+}
+
+impl Elevation {
+    #[inline]
+    fn add(&mut self, k: usize, z: f32) {
+        let (lo, hi) = (self.lo_m[k], self.hi_m[k]);
+        if lo > hi || z > hi + self.layer_gap_m || z < lo - self.layer_gap_m {
+            self.lo_m[k] = z;
+            self.hi_m[k] = z;
+        } else {
+            self.lo_m[k] = lo.min(z);
+            self.hi_m[k] = hi.max(z);
+        }
+    }
+
+    /// Whether cell `k`'s span is taller than the climb.
+    #[inline]
+    fn too_tall(&self, k: usize) -> bool {
+        self.hi_m[k] - self.lo_m[k] > self.max_climb_m
+    }
+
+    /// Support height of cell `k`: the top of a span within the climb.
+    #[inline]
+    fn support(&self, k: usize) -> Option<f32> {
+        let (lo, hi) = (self.lo_m[k], self.hi_m[k]);
+        (lo <= hi && hi - lo <= self.max_climb_m).then_some(hi)
+    }
+}
+
+/// Shortest stair tread the elevation planner allows for across unseen cells, metres (building
+/// codes ask for about 0.25 m and more; the generator draws 0.26 to 0.30).
+const MIN_TREAD_M: f32 = 0.25;
 
 /// Largest side the map may grow to, metres (a house fits many times over; bounds memory).
 const MAX_SIDE_M: f32 = 200.0;
@@ -72,7 +127,73 @@ impl LocalMap {
             height: n,
             floor_hits: vec![0; n * n],
             obstacle_hits: vec![0; n * n],
+            elevation: None,
         }
+    }
+
+    /// Switch to elevation mode (module docs) for an agent climbing at most `max_climb_m` and
+    /// `height_m` tall whose cameras first see the floor `blind_radius_m` away, metres; the height
+    /// spans start empty. Errors name a bad value.
+    pub fn enable_elevation(
+        &mut self,
+        max_climb_m: f32,
+        height_m: f32,
+        blind_radius_m: f32,
+    ) -> crate::error::Result<()> {
+        if !(max_climb_m.is_finite() && max_climb_m >= 0.0 && height_m.is_finite() && height_m > max_climb_m) {
+            return Err(crate::error::EnvError::Invalid(format!(
+                "local map elevation: need finite 0 <= max_climb_m < height_m, found {max_climb_m} and {height_m}"
+            )));
+        }
+        if !(blind_radius_m.is_finite() && blind_radius_m >= 0.0) {
+            return Err(crate::error::EnvError::Invalid(format!(
+                "local map elevation: blind_radius_m must be finite and >= 0, found {blind_radius_m}"
+            )));
+        }
+        let n = self.width * self.height;
+        self.elevation = Some(Elevation {
+            max_climb_m,
+            layer_gap_m: height_m,
+            blind_radius_m,
+            lo_m: vec![f32::INFINITY; n],
+            hi_m: vec![f32::NEG_INFINITY; n],
+        });
+        Ok(())
+    }
+
+    /// Whether the map is in elevation mode.
+    pub fn has_elevation(&self) -> bool {
+        self.elevation.is_some()
+    }
+
+    /// Record a point at world `p` (metres) in elevation mode: its height joins its cell's span
+    /// (module docs). Does nothing in planar mode.
+    pub fn add_height(&mut self, p: Vec3) {
+        if self.elevation.is_none() || !self.ensure_contains([p.x, p.y]) {
+            return;
+        }
+        let (i, j) = self.cell_of([p.x, p.y]).expect("just grown");
+        let k = j * self.width + i;
+        if let Some(e) = self.elevation.as_mut() {
+            e.add(k, p.z);
+        }
+    }
+
+    /// Support height at world `xy` in elevation mode (metres): `None` in planar mode, outside the
+    /// extent, for unseen cells and for obstacles.
+    pub fn support_z_at(&self, xy: [f32; 2]) -> Option<f32> {
+        let (i, j) = self.cell_of(xy)?;
+        let k = j * self.width + i;
+        if self.obstacle_hits[k] > 0 {
+            return None;
+        }
+        self.elevation.as_ref()?.support(k)
+    }
+
+    /// Whether cell `k` blocks: an obstacle hit, or (elevation mode) a span taller than the climb.
+    #[inline]
+    fn is_obstacle(&self, k: usize) -> bool {
+        self.obstacle_hits[k] > 0 || self.elevation.as_ref().is_some_and(|e| e.too_tall(k))
     }
 
     /// Cell size, metres.
@@ -113,9 +234,9 @@ impl LocalMap {
     /// State of cell `(i, j)`.
     pub fn state(&self, i: usize, j: usize) -> CellState {
         let k = j * self.width + i;
-        if self.obstacle_hits[k] > 0 {
+        if self.is_obstacle(k) {
             CellState::Obstacle
-        } else if self.floor_hits[k] > 0 {
+        } else if self.floor_hits[k] > 0 || self.elevation.as_ref().is_some_and(|e| e.support(k).is_some()) {
             CellState::Free
         } else {
             CellState::Unknown
@@ -160,6 +281,18 @@ impl LocalMap {
             let dst = (j + dj) * w + di;
             floor[dst..dst + self.width].copy_from_slice(&self.floor_hits[src..src + self.width]);
             obst[dst..dst + self.width].copy_from_slice(&self.obstacle_hits[src..src + self.width]);
+        }
+        if let Some(e) = self.elevation.as_mut() {
+            let mut lo = vec![f32::INFINITY; w * h];
+            let mut hi = vec![f32::NEG_INFINITY; w * h];
+            for j in 0..self.height {
+                let src = j * self.width;
+                let dst = (j + dj) * w + di;
+                lo[dst..dst + self.width].copy_from_slice(&e.lo_m[src..src + self.width]);
+                hi[dst..dst + self.width].copy_from_slice(&e.hi_m[src..src + self.width]);
+            }
+            e.lo_m = lo;
+            e.hi_m = hi;
         }
         self.offset = [self.offset[0] + lo_i, self.offset[1] + lo_j];
         self.width = w;
@@ -217,7 +350,9 @@ impl LocalMap {
     /// Whether both maps hold the same hit counts (tests).
     #[cfg(test)]
     pub(crate) fn hits_equal(&self, other: &LocalMap) -> bool {
-        self.floor_hits == other.floor_hits && self.obstacle_hits == other.obstacle_hits
+        self.floor_hits == other.floor_hits
+            && self.obstacle_hits == other.obstacle_hits
+            && self.elevation == other.elevation
     }
 
     /// Record a floor-support point (world frame, metres).
@@ -255,7 +390,7 @@ impl LocalMap {
         let mut out = vec![false; self.width * self.height];
         for j in 0..h {
             for i in 0..w {
-                if self.obstacle_hits[(j * w + i) as usize] == 0 {
+                if !self.is_obstacle((j * w + i) as usize) {
                     continue;
                 }
                 for &(di, dj) in &offsets {
@@ -273,8 +408,11 @@ impl LocalMap {
     /// impassable, free cells cost their length, unknown cells `unknown_cost` times it. Within
     /// `free_radius_m` of the start only obstacle cells themselves block (not their inflation: the
     /// agent stands there, and its own inflation must not wall it in). The goal is moved to
-    /// the nearest passable cell within `goal_snap_m` if it is blocked. Returns the path as world
-    /// cell centres from start to goal, or `None` if none exists.
+    /// the nearest passable cell within `goal_snap_m` if it is blocked. In elevation mode the
+    /// search starts at feet height `start_z_m` and steps between support heights of at most the
+    /// climb (module docs); planar mode ignores it. Returns the path as world cell centres from
+    /// start to goal, or `None` if none exists.
+    #[allow(clippy::too_many_arguments)]
     pub fn plan(
         &self,
         blocked: &[bool],
@@ -283,6 +421,7 @@ impl LocalMap {
         unknown_cost: f32,
         free_radius_m: f32,
         goal_snap_m: f32,
+        start_z_m: f32,
     ) -> Option<Vec<[f32; 2]>> {
         let (w, h) = (self.width, self.height);
         let s = self.cell_of(start)?;
@@ -296,7 +435,7 @@ impl LocalMap {
         // Near the start only the obstacle cells themselves block (the agent may stand closer to
         // a wall than the inflation radius and must be able to leave).
         let passable = |i: usize, j: usize| {
-            !blocked[j * w + i] || (near_start(i, j) && (self.obstacle_hits[j * w + i] == 0 || (i, j) == s))
+            !blocked[j * w + i] || (near_start(i, j) && (!self.is_obstacle(j * w + i) || (i, j) == s))
         };
         let g = if passable(g0.0, g0.1) {
             g0
@@ -328,7 +467,39 @@ impl LocalMap {
                 1000
             }
         };
-        let (cells, _) = grid_astar(w, h, s, g, passable, step_milli)?;
+        let (cells, _) = match &self.elevation {
+            None => grid_astar(w, h, s, g, passable, step_milli)?,
+            Some(e) => {
+                // The state: the last support height on the path and the unknown run since it
+                // inside the cameras' blind disc round the start. A support cell is entered
+                // within the climb of that height, plus the stair slope over that run (the
+                // cameras never see the treads right in front of the agent). Unknown cells
+                // farther out are shadows behind what was seen (or never looked at): no credit,
+                // so a drop hidden behind a landing edge is refused, while looking down a flight
+                // every tread shows between the nosings (one riser per shadow).
+                let (climb, cell) = (e.max_climb_m, self.cell_m);
+                let slope = climb / MIN_TREAD_M;
+                let blind2 = e.blind_radius_m * e.blind_radius_m;
+                let enter = |(z, unknown_m): (f32, f32), [i, j, a, b]: [usize; 4]| match e.support(b * w + a) {
+                    Some(zs) if (zs - z).abs() <= climb + slope * unknown_m => Some((zs, 0.0)),
+                    Some(_) => None,
+                    None => {
+                        let c = self.cell_center(a, b);
+                        let (dx, dy) = (c[0] - start[0], c[1] - start[1]);
+                        if dx * dx + dy * dy > blind2 {
+                            return Some((z, unknown_m));
+                        }
+                        let step = if i != a && j != b {
+                            std::f32::consts::SQRT_2 * cell
+                        } else {
+                            cell
+                        };
+                        Some((z, unknown_m + step))
+                    }
+                };
+                astar_core(w, h, s, g, passable, step_milli, Some(((start_z_m, 0.0), enter)))?
+            }
+        };
         let mut path: Vec<[f32; 2]> = cells.iter().map(|&(i, j)| self.cell_center(i, j)).collect();
         path[0] = start;
         Some(path)
@@ -351,6 +522,30 @@ pub fn grid_astar(
     passable: impl Fn(usize, usize) -> bool,
     unit_milli: impl Fn(usize, usize) -> u32,
 ) -> Option<(Vec<(usize, usize)>, u32)> {
+    astar_core(
+        w,
+        h,
+        start,
+        goal,
+        passable,
+        unit_milli,
+        None::<((), fn((), [usize; 4]) -> Option<()>)>,
+    )
+}
+
+/// [`grid_astar`], optionally carrying a state along the search: with `Some((s0, enter))` the start
+/// holds `s0` and a move from cell `(i, j)` holding `s` into cell `(a, b)` is allowed only when
+/// `enter(s, [i, j, a, b])` is `Some(s')`, the state the new cell then holds (the cheapest arrival
+/// fixes a cell's state: a greedy approximation of a search over (cell, state) pairs).
+fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
+    w: usize,
+    h: usize,
+    start: (usize, usize),
+    goal: (usize, usize),
+    passable: impl Fn(usize, usize) -> bool,
+    unit_milli: impl Fn(usize, usize) -> u32,
+    heights: Option<(S, E)>,
+) -> Option<(Vec<(usize, usize)>, u32)> {
     let (s, g) = (start, goal);
     if s.0 >= w || s.1 >= h || g.0 >= w || g.1 >= h || (s != g && !passable(g.0, g.1)) {
         return None;
@@ -364,8 +559,16 @@ pub fn grid_astar(
     // Costs in integer milli-cells keep the heap ordering total and deterministic.
     let mut cost = vec![u32::MAX; w * h];
     let mut parent = vec![u32::MAX; w * h];
+    let mut carried = if heights.is_some() {
+        vec![S::default(); w * h]
+    } else {
+        Vec::new()
+    };
     let mut heap = BinaryHeap::new();
     cost[idx(s.0, s.1)] = 0;
+    if let Some((z0, _)) = &heights {
+        carried[idx(s.0, s.1)] = *z0;
+    }
     heap.push(Reverse((
         (octile(s.0, s.1) * 1000.0) as u32,
         0u32,
@@ -409,6 +612,13 @@ pub fn grid_astar(
             if di != 0 && dj != 0 && (!passable(a, j) || !passable(i, b)) {
                 continue;
             }
+            let entered = match &heights {
+                None => S::default(),
+                Some((_, enter)) => match enter(carried[k], [i, j, a, b]) {
+                    Some(z) => z,
+                    None => continue,
+                },
+            };
             let step = if di != 0 && dj != 0 { 1414 } else { 1000 };
             let unit = unit_milli(a, b);
             let nc = c + step * unit / 1000;
@@ -416,6 +626,9 @@ pub fn grid_astar(
             if nc < cost[nk] {
                 cost[nk] = nc;
                 parent[nk] = k as u32;
+                if heights.is_some() {
+                    carried[nk] = entered;
+                }
                 heap.push(Reverse((nc + (octile(a, b) * 1000.0) as u32, nc, nk as u32)));
             }
         }
@@ -484,7 +697,7 @@ mod tests {
             m.add_obstacle(Vec3::new(1.025, -1.0 + 0.05 * k as f32, 0.5));
         }
         let blocked = m.inflated(0.15);
-        let path = m.plan(&blocked, [0.0, 0.0], [2.0, 0.0], 1.0, 0.0, 0.0).unwrap();
+        let path = m.plan(&blocked, [0.0, 0.0], [2.0, 0.0], 1.0, 0.0, 0.0, 0.0).unwrap();
         for p in &path {
             // never within 0.15 m of the wall segment, analytically
             let dx = (p[0] - 1.025).abs() - 0.025;
@@ -505,6 +718,97 @@ mod tests {
             m.add_obstacle(Vec3::new(a.cos(), a.sin(), 0.5));
         }
         let blocked = m.inflated(0.15);
-        assert!(m.plan(&blocked, [0.0, 0.0], [1.5, 0.0], 1.0, 0.0, 0.0).is_none());
+        assert!(m.plan(&blocked, [0.0, 0.0], [1.5, 0.0], 1.0, 0.0, 0.0, 0.0).is_none());
+    }
+
+    /// A synthetic flight (0.19 m risers, 0.28 m treads from x = 0, walls at y = ±0.55) seen
+    /// everywhere: its treads are support at their heights, the walls obstacles, and A* climbs it;
+    /// a 0.6 m drop is refused whether its far side is seen next to the edge or behind a shadow
+    /// outside the blind disc, and crossed when the shadow lies inside it (stairs may hide there).
+    #[test]
+    fn elevation_mode_climbs_risers_and_refuses_drops() {
+        let flight = |x: f32| {
+            if x < 0.0 {
+                0.0
+            } else {
+                ((x / 0.28).floor() + 1.0).min(6.0) * 0.19
+            }
+        };
+        let mut m = LocalMap::new(0.05, [1.0, 0.0], 6.0);
+        m.enable_elevation(0.2, 1.5, 0.0).unwrap();
+        let mut x = -1.0;
+        while x < 2.5 {
+            let mut y = -0.5;
+            while y <= 0.5 {
+                m.add_height(Vec3::new(x, y, flight(x)));
+                y += 0.02;
+            }
+            // the riser faces
+            if x >= 0.0 && (x / 0.28).fract() < 0.07 {
+                m.add_height(Vec3::new(x, 0.0, flight(x) - 0.1));
+            }
+            for wy in [-0.56f32, 0.56] {
+                for k in 0..10 {
+                    m.add_height(Vec3::new(x, wy, flight(x) + 0.15 * k as f32));
+                }
+            }
+            x += 0.02;
+        }
+        for k in 1..=5 {
+            let xc = (k as f32 - 0.5) * 0.28;
+            assert_eq!(m.state_at([xc, 0.0]), CellState::Free);
+            assert!((m.support_z_at([xc, 0.0]).unwrap() - 0.19 * k as f32).abs() < 1e-5);
+            assert_eq!(m.state_at([xc, 0.56]), CellState::Obstacle);
+        }
+        let blocked = m.inflated(0.15);
+        let path = m
+            .plan(&blocked, [-0.8, 0.0], [1.5, 0.0], 2.0, 0.2, 0.0, 0.0)
+            .expect("up the flight");
+        assert!(path.iter().all(|p| p[1].abs() < 0.3), "{path:?}");
+        // a platform at 0.6 from x = 0 to 1, the floor at 0 beyond, both seen right to the edge
+        let platform = |gap_m: f32, blind_m: f32| {
+            let mut m = LocalMap::new(0.05, [1.0, 0.0], 6.0);
+            m.enable_elevation(0.2, 1.5, blind_m).unwrap();
+            let mut x = -0.5;
+            while x < 3.0 {
+                let z = if x < 1.0 { 0.6 } else { 0.0 };
+                if !(1.0..1.0 + gap_m).contains(&x) {
+                    let mut y = -1.0;
+                    while y <= 1.0 {
+                        m.add_height(Vec3::new(x, y, z));
+                        y += 0.02;
+                    }
+                }
+                x += 0.02;
+            }
+            let blocked = m.inflated(0.15);
+            m.plan(&blocked, [0.0, 0.0], [2.5, 0.0], 2.0, 0.2, 0.0, 0.6)
+        };
+        assert!(platform(0.0, 0.0).is_none(), "a seen drop");
+        assert!(platform(0.8, 0.0).is_none(), "a drop behind a shadow, no blind disc");
+        assert!(platform(0.8, 0.5).is_none(), "a shadow beyond the 0.5 m blind disc");
+        assert!(
+            platform(0.8, 2.0).is_some(),
+            "a shadow inside the blind disc may hide stairs"
+        );
+        // two storeys in one cell: the floor under a slab, then the slab's top seen from above
+        let mut m = LocalMap::new(0.05, [0.0, 0.0], 1.0);
+        m.enable_elevation(0.2, 1.5, 0.0).unwrap();
+        m.add_height(Vec3::new(0.1, 0.1, 0.0));
+        assert_eq!(m.support_z_at([0.1, 0.1]), Some(0.0));
+        m.add_height(Vec3::new(0.1, 0.1, 2.7));
+        assert_eq!(
+            m.support_z_at([0.1, 0.1]),
+            Some(2.7),
+            "the upper layer replaces the lower"
+        );
+        m.add_height(Vec3::new(0.1, 0.1, 3.0));
+        assert_eq!(
+            m.state_at([0.1, 0.1]),
+            CellState::Obstacle,
+            "0.3 m above the slab: a wall"
+        );
+        assert!(m.enable_elevation(0.2, 0.1, 0.0).is_err());
+        assert!(m.enable_elevation(0.2, 1.5, f32::NAN).is_err());
     }
 }

@@ -11,6 +11,8 @@ mod executor;
 mod local_map;
 mod ray_batch;
 mod sim_env;
+#[cfg(test)]
+pub(crate) mod storey_tests;
 mod strided_depth;
 #[cfg(test)]
 mod tests;

@@ -151,6 +151,27 @@ impl RayBatch {
         }
     }
 
+    /// Elevation mode ([`LocalMap::enable_elevation`]): every ray's world point (feet at `feet_z_m`)
+    /// below the agent's head, `p.hi_m` above the feet, joins its cell's height span. Ray by ray (no
+    /// batching: multi-storey worlds only; the planar path above is untouched).
+    pub(crate) fn integrate_elevated(&self, map: &mut LocalMap, depth_m: &[f32], p: &IntegrationParams, feet_z_m: f32) {
+        for (i, &k) in self.index.iter().enumerate() {
+            let d = depth_m[k];
+            if !(d > 0.0 && d <= p.max_range_m) {
+                continue;
+            }
+            let b = Vec3::new(self.ox[i], self.oy[i], self.oz[i]) + d * Vec3::new(self.dx[i], self.dy[i], self.dz[i]);
+            if b.z >= p.hi_m {
+                continue;
+            }
+            map.add_height(Vec3::new(
+                p.x_m + p.cos * b.x - p.sin * b.y,
+                p.y_m + p.sin * b.x + p.cos * b.y,
+                feet_z_m + b.z,
+            ));
+        }
+    }
+
     /// The reference: every ray through [`RayBatch::ray_point`] and [`LocalMap::add_hit`] in order.
     #[cfg(test)]
     pub(crate) fn integrate_scalar(&self, map: &mut LocalMap, depth_m: &[f32], p: &IntegrationParams) {

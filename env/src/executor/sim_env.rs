@@ -29,7 +29,8 @@ pub struct SimEnv<'a> {
     pub depth_noise: DepthNoise,
     /// Seeded noise stream.
     pub noise_rng: Pcg64Mcg,
-    /// Agent position after reset and after each primitive step (world, metres; z = the start's).
+    /// Agent position after reset and after each primitive step (world, metres; z = the feet
+    /// height in a multi-storey world, the start's otherwise).
     pub positions_m: Vec<[f32; 3]>,
     /// Primitive steps that collided.
     pub collisions: u32,
@@ -72,6 +73,11 @@ impl<'a> SimEnv<'a> {
         z_m: f32,
     ) -> Result<Self> {
         let p = world.agent_pose();
+        let z0 = if world.physics.storeys.is_some() {
+            world.agent_z_m()
+        } else {
+            z_m
+        };
         let mut env = SimEnv {
             world,
             renderer,
@@ -80,7 +86,7 @@ impl<'a> SimEnv<'a> {
             scratch,
             depth_noise,
             noise_rng,
-            positions_m: vec![[p.x_m, p.y_m, z_m]],
+            positions_m: vec![[p.x_m, p.y_m, z0]],
             collisions: 0,
             steps: 0,
             max_steps,
@@ -115,9 +121,9 @@ impl<'a> SimEnv<'a> {
     /// strided (same frame number: the executor's integration of the strided render stands).
     pub fn ensure_full_depth(&mut self) -> Result<()> {
         if !self.full_depth {
-            let pose = self.world.agent_pose();
+            let world_from_base = self.world.agent_world_from_base();
             self.rig
-                .render_depth(self.renderer, &pose.world_from_base(), self.obs, self.scratch, false)?;
+                .render_depth(self.renderer, &world_from_base, self.obs, self.scratch, false)?;
             self.full_depth = true;
         }
         Ok(())
@@ -125,9 +131,10 @@ impl<'a> SimEnv<'a> {
 
     /// Re-render the observation at the current true pose.
     pub fn render(&mut self) -> Result<()> {
-        let pose = self.world.agent_pose();
+        // The camera rides on the agent's feet height (0 on one storey: the planar pose's bits).
+        let world_from_base = self.world.agent_world_from_base();
         if let (true, Some(sd)) = (self.depth_only, self.strided.as_mut()) {
-            sd.render(self.renderer, self.rig, &pose.world_from_base(), self.obs, self.scratch)?;
+            sd.render(self.renderer, self.rig, &world_from_base, self.obs, self.scratch)?;
             self.full_depth = false;
             self.frame += 1;
             return Ok(());
@@ -135,10 +142,10 @@ impl<'a> SimEnv<'a> {
         self.full_depth = true;
         if self.depth_only {
             self.rig
-                .render_depth(self.renderer, &pose.world_from_base(), self.obs, self.scratch, false)?;
+                .render_depth(self.renderer, &world_from_base, self.obs, self.scratch, false)?;
         } else {
             self.rig
-                .render(self.renderer, &pose.world_from_base(), self.obs, self.scratch)?;
+                .render(self.renderer, &world_from_base, self.obs, self.scratch)?;
         }
         self.depth_noise
             .apply_to_observation(self.rig, self.obs, &mut self.noise_rng)?;
@@ -149,6 +156,26 @@ impl<'a> SimEnv<'a> {
     /// The true agent pose.
     pub fn true_pose(&self) -> PlanarPose {
         self.world.agent_pose()
+    }
+
+    /// Whether the world is multi-storey (the agent's feet height varies).
+    pub fn is_multi_storey(&self) -> bool {
+        self.world.physics.storeys.is_some()
+    }
+
+    /// The true feet height of the agent, metres (0 on one storey).
+    pub fn true_z_m(&self) -> f32 {
+        self.world.agent_z_m()
+    }
+
+    /// The z recorded in `positions_m`: the agent's feet height in a multi-storey world, the
+    /// episode start's z otherwise (a mesh scene's floor offset; the planar agent lives on z = 0).
+    fn position_z_m(&self) -> f32 {
+        if self.is_multi_storey() {
+            self.world.agent_z_m()
+        } else {
+            self.z_m
+        }
     }
 
     /// Primitive steps left in the episode's budget (0 once STOP was called).
@@ -179,7 +206,8 @@ impl<'a> SimEnv<'a> {
         let out = self.world.step_primitive(action);
         self.collisions += out.collided as u32;
         let p = self.world.agent_pose();
-        self.positions_m.push([p.x_m, p.y_m, self.z_m]);
+        let z = self.position_z_m();
+        self.positions_m.push([p.x_m, p.y_m, z]);
         self.step_log.push((action, p, out.collided));
         self.render()?;
         Ok(out)

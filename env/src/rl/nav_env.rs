@@ -304,6 +304,13 @@ impl NavEnv {
             .physics
             .check_agent_free(pose.xy())
             .map_err(|e| fail(e.to_string()))?;
+        if let Some(st) = &house.ctx.world.physics.storeys {
+            // Episodes start on the ground floor (the nav grid's); the feet go to the support
+            // there, not to wherever the last episode ended.
+            probe.z_m = st
+                .support_z(pose.xy(), 0.0)
+                .ok_or_else(|| fail("no floor under the start".into()))?;
+        }
         self.agent = probe;
         if let Some(v) = &self.vocab {
             let ids = v
@@ -341,6 +348,9 @@ impl NavEnv {
         let r = self.running.as_mut().expect("episode running");
         let house = &r.house;
         let pose = self.agent.pose();
+        // The camera rides on the feet height (0 on one storey: the planar pose's bits).
+        let mut world_from_base = pose.world_from_base();
+        world_from_base.translation.z = self.agent.z_m;
         let rig = &self.resolved.rig;
         let (w, h) = (rig.layout().width_px(), rig.layout().height_px());
         // Render straight into the caller's slot with this thread's scratch: a batch of N envs on
@@ -355,7 +365,7 @@ impl NavEnv {
                 instance.resize(w as usize * h as usize, 0);
                 RgbdTarget::new(&mut *out.rgb, &mut *out.depth_m, instance, w, h)?
             };
-            rig.render_into(&house.renderer, &pose.world_from_base(), &mut target, scratch)?;
+            rig.render_into(&house.renderer, &world_from_base, &mut target, scratch)?;
             Ok(())
         })?;
         self.resolved
