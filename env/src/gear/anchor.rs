@@ -155,6 +155,15 @@ impl Anchor {
         })
     }
 
+    /// The anchor with the agent's feet at height `z_m` (world, metres): a multi-storey state's
+    /// observation is rendered from the feet height, so its pixels unproject from there and the
+    /// support surface is seeded there (Δh on a staircase is measured from the tread the agent
+    /// stands on). [`Anchor::from_live`] takes a planar pose (feet at 0); 0 changes nothing.
+    pub fn with_feet_z(mut self, z_m: f32) -> Anchor {
+        self.world_from_base.translation.z = z_m;
+        self
+    }
+
     /// C_t's mask test: whether normalized `point` falls inside a visible instance whose category equals
     /// `label` after ν (`category_of`: instance id → category, `None` for background / unknown). Errors on
     /// a point outside [0, 1000]² or an instance buffer not of the rig's size.

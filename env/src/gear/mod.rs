@@ -11,6 +11,8 @@ mod point_quality;
 mod reward;
 mod route_projection;
 mod route_projector;
+#[cfg(test)]
+mod storey_tests;
 mod support_surface;
 
 #[cfg(test)]

@@ -40,6 +40,17 @@ pub struct SupportParams {
     /// as horizontal; a cell holding any non-horizontal point is occupied. Stops a small flat-looking
     /// patch of a wall (its lower part hidden) from passing as a stair tread.
     pub min_normal_z: f32,
+    /// Staircase mode (multi-storey scenes; off by default, and then every result is the planar
+    /// one): a cell whose points span more than `flat_tol_m` but at most `max_step_m` is a step cell
+    /// (a riser with the treads either side) supporting at its top whatever its normals, and the
+    /// fill is also seeded across the cameras' blind disc (radius `blind_radius_m` round the
+    /// agent, never seen): a support cell next to an unseen cell connected through unseen cells
+    /// to the agent seeds when within `max_step_m` plus the stair slope (`max_step_m` per 0.25 m)
+    /// times its distance of the feet height. So the treads ahead of an agent on (or at the foot
+    /// of) a flight are reached although the treads right in front of it are never seen.
+    pub stairs: bool,
+    /// The cameras' blind disc radius for `stairs` (the nearest floor distance they see), metres.
+    pub blind_radius_m: f32,
 }
 
 impl Default for SupportParams {
@@ -50,9 +61,44 @@ impl Default for SupportParams {
             max_step_m: 0.20,
             seed_radius_m: 3.0,
             min_normal_z: 0.9,
+            stairs: false,
+            blind_radius_m: 0.0,
         }
     }
 }
+
+impl SupportParams {
+    /// The defaults in staircase mode with blind disc radius `blind_radius_m` (see `stairs`).
+    pub fn stairs(blind_radius_m: f32) -> SupportParams {
+        SupportParams {
+            stairs: true,
+            blind_radius_m,
+            ..SupportParams::default()
+        }
+    }
+}
+
+impl SupportParams {
+    /// [`SupportParams::stairs`] with the blind disc of `rig` mounted on a base at the feet: the
+    /// nearest distance at which a bottom-row pixel ray meets the feet plane (0 if none looks down).
+    pub fn stairs_for_rig(rig: &gvln_sim::sensor::CameraRig) -> crate::error::Result<SupportParams> {
+        let l = rig.layout();
+        let mut r = f32::INFINITY;
+        for col in 0..l.width_px() {
+            let px = l.panel_pixel_from_stitched(col, l.height_px() - 1)?;
+            let ray = rig.ray_in_base(px.centre())?;
+            let (o, d) = (ray.origin_m, ray.direction);
+            if d.z < -1e-6 && o.z > 0.0 {
+                let t = -o.z / d.z;
+                r = r.min((o.x + t * d.x).hypot(o.y + t * d.y));
+            }
+        }
+        Ok(SupportParams::stairs(if r.is_finite() { r } else { 0.0 }))
+    }
+}
+
+/// Shortest stair tread assumed across the blind disc (staircase mode), metres.
+const MIN_TREAD_M: f32 = 0.25;
 
 /// `x.floor() as i32` (saturating) without the libm call: the executor's [`floor_i64`], clamped.
 #[inline]
@@ -117,6 +163,22 @@ impl SupportSurface {
                 }
             })
             .collect();
+        if params.stairs {
+            // Step cells: recompute the spans without the normal flag (a riser's face is vertical).
+            let mut raw = vec![(f32::INFINITY, f32::NEG_INFINITY); nx * ny];
+            for &(k, z, _) in &pts {
+                let e = &mut raw[idx(k)];
+                e.0 = e.0.min(z);
+                e.1 = e.1.max(z);
+            }
+            let cand: Vec<f32> = cand
+                .iter()
+                .zip(&raw)
+                .map(|(&c, &(a, b))| step_candidate(c, a, b, params))
+                .collect();
+            let empty: Vec<bool> = raw.iter().map(|&(a, b)| a > b).collect();
+            return Self::flood_stairs(&cand, &empty, lo, nx, ny, agent_m, params);
+        }
         Self::flood(&cand, lo, nx, ny, agent_m, params)
     }
 
@@ -180,7 +242,66 @@ impl SupportSurface {
             .zip(&occupied)
             .map(|(&(a, b), &occ)| if occ { f32::NAN } else { 0.5 * (a + b) })
             .collect();
+        if params.stairs {
+            let cand: Vec<f32> = cand
+                .iter()
+                .zip(&span)
+                .map(|(&c, &(a, b))| step_candidate(c, a, b, params))
+                .collect();
+            let empty: Vec<bool> = span.iter().map(|&(a, b)| a > b).collect();
+            return Self::flood_stairs(&cand, &empty, lo, nx, ny, agent_m, params);
+        }
         Self::flood(&cand, lo, nx, ny, agent_m, params)
+    }
+
+    /// Staircase mode's fill (`SupportParams::stairs`): the planar seeds, plus the support cells
+    /// bordering the unseen cells of the blind disc that connect to the agent, within the climb plus
+    /// the stair slope times their distance of the feet; then the same fill.
+    fn flood_stairs(
+        cand: &[f32],
+        empty: &[bool],
+        lo: (i32, i32),
+        nx: usize,
+        ny: usize,
+        agent_m: Vec3,
+        params: &SupportParams,
+    ) -> SupportSurface {
+        let c = params.cell_m;
+        let r = (params.blind_radius_m / c).ceil() as i32;
+        let a = (floor_i32(agent_m.x / c), floor_i32(agent_m.y / c));
+        let dense = |k: (i32, i32)| {
+            let (i, j) = (k.0 - lo.0, k.1 - lo.1);
+            (i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny).then(|| j as usize * nx + i as usize)
+        };
+        let in_disc = |k: (i32, i32)| {
+            let (dx, dy) = ((k.0 - a.0) as f32 * c, (k.1 - a.1) as f32 * c);
+            dx * dx + dy * dy <= params.blind_radius_m * params.blind_radius_m
+        };
+        let unseen = |k: (i32, i32)| dense(k).is_none_or(|n| empty[n]);
+        // Breadth-first over the unseen cells of the disc from the agent's cell (a local window).
+        let side = (2 * r + 1) as usize;
+        let local = |k: (i32, i32)| ((k.1 - a.1 + r) as usize) * side + (k.0 - a.0 + r) as usize;
+        let mut reached = vec![false; side * side];
+        let mut queue = VecDeque::from([a]);
+        reached[local(a)] = true;
+        let mut extra: Vec<usize> = Vec::new();
+        let slope = params.max_step_m / MIN_TREAD_M;
+        while let Some(k) = queue.pop_front() {
+            for n in [(k.0 + 1, k.1), (k.0 - 1, k.1), (k.0, k.1 + 1), (k.0, k.1 - 1)] {
+                if let Some(d) = dense(n) {
+                    let z = cand[d];
+                    let (dx, dy) = ((n.0 as f32 + 0.5) * c - agent_m.x, (n.1 as f32 + 0.5) * c - agent_m.y);
+                    if !z.is_nan() && (z - agent_m.z).abs() <= params.max_step_m + slope * dx.hypot(dy) {
+                        extra.push(d);
+                    }
+                }
+                if in_disc(n) && unseen(n) && !reached[local(n)] {
+                    reached[local(n)] = true;
+                    queue.push_back(n);
+                }
+            }
+        }
+        Self::flood_seeded(cand, lo, nx, ny, agent_m, params, &extra)
     }
 
     /// The 4-connected flood fill from the seed cells near the agent over candidate heights `cand` (NaN:
@@ -192,6 +313,19 @@ impl SupportSurface {
         ny: usize,
         agent_m: Vec3,
         params: &SupportParams,
+    ) -> SupportSurface {
+        Self::flood_seeded(cand, lo, nx, ny, agent_m, params, &[])
+    }
+
+    /// [`SupportSurface::flood`] with the dense cells `extra` seeded too (after the planar seeds).
+    fn flood_seeded(
+        cand: &[f32],
+        lo: (i32, i32),
+        nx: usize,
+        ny: usize,
+        agent_m: Vec3,
+        params: &SupportParams,
+        extra: &[usize],
     ) -> SupportSurface {
         let mut heights_m = vec![f32::NAN; nx * ny];
         let mut queue = VecDeque::new();
@@ -205,6 +339,12 @@ impl SupportSurface {
                     heights_m[j * nx + i] = z;
                     queue.push_back((i, j));
                 }
+            }
+        }
+        for &d in extra {
+            if heights_m[d].is_nan() {
+                heights_m[d] = cand[d];
+                queue.push_back((d % nx, d / nx));
             }
         }
         while let Some((i, j)) = queue.pop_front() {
@@ -257,6 +397,18 @@ impl SupportSurface {
     /// No support cell at all.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// Staircase mode's candidate height of a cell: the planar one `planar` (NaN: empty or occupied),
+/// else the top of a span `[a, b]` taller than `flat_tol_m` but within `max_step_m` (a step cell).
+fn step_candidate(planar: f32, a: f32, b: f32, params: &SupportParams) -> f32 {
+    if !planar.is_nan() {
+        planar
+    } else if a <= b && b - a > params.flat_tol_m && b - a <= params.max_step_m {
+        b
+    } else {
+        f32::NAN
     }
 }
 

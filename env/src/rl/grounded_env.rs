@@ -131,7 +131,8 @@ impl GroundedEnv {
             &gold,
             self.previous_reasoning.clone(),
             recent,
-        )?;
+        )?
+        .with_feet_z(inner.true_z_m().unwrap_or(0.0));
         let categories = self
             .categories
             .as_ref()

@@ -204,6 +204,12 @@ impl PixelGoalEnv {
         self.world.as_ref().map(|(_, w)| w.agent_pose())
     }
 
+    /// The agent's true feet height, metres (0 on one storey), while an episode runs.
+    pub fn true_z_m(&self) -> Option<f32> {
+        self.running.as_ref()?;
+        self.world.as_ref().map(|(_, w)| w.agent_z_m())
+    }
+
     /// Episodes started since the last seeded reset.
     pub fn episodes_started(&self) -> u64 {
         self.next_episode
