@@ -92,9 +92,10 @@ impl Elevation {
     }
 }
 
-/// Shortest stair tread the elevation planner allows for across unseen cells, metres (building
-/// codes ask for about 0.25 m and more; the generator draws 0.26 to 0.30).
-const MIN_TREAD_M: f32 = 0.25;
+/// Shortest stair tread assumed across unseen cells (the elevation planner here, GEAR's staircase
+/// support surface), metres: building codes ask for about 0.25 m and more; the generator draws 0.26
+/// to 0.30.
+pub(crate) const MIN_TREAD_M: f32 = 0.25;
 
 /// Largest side the map may grow to, metres (a house fits many times over; bounds memory).
 const MAX_SIDE_M: f32 = 200.0;

@@ -18,7 +18,7 @@ mod strided_depth;
 mod tests;
 
 pub use executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig, PoseSource, StopReason};
-pub(crate) use local_map::floor_i64;
+pub(crate) use local_map::{floor_i64, MIN_TREAD_M};
 pub use local_map::{grid_astar, CellState, LocalMap};
 pub(crate) use ray_batch::{IntegrationParams, RayBatch};
 pub use sim_env::SimEnv;

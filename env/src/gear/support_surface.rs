@@ -4,7 +4,7 @@ use std::collections::VecDeque;
 
 use gvln_sim::math::Vec3;
 
-use crate::executor::floor_i64;
+use crate::executor::{floor_i64, MIN_TREAD_M};
 
 /// A horizontal grid (world XY, `cell_m` squares) of support heights connected to the agent.
 ///
@@ -96,9 +96,6 @@ impl SupportParams {
         Ok(SupportParams::stairs(if r.is_finite() { r } else { 0.0 }))
     }
 }
-
-/// Shortest stair tread assumed across the blind disc (staircase mode), metres.
-const MIN_TREAD_M: f32 = 0.25;
 
 /// `x.floor() as i32` (saturating) without the libm call: the executor's [`floor_i64`], clamped.
 #[inline]
