@@ -138,7 +138,13 @@ impl GroundedEnv {
             .as_ref()
             .map(|(_, c)| c.clone())
             .unwrap_or_else(|| instance_categories(&house.ctx.scene));
-        LiveAnchor::new(
+        // Multi-storey houses: the staircase support surface (one storey: the planar default).
+        let support = if house.ctx.world.physics.storeys.is_some() {
+            crate::gear::SupportParams::stairs_for_rig(rig)?
+        } else {
+            crate::gear::SupportParams::default()
+        };
+        LiveAnchor::with_support(
             anchor_id(&ep.episode_id, inner.decisions()),
             anchor,
             Some(gold),
@@ -147,6 +153,7 @@ impl GroundedEnv {
             ep.instruction.subtasks.iter().map(|s| s.text.clone()).collect(),
             self.history.clone(),
             &self.cfg.gear,
+            &support,
         )?
         .with_context_images(self.context.iter().cloned().collect())
     }

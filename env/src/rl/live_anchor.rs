@@ -124,9 +124,36 @@ impl LiveAnchor {
         history: Vec<String>,
         cfg: &GearConfig,
     ) -> Result<Self> {
+        Self::with_support(
+            id,
+            anchor,
+            gold,
+            categories,
+            instruction,
+            subtasks,
+            history,
+            cfg,
+            &crate::gear::SupportParams::default(),
+        )
+    }
+
+    /// [`LiveAnchor::new`] with the goal map's support surface built with `support` (a
+    /// multi-storey state passes [`crate::gear::SupportParams::stairs_for_rig`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_support(
+        id: String,
+        anchor: Anchor,
+        gold: Option<Decision>,
+        categories: Arc<Vec<Option<String>>>,
+        instruction: Option<String>,
+        subtasks: Vec<String>,
+        history: Vec<String>,
+        cfg: &GearConfig,
+        support: &crate::gear::SupportParams,
+    ) -> Result<Self> {
         let empty = || GoalMap::build(cfg, |_, _| crate::gear::PointScore::INVALID);
         let (map, map_note) = if anchor.gold_action.target().is_some() {
-            match anchor.goal_map(cfg, &crate::gear::SupportParams::default()) {
+            match anchor.goal_map(cfg, support) {
                 Ok(m) => (m, None),
                 Err(e) => (empty(), Some(e.to_string())),
             }
