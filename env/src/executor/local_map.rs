@@ -15,9 +15,12 @@
 //! height span `[lo, hi]` of the points seen in it below the agent's head (feet + `height_m` at
 //! the time of the frame). A span taller than `max_climb_m` is an obstacle (a wall, a railing, a
 //! table over its floor); a flatter one is support at height `hi` (floor, tread, landing, or a
-//! riser cell holding two treads). A* carries the support height along the path and enters a
-//! support cell only within `max_climb_m` of it, crossing unknown cells at the height it came
-//! with: risers within the climb are walkable, landing edges and deeper drops are not. A point
+//! riser cell holding two treads). A* carries the last support height along the path and enters
+//! a support cell only within `max_climb_m` of it, plus a stair slope (`max_climb_m` per
+//! `MIN_TREAD_M`) over the unknown cells crossed since, counted inside the cameras' blind disc
+//! round the start only (the treads right ahead are never seen; unknown cells farther out are
+//! shadows behind an edge): risers within the climb are walkable, seen drops and drops behind a
+//! landing edge are not (see [`LocalMap::plan`]). A point
 //! more than `height_m` outside a cell's span starts the cell over (another storey's surface,
 //! visible only now that the agent is on its side: a floor under a slab once the agent stands on
 //! the slab), so a map keeps the layer the agent last saw.
