@@ -3,7 +3,7 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use gvln_sim::nav::DistanceField;
+use gvln_sim::nav::GoalField;
 use gvln_sim::render::Renderer;
 
 use crate::episode::{Episode, GroundTruth};
@@ -22,20 +22,19 @@ pub struct CachedHouse {
     pub renderer: Renderer,
     /// The house's episodes with their ground truth (fixed by the config seed).
     pub episodes: Vec<(Episode, GroundTruth)>,
-    /// Geodesic distance fields to each episode's goal, computed on first use (a few ms each,
-    /// which would otherwise be paid on every reset).
-    goal_fields: Vec<OnceLock<Arc<DistanceField>>>,
+    /// Geodesic distance fields to each episode's goal (layered on a multi-storey house),
+    /// computed on first use (a few ms each, which would otherwise be paid on every reset).
+    goal_fields: Vec<OnceLock<Arc<GoalField>>>,
 }
 
 impl CachedHouse {
     /// The distance field to the goal of episode `k` (index into `episodes`), computed once.
-    pub fn goal_field(&self, k: usize) -> Result<Arc<DistanceField>> {
+    pub fn goal_field(&self, k: usize) -> Result<Arc<GoalField>> {
         let cell = &self.goal_fields[k];
         if let Some(f) = cell.get() {
             return Ok(f.clone());
         }
-        let g = self.episodes[k].0.goal_position_m;
-        let f = Arc::new(DistanceField::from_goal(&self.ctx.grid, [g[0], g[1]])?);
+        let f = Arc::new(self.ctx.goal_field(self.episodes[k].0.goal_position_m)?);
         // Another env may have set it meanwhile: both are the same pure function of the grid.
         Ok(cell.get_or_init(|| f).clone())
     }

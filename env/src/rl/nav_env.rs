@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use gvln_sim::nav::DistanceField;
+use gvln_sim::nav::GoalField;
 use gvln_sim::render::{RenderScratch, RgbdTarget};
 use gvln_sim::robot::{Agent, PlanarPose, PrimitiveAction};
 
@@ -30,8 +30,10 @@ pub(crate) enum ObsKind {
 struct Running {
     house: Arc<CachedHouse>,
     episode_index_in_house: usize,
-    field: Arc<DistanceField>,
-    goal_component: u32,
+    field: Arc<GoalField>,
+    /// The planar grid's component of the goal (off-grid points snap to it); `None` for a
+    /// layered field, which snaps within its layers.
+    goal_component: Option<u32>,
     goal_xy: [f32; 2],
     positions: Vec<[f32; 3]>,
     steps: usize,
@@ -288,28 +290,38 @@ impl NavEnv {
         let goal_xy = [ep.goal_position_m[0], ep.goal_position_m[1]];
         let start = ep.start_position_m;
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
-        let goal_component = house
-            .ctx
-            .grid
-            .component_of(goal_xy)
-            .ok_or_else(|| fail("goal is not on the navigable grid".into()))?;
         let field = house.goal_field(k_in_house)?;
+        let goal_component = match *field {
+            GoalField::Planar(_) => Some(
+                house
+                    .ctx
+                    .grid
+                    .component_of(goal_xy)
+                    .ok_or_else(|| fail("goal is not on the navigable grid".into()))?,
+            ),
+            GoalField::Layered(_) => None,
+        };
         // As `World::set_agent_pose`, on this env's own agent: the house's world is shared.
         let pose = PlanarPose::new(start[0], start[1], ep.start_heading_rad);
         let mut probe = self.agent.clone();
         probe.set_pose_unchecked(pose).map_err(|e| fail(e.to_string()))?;
-        house
-            .ctx
-            .world
-            .physics
-            .check_agent_free(pose.xy())
-            .map_err(|e| fail(e.to_string()))?;
-        if let Some(st) = &house.ctx.world.physics.storeys {
-            // Episodes start on the ground floor (the nav grid's); the feet go to the support
-            // there, not to wherever the last episode ended.
-            probe.z_m = st
-                .support_z(pose.xy(), 0.0)
-                .ok_or_else(|| fail("no floor under the start".into()))?;
+        match &house.ctx.world.physics.storeys {
+            None => house
+                .ctx
+                .world
+                .physics
+                .check_agent_free(pose.xy())
+                .map_err(|e| fail(e.to_string()))?,
+            Some(st) => {
+                // The feet go to the support at the start's height (episodes may start on
+                // either floor), not to wherever the last episode ended.
+                probe.z_m = st
+                    .support_z(pose.xy(), start[2])
+                    .ok_or_else(|| fail(format!("no floor under the start at height {}", start[2])))?;
+                if let Some(id) = st.agent_overlapping(pose.xy(), probe.z_m) {
+                    return Err(fail(format!("start overlaps obstacle instance {id}")));
+                }
+            }
         }
         self.agent = probe;
         if let Some(v) = &self.vocab {
@@ -506,16 +518,12 @@ fn geodesic(r: &Running, grid: &gvln_sim::nav::NavGrid, p: [f32; 3]) -> f32 {
 }
 
 pub(crate) fn geodesic_parts(
-    field: &DistanceField,
-    goal_component: u32,
+    field: &GoalField,
+    goal_component: Option<u32>,
     grid: &gvln_sim::nav::NavGrid,
     p: [f32; 3],
 ) -> f32 {
-    let xy = [p[0], p[1]];
-    field
-        .distance_m(xy)
-        .or_else(|| grid.snap(xy, Some(goal_component)).and_then(|s| field.distance_m(s)))
-        .unwrap_or(f32::NAN)
+    field.distance_snapped_m(p, grid, goal_component).unwrap_or(f32::NAN)
 }
 
 /// `a` wrapped into `(-π, π]`.

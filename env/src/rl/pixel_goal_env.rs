@@ -7,7 +7,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use gvln_sim::nav::DistanceField;
+use gvln_sim::nav::GoalField;
 use gvln_sim::render::RenderScratch;
 use gvln_sim::robot::PlanarPose;
 use gvln_sim::sensor::{NormalizedPoint, Observation};
@@ -41,8 +41,10 @@ pub struct DecisionOutcome {
 struct Running {
     house: Arc<CachedHouse>,
     k_in_house: usize,
-    field: Arc<DistanceField>,
-    goal_component: u32,
+    field: Arc<GoalField>,
+    /// The planar grid's component of the goal (off-grid points snap to it); `None` for a
+    /// layered field, which snaps within its layers.
+    goal_component: Option<u32>,
     executor: Executor,
     positions: Vec<[f32; 3]>,
     z_m: f32,
@@ -189,7 +191,7 @@ impl PixelGoalEnv {
     }
 
     /// The goal's geodesic distance field of the current episode.
-    pub fn goal_field(&self) -> Option<&DistanceField> {
+    pub fn goal_field(&self) -> Option<&GoalField> {
         self.running.as_ref().map(|r| &*r.field)
     }
 
@@ -329,12 +331,17 @@ impl PixelGoalEnv {
         let (ep, _) = &house.episodes[k_in_house];
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal_xy = [ep.goal_position_m[0], ep.goal_position_m[1]];
-        let goal_component = house
-            .ctx
-            .grid
-            .component_of(goal_xy)
-            .ok_or_else(|| fail("goal is not on the navigable grid".into()))?;
         let field = house.goal_field(k_in_house)?;
+        let goal_component = match *field {
+            GoalField::Planar(_) => Some(
+                house
+                    .ctx
+                    .grid
+                    .component_of(goal_xy)
+                    .ok_or_else(|| fail("goal is not on the navigable grid".into()))?,
+            ),
+            GoalField::Layered(_) => None,
+        };
         let ids = self
             .vocab
             .encode_padded(&ep.instruction.text, self.tokens.len())
@@ -352,9 +359,13 @@ impl PixelGoalEnv {
         }
         let (_, world) = self.world.as_mut().expect("built above");
         let start = ep.start_position_m;
-        world
-            .set_agent_pose(start[0], start[1], ep.start_heading_rad)
-            .map_err(|e| fail(format!("start pose: {e}")))?;
+        // On several storeys the feet go to the start's height (either floor), not to the
+        // storey the last episode ended on.
+        match world.physics.storeys {
+            Some(_) => world.set_agent_pose_at_height(start[0], start[1], start[2], ep.start_heading_rad),
+            None => world.set_agent_pose(start[0], start[1], ep.start_heading_rad),
+        }
+        .map_err(|e| fail(format!("start pose: {e}")))?;
         let start_pose = world.agent_pose();
         let executor = Executor::new(
             self.cfg.executor.clone(),
