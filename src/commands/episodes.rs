@@ -7,6 +7,7 @@ use clap::Args;
 
 use gvln_env::episode::InstructionStyle;
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
+use gvln_scenes::HouseSpec;
 use gvln_sim::robot::AgentConfig;
 
 /// Arguments of `gvln episodes`.
@@ -27,6 +28,13 @@ pub struct EpisodesArgs {
     /// Agent preset (r2r_ce, rxr_ce).
     #[arg(long, default_value = "r2r_ce")]
     pub agent: String,
+    /// Storeys of the houses (1 or 2); on 2 a share `--cross-floor-fraction` of the episodes
+    /// start and end on different floors (docs/storeys.md).
+    #[arg(long, default_value_t = 1)]
+    pub storeys: u32,
+    /// Share of cross-floor episodes on two-storey houses, in [0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    pub cross_floor_fraction: f64,
     /// Output file `DIR/{split}.json.gz`; the ground truth goes beside it as `{split}_gt.json.gz`.
     #[arg(long, default_value = "out/episodes/val_unseen.json.gz")]
     pub out: PathBuf,
@@ -47,6 +55,11 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
     let style = parse_style(&args.style)?;
     let cfg = EpisodeGenConfig {
         agent: AgentConfig::preset(&args.agent)?,
+        house: HouseSpec {
+            storeys: args.storeys,
+            ..HouseSpec::default()
+        },
+        cross_floor_fraction: args.cross_floor_fraction,
         ..Default::default()
     };
     let t0 = std::time::Instant::now();

@@ -101,6 +101,13 @@ pub struct EvalArgs {
     /// groundings and pixel goal of each decision, beside the top-down map).
     #[arg(long)]
     pub video: Option<PathBuf>,
+    /// Storeys of the generated houses (1 or 2), for generated episodes and for evaluating an
+    /// episode file made with `gvln episodes --storeys 2`.
+    #[arg(long, default_value_t = 1)]
+    pub storeys: u32,
+    /// Share of cross-floor episodes generated on two-storey houses, in [0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    pub cross_floor_fraction: f64,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -153,12 +160,18 @@ pub fn run(args: EvalArgs) -> Result<()> {
             bail!("--max-sr-drop {d} must be a fraction in [0, 1]");
         }
     }
+    let house = gvln_scenes::HouseSpec {
+        storeys: args.storeys,
+        ..gvln_scenes::HouseSpec::default()
+    };
     let set = match &args.episodes_file {
         Some(path) => EpisodeSet::load(path, None)?,
         None => {
             let split = Split::parse(&args.split)?;
             let gen = EpisodeGenerator::new(EpisodeGenConfig {
                 agent: agent.clone(),
+                house: house.clone(),
+                cross_floor_fraction: args.cross_floor_fraction,
                 ..Default::default()
             })?;
             gen.generate(split, args.episodes, parse_style(&args.style)?, args.seed)?
@@ -171,6 +184,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     for (i, (name, noise)) in conditions.iter().enumerate() {
         let cfg = EvalConfig {
             agent: agent.clone(),
+            house: house.clone(),
             rig: args.rig.clone(),
             depth_noise: *noise,
             metrics: MetricsConfig {

@@ -334,6 +334,14 @@ impl Evaluator {
     fn begin_episode(&self, ctx: &mut HouseContext, ep: &Episode) -> Result<EpisodeStart> {
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
+        let (sz, gz) = (ep.start_position_m[2], ep.goal_position_m[2]);
+        if ctx.layered.is_none() && episode_house_seed(ep).is_ok() && (sz != 0.0 || gz != 0.0) {
+            // a two-storey episode on a house built with one storey: another house entirely
+            return Err(fail(format!(
+                "start/goal heights {sz} / {gz} m, but house {} was built with one storey (set the evaluator's house.storeys to the generator's: gvln eval --storeys 2)",
+                ctx.seed
+            )));
+        }
         let field = match ctx.layered {
             Some(_) => ctx
                 .goal_field(ep.goal_position_m)

@@ -117,3 +117,18 @@ fn shortest_path_oracle_crosses_floors_in_the_evaluator() {
         assert!(r.metrics.spl > 0.7, "SPL {}", r.metrics.spl);
     }
 }
+
+#[test]
+fn two_storey_episodes_on_a_one_storey_evaluator_are_a_named_error() {
+    let set = cross_floor_episodes(1);
+    let ev = Evaluator::new(EvalConfig {
+        grounding_diagnostics: false,
+        ..EvalConfig::default()
+    })
+    .unwrap();
+    let e = ev
+        .run(&set, &BuiltinPolicy::ShortestPath, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("one storey") && e.contains("--storeys 2"), "{e}");
+}
