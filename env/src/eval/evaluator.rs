@@ -23,7 +23,7 @@ use crate::executor::{ExecutedMotion, Executor, ExecutorCommand, ExecutorConfig,
 use crate::metrics::{episode_metrics, summarize, EpisodeMetrics, EpisodeTrace, MetricsConfig, Summary};
 use crate::policy::{
     DecisionInput, DecisionPolicyFactory, DecisionReply, Oracle, PixelOracle, PixelOracleConfig, PolicyFactory,
-    StepInput,
+    RouteGrid, StepInput,
 };
 use crate::protocol::parse_decision;
 use crate::task::{house_seed_of_scene_id, mix, HouseContext};
@@ -475,7 +475,15 @@ impl Evaluator {
                 continue;
             };
             if let Some(shadow) = shadow.as_mut() {
-                let gold = shadow.gold(env.true_pose(), env.obs, &self.rig, scene, grid, last_motion.as_ref())?;
+                let gold = shadow.gold_on(
+                    env.true_pose(),
+                    env.world.agent_z_m(),
+                    env.obs,
+                    &self.rig,
+                    scene,
+                    RouteGrid::for_field(grid, &field),
+                    last_motion.as_ref(),
+                )?;
                 diagnostics.score(
                     &decision,
                     &gold,

@@ -132,3 +132,54 @@ fn two_storey_episodes_on_a_one_storey_evaluator_are_a_named_error() {
         .to_string();
     assert!(e.contains("one storey") && e.contains("--storeys 2"), "{e}");
 }
+
+#[test]
+fn pixel_oracle_climbs_to_the_upper_floor_through_the_executor() {
+    // The full grounded loop on episodes that start and end on different floors: the pixel
+    // oracle's protocol text is parsed, its pixel goals (on treads, landings, the upper floor)
+    // are lifted by the executor's elevation map, and the physics climbs the stairs. Descending
+    // is not asserted (docs/storeys.md, "Limits"): the rig's 15° pitch never shows the treads of
+    // a flight going down, so the oracle finds no floor pixel to aim at.
+    let set = cross_floor_episodes(8);
+    let ev = Evaluator::new(EvalConfig {
+        house: two_storey(),
+        grounding_diagnostics: true,
+        ..EvalConfig::default()
+    })
+    .unwrap();
+    let report = ev
+        .run_decisions(&set, &crate::policy::PixelOracleFactory::default(), None)
+        .unwrap();
+    println!("{}", report.summary.table("pixel-oracle, cross-floor"));
+    let (mut up, mut up_ok) = (0, 0);
+    for (r, ep) in report.records.iter().zip(&set.episodes) {
+        let (start, goal) = (ep.start_position_m[2], ep.goal_position_m[2]);
+        assert!(
+            (start - goal).abs() > 1.0,
+            "episode {} does not cross floors",
+            ep.episode_id
+        );
+        let end = *r.positions_m.last().unwrap();
+        println!(
+            "episode {}: {start} m -> {goal} m, ends at {end:?}, success {}, {} decisions",
+            ep.episode_id, r.metrics.success, r.metrics.decisions
+        );
+        assert_eq!(r.invalid_decisions, 0, "the oracle's text always parses");
+        if r.metrics.success {
+            // a success is on the goal's floor, reached over the flight
+            assert!(
+                (end[2] - goal).abs() < 0.3,
+                "episode {}: success at height {}",
+                ep.episode_id,
+                end[2]
+            );
+            assert!(r.positions_m.iter().any(|p| p[2] > 0.5 && p[2] < 2.0));
+        }
+        if goal > start {
+            up += 1;
+            up_ok += r.metrics.success as u32;
+        }
+    }
+    assert!(up >= 4, "only {up} upward episodes among 8");
+    assert!(up_ok + 1 >= up, "{up_ok} of {up} upward cross-floor episodes succeeded");
+}

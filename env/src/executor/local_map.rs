@@ -191,13 +191,44 @@ impl LocalMap {
         if self.obstacle_hits[k] > 0 {
             return None;
         }
-        self.elevation.as_ref()?.support(k)
+        self.support_of(self.elevation.as_ref()?, k)
     }
 
     /// Whether cell `k` blocks: an obstacle hit, or (elevation mode) a span taller than the climb.
     #[inline]
     fn is_obstacle(&self, k: usize) -> bool {
-        self.obstacle_hits[k] > 0 || self.elevation.as_ref().is_some_and(|e| e.too_tall(k))
+        self.obstacle_hits[k] > 0
+            || self
+                .elevation
+                .as_ref()
+                .is_some_and(|e| e.too_tall(k) && !self.bridged(e, k))
+    }
+
+    /// Support height of cell `k` in elevation mode: its span's top when within the climb, or
+    /// when the span is taller but [`Self::bridged`].
+    fn support_of(&self, e: &Elevation, k: usize) -> Option<f32> {
+        e.support(k)
+            .or_else(|| (e.too_tall(k) && self.bridged(e, k)).then(|| e.hi_m[k]))
+    }
+
+    /// Whether tall cell `k`'s top continues a level surface: on both sides along an axis, within
+    /// two cells, a support within the climb of its top. That is a floor over what was seen
+    /// below it (the lintel over a ground-floor door under an upstairs doorway, seen from the
+    /// stairs): the agent stands on it. A wall's top (the highest point seen on its face) has no
+    /// such neighbours, nor has a landing edge over a drop (floor on one side only).
+    fn bridged(&self, e: &Elevation, k: usize) -> bool {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (i, j) = ((k as i64) % w, (k as i64) / w);
+        let top = e.hi_m[k];
+        let level = |a: i64, b: i64| {
+            if a < 0 || b < 0 || a >= w || b >= h {
+                return false;
+            }
+            let n = (b * w + a) as usize;
+            self.obstacle_hits[n] == 0 && e.support(n).is_some_and(|z| (z - top).abs() <= e.max_climb_m)
+        };
+        let side = |di: i64, dj: i64| (1..=2).any(|s| level(i + s * di, j + s * dj));
+        (side(-1, 0) && side(1, 0)) || (side(0, -1) && side(0, 1))
     }
 
     /// Cell size, metres.
@@ -240,7 +271,7 @@ impl LocalMap {
         let k = j * self.width + i;
         if self.is_obstacle(k) {
             CellState::Obstacle
-        } else if self.floor_hits[k] > 0 || self.elevation.as_ref().is_some_and(|e| e.support(k).is_some()) {
+        } else if self.floor_hits[k] > 0 || self.elevation.as_ref().is_some_and(|e| self.support_of(e, k).is_some()) {
             CellState::Free
         } else {
             CellState::Unknown
@@ -484,7 +515,7 @@ impl LocalMap {
                 let (climb, cell) = (e.max_climb_m, self.cell_m);
                 let slope = climb / MIN_TREAD_M;
                 let blind2 = e.blind_radius_m * e.blind_radius_m;
-                let enter = |(z, unknown_m): (f32, f32), [i, j, a, b]: [usize; 4]| match e.support(b * w + a) {
+                let enter = |(z, unknown_m): (f32, f32), [i, j, a, b]: [usize; 4]| match self.support_of(e, b * w + a) {
                     Some(zs) if (zs - z).abs() <= climb + slope * unknown_m => Some((zs, 0.0)),
                     Some(_) => None,
                     None => {
@@ -723,6 +754,52 @@ mod tests {
         }
         let blocked = m.inflated(0.15);
         assert!(m.plan(&blocked, [0.0, 0.0], [1.5, 0.0], 1.0, 0.0, 0.0, 0.0).is_none());
+    }
+
+    /// An upstairs doorway over a ground-floor door, seen from the stairs below: the doorway's
+    /// cells hold the lintel's face (2.1–2.6 m) under the upper floor's 2.7 m, a span taller than
+    /// the climb. With the upper floor level on both sides the agent walks through at 2.7; a wall
+    /// (its highest point far above both neighbours) and a landing edge over a drop (floor on one
+    /// side only) still block.
+    #[test]
+    fn a_floor_over_a_lintel_is_walked_but_walls_and_edges_block() {
+        let build = |edge: bool| {
+            let mut m = LocalMap::new(0.1, [0.0, 0.0], 8.0);
+            m.enable_elevation(0.26, 1.5, 0.0).unwrap();
+            let mut x = -1.0;
+            while x <= 1.0 {
+                let mut y = -1.0;
+                while y <= 1.0 {
+                    // the doorway row y in [0, 0.1): lintel face under the floor
+                    if (0.0..0.1).contains(&y) {
+                        for k in 0..6 {
+                            m.add_height(Vec3::new(x, y, 2.1 + 0.1 * k as f32));
+                        }
+                    }
+                    // the floor beyond is missing (a drop) when testing the edge
+                    if !(edge && y >= 0.1) {
+                        m.add_height(Vec3::new(x, y, 2.7));
+                    }
+                    y += 0.02;
+                }
+                // a wall along x = 0.55, from the floor to head height
+                for k in 0..15 {
+                    m.add_height(Vec3::new(0.55, x, 2.7 + 0.1 * k as f32));
+                }
+                x += 0.02;
+            }
+            m
+        };
+        let m = build(false);
+        assert_eq!(m.state_at([0.0, 0.05]), CellState::Free, "the doorway over the lintel");
+        assert_eq!(m.state_at([0.55, -0.5]), CellState::Obstacle, "the wall");
+        let blocked = m.inflated(0.15);
+        let path = m
+            .plan(&blocked, [0.0, -0.6], [0.0, 0.6], 2.0, 0.2, 0.0, 2.7)
+            .expect("through the doorway");
+        assert!(path.iter().all(|p| p[0].abs() < 0.4), "{path:?}");
+        let m = build(true);
+        assert_eq!(m.state_at([0.0, 0.05]), CellState::Obstacle, "the edge over the drop");
     }
 
     /// A synthetic flight (0.19 m risers, 0.28 m treads from x = 0, walls at y = ±0.55) seen

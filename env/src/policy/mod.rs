@@ -4,6 +4,7 @@ mod http_policy;
 mod pixel_oracle;
 #[allow(clippy::module_inception)]
 mod policy;
+mod route_grid;
 mod shortest_path_follower;
 
 pub use http_policy::HttpPolicyFactory;
@@ -13,4 +14,5 @@ pub use policy::{
     BuiltinPolicy, DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, Oracle, Policy, PolicyFactory,
     StepInput,
 };
+pub use route_grid::RouteGrid;
 pub use shortest_path_follower::ShortestPathFollower;

@@ -36,16 +36,19 @@ use serde::{Deserialize, Serialize};
 
 use gvln_scenes::{category, Scene};
 use gvln_sim::frames::wrap_angle;
-use gvln_sim::math::Vec3;
-use gvln_sim::nav::{DistanceField, NavGrid};
+use std::sync::Arc;
+
+use gvln_sim::math::{Pose, Vec3};
+use gvln_sim::nav::{DistanceField, LayeredDistanceField, LayeredNavGrid, NavGrid};
 use gvln_sim::robot::{AgentConfig, PlanarPose};
 use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
 
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
 use crate::executor::ExecutedMotion;
-use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply};
+use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, RouteGrid};
 use crate::protocol::{Action, Decision, Target, TurnDirection};
+use crate::task::route_analysis::room_at_height;
 
 /// Pixel-oracle settings (metres, radians, pixels). Defaults in the field docs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -104,7 +107,7 @@ impl Default for PixelOracleConfig {
 /// The densified route and the subtask segments on it.
 #[derive(Clone, Debug)]
 struct Route {
-    points: Vec<[f32; 2]>,
+    points: Vec<[f32; 3]>,
     /// Dense index of each subtask's last point (inclusive); one entry when there are no subtasks.
     segment_end: Vec<usize>,
 }
@@ -166,23 +169,24 @@ impl PixelOracle {
         self.subtask
     }
 
-    fn build_route(&self, grid: &NavGrid) -> Route {
-        let wps: Vec<[f32; 2]> = self.episode.reference_path_m.iter().map(|p| [p[0], p[1]]).collect();
+    fn build_route(&self, nav: RouteGrid) -> Route {
+        let planar = matches!(nav, RouteGrid::Planar(_));
+        let wps: Vec<[f32; 3]> = self
+            .episode
+            .reference_path_m
+            .iter()
+            .map(|p| [p[0], p[1], if planar { 0.0 } else { p[2] }])
+            .collect();
         let mut points = vec![wps[0]];
         let mut wp_dense = vec![0usize];
         for w in wps.windows(2) {
-            let leg = grid
+            let leg = nav
                 .shortest_path(w[0], w[1])
                 .filter(|p| p.len() >= 2)
-                .unwrap_or_else(|| vec![w[0], w[1]]);
-            for s in leg.windows(2) {
-                let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
-                let n = (len / self.cfg.spacing_m).ceil().max(1.0) as usize;
-                for k in 1..=n {
-                    let t = k as f32 / n as f32;
-                    points.push([s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])]);
-                }
-            }
+                .and_then(|p| nav.densify(&p, self.cfg.spacing_m))
+                .unwrap_or_else(|| densify3(&[w[0], w[1]], self.cfg.spacing_m));
+            // the leg's first point is the previous waypoint (or its snap): already there
+            points.extend_from_slice(&leg[1..]);
             // the waypoint itself ends the leg exactly
             *points.last_mut().expect("non-empty") = w[1];
             wp_dense.push(points.len() - 1);
@@ -208,20 +212,20 @@ impl PixelOracle {
         }
     }
 
-    /// Whether the ground point `p` (z = 0) is seen unoccluded from `pose` in `obs`; its normalized
-    /// point if so.
+    /// Whether the floor point `p` (world, z = its support height) is seen unoccluded from the
+    /// cameras posed at `world_from_base` in `obs`; its normalized point if so.
     fn visible(
         &self,
         rig: &CameraRig,
-        pose: &PlanarPose,
+        world_from_base: &Pose,
         obs: &Observation,
-        p: [f32; 2],
+        p: [f32; 3],
     ) -> Result<Option<NormalizedPoint>> {
-        ground_point_visible(
+        point_visible(
             rig,
-            pose,
+            world_from_base,
             obs,
-            p,
+            Vec3::new(p[0], p[1], p[2]),
             self.cfg.depth_tolerance_m,
             self.cfg.depth_tolerance_quadratic,
         )
@@ -232,20 +236,30 @@ impl PixelOracle {
     fn farthest_visible(
         &self,
         rig: &CameraRig,
-        pose: &PlanarPose,
+        world_from_base: &Pose,
         obs: &Observation,
-        grid: &NavGrid,
-        points: &[[f32; 2]],
+        nav: RouteGrid,
+        here: [f32; 3],
+        points: &[[f32; 3]],
     ) -> Result<Option<(usize, NormalizedPoint)>> {
-        let here = [pose.x_m, pose.y_m];
         let mut best = None;
         for (i, &p) in points.iter().enumerate() {
-            let d = (p[0] - here[0]).hypot(p[1] - here[1]);
-            let seen = if grid.is_navigable(p) {
-                self.visible(rig, pose, obs, p)?
+            let d = dist3(p, here);
+            let mut seen = if nav.is_navigable(p) {
+                self.visible(rig, world_from_base, obs, p)?
             } else {
                 None
             };
+            if let (Some(n), RouteGrid::Layered(_)) = (seen, nav) {
+                // On stairs a depth that agrees is not enough: the pixel of a point near a
+                // flight's open side may show the floor beside and below it, which is where the
+                // executor would go. The pixel's own point must be the route point's surface.
+                let px = rig.layout().pixel_from_normalized(n);
+                let q = rig.point_from_pixel_depth(world_from_base, obs, px)?;
+                if q.is_none_or(|q| (q.z - p[2]).abs() > 0.08 || (q.x - p[0]).hypot(q.y - p[1]) > 0.3) {
+                    seen = None;
+                }
+            }
             match seen {
                 Some(n) => {
                     if d >= self.cfg.min_target_m {
@@ -259,13 +273,13 @@ impl PixelOracle {
         Ok(best)
     }
 
-    fn update_progress(&mut self, grid: &NavGrid, here: [f32; 2]) {
+    fn update_progress(&mut self, nav: RouteGrid, here: [f32; 3]) {
         let route = self.route.as_ref().expect("built");
         let last = route.points.len() - 1;
         let window_end = (self.progress + (12.0 / self.cfg.spacing_m) as usize).min(last);
         for i in self.progress..=window_end {
             let p = route.points[i];
-            if (p[0] - here[0]).hypot(p[1] - here[1]) <= self.cfg.reach_m && grid.segment_clear(here, p) {
+            if dist3(p, here) <= self.cfg.reach_m && nav.segment_clear(here, p) {
                 self.progress = i;
             }
         }
@@ -274,7 +288,8 @@ impl PixelOracle {
         }
     }
 
-    /// The gold decision at the true `pose` for the rendered `obs` (whose depth may be noisy).
+    /// The gold decision at the true `pose` for the rendered `obs` (whose depth may be noisy), on a
+    /// single-storey house (feet at z = 0, the planar `grid`). See [`Self::gold_on`].
     #[allow(clippy::too_many_arguments)]
     pub fn gold(
         &mut self,
@@ -285,18 +300,38 @@ impl PixelOracle {
         grid: &NavGrid,
         last_motion: Option<&ExecutedMotion>,
     ) -> Result<Decision> {
+        self.gold_on(pose, 0.0, obs, rig, scene, RouteGrid::Planar(grid), last_motion)
+    }
+
+    /// The gold decision at the true `pose` with the feet at `feet_z_m` (the cameras ride on
+    /// it), the route followed on `nav`: the layered grid of a multi-storey house, where the
+    /// route climbs and descends stairs and every route point is projected at its own support
+    /// height. The first call fixes the grid the route is densified on.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gold_on(
+        &mut self,
+        pose: PlanarPose,
+        feet_z_m: f32,
+        obs: &Observation,
+        rig: &CameraRig,
+        scene: &Scene,
+        nav: RouteGrid,
+        last_motion: Option<&ExecutedMotion>,
+    ) -> Result<Decision> {
         if self.route.is_none() {
-            self.route = Some(self.build_route(grid));
+            self.route = Some(self.build_route(nav));
         }
-        let here = [pose.x_m, pose.y_m];
-        self.update_progress(grid, here);
+        let here = [pose.x_m, pose.y_m, feet_z_m];
+        let mut world_from_base = pose.world_from_base();
+        world_from_base.translation.z = feet_z_m;
+        self.update_progress(nav, here);
         let route = self.route.clone().expect("built");
         let last = route.points.len() - 1;
         let final_subtask = self.subtask + 1 >= route.segment_end.len();
         let seg_end = route.segment_end[self.subtask].max(self.progress);
         let goal = route.points[last];
-        let goal_d = (goal[0] - here[0]).hypot(goal[1] - here[1]);
-        let ahead: Vec<[f32; 2]> = route.points[self.progress..=seg_end.min(last)].to_vec();
+        let goal_d = dist3(goal, here);
+        let ahead: Vec<[f32; 3]> = route.points[self.progress..=seg_end.min(last)].to_vec();
         let objects = self.ground_objects(obs, rig, scene, &route.points[self.progress..])?;
         let recall = recall_sentence(last_motion);
         let perception = perception_sentence(&objects, &self.grounded);
@@ -319,18 +354,18 @@ impl PixelOracle {
         if action.is_none() && !final_subtask {
             // The segment ends under the camera (unseeable): it counts as reached.
             let end = route.points[seg_end.min(last)];
-            if (end[0] - here[0]).hypot(end[1] - here[1]) < self.cfg.blind_radius_m && grid.segment_clear(here, end) {
+            if dist3(end, here) < self.cfg.blind_radius_m && nav.segment_clear(here, end) {
                 self.progress = self.progress.max(seg_end.min(last));
                 self.subtask += 1;
-                return self.gold(pose, obs, rig, scene, grid, last_motion);
+                return self.gold_on(pose, feet_z_m, obs, rig, scene, nav, last_motion);
             }
         }
         // The executor could not act on the previous MOVE (no path from here): look elsewhere.
         let stuck = last_motion.is_some_and(|m| m.steps == 0 && m.goal_m.is_some());
         if action.is_none() && !stuck {
             let from = 1.min(ahead.len() - 1);
-            if let Some((i, n)) = self.farthest_visible(rig, &pose, obs, grid, &ahead[from..])? {
-                let label = floor_label(scene, ahead[from + i]);
+            if let Some((i, n)) = self.farthest_visible(rig, &world_from_base, obs, nav, here, &ahead[from..])? {
+                let label = floor_label_at(scene, ahead[from + i]);
                 let target = Target {
                     label: label.clone(),
                     point: [n.x(), n.y()],
@@ -347,11 +382,11 @@ impl PixelOracle {
             // the route point to look for
             let probe = route.points[self.progress..]
                 .iter()
-                .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.turn_probe_m)
+                .find(|&&p| dist3(p, here) >= self.cfg.turn_probe_m)
                 .copied()
                 .unwrap_or(goal);
             let bearing = wrap_angle((probe[1] - here[1]).atan2(probe[0] - here[0]) - pose.yaw_rad);
-            let goal_geo = grid.geodesic_distance(here, goal).unwrap_or(goal_d);
+            let goal_geo = nav.geodesic_m(here, goal).unwrap_or(goal_d);
             if final_subtask && goal_geo <= self.cfg.blind_radius_m {
                 action = Some(Action::Stop);
                 plan_txt =
@@ -362,15 +397,18 @@ impl PixelOracle {
                 // farthest visible point of the grid geodesic towards the route `far_probe_m` on.
                 let far = route.points[self.progress..]
                     .iter()
-                    .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.far_probe_m)
+                    .find(|&&p| dist3(p, here) >= self.cfg.far_probe_m)
                     .copied()
                     .unwrap_or(goal);
-                if let Some(path) = grid.shortest_path(here, far) {
-                    let dense = densify(&path, self.cfg.spacing_m);
+                if let Some(dense) = nav
+                    .shortest_path(here, far)
+                    .and_then(|path| nav.densify(&path, self.cfg.spacing_m))
+                {
+                    let from = 1.min(dense.len() - 1);
                     if let Some((i, n)) =
-                        self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])?
+                        self.farthest_visible(rig, &world_from_base, obs, nav, here, &dense[from..])?
                     {
-                        let label = floor_label(scene, dense[1.min(dense.len() - 1) + i]);
+                        let label = floor_label_at(scene, dense[from + i]);
                         plan_txt = format!(
                             "Future Planning: the route bends out of sight ahead; I move on towards it to <target>{label}|[{},{}]</target>.",
                             n.x(),
@@ -390,16 +428,21 @@ impl PixelOracle {
                 // floor point that brings the agent geodesically closest to the route ahead.
                 let far = route.points[self.progress..]
                     .iter()
-                    .find(|p| (p[0] - here[0]).hypot(p[1] - here[1]) >= self.cfg.far_probe_m)
+                    .find(|&&p| dist3(p, here) >= self.cfg.far_probe_m)
                     .copied()
                     .unwrap_or(goal);
-                let found = if stuck {
-                    None
-                } else {
-                    best_visible_floor(rig, &pose, obs, grid, far, self.cfg.min_target_m)?
+                let found = match (stuck, nav) {
+                    (true, _) => None,
+                    (false, RouteGrid::Planar(grid)) => {
+                        best_visible_floor(rig, &pose, obs, grid, [far[0], far[1]], self.cfg.min_target_m)?
+                            .map(|(n, p)| (n, [p[0], p[1], 0.0]))
+                    }
+                    (false, RouteGrid::Layered(grid)) => {
+                        best_visible_floor_layered(rig, &world_from_base, obs, grid, here, far, self.cfg.min_target_m)?
+                    }
                 };
                 if let Some((n, p)) = found {
-                    let label = floor_label(scene, p);
+                    let label = floor_label_at(scene, p);
                     plan_txt = format!(
                         "Future Planning: the route is hidden from here; I move to open floor towards it at <target>{label}|[{},{}]</target>.",
                         n.x(),
@@ -467,8 +510,9 @@ impl PixelOracle {
         obs: &Observation,
         rig: &CameraRig,
         scene: &Scene,
-        ahead: &[[f32; 2]],
+        ahead: &[[f32; 3]],
     ) -> Result<Vec<SeenObject>> {
+        let multi = scene.is_multi_storey();
         let lut = scene.instance_lookup();
         let (w, h) = (obs.width_px as usize, obs.height_px as usize);
         // per instance: pixel count and coordinate sums (every 2nd pixel, so counts are x4)
@@ -497,10 +541,11 @@ impl PixelOracle {
             {
                 continue;
             }
-            let near = ahead
-                .iter()
-                .step_by(2)
-                .any(|p| (p[0] - o.position_m[0]).hypot(p[1] - o.position_m[1]) <= self.cfg.object_range_m);
+            let near = ahead.iter().step_by(2).any(|p| {
+                (p[0] - o.position_m[0]).hypot(p[1] - o.position_m[1]) <= self.cfg.object_range_m
+                        // on storeys: the landmark stands on the route point's floor, not one below or above
+                        && (!multi || (-0.5..2.5).contains(&(o.position_m[2] - p[2])))
+            });
             if near {
                 cands.push((s.0, id as u16));
             }
@@ -547,13 +592,81 @@ pub(crate) fn ground_point_visible(
     tol_m: f32,
     tol_quadratic: f32,
 ) -> Result<Option<NormalizedPoint>> {
-    let Some(proj) = rig.project_world_point(&pose.world_from_base(), Vec3::new(p[0], p[1], 0.0))? else {
+    point_visible(
+        rig,
+        &pose.world_from_base(),
+        obs,
+        Vec3::new(p[0], p[1], 0.0),
+        tol_m,
+        tol_quadratic,
+    )
+}
+
+/// [`ground_point_visible`] for any world point `p`, the cameras posed at `world_from_base`.
+fn point_visible(
+    rig: &CameraRig,
+    world_from_base: &Pose,
+    obs: &Observation,
+    p: Vec3,
+    tol_m: f32,
+    tol_quadratic: f32,
+) -> Result<Option<NormalizedPoint>> {
+    let Some(proj) = rig.project_world_point(world_from_base, p)? else {
         return Ok(None);
     };
     let (col, row) = rig.layout().stitched_from_panel_pixel(proj.pixel)?;
     let d = obs.depth_m[obs.index(col, row)];
     let tol = tol_m + tol_quadratic * proj.depth_m * proj.depth_m;
     Ok((d > 0.0 && (d - proj.depth_m).abs() <= tol).then_some(proj.normalized))
+}
+
+/// [`best_visible_floor`] on a layered grid: the visible standable floor, tread or landing pixel
+/// (every 4th; its point within 6 cm of a node's height) geodesically closest to `toward`, at
+/// least `min_m` from `here` (feet height in z) and closer to `toward` than the agent by 0.3 m;
+/// with the point at its support height.
+fn best_visible_floor_layered(
+    rig: &CameraRig,
+    world_from_base: &Pose,
+    obs: &Observation,
+    grid: &Arc<LayeredNavGrid>,
+    here: [f32; 3],
+    toward: [f32; 3],
+    min_m: f32,
+) -> Result<Option<(NormalizedPoint, [f32; 3])>> {
+    let Ok(field) = LayeredDistanceField::from_goal(Arc::clone(grid), [toward[0], toward[1]], toward[2]) else {
+        return Ok(None);
+    };
+    let Some(d_here) = field.distance_m([here[0], here[1]], here[2]).or_else(|| {
+        grid.snap([here[0], here[1]].into(), here[2], 6)
+            .and_then(|n| field.node_distance_m(n))
+    }) else {
+        return Ok(None);
+    };
+    let l = rig.layout();
+    let mut best: Option<(f32, NormalizedPoint, [f32; 3])> = None;
+    for row in (0..l.height_px()).step_by(4) {
+        for col in (0..l.width_px()).step_by(4) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let Some(p) = rig.point_from_pixel_depth(world_from_base, obs, px)? else {
+                continue;
+            };
+            let xy = [p.x, p.y];
+            if (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m {
+                continue;
+            }
+            let Some(n) = grid
+                .node_at(xy.into(), p.z)
+                .filter(|&n| (grid.node_z_m[n] - p.z).abs() <= 0.06)
+            else {
+                continue;
+            };
+            let Some(d) = field.node_distance_m(n) else { continue };
+            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
+                best = Some((d, l.normalized_from_pixel(px)?, [xy[0], xy[1], grid.node_z_m[n]]));
+            }
+        }
+    }
+    Ok(best.map(|(_, n, p)| (n, p)))
 }
 
 /// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
@@ -624,11 +737,27 @@ pub(crate) fn densify(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
     out
 }
 
-fn route_remaining(points: &[[f32; 2]]) -> f32 {
-    points
-        .windows(2)
-        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-        .sum()
+/// [`densify`] of a 3-D polyline, z interpolated linearly (the fallback when a leg has no grid path).
+fn densify3(path: &[[f32; 3]], spacing_m: f32) -> Vec<[f32; 3]> {
+    let mut out = vec![path[0]];
+    for s in path.windows(2) {
+        let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
+        let n = (len / spacing_m).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let t = k as f32 / n as f32;
+            out.push(std::array::from_fn(|i| s[0][i] + t * (s[1][i] - s[0][i])));
+        }
+    }
+    out
+}
+
+/// Euclidean distance of two world points (z = 0 throughout on one storey: the planar distance).
+fn dist3(a: [f32; 3], b: [f32; 3]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn route_remaining(points: &[[f32; 3]]) -> f32 {
+    points.windows(2).map(|w| dist3(w[0], w[1])).sum()
 }
 
 fn recall_sentence(m: Option<&ExecutedMotion>) -> String {
@@ -664,6 +793,20 @@ fn perception_sentence(objects: &[SeenObject], grounded: &BTreeSet<u16>) -> Stri
     format!("I see {}.", parts.join(", "))
 }
 
+/// [`floor_label`] of a point at its support height `p[2]` (the room on that storey; a point on a
+/// flight is "stairs").
+fn floor_label_at(scene: &Scene, p: [f32; 3]) -> String {
+    if !scene.is_multi_storey() {
+        return floor_label(scene, [p[0], p[1]]);
+    }
+    let on_flight = scene.storeys.iter().all(|s| (s.floor_z_m - p[2]).abs() > 0.05);
+    match room_at_height(scene, [p[0], p[1]], p[2]) {
+        _ if on_flight => "stairs".into(),
+        Some(room) => format!("{} floor", room.kind.noun()),
+        None => "floor".into(),
+    }
+}
+
 /// The target label: the floor of the room the target point lies in.
 pub(crate) fn floor_label(scene: &Scene, p: [f32; 2]) -> String {
     match scene.room_at(p) {
@@ -679,12 +822,13 @@ pub struct PixelOraclePolicy {
 
 impl DecisionPolicy for PixelOraclePolicy {
     fn decide(&mut self, input: &DecisionInput) -> Result<DecisionReply> {
-        let d = self.oracle.gold(
+        let d = self.oracle.gold_on(
             input.true_pose,
+            input.oracle.agent_z_m,
             input.observation,
             input.rig,
             input.oracle.scene,
-            input.oracle.grid,
+            RouteGrid::for_field(input.oracle.grid, input.oracle.goal_field),
             input.last_motion,
         )?;
         Ok(DecisionReply::Text(d.to_text()))

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use crate::error::{EnvError, Result};
 use crate::executor::ExecutorCommand;
 use crate::gear::{Anchor, RewardBreakdown};
-use crate::policy::PixelOracle;
+use crate::policy::{PixelOracle, RouteGrid};
 use crate::protocol::{parse_decision, MotionSummary, MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS};
 use crate::rl::live_anchor::{instance_categories, GearScore, InvalidReason};
 use crate::rl::{
@@ -117,7 +117,12 @@ impl GroundedEnv {
         let rig = &inner.resolved().rig;
         let obs = inner.observation();
         let last = inner.last_motion();
-        let gold = oracle.gold(pose, obs, rig, &house.ctx.scene, &house.ctx.grid, last)?;
+        let nav = match &house.ctx.layered {
+            Some(l) => RouteGrid::Layered(l),
+            None => RouteGrid::Planar(&house.ctx.grid),
+        };
+        let feet_z_m = inner.true_z_m().unwrap_or(0.0);
+        let gold = oracle.gold_on(pose, feet_z_m, obs, rig, &house.ctx.scene, nav, last)?;
         let recent = last.map(|m| MotionSummary {
             distance_m: f64::from(m.distance_m),
             heading_change_rad: f64::from(m.heading_change_rad),
@@ -132,7 +137,7 @@ impl GroundedEnv {
             self.previous_reasoning.clone(),
             recent,
         )?
-        .with_feet_z(inner.true_z_m().unwrap_or(0.0));
+        .with_feet_z(feet_z_m);
         let categories = self
             .categories
             .as_ref()
