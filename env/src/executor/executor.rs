@@ -424,8 +424,13 @@ impl Executor {
         self.estimate_z_m = env.true_z_m();
         if env.is_multi_storey() && !self.map.has_elevation() {
             // Before the first integration (track runs before observe): the map is still empty.
-            self.map
-                .enable_elevation(self.agent.max_climb_m, self.agent.height_m, self.blind_radius_m)?;
+            // The map's climb allows the floor band's depth-noise margin on top of the agent's:
+            // a riser cell's span is the rise plus the noise of both treads.
+            self.map.enable_elevation(
+                self.agent.max_climb_m + self.cfg.floor_band_m,
+                self.agent.height_m,
+                self.blind_radius_m,
+            )?;
         }
         match &self.odometry {
             None => self.estimate = now,

@@ -442,3 +442,63 @@ fn a_riser_higher_than_the_climb_is_not_planned_up() {
     assert_eq!((m.reason, m.collisions), (StopReason::Blocked, 0), "{m:?}");
     println!("face: {m:?}");
 }
+
+#[test]
+fn single_storey_maps_stay_planar() {
+    // the elevation mode is for multi-storey worlds only: on one storey the map keeps its planar
+    // hit counts (what the unchanged executor tests check bit for bit)
+    let agent = AgentConfig::r2r_ce();
+    let mut s = Scene::empty("flat", Rect::new([-4.0, -4.0], [4.0, 4.0]), 2.6);
+    s.objects
+        .push(slab(1, category::FLOOR, [-4.0, -4.0], [4.0, 4.0], -0.05, 0.0));
+    let mut b = bench(s, &agent, 0.0, 0.0, 0.0, 0.0);
+    let env = env(&mut b);
+    assert!(!env.is_multi_storey());
+    let mut ex = executor(&env, &agent, ExecutorConfig::default());
+    ex.sync(&env).unwrap();
+    assert!(!ex.map().has_elevation());
+    assert_eq!(ex.estimated_z_m(), 0.0);
+    assert_eq!(ex.map().state_at([2.0, 0.0]), CellState::Free);
+    assert_eq!(ex.map().support_z_at([2.0, 0.0]), None);
+}
+
+#[test]
+fn executor_climbs_the_flight_under_depth_noise() {
+    let house = straight_house();
+    let f = house.stairs[0].flights[0];
+    let agent = AgentConfig::r2r_ce();
+    let yaw = f.direction[1].atan2(f.direction[0]);
+    let cfg = ExecutorConfig {
+        arrival_radius_m: 0.1,
+        ..Default::default()
+    };
+    let k = 4u32;
+    let goal_along = (k as f32 - 0.5) * f.tread_m;
+    let s = on_flight(&f, goal_along - 1.5, 0.0);
+    let g = on_flight(&f, goal_along, 0.0);
+    let want_z = f.foot_m[2] + k as f32 * f.rise_m;
+    for seed in 0..5u64 {
+        let mut b = bench(house.clone(), &agent, s[0], s[1], 0.0, yaw);
+        let mut env = SimEnv::new(
+            &mut b.ctx.world,
+            &b.renderer,
+            &b.rig,
+            &mut b.obs,
+            &mut b.scratch,
+            DepthNoise::d435(),
+            Pcg64Mcg::seed_from_u64(seed),
+            500,
+            0.0,
+        )
+        .unwrap();
+        let cmd = move_to(&env, Vec3::new(g[0], g[1], want_z));
+        let mut ex = executor(&env, &agent, cfg.clone());
+        let m = ex.execute(cmd, &mut env).unwrap();
+        let p = env.true_pose();
+        let (z, err) = (env.world.agent_z_m(), (p.x_m - g[0]).hypot(p.y_m - g[1]));
+        assert_eq!(m.reason, StopReason::Arrived, "seed {seed}: {m:?}");
+        assert!((z - want_z).abs() < 0.01, "seed {seed}: feet z {z} want {want_z}");
+        assert!(err <= cfg.arrival_radius_m + 0.02, "seed {seed}: {err} m from the goal");
+        assert_no_fall(&env, &agent);
+    }
+}
