@@ -502,3 +502,52 @@ fn executor_climbs_the_flight_under_depth_noise() {
         assert_no_fall(&env, &agent);
     }
 }
+
+#[test]
+fn executor_climbs_onto_the_landing_of_an_l_staircase() {
+    let gen = HouseGenerator::new(HouseSpec {
+        storeys: 2,
+        ..HouseSpec::default()
+    })
+    .unwrap();
+    let house = (0..64)
+        .map(|s| gen.generate(s).unwrap())
+        .find(|h| h.stairs[0].flights.len() == 2)
+        .expect("an L staircase among 64 seeds");
+    let st = &house.stairs[0];
+    let (f, landing) = (st.flights[0], st.landings[0]);
+    let agent = AgentConfig::r2r_ce();
+    let yaw = f.direction[1].atan2(f.direction[0]);
+    let cfg = ExecutorConfig {
+        arrival_radius_m: 0.1,
+        ..Default::default()
+    };
+    // the landing's centre line, 0.45 m past the first flight's last riser; six steps back
+    let goal_along = f.run_m() + 0.45;
+    let s = on_flight(&f, goal_along - 1.5, 0.0);
+    let g = on_flight(&f, goal_along, 0.0);
+    assert!(landing.rect.contains(g), "{g:?} on the landing {:?}", landing.rect);
+    let mut b = bench(
+        house.clone(),
+        &agent,
+        s[0],
+        s[1],
+        flight_height(&f, goal_along - 1.5),
+        yaw,
+    );
+    let mut env = env(&mut b);
+    let cmd = move_to(&env, Vec3::new(g[0], g[1], landing.z_m));
+    let mut ex = executor(&env, &agent, cfg.clone());
+    let m = ex.execute(cmd, &mut env).unwrap();
+    assert_eq!(m.reason, StopReason::Arrived, "{m:?}");
+    let z = env.world.agent_z_m();
+    assert!(
+        (z - landing.z_m).abs() < 0.01,
+        "feet z {z} want the landing's {}",
+        landing.z_m
+    );
+    let p = env.true_pose();
+    assert!((p.x_m - g[0]).hypot(p.y_m - g[1]) <= cfg.arrival_radius_m + 0.02);
+    assert_eq!(m.collisions, 0, "{m:?}");
+    assert_no_fall(&env, &agent);
+}
