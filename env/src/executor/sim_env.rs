@@ -59,7 +59,8 @@ pub struct SimEnv<'a> {
 
 impl<'a> SimEnv<'a> {
     /// Wrap a world whose agent is already at the start pose and render the first frame.
-    /// `z_m` is the height recorded in `positions_m` (the episode start's z).
+    /// `z_m` is the height recorded in `positions_m` (the episode start's z) on one storey; a
+    /// multi-storey world records the agent's feet height instead.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         world: &'a mut World,
