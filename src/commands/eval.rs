@@ -66,6 +66,10 @@ pub struct EvalArgs {
     /// Camera rig preset: groundingvln, vlm_ce, r2r_ce.
     #[arg(long, default_value = "groundingvln")]
     pub rig: String,
+    /// Pitch of the groundingvln cameras, degrees down (default 15; going down stairs needs
+    /// about 35, docs/storeys.md).
+    #[arg(long)]
+    pub rig_pitch_deg: Option<f32>,
     /// Depth noise model for the policy's observations and the executor's depth: none, d435. A
     /// comma-separated list (`none,d435`) runs every condition on the same episodes and prints a
     /// side-by-side table with the deltas against the first.
@@ -186,6 +190,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             agent: agent.clone(),
             house: house.clone(),
             rig: args.rig.clone(),
+            rig_pitch_down_rad: args.rig_pitch_deg.map(f32::to_radians),
             depth_noise: *noise,
             metrics: MetricsConfig {
                 ndtw_mode: if args.fastdtw {

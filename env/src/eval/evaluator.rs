@@ -108,7 +108,13 @@ impl EvalConfig {
     pub fn rig(&self) -> Result<CameraRig> {
         Ok(match (self.rig.as_str(), self.rig_pitch_down_rad) {
             ("groundingvln", Some(p)) => CameraRig::groundingvln(p)?,
-            (name, _) => CameraRig::preset(name)?,
+            (name, Some(_)) => {
+                return Err(EnvError::Config {
+                    field: "rig_pitch_down_rad".into(),
+                    reason: format!("only the groundingvln rig takes a pitch, the rig is `{name}`"),
+                })
+            }
+            (name, None) => CameraRig::preset(name)?,
         })
     }
 }

@@ -138,11 +138,30 @@ fn pixel_oracle_climbs_to_the_upper_floor_through_the_executor() {
     // The full grounded loop on episodes that start and end on different floors: the pixel
     // oracle's protocol text is parsed, its pixel goals (on treads, landings, the upper floor)
     // are lifted by the executor's elevation map, and the physics climbs the stairs. Descending
-    // is not asserted (docs/storeys.md, "Limits"): the rig's 15° pitch never shows the treads of
-    // a flight going down, so the oracle finds no floor pixel to aim at.
+    // is not asserted here (docs/storeys.md, "Limits"): the rig's 15° pitch never shows the
+    // treads of a flight going down, so the oracle finds no floor pixel to aim at; see
+    // `pixel_oracle_goes_both_ways_with_a_rig_that_sees_down`.
+    let report = pixel_oracle_cross_floor(None);
+    let set = cross_floor_episodes(8);
+    let (mut up, mut up_ok) = (0, 0);
+    for (r, ep) in report.records.iter().zip(&set.episodes) {
+        if ep.goal_position_m[2] > ep.start_position_m[2] {
+            up += 1;
+            up_ok += r.metrics.success as u32;
+        }
+    }
+    assert!(up >= 4, "only {up} upward episodes among 8");
+    assert!(up_ok + 1 >= up, "{up_ok} of {up} upward cross-floor episodes succeeded");
+}
+
+/// The pixel oracle through `Evaluator::run_decisions` on 8 cross-floor episodes, the
+/// groundingvln rig pitched `pitch_down_rad` (default 15°); every reply parses and every success
+/// ends on the goal's floor after walking the flight.
+fn pixel_oracle_cross_floor(pitch_down_rad: Option<f32>) -> EvalReport {
     let set = cross_floor_episodes(8);
     let ev = Evaluator::new(EvalConfig {
         house: two_storey(),
+        rig_pitch_down_rad: pitch_down_rad,
         grounding_diagnostics: true,
         ..EvalConfig::default()
     })
@@ -150,8 +169,12 @@ fn pixel_oracle_climbs_to_the_upper_floor_through_the_executor() {
     let report = ev
         .run_decisions(&set, &crate::policy::PixelOracleFactory::default(), None)
         .unwrap();
-    println!("{}", report.summary.table("pixel-oracle, cross-floor"));
-    let (mut up, mut up_ok) = (0, 0);
+    println!(
+        "{}",
+        report
+            .summary
+            .table(&format!("pixel-oracle, cross-floor, pitch {pitch_down_rad:?}"))
+    );
     for (r, ep) in report.records.iter().zip(&set.episodes) {
         let (start, goal) = (ep.start_position_m[2], ep.goal_position_m[2]);
         assert!(
@@ -166,7 +189,6 @@ fn pixel_oracle_climbs_to_the_upper_floor_through_the_executor() {
         );
         assert_eq!(r.invalid_decisions, 0, "the oracle's text always parses");
         if r.metrics.success {
-            // a success is on the goal's floor, reached over the flight
             assert!(
                 (end[2] - goal).abs() < 0.3,
                 "episode {}: success at height {}",
@@ -175,11 +197,38 @@ fn pixel_oracle_climbs_to_the_upper_floor_through_the_executor() {
             );
             assert!(r.positions_m.iter().any(|p| p[2] > 0.5 && p[2] < 2.0));
         }
-        if goal > start {
-            up += 1;
-            up_ok += r.metrics.success as u32;
+    }
+    report
+}
+
+#[test]
+fn pixel_oracle_goes_both_ways_with_a_rig_that_sees_down() {
+    // Pitched 35° the view's lower edge is 60° down, steeper than the flight's 36°: the treads
+    // of a flight going down are in view and the oracle walks down them as it walks up.
+    let report = pixel_oracle_cross_floor(Some(35f32.to_radians()));
+    let set = cross_floor_episodes(8);
+    let (mut down, mut down_ok, mut ok) = (0, 0, 0);
+    for (r, ep) in report.records.iter().zip(&set.episodes) {
+        ok += r.metrics.success as u32;
+        if ep.goal_position_m[2] < ep.start_position_m[2] {
+            down += 1;
+            down_ok += r.metrics.success as u32;
         }
     }
-    assert!(up >= 4, "only {up} upward episodes among 8");
-    assert!(up_ok + 1 >= up, "{up_ok} of {up} upward cross-floor episodes succeeded");
+    assert!(down >= 2, "only {down} downward episodes among 8");
+    assert_eq!(down_ok, down, "{down_ok} of {down} downward episodes succeeded");
+    assert!(ok >= 7, "{ok} of 8 cross-floor episodes succeeded");
+}
+
+#[test]
+fn a_pitch_for_a_rig_other_than_groundingvln_is_an_error() {
+    let e = EvalConfig {
+        rig: "r2r_ce".into(),
+        rig_pitch_down_rad: Some(0.3),
+        ..EvalConfig::default()
+    }
+    .validate()
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("rig_pitch_down_rad") && e.contains("r2r_ce"), "{e}");
 }
