@@ -154,3 +154,26 @@ def test_info_levels(point_kw: dict[str, Any]) -> None:
     assert not fi["env_id"].flags.writeable and fi["env_id"].tolist() == [0, 1]
     with pytest.raises(gvln.ConfigError, match="info_level"):
         gvln.PointNavVectorEnv(num_envs=1, info_level="some", **point_kw)
+
+
+def test_nav_on_two_storey_houses_passes_check_env_and_succeeds_across_floors() -> None:
+    # storeys=2 reaches the Rust generator through the keyword arguments: check_env on a house
+    # with stairs, then the verified ground-truth actions of a cross-floor episode end on the
+    # goal's floor with a success and telescoping rewards on the layered geodesic.
+    kw = dict(NAV_KW, storeys=2, cross_floor_fraction=1.0)
+    env = gymnasium.make("gvln/Nav-v0", disable_env_checker=True, **kw).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+    _, info = env.reset(seed=2)
+    d0 = info["geodesic_distance"]
+    total, steps = 0.0, 0
+    for a in env.ground_truth_actions():
+        _, r, term, trunc, info = env.step(a)
+        total += r
+        steps += 1
+    assert term and not trunc and info["success"]
+    expect = (d0 - info["geodesic_distance"]) - 0.01 * steps + 2.5
+    assert abs(total - expect) < 1e-3
+    with pytest.raises(gvln.ConfigError, match="storeys"):
+        gvln.NavEnv(**dict(NAV_KW, storeys=3))

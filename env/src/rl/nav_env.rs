@@ -94,7 +94,11 @@ static VOCABULARIES: Mutex<Vec<(String, Arc<Vocabulary>)>> = Mutex::new(Vec::new
 /// houses, built once per process.
 pub fn vocabulary_for(cfg: &NavEnvConfig) -> Result<Arc<Vocabulary>> {
     let r = cfg.resolve()?;
-    let key = format!("{:?}|{}|{}", r.style, cfg.vocab_houses, cfg.episodes_per_house);
+    // two-storey houses add the stair phrases
+    let key = format!(
+        "{:?}|{}|{}|{}|{}",
+        r.style, cfg.vocab_houses, cfg.episodes_per_house, cfg.storeys, cfg.cross_floor_fraction
+    );
     let mut cache = VOCABULARIES.lock().unwrap_or_else(|p| p.into_inner());
     if let Some((_, v)) = cache.iter().find(|(k, _)| *k == key) {
         return Ok(v.clone());
@@ -433,7 +437,12 @@ impl NavEnv {
             collided = outcome.collided;
             r.collisions += collided as u32;
             let p = self.agent.pose();
-            let z = r.positions[0][2];
+            // z: the feet height on storeys (it picks the layer of the goal field), the
+            // episode's planar z otherwise
+            let z = match house.ctx.world.physics.storeys {
+                Some(_) => self.agent.z_m,
+                None => r.positions[0][2],
+            };
             r.positions.push([p.x_m, p.y_m, z]);
         }
         let here = *r.positions.last().expect("non-empty");

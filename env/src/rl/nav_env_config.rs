@@ -12,6 +12,7 @@ use crate::episode::InstructionStyle;
 use crate::error::{EnvError, Result};
 use crate::metrics::MetricsConfig;
 use crate::task::{EpisodeGenConfig, Split};
+use gvln_scenes::HouseSpec;
 
 /// VLN-CE-style reward shaping (habitat's `NavRLEnv`, which VLN-CE's RL baselines use):
 ///
@@ -78,6 +79,11 @@ pub struct NavEnvConfig {
     pub vocab_houses: usize,
     /// Success distance on the geodesic distance to the goal, metres (VLN-CE: 3.0).
     pub success_distance_m: f32,
+    /// Storeys of the generated houses, 1 or 2 (docs/storeys.md). On 2, geodesics and rewards use
+    /// the layered grid and an episode may start upstairs.
+    pub storeys: u32,
+    /// Share of episodes starting and ending on different floors in two-storey houses, in [0, 1].
+    pub cross_floor_fraction: f64,
 }
 
 impl Default for NavEnvConfig {
@@ -96,6 +102,8 @@ impl Default for NavEnvConfig {
             episodes_per_house: 5,
             vocab_houses: 8,
             success_distance_m: 3.0,
+            storeys: 1,
+            cross_floor_fraction: 0.5,
         }
     }
 }
@@ -204,10 +212,18 @@ impl NavEnvConfig {
         if self.vocab_houses == 0 {
             return Err(config_err("vocab_houses", "must be >= 1".into()));
         }
+        if !(1..=2).contains(&self.storeys) {
+            return Err(config_err("storeys", format!("must be 1 or 2, found {}", self.storeys)));
+        }
         let gen = EpisodeGenConfig {
             agent: agent.clone(),
             episodes_per_house: self.episodes_per_house,
             goal_radius_m: self.success_distance_m,
+            house: HouseSpec {
+                storeys: self.storeys,
+                ..HouseSpec::default()
+            },
+            cross_floor_fraction: self.cross_floor_fraction,
             ..Default::default()
         };
         gen.validate().map_err(|e| match e {

@@ -386,3 +386,78 @@ fn shared_house_cache_changes_nothing_but_speed() {
         "the schedule should visit more houses than the cache holds"
     );
 }
+
+#[test]
+fn nav_env_on_two_storey_houses_crosses_floors_with_layered_rewards() {
+    // `storeys: 2` reaches the generator: episodes start on either floor (the reset puts the
+    // feet at the start's height), the geodesic and the progress reward are the layered ones,
+    // and the generator's verified ground-truth actions climb or descend to a success.
+    let cfg = NavEnvConfig {
+        storeys: 2,
+        cross_floor_fraction: 1.0,
+        ..small_cfg()
+    };
+    let mut env = NavEnv::new(cfg.clone(), 0).unwrap();
+    let vocab = env.vocabulary().unwrap();
+    assert_ne!(
+        vocab.id("stairs"),
+        vocab.unk_id(),
+        "stair phrases are in the vocabulary"
+    );
+    let mut b = Bufs::new(env.obs_spec());
+    let mut starts_up = 0;
+    for ep in 0..3 {
+        env.reset(if ep == 0 { Some(3) } else { None }, b.slot()).unwrap();
+        let e = env.episode().unwrap().clone();
+        assert!(
+            (e.start_position_m[2] - e.goal_position_m[2]).abs() > 1.0,
+            "a cross-floor episode"
+        );
+        let p = env.agent_position_m().unwrap();
+        assert!(
+            (p[2] - e.start_position_m[2]).abs() < 1e-4,
+            "feet at the start's height: {p:?} vs {e:?}"
+        );
+        starts_up += (e.start_position_m[2] > 1.0) as u32;
+        let d0 = e.geodesic_distance_m.unwrap();
+        assert!(
+            (env.geodesic_distance_m() - d0).abs() < 0.05,
+            "{} vs {d0}",
+            env.geodesic_distance_m()
+        );
+        let actions = env.ground_truth().unwrap().actions.clone();
+        let mut total = 0.0f64;
+        for &a in &actions {
+            total += f64::from(env.step(a, b.slot()).unwrap().reward);
+        }
+        let m = *env.metrics().unwrap();
+        assert!(m.success, "{m:?}");
+        let end = env.agent_position_m().unwrap();
+        assert!(
+            (end[2] - e.goal_position_m[2]).abs() < 0.3,
+            "ends on the goal's floor: {end:?}"
+        );
+        let rw = cfg.reward;
+        let expect = f64::from(rw.progress_weight) * (m.d0_m - m.ne_m)
+            + f64::from(rw.slack_per_step) * actions.len() as f64
+            + f64::from(rw.success_bonus);
+        assert!((total - expect).abs() < 1e-3, "{total} vs {expect}");
+    }
+    println!("{starts_up} of 3 episodes started upstairs");
+    let bad = NavEnvConfig {
+        storeys: 3,
+        ..Default::default()
+    };
+    match bad.validate() {
+        Err(EnvError::Config { field, reason }) => {
+            assert!(field == "storeys" && reason.contains('3'), "{field}: {reason}")
+        }
+        other => panic!("expected a storeys error, got {other:?}"),
+    }
+    let bad = NavEnvConfig {
+        storeys: 2,
+        cross_floor_fraction: 1.5,
+        ..Default::default()
+    };
+    assert!(matches!(bad.validate(), Err(EnvError::Config { field, .. }) if field == "cross_floor_fraction"));
+}
