@@ -33,8 +33,9 @@ use super::{DataEngineConfig, GroundedEntity};
 use crate::episode::Episode;
 use crate::error::Result;
 use crate::gear::FRONT_PANEL;
-use crate::policy::{densify, floor_label};
+use crate::policy::floor_label;
 use crate::protocol::{nu, Action, Target, TurnDirection};
+use crate::route::polyline::subdivide;
 
 /// Height band around z = 0 that counts as floor for a target pixel, metres.
 const FLOOR_BAND_M: f32 = 0.06;
@@ -239,7 +240,7 @@ impl<'a> LabelAssembler<'a> {
         let pose = self.poses[from];
         let here = [pose.x_m, pose.y_m];
         let xy: Vec<[f32; 2]> = self.poses[from..=to.max(from)].iter().map(|p| [p.x_m, p.y_m]).collect();
-        let dense = densify(&xy, self.cfg.target_spacing_m);
+        let dense = subdivide(&xy, self.cfg.target_spacing_m);
         let mut best: Option<PixelTarget> = None;
         for p in dense {
             let d = (p[0] - here[0]).hypot(p[1] - here[1]);
@@ -325,7 +326,7 @@ impl<'a> LabelAssembler<'a> {
                     .map(|p| [p.x_m, p.y_m])
                     .collect();
                 let mut best: Option<(NormalizedPoint, [f32; 2])> = None;
-                for p in densify(&xy, self.cfg.target_spacing_m) {
+                for p in subdivide(&xy, self.cfg.target_spacing_m) {
                     let d = (p[0] - here[0]).hypot(p[1] - here[1]);
                     match self.ground_pixel(&pose, obs, p, &[panel])? {
                         Some((n, _)) if d >= self.cfg.min_target_m => best = Some((n, p)),

@@ -31,7 +31,7 @@ use super::{DataEngineConfig, ReplayCommand, ResampledRoute};
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
 use crate::executor::{Executor, ExecutorCommand, SimEnv, StridedDepth};
-use crate::policy::{best_visible_floor_in, densify, ground_point_visible};
+use crate::policy::{best_visible_floor_in, ground_point_visible};
 use crate::protocol::TurnDirection;
 use crate::route::polyline;
 use crate::task::{mix, HouseContext};
@@ -361,7 +361,7 @@ impl Driver<'_> {
         // field with the fallback below and with later decisions aiming at the same point.
         let path = field_towards(&mut self.fields, grid, far).and_then(|f| f.path_from(grid, on_grid(grid, here)));
         if let Some(path) = path {
-            let dense = densify(&path, self.cfg.target_spacing_m);
+            let dense = polyline::subdivide(&path, self.cfg.target_spacing_m);
             if let Some(n) = self.farthest_visible(rig, &pose, obs, grid, &dense[1.min(dense.len() - 1)..])? {
                 self.last_turn = None;
                 return Ok(Some(ExecutorCommand::Move { point: n }));
@@ -444,7 +444,7 @@ impl Replay {
                 .shortest_path(w[0], w[1])
                 .filter(|p| p.len() >= 2)
                 .unwrap_or_else(|| vec![w[0], w[1]]);
-            let d = densify(&leg, cfg.target_spacing_m);
+            let d = polyline::subdivide(&leg, cfg.target_spacing_m);
             dense.extend_from_slice(&d[1..]);
             *dense.last_mut().expect("non-empty") = w[1];
             dense_wp.push(dense.len() - 1);

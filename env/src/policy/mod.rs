@@ -8,7 +8,7 @@ mod route_grid;
 mod shortest_path_follower;
 
 pub use http_policy::HttpPolicyFactory;
-pub(crate) use pixel_oracle::{best_visible_floor_in, densify, floor_label, ground_point_visible};
+pub(crate) use pixel_oracle::{best_visible_floor_in, floor_label, ground_point_visible};
 pub use pixel_oracle::{PixelOracle, PixelOracleConfig, PixelOracleFactory, PixelOraclePolicy};
 pub use policy::{
     BuiltinPolicy, DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, Oracle, Policy, PolicyFactory,

@@ -48,6 +48,7 @@ use crate::error::{EnvError, Result};
 use crate::executor::ExecutedMotion;
 use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, RouteGrid};
 use crate::protocol::{Action, Decision, Target, TurnDirection};
+use crate::route::polyline::subdivide;
 use crate::task::route_analysis::room_at_height;
 
 /// Pixel-oracle settings (metres, radians, pixels). Defaults in the field docs.
@@ -184,7 +185,7 @@ impl PixelOracle {
                 .shortest_path(w[0], w[1])
                 .filter(|p| p.len() >= 2)
                 .and_then(|p| nav.densify(&p, self.cfg.spacing_m))
-                .unwrap_or_else(|| densify3(&[w[0], w[1]], self.cfg.spacing_m));
+                .unwrap_or_else(|| subdivide(&[w[0], w[1]], self.cfg.spacing_m));
             // the leg's first point is the previous waypoint (or its snap): already there
             points.extend_from_slice(&leg[1..]);
             // the waypoint itself ends the leg exactly
@@ -642,31 +643,12 @@ fn best_visible_floor_layered(
     }) else {
         return Ok(None);
     };
-    let l = rig.layout();
-    let mut best: Option<(f32, NormalizedPoint, [f32; 3])> = None;
-    for row in (0..l.height_px()).step_by(4) {
-        for col in (0..l.width_px()).step_by(4) {
-            let px = l.panel_pixel_from_stitched(col, row)?;
-            let Some(p) = rig.point_from_pixel_depth(world_from_base, obs, px)? else {
-                continue;
-            };
-            let xy = [p.x, p.y];
-            if (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m {
-                continue;
-            }
-            let Some(n) = grid
-                .node_at(xy.into(), p.z)
-                .filter(|&n| (grid.node_z_m[n] - p.z).abs() <= 0.06)
-            else {
-                continue;
-            };
-            let Some(d) = field.node_distance_m(n) else { continue };
-            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
-                best = Some((d, l.normalized_from_pixel(px)?, [xy[0], xy[1], grid.node_z_m[n]]));
-            }
-        }
-    }
-    Ok(best.map(|(_, n, p)| (n, p)))
+    nearest_visible_surface(rig, world_from_base, obs, [here[0], here[1]], d_here, min_m, |p| {
+        let n = grid
+            .node_at([p.x, p.y].into(), p.z)
+            .filter(|&n| (grid.node_z_m[n] - p.z).abs() <= 0.06)?;
+        Some((field.node_distance_m(n)?, [p.x, p.y, grid.node_z_m[n]]))
+    })
 }
 
 /// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
@@ -702,53 +684,46 @@ pub(crate) fn best_visible_floor_in(
     else {
         return Ok(None);
     };
+    nearest_visible_surface(rig, &pose.world_from_base(), obs, here, d_here, min_m, |p| {
+        let xy = [p.x, p.y];
+        if p.z.abs() > 0.06 || !grid.is_navigable(xy) {
+            return None;
+        }
+        Some((field.distance_m(xy)?, xy))
+    })
+}
+
+/// The scan [`best_visible_floor_in`] and [`best_visible_floor_layered`] share: over every 4th
+/// stitched pixel's world point at least `min_m` (horizontally) from `here`, `surface` gives the
+/// point's distance to the target and the standable point itself (`None`: not floor there, or
+/// not reached); the smallest distance below `d_here - 0.3` wins.
+fn nearest_visible_surface<P>(
+    rig: &CameraRig,
+    world_from_base: &Pose,
+    obs: &Observation,
+    here: [f32; 2],
+    d_here: f32,
+    min_m: f32,
+    surface: impl Fn(Vec3) -> Option<(f32, P)>,
+) -> Result<Option<(NormalizedPoint, P)>> {
     let l = rig.layout();
-    let world_from_base = pose.world_from_base();
-    let mut best: Option<(f32, NormalizedPoint, [f32; 2])> = None;
+    let mut best: Option<(f32, NormalizedPoint, P)> = None;
     for row in (0..l.height_px()).step_by(4) {
         for col in (0..l.width_px()).step_by(4) {
             let px = l.panel_pixel_from_stitched(col, row)?;
-            let Some(p) = rig.point_from_pixel_depth(&world_from_base, obs, px)? else {
+            let Some(p) = rig.point_from_pixel_depth(world_from_base, obs, px)? else {
                 continue;
             };
-            let xy = [p.x, p.y];
-            if p.z.abs() > 0.06 || (xy[0] - here[0]).hypot(xy[1] - here[1]) < min_m || !grid.is_navigable(xy) {
+            if (p.x - here[0]).hypot(p.y - here[1]) < min_m {
                 continue;
             }
-            let Some(d) = field.distance_m(xy) else { continue };
-            if d < d_here - 0.3 && best.is_none_or(|b| d < b.0) {
-                best = Some((d, l.normalized_from_pixel(px)?, xy));
+            let Some((d, q)) = surface(p) else { continue };
+            if d < d_here - 0.3 && best.as_ref().is_none_or(|b| d < b.0) {
+                best = Some((d, l.normalized_from_pixel(px)?, q));
             }
         }
     }
-    Ok(best.map(|(_, n, xy)| (n, xy)))
-}
-
-pub(crate) fn densify(path: &[[f32; 2]], spacing_m: f32) -> Vec<[f32; 2]> {
-    let mut out = vec![path[0]];
-    for s in path.windows(2) {
-        let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
-        let n = (len / spacing_m).ceil().max(1.0) as usize;
-        for k in 1..=n {
-            let t = k as f32 / n as f32;
-            out.push([s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])]);
-        }
-    }
-    out
-}
-
-/// [`densify`] of a 3-D polyline, z interpolated linearly (the fallback when a leg has no grid path).
-fn densify3(path: &[[f32; 3]], spacing_m: f32) -> Vec<[f32; 3]> {
-    let mut out = vec![path[0]];
-    for s in path.windows(2) {
-        let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
-        let n = (len / spacing_m).ceil().max(1.0) as usize;
-        for k in 1..=n {
-            let t = k as f32 / n as f32;
-            out.push(std::array::from_fn(|i| s[0][i] + t * (s[1][i] - s[0][i])));
-        }
-    }
-    out
+    Ok(best.map(|(_, n, q)| (n, q)))
 }
 
 /// Euclidean distance of two world points (z = 0 throughout on one storey: the planar distance).

@@ -4,6 +4,8 @@ use std::sync::Arc;
 
 use gvln_sim::nav::{GoalField, LayeredDistanceField, LayeredNavGrid, NavGrid};
 
+use crate::route::polyline::{subdivide, subdivision};
+
 /// The grid the pixel oracle plans, checks and densifies on: the planar [`NavGrid`] of a
 /// single-storey house (every point at z = 0) or the [`LayeredNavGrid`] of a multi-storey one
 /// (points carry the feet height: floor, tread or landing). Points are world `[x, y, z]`.
@@ -74,21 +76,17 @@ impl<'a> RouteGrid<'a> {
     /// from walking each segment as the physics does (treads, not a ramp, on a flight); `None`
     /// when a segment of a layered path is not walkable.
     pub fn densify(&self, path: &[[f32; 3]], spacing_m: f32) -> Option<Vec<[f32; 3]>> {
-        let mut xy = vec![[path[0][0], path[0][1]]];
-        let mut at = vec![(0usize, 0.0f32)];
-        for (k, s) in path.windows(2).enumerate() {
-            let len = (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
-            let n = (len / spacing_m).ceil().max(1.0) as usize;
-            for i in 1..=n {
-                let t = i as f32 / n as f32;
-                xy.push([s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])]);
-                at.push((k, t));
-            }
-        }
+        let at = subdivision(path, spacing_m);
         let zs = match self {
-            RouteGrid::Planar(_) => vec![0.0; xy.len()],
+            RouteGrid::Planar(_) => vec![0.0; at.len()],
             RouteGrid::Layered(g) => g.heights_along(path, &at)?,
         };
-        Some(xy.into_iter().zip(zs).map(|(p, z)| [p[0], p[1], z]).collect())
+        Some(
+            subdivide(path, spacing_m)
+                .into_iter()
+                .zip(zs)
+                .map(|(p, z)| [p[0], p[1], z])
+                .collect(),
+        )
     }
 }

@@ -1,5 +1,5 @@
-//! Polyline helpers for reference paths in the XY plane: length, uniform resampling,
-//! Douglas-Peucker simplification with forced keep-points, and signed heading changes.
+//! Polyline helpers for reference paths in the XY plane: length, uniform resampling, per-segment
+//! subdivision, Douglas-Peucker simplification with forced keep-points, and signed heading changes.
 
 /// Euclidean length of a polyline, metres.
 pub fn length_m(path: &[[f32; 2]]) -> f32 {
@@ -109,9 +109,59 @@ pub fn heading_change(from_rad: f32, to_rad: f32) -> f32 {
     gvln_sim::frames::wrap_angle(to_rad - from_rad)
 }
 
+/// Where [`subdivide`] puts its points on `path`, as `(segment index, fraction along it)`: the
+/// first vertex `(0, 0)`, then each segment cut into the fewest equal pieces no longer than
+/// `spacing_m` horizontally (x, y; at least one), ending on its far vertex at fraction 1. Unlike
+/// [`resample`] every vertex is kept.
+pub fn subdivision<const N: usize>(path: &[[f32; N]], spacing_m: f32) -> Vec<(usize, f32)> {
+    let mut at = vec![(0, 0.0)];
+    for (k, s) in path.windows(2).enumerate() {
+        let n = ((s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]) / spacing_m)
+            .ceil()
+            .max(1.0) as usize;
+        at.extend((1..=n).map(|i| (k, i as f32 / n as f32)));
+    }
+    at
+}
+
+/// The points of [`subdivision`], every coordinate interpolated linearly along its segment.
+pub fn subdivide<const N: usize>(path: &[[f32; N]], spacing_m: f32) -> Vec<[f32; N]> {
+    subdivision(path, spacing_m)
+        .into_iter()
+        .map(|(k, t)| match path.get(k + 1) {
+            Some(b) if t > 0.0 => std::array::from_fn(|i| path[k][i] + t * (b[i] - path[k][i])),
+            _ => path[k],
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn subdivide_keeps_vertices_and_cuts_segments_evenly() {
+        // 1 m then 0.3 m (horizontal), z climbing 0.6 m on the second segment
+        let path = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.3, 0.6]];
+        let at = subdivision(&path, 0.25);
+        assert_eq!(
+            at,
+            vec![(0, 0.0), (0, 0.25), (0, 0.5), (0, 0.75), (0, 1.0), (1, 0.5), (1, 1.0)]
+        );
+        let pts = subdivide(&path, 0.25);
+        assert_eq!(pts.len(), 7);
+        assert_eq!(pts[0], path[0]);
+        assert!(
+            (pts[4][0] - 1.0).abs() < 1e-6 && pts[4][1].abs() < 1e-6,
+            "the corner is kept"
+        );
+        assert!(
+            (pts[5][1] - 0.15).abs() < 1e-6 && (pts[5][2] - 0.3).abs() < 1e-6,
+            "z interpolated"
+        );
+        assert!((pts[6][1] - 0.3).abs() < 1e-6 && (pts[6][2] - 0.6).abs() < 1e-6);
+        assert_eq!(subdivide(&[[2.0f32, 3.0]], 0.25), vec![[2.0, 3.0]], "a single point");
+    }
 
     #[test]
     fn resample_straight_line_is_uniform_and_keeps_endpoints() {
