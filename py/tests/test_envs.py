@@ -127,19 +127,25 @@ def test_reset_mask_and_next_step_autoreset(point_kw: dict[str, Any]) -> None:
         venv.reset(options={"bogus": 1})
 
 
-def test_oracle_episode_reward_and_success(nav_kw: dict[str, Any]) -> None:
-    env = gvln.PointNavEnv(**{k: v for k, v in nav_kw.items() if k not in ("rig", "vocab_houses")})
-    _, info = env.reset(seed=4)
+def _ground_truth_episode(env: Any, seed: int) -> dict[str, Any]:
+    """Reset with ``seed``, play the generator's verified actions; assert the episode ends in a
+    success whose rewards telescope: (d0 - d_T) - 0.01 per step + 2.5 success bonus. The last info."""
+    _, info = env.reset(seed=seed)
     d0 = info["geodesic_distance"]
     total, steps = 0.0, 0
     for a in env.ground_truth_actions():
         _, r, term, trunc, info = env.step(a)
         total += r
         steps += 1
-    assert term and not trunc and info["success"] and info["spl"] > 0
-    # rewards telescope: (d0 - d_T) - 0.01 per step + 2.5 success bonus
+    assert term and not trunc and info["success"]
     expect = (d0 - info["geodesic_distance"]) - 0.01 * steps + 2.5
     assert abs(total - expect) < 1e-3
+    return dict(info)
+
+
+def test_oracle_episode_reward_and_success(nav_kw: dict[str, Any]) -> None:
+    env = gvln.PointNavEnv(**{k: v for k, v in nav_kw.items() if k not in ("rig", "vocab_houses")})
+    assert _ground_truth_episode(env, seed=4)["spl"] > 0
 
 
 def test_info_levels(point_kw: dict[str, Any]) -> None:
@@ -165,15 +171,6 @@ def test_nav_on_two_storey_houses_passes_check_env_and_succeeds_across_floors() 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env, skip_render_check=True)
-    _, info = env.reset(seed=2)
-    d0 = info["geodesic_distance"]
-    total, steps = 0.0, 0
-    for a in env.ground_truth_actions():
-        _, r, term, trunc, info = env.step(a)
-        total += r
-        steps += 1
-    assert term and not trunc and info["success"]
-    expect = (d0 - info["geodesic_distance"]) - 0.01 * steps + 2.5
-    assert abs(total - expect) < 1e-3
+    _ground_truth_episode(env, seed=2)
     with pytest.raises(gvln.ConfigError, match="storeys"):
         gvln.NavEnv(**dict(NAV_KW, storeys=3))

@@ -76,18 +76,40 @@ fn bench(scene: Scene, agent: &AgentConfig, x: f32, y: f32, z_m: f32, yaw: f32) 
 }
 
 fn env<'a>(b: &'a mut Bench) -> SimEnv<'a> {
+    env_with(b, DepthNoise::None, 5)
+}
+
+/// [`env`] with depth noise `noise` drawn from `seed`.
+fn env_with<'a>(b: &'a mut Bench, noise: DepthNoise, seed: u64) -> SimEnv<'a> {
     SimEnv::new(
         &mut b.ctx.world,
         &b.renderer,
         &b.rig,
         &mut b.obs,
         &mut b.scratch,
-        DepthNoise::None,
-        Pcg64Mcg::seed_from_u64(5),
+        noise,
+        Pcg64Mcg::seed_from_u64(seed),
         500,
         0.0,
     )
     .unwrap()
+}
+
+/// The climb to tread `TREAD` of [`straight_house`]'s flight: the flight, the heading up it, an
+/// executor config with a 0.1 m arrival radius, the goal's distance along the flight (the
+/// tread's centre) and its feet height.
+const TREAD: u32 = 4;
+fn tread_climb() -> (Scene, Flight, f32, ExecutorConfig, f32, f32) {
+    let house = straight_house();
+    let f = house.stairs[0].flights[0];
+    let yaw = f.direction[1].atan2(f.direction[0]);
+    let cfg = ExecutorConfig {
+        arrival_radius_m: 0.1,
+        ..Default::default()
+    };
+    let goal_along = (TREAD as f32 - 0.5) * f.tread_m;
+    let want_z = f.foot_m[2] + TREAD as f32 * f.rise_m;
+    (house, f, yaw, cfg, goal_along, want_z)
 }
 
 /// The MOVE command for world point `p` as the agent's cameras (at its feet height) see it.
@@ -237,24 +259,16 @@ fn local_map_on_the_stairs_marks_treads_free_and_side_walls_occupied() {
 
 #[test]
 fn executor_climbs_a_straight_flight_to_a_pixel_goal_on_a_tread() {
-    let house = straight_house();
-    let f = house.stairs[0].flights[0];
+    let (house, f, yaw, cfg, goal_along, want_z) = tread_climb();
     let agent = AgentConfig::r2r_ce();
-    let yaw = f.direction[1].atan2(f.direction[0]);
-    let cfg = ExecutorConfig {
-        arrival_radius_m: 0.1,
-        ..Default::default()
-    };
     // tread 4's centre, six 0.25 m steps from the start on the level approach
-    let k = 4u32;
-    let goal_along = (k as f32 - 0.5) * f.tread_m;
+    let k = TREAD;
     let start_along = goal_along - 6.0 * 0.25;
     assert!(start_along < -agent.radius_m, "starts on the approach");
     let s = on_flight(&f, start_along, 0.0);
     let mut b = bench(house.clone(), &agent, s[0], s[1], 0.0, yaw);
     let mut env = env(&mut b);
     let g = on_flight(&f, goal_along, 0.0);
-    let want_z = f.foot_m[2] + k as f32 * f.rise_m;
     let cmd = move_to(&env, Vec3::new(g[0], g[1], want_z));
     let mut ex = executor(&env, &agent, cfg.clone());
     let m = ex.execute(cmd, &mut env).unwrap();
@@ -464,33 +478,13 @@ fn single_storey_maps_stay_planar() {
 
 #[test]
 fn executor_climbs_the_flight_under_depth_noise() {
-    let house = straight_house();
-    let f = house.stairs[0].flights[0];
+    let (house, f, yaw, cfg, goal_along, want_z) = tread_climb();
     let agent = AgentConfig::r2r_ce();
-    let yaw = f.direction[1].atan2(f.direction[0]);
-    let cfg = ExecutorConfig {
-        arrival_radius_m: 0.1,
-        ..Default::default()
-    };
-    let k = 4u32;
-    let goal_along = (k as f32 - 0.5) * f.tread_m;
     let s = on_flight(&f, goal_along - 1.5, 0.0);
     let g = on_flight(&f, goal_along, 0.0);
-    let want_z = f.foot_m[2] + k as f32 * f.rise_m;
     for seed in 0..5u64 {
         let mut b = bench(house.clone(), &agent, s[0], s[1], 0.0, yaw);
-        let mut env = SimEnv::new(
-            &mut b.ctx.world,
-            &b.renderer,
-            &b.rig,
-            &mut b.obs,
-            &mut b.scratch,
-            DepthNoise::d435(),
-            Pcg64Mcg::seed_from_u64(seed),
-            500,
-            0.0,
-        )
-        .unwrap();
+        let mut env = env_with(&mut b, DepthNoise::d435(), seed);
         let cmd = move_to(&env, Vec3::new(g[0], g[1], want_z));
         let mut ex = executor(&env, &agent, cfg.clone());
         let m = ex.execute(cmd, &mut env).unwrap();

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::error::EnvError;
+use crate::metrics::EpisodeMetrics;
 
 fn small_cfg() -> NavEnvConfig {
     NavEnvConfig {
@@ -98,6 +99,14 @@ fn config_errors_name_the_field() {
     assert!(NavEnvConfig::default().validate().is_ok());
 }
 
+/// The return of a successful episode of `steps` steps: the progress terms telescope to
+/// `d0 - d_T`, plus the slack per step and one success bonus.
+fn telescoped_return(rw: &RewardConfig, m: &EpisodeMetrics, steps: usize) -> f64 {
+    f64::from(rw.progress_weight) * (m.d0_m - m.ne_m)
+        + f64::from(rw.slack_per_step) * steps as f64
+        + f64::from(rw.success_bonus)
+}
+
 #[test]
 fn oracle_actions_succeed_and_rewards_telescope() {
     let cfg = small_cfg();
@@ -135,11 +144,7 @@ fn oracle_actions_succeed_and_rewards_telescope() {
         assert!(last.unwrap().terminated);
         let m = *env.metrics().unwrap();
         assert!(m.success, "the generator verified these actions reach the goal: {m:?}");
-        // sum of progress terms telescopes to d0 - d_T; slack per step; one success bonus
-        let rw = cfg.reward;
-        let expect = f64::from(rw.progress_weight) * (m.d0_m - m.ne_m)
-            + f64::from(rw.slack_per_step) * actions.len() as f64
-            + f64::from(rw.success_bonus);
+        let expect = telescoped_return(&cfg.reward, &m, actions.len());
         assert!((total - expect).abs() < 1e-3, "{total} vs {expect}");
         assert!(
             env.step(1, b.slot()).is_err(),
@@ -437,10 +442,7 @@ fn nav_env_on_two_storey_houses_crosses_floors_with_layered_rewards() {
             (end[2] - e.goal_position_m[2]).abs() < 0.3,
             "ends on the goal's floor: {end:?}"
         );
-        let rw = cfg.reward;
-        let expect = f64::from(rw.progress_weight) * (m.d0_m - m.ne_m)
-            + f64::from(rw.slack_per_step) * actions.len() as f64
-            + f64::from(rw.success_bonus);
+        let expect = telescoped_return(&cfg.reward, &m, actions.len());
         assert!((total - expect).abs() < 1e-3, "{total} vs {expect}");
     }
     println!("{starts_up} of 3 episodes started upstairs");
