@@ -391,8 +391,25 @@ pub(crate) mod avx2 {
             _mm256_and_ps(tie, lower),
         );
         // unconditional stores: cheaper than a data-dependent branch
-        _mm256_storeu_ps(p, _mm256_blendv_ps(old, iz, m));
+        store_ps(p, _mm256_blendv_ps(old, iz, m));
         _mm256_storeu_si256(q, _mm256_blendv_epi8(old_t, id, _mm256_castps_si256(m)));
+    }
+
+    /// An unaligned 8-float store that stays a plain `vmovups`: LLVM otherwise folds
+    /// `store(blend(load p, v, m))` into a masked store (`vmaskmovps`), which is microcoded and
+    /// defeats store-to-load forwarding on AMD Zen (40% of the fill kernel's time in `perf`).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store_ps(p: *mut f32, v: __m256) {
+        // SAFETY: the caller guarantees 8 writable floats at `p`; no alignment needed.
+        unsafe {
+            std::arch::asm!(
+                "vmovups [{p}], {v}",
+                p = in(reg) p,
+                v = in(ymm_reg) v,
+                options(nostack, preserves_flags)
+            )
+        };
     }
 
     /// AVX2 [`super::raster_scalar`]: the same spans, then 8 pixels at a time in chunks aligned
