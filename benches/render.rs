@@ -7,7 +7,9 @@
 //!
 //! `cargo bench --bench render` (env: `RENDER_BENCH_SECS` = seconds per run, default 0.4;
 //! `RENDER_BENCH_RUNS` = runs per case, default 5; the median run is reported;
-//! `RENDER_BENCH_ONLY` = one resolution, e.g. `320x240`).
+//! `RENDER_BENCH_ONLY` = one resolution, e.g. `320x240`; `RENDER_BENCH_CASE` = only cases whose name
+//! contains it; `RENDER_BENCH_ONE_THREAD=1` skips the two-thread runs, so that two builds can run
+//! side by side on the two cores, under the same host conditions, for an A/B comparison).
 
 use std::time::Instant;
 
@@ -312,6 +314,8 @@ fn main() {
     ];
     // RENDER_BENCH_ONLY=320x240 (a resolution) runs only the matching cases
     let only = std::env::var("RENDER_BENCH_ONLY").ok();
+    let case = std::env::var("RENDER_BENCH_CASE").ok();
+    let one_thread = std::env::var("RENDER_BENCH_ONE_THREAD").is_ok_and(|v| v == "1");
     println!(
         "generated houses: 20 (HouseSpec::default, seeds 0..20), mean {mean_tris} triangles, {} eye poses",
         house_poses.len()
@@ -324,11 +328,15 @@ fn main() {
         } else {
             (&box_house[..], &poses[..])
         };
-        if only.as_ref().is_some_and(|o| o != res) {
+        if only.as_ref().is_some_and(|o| o != res) || case.as_ref().is_some_and(|c| !name.contains(c.as_str())) {
             continue;
         }
         let (one, one_cpu) = measure(rs, rig, ps, 1);
-        let (two, two_cpu) = measure(rs, rig, ps, 2);
+        let (two, two_cpu) = if one_thread {
+            (f64::NAN, None)
+        } else {
+            measure(rs, rig, ps, 2)
+        };
         let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));
         // scaling on two cores: wall-clock (hurt by other load) and from CPU time (two threads
         // each at their per-CPU-second rate, relative to one thread's)
