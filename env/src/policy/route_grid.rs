@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use gvln_sim::nav::{GoalField, LayeredDistanceField, LayeredNavGrid, NavGrid};
 
-use crate::route::polyline::{subdivide, subdivision};
+use crate::route::polyline::{point_at, subdivision};
 
 /// The grid the pixel oracle plans, checks and densifies on: the planar [`NavGrid`] of a
 /// single-storey house (every point at z = 0) or the [`LayeredNavGrid`] of a multi-storey one
@@ -82,10 +82,12 @@ impl<'a> RouteGrid<'a> {
             RouteGrid::Layered(g) => g.heights_along(path, &at)?,
         };
         Some(
-            subdivide(path, spacing_m)
-                .into_iter()
+            at.into_iter()
                 .zip(zs)
-                .map(|(p, z)| [p[0], p[1], z])
+                .map(|(a, z)| {
+                    let p = point_at(path, a);
+                    [p[0], p[1], z]
+                })
                 .collect(),
         )
     }

@@ -124,14 +124,20 @@ pub fn subdivision<const N: usize>(path: &[[f32; N]], spacing_m: f32) -> Vec<(us
     at
 }
 
-/// The points of [`subdivision`], every coordinate interpolated linearly along its segment.
+/// The point at `(segment k, fraction t)` of `path` (as from [`subdivision`]), every coordinate
+/// interpolated linearly along the segment.
+pub fn point_at<const N: usize>(path: &[[f32; N]], (k, t): (usize, f32)) -> [f32; N] {
+    match path.get(k + 1) {
+        Some(b) if t > 0.0 => std::array::from_fn(|i| path[k][i] + t * (b[i] - path[k][i])),
+        _ => path[k],
+    }
+}
+
+/// The points of [`subdivision`] ([`point_at`] each).
 pub fn subdivide<const N: usize>(path: &[[f32; N]], spacing_m: f32) -> Vec<[f32; N]> {
     subdivision(path, spacing_m)
         .into_iter()
-        .map(|(k, t)| match path.get(k + 1) {
-            Some(b) if t > 0.0 => std::array::from_fn(|i| path[k][i] + t * (b[i] - path[k][i])),
-            _ => path[k],
-        })
+        .map(|at| point_at(path, at))
         .collect()
 }
 
