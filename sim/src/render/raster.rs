@@ -289,92 +289,77 @@ pub(crate) mod avx2 {
     use super::{row_span, OcclusionTiles, RunShade, TriSetup};
     use std::arch::x86_64::*;
 
-    /// Per-triangle constants of [`row_span_sse`]: the three edges in lanes 0..3 (lane 3 always
-    /// passes), and which edges bound a row on the left (`A > 0`), on the right (`A < 0`) or not
-    /// at all (`A = 0`: the same verdict for the whole row).
-    pub(crate) struct SpanConsts {
-        a: __m128,
-        b: __m128,
-        c: __m128,
-        thr: __m128,
-        inv_a: __m128,
-        left: __m128,
-        right: __m128,
-        flat: __m128,
-        lo: __m128,
-        hi: __m128,
-        all: __m128,
-    }
-
-    impl SpanConsts {
-        #[target_feature(enable = "avx2")]
-        #[inline]
-        pub(crate) unsafe fn new(s: &TriSetup) -> SpanConsts {
-            let v = |x: [f32; 3], pad: f32| _mm_setr_ps(x[0], x[1], x[2], pad);
-            let a = v(s.a, 0.0);
-            let zero = _mm_setzero_ps();
-            let left = _mm_cmpgt_ps(a, zero);
-            let right = _mm_cmplt_ps(a, zero);
-            let all = _mm_castsi128_ps(_mm_set1_epi32(-1));
-            let flat = _mm_andnot_ps(_mm_or_ps(left, right), all);
-            SpanConsts {
-                a,
-                b: v(s.b, 0.0),
-                c: v(s.c, 0.0),
-                thr: v(s.thr, f32::NEG_INFINITY),
-                // flat edges guess x0 (any finite guess would do)
-                inv_a: _mm_andnot_ps(flat, v(s.inv_a, 0.0)),
-                left,
-                right,
-                flat,
-                lo: _mm_set1_ps(s.x0),
-                hi: _mm_set1_ps(s.x1 + 1.0),
-                all,
-            }
-        }
-    }
-
-    /// [`super::row_span`] with the three edges in SSE lanes: one guess per edge, checked with the
-    /// same per-pixel expression at the guess and its left neighbour; the scalar search when a
-    /// guess is off (the result is the same exact span either way).
+    /// The exact spans of the 8 rows `y..y + 8` of a triangle (rows past `s.y1` are computed but
+    /// meaningless): `l[k]..r[k]` (empty if `l >= r`) for row `y + k`. [`super::row_span`] with
+    /// one guess per edge, checked with the same per-pixel expression at the guess and its left
+    /// neighbour, and the rows in AVX lanes: the edges one after the other over 8 independent rows, so the long
+    /// dependency chain of one row's guesses overlaps the next rows' instead of stalling the
+    /// row loop after every span's mispredicted end. Rows whose guess is off fall back to the
+    /// scalar search (the same exact span).
     #[target_feature(enable = "avx2")]
     #[inline]
-    pub(crate) unsafe fn row_span_sse(k: &SpanConsts, s: &TriSetup, py: f32) -> Option<(usize, usize)> {
-        let half = _mm_set1_ps(0.5);
-        let rb = _mm_add_ps(_mm_mul_ps(k.b, _mm_set1_ps(py)), k.c);
-        let guess = _mm_ceil_ps(_mm_sub_ps(_mm_mul_ps(_mm_sub_ps(k.thr, rb), k.inv_a), half));
-        // NaN-safe clamp to [lo, hi]: maxps returns its second operand when one is NaN
-        let g = _mm_min_ps(_mm_max_ps(guess, k.lo), k.hi);
-        let at_g = _mm_cmpge_ps(_mm_add_ps(_mm_mul_ps(k.a, _mm_add_ps(g, half)), rb), k.thr);
-        let at_prev = _mm_cmpge_ps(_mm_add_ps(_mm_mul_ps(k.a, _mm_sub_ps(g, half)), rb), k.thr);
-        // T(x) = covered(x) for left edges, !covered(x) for right ones: false, then true; g is
-        // the first true column of [lo, hi) (hi if none) iff T(g) (or g = hi) and not T(g - 1)
-        // (or g = lo)
-        let tg = _mm_xor_ps(at_g, k.right);
-        let tp = _mm_xor_ps(at_prev, k.right);
-        let ok = _mm_and_ps(
-            _mm_or_ps(_mm_cmpge_ps(g, k.hi), tg),
-            _mm_or_ps(_mm_cmple_ps(g, k.lo), _mm_andnot_ps(tp, k.all)),
-        );
-        if _mm_movemask_ps(_mm_andnot_ps(at_g, k.flat)) != 0 {
-            return None; // a flat edge rejects the whole row
+    pub(crate) unsafe fn row_spans8(s: &TriSetup, y: usize) -> ([i32; 8], [i32; 8]) {
+        let half = _mm256_set1_ps(0.5);
+        let lanes = _mm256_setr_ps(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
+        // pixel-centre heights, exact (small integers + 0.5), the scalar `y as f32 + 0.5`
+        let py = _mm256_add_ps(_mm256_set1_ps(y as f32), lanes);
+        let (lo, hi) = (_mm256_set1_ps(s.x0), _mm256_set1_ps(s.x1 + 1.0));
+        let (mut l, mut r) = (lo, hi);
+        let all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+        // lanes whose guess was off (scalar search) and lanes rejected by a flat edge
+        let (mut bad, mut reject) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        for k in 0..3 {
+            let a = _mm256_set1_ps(s.a[k]);
+            let thr = _mm256_set1_ps(s.thr[k]);
+            let rb = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(s.b[k]), py), _mm256_set1_ps(s.c[k]));
+            if !(s.a[k] > 0.0 || s.a[k] < 0.0) {
+                // horizontal (or NaN) edge: the verdict at x0 holds for the whole row
+                let at = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(_mm256_mul_ps(a, _mm256_add_ps(lo, half)), rb), thr);
+                reject = _mm256_or_ps(reject, _mm256_andnot_ps(at, all));
+                continue;
+            }
+            let inv_a = _mm256_set1_ps(s.inv_a[k]);
+            let guess = _mm256_ceil_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_sub_ps(thr, rb), inv_a), half));
+            // NaN-safe clamp to [lo, hi]: maxps returns its second operand when one is NaN
+            let g = _mm256_min_ps(_mm256_max_ps(guess, lo), hi);
+            let at_g = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(_mm256_mul_ps(a, _mm256_add_ps(g, half)), rb), thr);
+            let at_p = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(g, half)), rb), thr);
+            // T = covered on a left edge, !covered on a right one: g is T's first column of
+            // [lo, hi) (hi if none) iff (g = hi or T(g)) and (g = lo or !T(g - 1))
+            let (tg, tp) = if s.a[k] > 0.0 {
+                (at_g, at_p)
+            } else {
+                (_mm256_andnot_ps(at_g, all), _mm256_andnot_ps(at_p, all))
+            };
+            let ok = _mm256_and_ps(
+                _mm256_or_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(g, hi), tg),
+                _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(g, lo), _mm256_andnot_ps(tp, all)),
+            );
+            bad = _mm256_or_ps(bad, _mm256_andnot_ps(ok, all));
+            if s.a[k] > 0.0 {
+                l = _mm256_max_ps(l, g);
+            } else {
+                r = _mm256_min_ps(r, g);
+            }
         }
-        if _mm_movemask_ps(_mm_or_ps(ok, k.flat)) != 0xf {
-            return row_span(s, py);
+        // empty spans for rejected rows: l = hi, r = lo
+        l = _mm256_blendv_ps(l, hi, reject);
+        r = _mm256_blendv_ps(r, lo, reject);
+        let mut lo_i = [0i32; 8];
+        let mut hi_i = [0i32; 8];
+        _mm256_storeu_si256(lo_i.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(l));
+        _mm256_storeu_si256(hi_i.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(r));
+        let mut m =
+            (_mm256_movemask_ps(_mm256_andnot_ps(reject, bad)) as u32) & (0xff >> (y + 8).saturating_sub(s.y1 + 1));
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            (lo_i[k], hi_i[k]) = match row_span(s, (y + k) as f32 + 0.5) {
+                Some((a, b)) => (a as i32, b as i32 + 1),
+                None => (0, 0),
+            };
         }
-        let l = _mm_blendv_ps(k.lo, g, k.left);
-        let r = _mm_blendv_ps(k.hi, g, k.right);
-        let l = _mm_max_ps(l, _mm_movehl_ps(l, l));
-        let l = _mm_max_ss(l, _mm_shuffle_ps::<1>(l, l));
-        let r = _mm_min_ps(r, _mm_movehl_ps(r, r));
-        let r = _mm_min_ss(r, _mm_shuffle_ps::<1>(r, r));
-        let (l, r) = (_mm_cvtss_f32(l), _mm_cvtss_f32(r));
-        // (no closures here: they would not inherit the target features)
-        if l < r {
-            Some((l as usize, r as usize - 1))
-        } else {
-            None
-        }
+        (lo_i, hi_i)
     }
 
     /// Depth-test and write the 8 pixels at `p`, `q` whose 1/z is `iz`, lanes in `mask` only.
@@ -429,12 +414,18 @@ pub(crate) mod avx2 {
         if let Some(t) = tiles {
             t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
         }
-        let sc = SpanConsts::new(s);
+        let mut spans = ([0i32; 8], [0i32; 8]);
         for y in s.y0..=s.y1 {
-            let py = y as f32 + 0.5;
-            let Some((xs, xe)) = row_span_sse(&sc, s, py) else {
+            let k = (y - s.y0) & 7;
+            if k == 0 {
+                spans = row_spans8(s, y);
+            }
+            let (l, r) = (spans.0[k], spans.1[k]);
+            if l >= r {
                 continue;
-            };
+            }
+            let (xs, xe) = (l as usize, r as usize - 1);
+            let py = y as f32 + 0.5;
             let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
             let row = y * s.w;
             let (gs, ge) = (row + xs, row + xe);
@@ -675,8 +666,10 @@ mod tests {
                 #[cfg(target_arch = "x86_64")]
                 if avx2_available() {
                     // SAFETY: AVX2 was detected.
-                    let got = unsafe { avx2::row_span_sse(&avx2::SpanConsts::new(&s), &s, py) };
-                    assert_eq!(got, want, "{v:?} row {y} (SSE)");
+                    let (l, r) = unsafe { avx2::row_spans8(&s, s.y0 + (y - s.y0) / 8 * 8) };
+                    let k = (y - s.y0) % 8;
+                    let got = (l[k] < r[k]).then(|| (l[k] as usize, r[k] as usize - 1));
+                    assert_eq!(got, want, "{v:?} row {y} (AVX2, 8 rows)");
                 }
                 rows += 1;
                 covered += want.map_or(0, |(a, b)| b + 1 - a);
