@@ -312,7 +312,8 @@ pub(crate) mod avx2 {
             let a = _mm256_set1_ps(s.a[k]);
             let thr = _mm256_set1_ps(s.thr[k]);
             let rb = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(s.b[k]), py), _mm256_set1_ps(s.c[k]));
-            if !(s.a[k] > 0.0 || s.a[k] < 0.0) {
+            let (left, right) = (s.a[k] > 0.0, s.a[k] < 0.0);
+            if !left && !right {
                 // horizontal (or NaN) edge: the verdict at x0 holds for the whole row
                 let at = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(_mm256_mul_ps(a, _mm256_add_ps(lo, half)), rb), thr);
                 reject = _mm256_or_ps(reject, _mm256_andnot_ps(at, all));
@@ -326,7 +327,7 @@ pub(crate) mod avx2 {
             let at_p = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(g, half)), rb), thr);
             // T = covered on a left edge, !covered on a right one: g is T's first column of
             // [lo, hi) (hi if none) iff (g = hi or T(g)) and (g = lo or !T(g - 1))
-            let (tg, tp) = if s.a[k] > 0.0 {
+            let (tg, tp) = if left {
                 (at_g, at_p)
             } else {
                 (_mm256_andnot_ps(at_g, all), _mm256_andnot_ps(at_p, all))
@@ -336,7 +337,7 @@ pub(crate) mod avx2 {
                 _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(g, lo), _mm256_andnot_ps(tp, all)),
             );
             bad = _mm256_or_ps(bad, _mm256_andnot_ps(ok, all));
-            if s.a[k] > 0.0 {
+            if left {
                 l = _mm256_max_ps(l, g);
             } else {
                 r = _mm256_min_ps(r, g);
