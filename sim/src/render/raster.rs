@@ -290,12 +290,12 @@ pub(crate) mod avx2 {
     use std::arch::x86_64::*;
 
     /// The exact spans of the 8 rows `y..y + 8` of a triangle (rows past `s.y1` are computed but
-    /// meaningless): `l[k]..r[k]` (empty if `l >= r`) for row `y + k`. [`super::row_span`] with
-    /// one guess per edge, checked with the same per-pixel expression at the guess and its left
-    /// neighbour, and the rows in AVX lanes: the edges one after the other over 8 independent rows, so the long
-    /// dependency chain of one row's guesses overlaps the next rows' instead of stalling the
-    /// row loop after every span's mispredicted end. Rows whose guess is off fall back to the
-    /// scalar search (the same exact span).
+    /// meaningless): columns `start[k]..end[k]` (empty if `start >= end`) for row `y + k`.
+    /// [`super::row_span`] with one guess per edge, checked with the same per-pixel expression at
+    /// the guess and its left neighbour, and the rows in AVX lanes: the long dependency chain of
+    /// one row's guesses overlaps the next rows' instead of stalling the row loop after every
+    /// span's mispredicted end. Rows whose guess is off fall back to the scalar search (the same
+    /// exact span).
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(crate) unsafe fn row_spans8(s: &TriSetup, y: usize) -> ([i32; 8], [i32; 8]) {
@@ -346,21 +346,21 @@ pub(crate) mod avx2 {
         // empty spans for rejected rows: l = hi, r = lo
         l = _mm256_blendv_ps(l, hi, reject);
         r = _mm256_blendv_ps(r, lo, reject);
-        let mut lo_i = [0i32; 8];
-        let mut hi_i = [0i32; 8];
-        _mm256_storeu_si256(lo_i.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(l));
-        _mm256_storeu_si256(hi_i.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(r));
+        let mut start = [0i32; 8];
+        let mut end = [0i32; 8];
+        _mm256_storeu_si256(start.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(l));
+        _mm256_storeu_si256(end.as_mut_ptr() as *mut __m256i, _mm256_cvttps_epi32(r));
         let mut m =
             (_mm256_movemask_ps(_mm256_andnot_ps(reject, bad)) as u32) & (0xff >> (y + 8).saturating_sub(s.y1 + 1));
         while m != 0 {
             let k = m.trailing_zeros() as usize;
             m &= m - 1;
-            (lo_i[k], hi_i[k]) = match row_span(s, (y + k) as f32 + 0.5) {
+            (start[k], end[k]) = match row_span(s, (y + k) as f32 + 0.5) {
                 Some((a, b)) => (a as i32, b as i32 + 1),
                 None => (0, 0),
             };
         }
-        (lo_i, hi_i)
+        (start, end)
     }
 
     /// Depth-test and write the 8 pixels at `p`, `q` whose 1/z is `iz`, lanes in `mask` only.
@@ -421,11 +421,11 @@ pub(crate) mod avx2 {
             if k == 0 {
                 spans = row_spans8(s, y);
             }
-            let (l, r) = (spans.0[k], spans.1[k]);
-            if l >= r {
+            let (start, end) = (spans.0[k], spans.1[k]);
+            if start >= end {
                 continue;
             }
-            let (xs, xe) = (l as usize, r as usize - 1);
+            let (xs, xe) = (start as usize, end as usize - 1);
             let py = y as f32 + 0.5;
             let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
             let row = y * s.w;
@@ -667,9 +667,9 @@ mod tests {
                 #[cfg(target_arch = "x86_64")]
                 if avx2_available() {
                     // SAFETY: AVX2 was detected.
-                    let (l, r) = unsafe { avx2::row_spans8(&s, s.y0 + (y - s.y0) / 8 * 8) };
+                    let (start, end) = unsafe { avx2::row_spans8(&s, s.y0 + (y - s.y0) / 8 * 8) };
                     let k = (y - s.y0) % 8;
-                    let got = (l[k] < r[k]).then(|| (l[k] as usize, r[k] as usize - 1));
+                    let got = (start[k] < end[k]).then(|| (start[k] as usize, end[k] as usize - 1));
                     assert_eq!(got, want, "{v:?} row {y} (AVX2, 8 rows)");
                 }
                 rows += 1;
