@@ -332,23 +332,27 @@ fn main() {
             continue;
         }
         let (one, one_cpu) = measure(rs, rig, ps, 1);
-        let (two, two_cpu) = if one_thread {
-            (f64::NAN, None)
-        } else {
-            measure(rs, rig, ps, 2)
-        };
         let cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{c:.1}"));
-        // scaling on two cores: wall-clock (hurt by other load) and from CPU time (two threads
-        // each at their per-CPU-second rate, relative to one thread's)
-        let cpu_scaling = match (one_cpu, two_cpu) {
-            (Some(a), Some(b)) => format!("{:.2}", 2.0 * b / a),
-            _ => "n/a".to_string(),
+        // Two builds side by side (one thread each) have no two-thread columns to print.
+        let two_threads = if one_thread {
+            "2 threads skipped (RENDER_BENCH_ONE_THREAD=1)".to_string()
+        } else {
+            let (two, two_cpu) = measure(rs, rig, ps, 2);
+            // scaling on two cores: wall-clock (hurt by other load) and from CPU time (two
+            // threads each at their per-CPU-second rate, relative to one thread's)
+            let cpu_scaling = match (one_cpu, two_cpu) {
+                (Some(a), Some(b)) => format!("{:.2}", 2.0 * b / a),
+                _ => "n/a".to_string(),
+            };
+            format!(
+                "2 threads {two:>8.1} {unit} ({} per CPU-s per thread)   scaling x{:.2} wall, x{cpu_scaling} CPU-time",
+                cpu(two_cpu),
+                two / one
+            )
         };
         println!(
-            "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   2 threads {two:>8.1} {unit} ({} per CPU-s per thread)   scaling x{:.2} wall, x{cpu_scaling} CPU-time   load {}",
+            "gvln  {name:<38} {res:<10} 1 thread {one:>8.1} {unit} ({} per CPU-s)   {two_threads}   load {}",
             cpu(one_cpu),
-            cpu(two_cpu),
-            two / one,
             load_average()
         );
         for (label, pres, punit, med) in &peers {

@@ -473,8 +473,15 @@ fn label_pass(
                 post_end: c.turn_end_step.unwrap_or(c.step),
             }),
             _ => {
-                let obs = frames.get(c.step)?;
-                match labels.move_target(c.step, next.unwrap_or(last), obs)? {
+                let next_step = next.unwrap_or(last);
+                // Most windows (short ones in the cameras' blind zone, or curving out of the front
+                // panel) are ruled out by geometry alone: no frame rendered for them.
+                let target = if labels.move_target_possible(c.step, next_step)? {
+                    labels.move_target(c.step, next_step, frames.get(c.step)?)?
+                } else {
+                    None
+                };
+                match target {
                     Some(t) => Some(Provisional::Move(t)),
                     None => {
                         dropped.push((c.step, DropReason::NoVisibleMoveTarget));

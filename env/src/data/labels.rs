@@ -25,7 +25,7 @@ use gvln_scenes::Scene;
 use gvln_sim::math::Vec3;
 use gvln_sim::nav::NavGrid;
 use gvln_sim::robot::PlanarPose;
-use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
+use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation, Projection};
 
 use super::anchor_selector::TurnRun;
 use super::replay::closest_approaches;
@@ -191,6 +191,19 @@ impl<'a> LabelAssembler<'a> {
         self.subtask_at(step) + 1 == self.subtask_count && self.goal_distance_m(step) <= self.terminal_tolerance_m
     }
 
+    /// The projection of the floor point `p` (world xy, z = 0) from `pose` if it is traversable
+    /// and lands in one of `panels`: the part of [`Self::ground_pixel`] that needs no frame.
+    fn ground_projection(&self, pose: &PlanarPose, p: [f32; 2], panels: &[usize]) -> Result<Option<Projection>> {
+        if !self.grid.is_navigable(p) {
+            return Ok(None);
+        }
+        let wfb = pose.world_from_base();
+        let Some(proj) = self.rig.project_world_point(&wfb, Vec3::new(p[0], p[1], 0.0))? else {
+            return Ok(None);
+        };
+        Ok(panels.contains(&proj.pixel.panel).then_some(proj))
+    }
+
     /// Whether the floor point `p` (world xy, z = 0) is a visible target from `pose` in `obs`: its
     /// projection (panel, normalized point, camera depth) if so.
     fn ground_pixel(
@@ -200,16 +213,10 @@ impl<'a> LabelAssembler<'a> {
         p: [f32; 2],
         panels: &[usize],
     ) -> Result<Option<(NormalizedPoint, usize)>> {
-        if !self.grid.is_navigable(p) {
-            return Ok(None);
-        }
-        let wfb = pose.world_from_base();
-        let Some(proj) = self.rig.project_world_point(&wfb, Vec3::new(p[0], p[1], 0.0))? else {
+        let Some(proj) = self.ground_projection(pose, p, panels)? else {
             return Ok(None);
         };
-        if !panels.contains(&proj.pixel.panel) {
-            return Ok(None);
-        }
+        let wfb = pose.world_from_base();
         let (col, row) = self.rig.layout().stitched_from_panel_pixel(proj.pixel)?;
         let d = obs.depth_m[obs.index(col, row)];
         let tol = self.cfg.depth_tolerance_m + self.cfg.depth_tolerance_quadratic * proj.depth_m * proj.depth_m;
@@ -239,10 +246,8 @@ impl<'a> LabelAssembler<'a> {
     ) -> Result<Option<PixelTarget>> {
         let pose = self.poses[from];
         let here = [pose.x_m, pose.y_m];
-        let xy: Vec<[f32; 2]> = self.poses[from..=to.max(from)].iter().map(|p| [p.x_m, p.y_m]).collect();
-        let dense = subdivide(&xy, self.cfg.target_spacing_m);
         let mut best: Option<PixelTarget> = None;
-        for p in dense {
+        for p in self.dense_window(from, to) {
             let d = (p[0] - here[0]).hypot(p[1] - here[1]);
             match self.ground_pixel(&pose, obs, p, panels)? {
                 Some((n, panel)) => {
@@ -277,11 +282,42 @@ impl<'a> LabelAssembler<'a> {
     /// The MOVE target of the anchor at `step` whose next retained anchor is at `next_step`, seen in
     /// `obs` (the frame at `step`); `None` when no genuine target is visible.
     pub fn move_target(&self, step: usize, next_step: usize, obs: &Observation) -> Result<Option<PixelTarget>> {
-        let to = next_step.min(self.segment_end(step)).min(self.poses.len() - 1);
+        let to = self.move_window_end(step, next_step);
         if to <= step {
             return Ok(None);
         }
         self.farthest_visible(step, to, obs, &self.move_panels())
+    }
+
+    /// Whether [`Self::move_target`] can find a target at all: some point of the window at least
+    /// `min_target_m` away is traversable and projects into an allowed panel. `false` means it
+    /// returns `None` whatever the frame, so the caller need not render one.
+    pub fn move_target_possible(&self, step: usize, next_step: usize) -> Result<bool> {
+        let to = self.move_window_end(step, next_step);
+        if to <= step {
+            return Ok(false);
+        }
+        let pose = self.poses[step];
+        let panels = self.move_panels();
+        for p in self.dense_window(step, to) {
+            let d = (p[0] - pose.x_m).hypot(p[1] - pose.y_m);
+            if d >= self.cfg.min_target_m && self.ground_projection(&pose, p, &panels)?.is_some() {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// Last step of the MOVE window of the anchor at `step` whose next retained anchor is at
+    /// `next_step`: cut at the end of the current subtask.
+    fn move_window_end(&self, step: usize, next_step: usize) -> usize {
+        next_step.min(self.segment_end(step)).min(self.poses.len() - 1)
+    }
+
+    /// The executed trajectory `from..=to` densified to ≤ `target_spacing_m`.
+    fn dense_window(&self, from: usize, to: usize) -> Vec<[f32; 2]> {
+        let xy: Vec<[f32; 2]> = self.poses[from..=to.max(from)].iter().map(|p| [p.x_m, p.y_m]).collect();
+        subdivide(&xy, self.cfg.target_spacing_m)
     }
 
     /// The TURN label of a pre-turn anchor at `step` whose executed rotation is `rotation_rad`: the
@@ -321,12 +357,8 @@ impl<'a> LabelAssembler<'a> {
                 // Seen from the pre-turn pose: the post-turn stretch of the trajectory.
                 let pose = self.poses[step];
                 let here = [pose.x_m, pose.y_m];
-                let xy: Vec<[f32; 2]> = self.poses[post_from..=post_to.max(post_from)]
-                    .iter()
-                    .map(|p| [p.x_m, p.y_m])
-                    .collect();
                 let mut best: Option<(NormalizedPoint, [f32; 2])> = None;
-                for p in subdivide(&xy, self.cfg.target_spacing_m) {
+                for p in self.dense_window(post_from, post_to) {
                     let d = (p[0] - here[0]).hypot(p[1] - here[1]);
                     match self.ground_pixel(&pose, obs, p, &[panel])? {
                         Some((n, _)) if d >= self.cfg.min_target_m => best = Some((n, p)),

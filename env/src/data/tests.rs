@@ -331,3 +331,53 @@ fn replay_anchors_follow_the_executed_rotations() {
     }
     assert!(turns >= 1);
 }
+
+/// The data engine renders a MOVE candidate's frame only when `move_target_possible` says geometry
+/// allows a target: checked against the frame-based labeller on real replays, for windows of many
+/// lengths. Every window with a target must be "possible" (else the engine would drop a genuine
+/// target), and short windows whose floor lies in the cameras' blind zone must not be (else nothing
+/// is saved).
+#[test]
+fn move_targets_are_only_skipped_where_geometry_rules_them_out() {
+    let cfg = DataEngineConfig::default();
+    let (mut targets, mut skipped) = (0, 0);
+    for r in shared_replays() {
+        let house = house_of(&r.episode);
+        let renderer = Renderer::new(&house.scene);
+        let turns = AnchorSelector::turn_runs(&r.poses, &r.actions);
+        let labels = LabelAssembler::new(
+            &cfg,
+            &r.episode,
+            &house.scene,
+            &house.grid,
+            &r.rig,
+            &r.poses,
+            &turns,
+            cfg.stop_tolerance_floor_m,
+        );
+        let last = r.poses.len() - 1;
+        for step in (0..last).step_by(5) {
+            let obs = r.render_step(&renderer, step).unwrap();
+            for next in [step + 1, step + 3, step + 6, step + 12, step + 24, last] {
+                let next = next.min(last);
+                let possible = labels.move_target_possible(step, next).unwrap();
+                let target = labels.move_target(step, next, &obs).unwrap();
+                assert!(
+                    possible || target.is_none(),
+                    "step {step}..{next}: skipped a real target {target:?}"
+                );
+                targets += usize::from(target.is_some());
+                skipped += usize::from(!possible);
+            }
+        }
+    }
+    assert!(
+        targets >= 5 && skipped >= 5,
+        "{targets} targets, {skipped} skipped windows"
+    );
+    // An independent reason for skipping: the floor 0.75 m ahead projects into no camera.
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let pose = gvln_sim::robot::PlanarPose::new(0.0, 0.0, 0.0).world_from_base();
+    let near = gvln_sim::math::Vec3::new(0.75, 0.0, 0.0);
+    assert!(rig.project_world_point(&pose, near).unwrap().is_none());
+}
