@@ -48,6 +48,10 @@ pub struct BuildStats {
     pub replay_errors: Vec<String>,
     /// Anchors labelled by the replays (all episodes).
     pub anchors_labelled: usize,
+    /// Stitched frames the replays' labelling rendered (all episodes; the executor's own depth renders
+    /// not counted): the main cost of a sample after the replay itself.
+    #[serde(default)]
+    pub frames_rendered: usize,
     /// Samples exported.
     pub samples: usize,
     /// Exported samples per exported episode.
@@ -131,11 +135,13 @@ impl BuildStats {
             self.images_reused
         ));
         out.push_str(&format!(
-            "  anchors per exported episode: mean {:.2} (min {}, max {}); labelled by the replays: {}\n",
+            "  anchors per exported episode: mean {:.2} (min {}, max {}); labelled by the replays: {}; frames rendered: {} ({:.2} per sample)\n",
             self.anchors_per_episode.mean,
             self.anchors_per_episode.min,
             self.anchors_per_episode.max,
-            self.anchors_labelled
+            self.anchors_labelled,
+            self.frames_rendered,
+            self.frames_rendered as f64 / self.samples.max(1) as f64
         ));
         out.push_str(&format!(
             "  action mix: MOVE {m} ({:.1}%), TURN {t} ({:.1}%, {} with a target), STOP {s} ({:.1}%)\n",

@@ -260,6 +260,7 @@ impl DatasetBuilder {
                 stats.export_cpu_s += d.export_s;
                 let ex = d.export;
                 stats.anchors_labelled += ex.anchors;
+                stats.frames_rendered += ex.frames_rendered;
                 for r in &ex.engine_drops {
                     *stats.engine_drops.entry(r.as_str().to_owned()).or_default() += 1;
                 }

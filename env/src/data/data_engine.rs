@@ -329,6 +329,8 @@ impl DataEngine {
         // A candidate dropped in both labelling passes counts once.
         dropped.sort_by_key(|d| (d.0, d.1.as_str()));
         dropped.dedup();
+        let frames_rendered = frames.rendered;
+        drop(frames);
         Ok(ReplayedEpisode {
             episode: episode.clone(),
             route_m: route.points.clone(),
@@ -341,6 +343,7 @@ impl DataEngine {
             commands,
             frames: kept_frames,
             frame_steps: keep,
+            frames_rendered,
             anchors,
             dropped,
             stop_survived,
@@ -506,6 +509,8 @@ struct FrameCache<'r> {
     poses: &'r [PlanarPose],
     frames: BTreeMap<usize, Observation>,
     scratch: RenderScratch,
+    /// Frames rendered so far (each step at most once).
+    rendered: usize,
 }
 
 impl<'r> FrameCache<'r> {
@@ -516,6 +521,7 @@ impl<'r> FrameCache<'r> {
             poses,
             frames: BTreeMap::new(),
             scratch: RenderScratch::default(),
+            rendered: 0,
         }
     }
 
@@ -529,6 +535,7 @@ impl<'r> FrameCache<'r> {
                 &mut self.scratch,
             )?;
             self.frames.insert(step, obs);
+            self.rendered += 1;
         }
         Ok(&self.frames[&step])
     }

@@ -95,6 +95,8 @@ pub struct EpisodeExport {
     pub images_reused: usize,
     /// Anchors the replay labelled.
     pub anchors: usize,
+    /// Stitched frames the replay's labelling rendered ([`ReplayedEpisode::frames_rendered`]).
+    pub frames_rendered: usize,
     /// Samples filtered: `(sample id, failure)`.
     pub filtered: Vec<(String, FilterFailure)>,
     /// Candidate anchors the engine dropped, by reason.
@@ -236,6 +238,7 @@ impl EpisodeExporter<'_> {
         let mut out = EpisodeExport {
             episode_id: ep.episode_id.clone(),
             anchors: replay.anchors.len(),
+            frames_rendered: replay.frames_rendered,
             engine_drops: replay.dropped.iter().map(|(_, r)| *r).collect(),
             ..Default::default()
         };

@@ -127,6 +127,7 @@ fn replay(anchors: Vec<AnchorRecord>, stop_survived: bool) -> ReplayedEpisode {
         commands: vec![],
         frames: vec![frame(90), frame(100), frame(110), frame(120)],
         frame_steps: vec![0, 10, 20, 15],
+        frames_rendered: 0,
         anchors,
         dropped: vec![],
         stop_survived,

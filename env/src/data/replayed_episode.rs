@@ -100,6 +100,10 @@ pub struct ReplayedEpisode {
     pub frames: Vec<Observation>,
     /// The step of every entry of `frames`.
     pub frame_steps: Vec<usize>,
+    /// Stitched frames the labelling rendered: every kept frame, plus the frames of MOVE candidates
+    /// that geometry allowed but whose target was not visible (the executor's own depth renders during
+    /// the replay are not counted).
+    pub frames_rendered: usize,
     /// The retained, labelled anchors in step order.
     pub anchors: Vec<AnchorRecord>,
     /// Dropped candidates: `(step, reason)`, in step order (`usize::MAX` step for episode-level

@@ -381,3 +381,24 @@ fn move_targets_are_only_skipped_where_geometry_rules_them_out() {
     let near = gvln_sim::math::Vec3::new(0.75, 0.0, 0.0);
     assert!(rig.project_world_point(&pose, near).unwrap().is_none());
 }
+
+/// `frames_rendered` counts every kept frame once, and beyond those only frames of MOVE candidates
+/// whose target then proved invisible (each such step carries a `NoVisibleMoveTarget` drop).
+#[test]
+fn frames_rendered_are_the_kept_frames_and_the_dropped_move_candidates() {
+    for r in shared_replays() {
+        let misses = r
+            .dropped
+            .iter()
+            .filter(|d| d.1 == DropReason::NoVisibleMoveTarget)
+            .count();
+        assert!(
+            r.frames_rendered >= r.frames.len() && r.frames_rendered <= r.frames.len() + misses,
+            "{}: {} rendered, {} kept, {misses} invisible MOVE targets",
+            r.episode.episode_id,
+            r.frames_rendered,
+            r.frames.len()
+        );
+        assert_eq!(r.frames.len(), r.frame_steps.len());
+    }
+}
