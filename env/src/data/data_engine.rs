@@ -330,7 +330,6 @@ impl DataEngine {
         dropped.sort_by_key(|d| (d.0, d.1.as_str()));
         dropped.dedup();
         let frames_rendered = frames.rendered;
-        drop(frames);
         Ok(ReplayedEpisode {
             episode: episode.clone(),
             route_m: route.points.clone(),

@@ -335,12 +335,29 @@ fn replay_anchors_follow_the_executed_rotations() {
 /// The data engine renders a MOVE candidate's frame only when `move_target_possible` says geometry
 /// allows a target: checked against the frame-based labeller on real replays, for windows of many
 /// lengths. Every window with a target must be "possible" (else the engine would drop a genuine
-/// target), and short windows whose floor lies in the cameras' blind zone must not be (else nothing
-/// is saved).
+/// target), and every window whose floor lies in the cameras' blind zone must not be (else nothing
+/// is saved). The blind zone is worked out by hand from the rig: no camera sees the floor nearer
+/// than h / tan(pitch + atan((H - cy) / fy)), where its lowest ray meets the floor.
 #[test]
 fn move_targets_are_only_skipped_where_geometry_rules_them_out() {
+    use gvln_sim::sensor::{GROUNDINGVLN_PITCH_DOWN_RAD, PRESET_CAMERA_HEIGHT_M};
     let cfg = DataEngineConfig::default();
-    let (mut targets, mut skipped) = (0, 0);
+    let spec = *CameraRig::preset("groundingvln").unwrap().cameras()[0].spec();
+    let lowest_rad = GROUNDINGVLN_PITCH_DOWN_RAD + ((spec.height_px as f32 - spec.cy_px) / spec.fy_px).atan();
+    let blind_m = PRESET_CAMERA_HEIGHT_M / lowest_rad.tan();
+    // The analytic blind distance is the rig's: floor just inside it projects nowhere, just outside
+    // it into the front panel.
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let at = |x: f32| {
+        let pose = gvln_sim::robot::PlanarPose::new(0.0, 0.0, 0.0).world_from_base();
+        rig.project_world_point(&pose, gvln_sim::math::Vec3::new(x, 0.0, 0.0))
+            .unwrap()
+    };
+    assert!(
+        at(blind_m - 0.05).is_none() && at(blind_m + 0.05).is_some(),
+        "blind zone {blind_m} m"
+    );
+    let (mut targets, mut skipped, mut blind) = (0, 0, 0);
     for r in shared_replays() {
         let house = house_of(&r.episode);
         let renderer = Renderer::new(&house.scene);
@@ -362,6 +379,18 @@ fn move_targets_are_only_skipped_where_geometry_rules_them_out() {
                 let next = next.min(last);
                 let possible = labels.move_target_possible(step, next).unwrap();
                 let target = labels.move_target(step, next, &obs).unwrap();
+                let here = r.poses[step];
+                let reach_m = r.poses[step..=next]
+                    .iter()
+                    .map(|p| (p.x_m - here.x_m).hypot(p.y_m - here.y_m))
+                    .fold(0.0f32, f32::max);
+                if reach_m < blind_m - 0.05 {
+                    assert!(
+                        !possible,
+                        "step {step}..{next} stays within {reach_m} m, in the blind zone"
+                    );
+                    blind += 1;
+                }
                 assert!(
                     possible || target.is_none(),
                     "step {step}..{next}: skipped a real target {target:?}"
@@ -372,14 +401,9 @@ fn move_targets_are_only_skipped_where_geometry_rules_them_out() {
         }
     }
     assert!(
-        targets >= 5 && skipped >= 5,
-        "{targets} targets, {skipped} skipped windows"
+        targets >= 5 && skipped >= blind && blind >= 5,
+        "{targets} targets, {skipped} skipped windows, {blind} in the blind zone"
     );
-    // An independent reason for skipping: the floor 0.75 m ahead projects into no camera.
-    let rig = CameraRig::preset("groundingvln").unwrap();
-    let pose = gvln_sim::robot::PlanarPose::new(0.0, 0.0, 0.0).world_from_base();
-    let near = gvln_sim::math::Vec3::new(0.75, 0.0, 0.0);
-    assert!(rig.project_world_point(&pose, near).unwrap().is_none());
 }
 
 /// `frames_rendered` counts every kept frame once, and beyond those only frames of MOVE candidates
