@@ -122,6 +122,46 @@ fn bad_arguments_are_clear_errors() {
         (vec!["eval", "--split", "valunseen"], "val_unseen"),
         (vec!["eval", "--depth-noise", "kinect"], "d435"),
         (vec!["eval", "--task", "r2r"], "r2r_ce"),
+        // counts no split can hold are errors, not allocation panics
+        (
+            vec!["eval", "--episodes", "18446744073709551615"],
+            "episodes asked of split",
+        ),
+        (
+            vec![
+                "episodes",
+                "--count",
+                "18446744073709551615",
+                "--out",
+                "x/val_unseen.json.gz",
+            ],
+            "episodes asked of split",
+        ),
+        (
+            vec!["planners", "--houses", "18446744073709551615", "--pairs", "1"],
+            "bench.houses",
+        ),
+        (
+            vec!["planners", "--houses", "1", "--pairs", "18446744073709551615"],
+            "bench.pairs",
+        ),
+        // flags that would otherwise be ignored
+        (vec!["render", "--rig", "vlm_ce", "--pitch-deg", "30"], "--pitch-deg"),
+        (vec!["render", "--height", "10"], "--width"),
+        (
+            vec![
+                "render",
+                "--rig",
+                "r2r_ce",
+                "--width",
+                "64",
+                "--height",
+                "64",
+                "--hfov-deg",
+                "90",
+            ],
+            "--rig",
+        ),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_gvln")).args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -151,8 +191,41 @@ fn episodes_command_writes_vlnce_files_that_load_back() {
         .episodes
         .iter()
         .all(|e| !e.instruction.subtasks.is_empty() && e.house_seed.is_some()));
-    // and the evaluator runs the saved file
-    gvln(&["eval", "--episodes-file", out.to_str().unwrap(), "--quiet"]);
+    // and the evaluator runs the saved file, with the ground truth beside it (nDTW against the dense
+    // path): the same metrics as the set generated in memory
+    let file = gvln(&[
+        "eval",
+        "--episodes-file",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+        dir.join("f.json").to_str().unwrap(),
+    ]);
+    assert!(!String::from_utf8_lossy(&file.stderr).contains("no ground truth"));
+    gvln(&[
+        "eval",
+        "--split",
+        "val_unseen",
+        "--style",
+        "rxr",
+        "--episodes",
+        "5",
+        "--quiet",
+        "--json",
+        dir.join("m.json").to_str().unwrap(),
+    ]);
+    let read = |n: &str| -> serde_json::Value { serde_json::from_slice(&std::fs::read(dir.join(n)).unwrap()).unwrap() };
+    let (f, m) = (read("f.json"), read("m.json"));
+    // (the file's quaternion heading round-trips to within float rounding, so allow a little; the
+    // sparse-path fallback this guards against scored nDTW 15% against 96%)
+    for k in ["nDTW", "SDTW", "SR"] {
+        let (a, b) = (f[k].as_f64().unwrap(), m[k].as_f64().unwrap());
+        assert!((a - b).abs() <= 0.02, "{k}: {f} vs {m}");
+    }
+    // without it the evaluator says what it falls back to
+    std::fs::remove_file(dir.join("val_unseen_gt.json.gz")).unwrap();
+    let bare = gvln(&["eval", "--episodes-file", out.to_str().unwrap(), "--quiet"]);
+    assert!(String::from_utf8_lossy(&bare.stderr).contains("no ground truth"));
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -220,6 +220,47 @@ fn output_is_identical_for_one_and_two_threads() {
     let _ = std::fs::remove_dir_all(one);
 }
 
+/// A teacher that cannot be reached filters every sample; the build says why (stats.json and the
+/// report name the teacher's error) instead of a bare "0 exported".
+#[test]
+fn an_unreachable_teacher_is_reported() {
+    // a port nothing listens on: connection refused
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let dir = tmp("teacher");
+    let _ = std::fs::remove_dir_all(&dir);
+    let url = format!("http://127.0.0.1:{port}");
+    let out = gvln(&[
+        "data",
+        "build",
+        "--split",
+        "train",
+        "--episodes",
+        "2",
+        "--seed",
+        "3",
+        "--threads",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+        "--teacher-endpoint",
+        &url,
+        "--teacher-model",
+        "m",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
+    assert_eq!(stats["samples"], 0, "{text}");
+    assert!(stats["teacher_status"]["failed"].as_u64().unwrap() > 0, "{stats}");
+    let errors = stats["teacher_errors"].as_array().unwrap();
+    assert!(!errors.is_empty() && errors.len() <= 5, "{stats}");
+    assert!(text.contains("teacher error:"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn corrupted_copies_fail_the_audit() {
     let src = fresh();
@@ -273,4 +314,56 @@ fn corrupted_copies_fail_the_audit() {
         std::fs::write(&p, serde_json::to_vec(&rows).unwrap()).unwrap();
     });
     assert!(t.contains("1001"), "{t}");
+    // An episode's STOP rows removed from every file and another of its rows' recorded decision
+    // set to STOP: the response still says otherwise, and the episode has no STOP response.
+    let t = edit("forged-stop", &|d| {
+        let lines: Vec<String> = std::fs::read_to_string(d.join("samples.jsonl"))
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        let rows: Vec<serde_json::Value> = lines.iter().map(|l| serde_json::from_str(l).unwrap()).collect();
+        let ep = rows[0]["episode_id"].clone();
+        let drop: Vec<bool> = rows
+            .iter()
+            .map(|r| r["episode_id"] == ep && r["decision"]["action"]["action"] == "STOP")
+            .collect();
+        assert!(drop.iter().any(|&x| x), "episode {ep} has a STOP row to remove");
+        let keep = |i: &usize| !drop[*i];
+        let mut kept: Vec<serde_json::Value> = (0..rows.len()).filter(keep).map(|i| rows[i].clone()).collect();
+        kept[0]["decision"]["action"] = serde_json::json!({"action": "STOP"});
+        let jsonl = |v: &[serde_json::Value]| v.iter().map(|r| r.to_string() + "\n").collect::<String>();
+        std::fs::write(d.join("samples.jsonl"), jsonl(&kept)).unwrap();
+        let sg: Vec<serde_json::Value> =
+            serde_json::from_slice(&std::fs::read(d.join("sharegpt.json")).unwrap()).unwrap();
+        let sg: Vec<serde_json::Value> = (0..sg.len()).filter(keep).map(|i| sg[i].clone()).collect();
+        std::fs::write(d.join("sharegpt.json"), serde_json::to_vec(&sg).unwrap()).unwrap();
+        let sw: Vec<String> = std::fs::read_to_string(d.join("swift.jsonl"))
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        let sw: String = (0..sw.len()).filter(keep).map(|i| sw[i].clone() + "\n").collect();
+        std::fs::write(d.join("swift.jsonl"), sw).unwrap();
+    });
+    assert!(t.contains("differs from the recorded decision"), "{t}");
+    assert!(t.contains("has no STOP sample"), "{t}");
+    let t = edit("duplicate-row", &|d| {
+        let p = d.join("samples.jsonl");
+        let text = std::fs::read_to_string(&p).unwrap();
+        let first = text.lines().next().unwrap().to_owned();
+        std::fs::write(&p, format!("{text}{first}\n")).unwrap();
+    });
+    assert!(t.contains("repeats row 0"), "{t}");
+    let t = edit("gear-image-outside", &|d| {
+        let p = d.join("gear_prompts.jsonl");
+        let text = std::fs::read_to_string(&p).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+        v["images"][0] = "/etc/passwd".into();
+        let rest: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+        std::fs::write(&p, format!("{v}\n{rest}")).unwrap();
+    });
+    assert!(t.contains("leaves the export directory"), "{t}");
+    let t = edit("empty", &|d| std::fs::write(d.join("samples.jsonl"), "").unwrap());
+    assert!(t.contains("no samples"), "{t}");
 }

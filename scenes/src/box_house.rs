@@ -106,12 +106,15 @@ impl BoxHouseCameraPose {
 }
 
 impl BoxHouse {
-    /// Whether a JSON text is in this format (it has a top-level `boxes` array).
+    /// Whether a JSON text is in this format (it has a top-level `boxes`, `footprint` or `camera_poses`).
     pub fn looks_like(text: &str) -> bool {
-        serde_json::from_str::<serde_json::Value>(text)
-            .ok()
-            .and_then(|v| v.get("boxes").map(|b| b.is_array()))
-            .unwrap_or(false)
+        // keys only the peer format has; text that is not JSON at all goes by the same keys, so a
+        // truncated peer file is reported against the peer format
+        const KEYS: [&str; 3] = ["boxes", "footprint", "camera_poses"];
+        match serde_json::from_str::<serde_json::Value>(text) {
+            Ok(v) => KEYS.iter().any(|k| v.get(k).is_some()),
+            Err(_) => KEYS.iter().any(|k| text.contains(&format!("\"{k}\""))),
+        }
     }
 
     /// Parse the peer file; errors name the field.
@@ -121,7 +124,65 @@ impl BoxHouse {
             path: e.path().to_string(),
             message: e.inner().to_string(),
         })?;
+        bh.validate()?;
         Ok(bh)
+    }
+
+    /// Checks what serde cannot: finite, positive sizes; colours in [0, 1]; known kinds; box ids
+    /// unique and below 65535 (instance id = id + 1 must fit 16 bits and not be the background's 0);
+    /// finite camera poses; and that the boxes make a valid [`Scene`]. The error names the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: String, reason: String| Err(SceneError::Invalid { field, reason });
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        if !(finite(&self.footprint) && self.footprint.iter().all(|&v| v > 0.0)) {
+            return bad(
+                "footprint".into(),
+                format!("must be finite and > 0, found {:?}", self.footprint),
+            );
+        }
+        if !(self.wall_height.is_finite() && self.wall_height > 0.0) {
+            return bad(
+                "wall_height".into(),
+                format!("must be finite and > 0, found {}", self.wall_height),
+            );
+        }
+        if self.boxes.is_empty() {
+            return bad("boxes".into(), "is empty".into());
+        }
+        let mut ids = std::collections::BTreeSet::new();
+        for (i, b) in self.boxes.iter().enumerate() {
+            let f = |name: &str| format!("boxes[{i}].{name}");
+            if b.id >= u16::MAX as u32 {
+                return bad(f("id"), format!("{} must be < 65535", b.id));
+            }
+            if !ids.insert(b.id) {
+                return bad(f("id"), format!("{} repeats an earlier box's id", b.id));
+            }
+            if !matches!(b.kind.as_str(), "floor" | "ceiling" | "wall" | "furniture") {
+                return bad(
+                    f("kind"),
+                    format!("{:?} is not one of floor, ceiling, wall, furniture", b.kind),
+                );
+            }
+            if !finite(&b.center) {
+                return bad(f("center"), format!("must be finite, found {:?}", b.center));
+            }
+            if !(finite(&b.half_extents) && b.half_extents.iter().all(|&v| v > 0.0)) {
+                return bad(
+                    f("half_extents"),
+                    format!("must be finite and > 0, found {:?}", b.half_extents),
+                );
+            }
+            if !b.rgb.iter().all(|c| (0.0..=1.0).contains(c)) {
+                return bad(f("rgb"), format!("must be in [0, 1], found {:?}", b.rgb));
+            }
+        }
+        for (i, p) in self.camera_poses.iter().enumerate() {
+            if !finite(&[p.x, p.y, p.z, p.yaw_deg]) {
+                return bad(format!("camera_poses[{i}]"), format!("must be finite, found {p:?}"));
+            }
+        }
+        self.to_scene().validate()
     }
 
     /// Read the peer file from disk.
@@ -141,7 +202,7 @@ impl BoxHouse {
         let mut scene = Scene::empty(self.name.clone(), bounds, self.wall_height);
         scene.seed = Some(self.seed);
         for b in &self.boxes {
-            let rgb = b.rgb.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            let rgb = b.rgb.map(|c| (c * 255.0).round() as u8);
             let (cat, pattern, collides) = match b.kind.as_str() {
                 "floor" => (category::FLOOR, Pattern::Planks, false),
                 "ceiling" => (category::CEILING, Pattern::Plain, false),
@@ -200,5 +261,43 @@ mod tests {
             "camera_poses":[]}"#;
         let err = BoxHouse::from_json(text).unwrap_err().to_string();
         assert!(err.contains("boxes[0].center"), "{err}");
+    }
+
+    /// Values serde accepts but the scene cannot use are errors naming the field, not clamped or
+    /// wrapped: colours outside [0, 1], non-positive or overflowing sizes, ids whose instance id
+    /// would not fit 16 bits, repeated ids, unknown kinds, no boxes.
+    #[test]
+    fn out_of_range_values_are_named() {
+        let file = |boxes: &str, footprint: &str| {
+            format!(
+                r#"{{"name":"x","seed":1,"footprint":{footprint},"wall_height":2.6,
+                "camera":{{"height":1.25,"hfov_deg":90,"near":0.05,"far":20}},
+                "robot":{{"radius":0.18,"height":1.2,"start":{{"x":0,"y":0,"yaw":0}},"dt":0.0166,
+                         "v":0.5,"yaw_rate_period_s":2,"yaw_rates":[1]}},
+                "boxes":[{boxes}],"camera_poses":[]}}"#
+            )
+        };
+        let good = r#"{"id":0,"kind":"floor","center":[1,1,-0.05],"half_extents":[1,1,0.05],"rgb":[0.5,0.5,0.5]}"#;
+        BoxHouse::from_json(&file(good, "[2,2]")).unwrap();
+        let cases = [
+            (good.replace("[0.5,0.5,0.5]", "[1.5,0.5,0.5]"), "boxes[0].rgb"),
+            (good.replace("[1,1,0.05]", "[1,0,0.05]"), "boxes[0].half_extents"),
+            (good.replace("[1,1,0.05]", "[1,1e39,0.05]"), "boxes[0].half_extents"),
+            (good.replace("\"id\":0", "\"id\":65535"), "boxes[0].id"),
+            (good.replace("floor", "sofa"), "boxes[0].kind"),
+            (format!("{good},{good}"), "boxes[1].id"),
+            (String::new(), "boxes"),
+        ];
+        for (boxes, field) in cases {
+            let err = BoxHouse::from_json(&file(&boxes, "[2,2]")).unwrap_err().to_string();
+            // (1e39 is rejected by serde at `half_extents[1]` or, with other serde_json features in
+            // the build, read as inf and rejected by the check)
+            assert!(err.contains(&format!("`{field}")), "{boxes}: {err}");
+        }
+        let err = BoxHouse::from_json(&file(good, "[2,-2]")).unwrap_err().to_string();
+        assert!(err.contains("`footprint`"), "{err}");
+        // a truncated peer file is reported against the peer format, not ours
+        let cut = &file(good, "[2,2]")[..60];
+        assert!(BoxHouse::looks_like(cut));
     }
 }

@@ -48,13 +48,21 @@ pub fn habitat_quat_from_heading(heading_rad: f64) -> [f64; 4] {
 }
 
 /// Habitat rotation quaternion `(x, y, z, w)` to our heading: the yaw that maps the agent's
-/// forward (-Z in Habitat) into the world XY plane. Errors on a non-unit or non-finite quaternion.
+/// forward (-Z in Habitat) into the world XY plane. Errors on a non-unit or non-finite quaternion, and on
+/// one that is not a rotation about the up axis (a tilted agent).
 pub fn heading_from_habitat_quat(q: [f64; 4]) -> Result<f64, String> {
     let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
     if !n.is_finite() || (n - 1.0).abs() > 1e-3 {
         return Err(format!("rotation {q:?} is not a unit quaternion (norm {n})"));
     }
     let [x, y, z, w] = q.map(|v| v / n);
+    // a start rotation turns about Habitat's up axis (+Y) only: x = z = 0. Anything else tilts the
+    // agent, which a planar heading cannot represent.
+    if x.abs() > 1e-3 || z.abs() > 1e-3 {
+        return Err(format!(
+            "rotation {q:?} is not about the up axis (x, z = {x:.4}, {z:.4}; expected 0, 0): the agent would be tilted"
+        ));
+    }
     // rotate Habitat forward f = (0, 0, -1) by q: f' = q f q*
     let fx = -(2.0 * (x * z + w * y));
     let fz = -(1.0 - 2.0 * (x * x + y * y));
@@ -99,6 +107,10 @@ mod tests {
             assert!(d < 1e-9 || (std::f64::consts::TAU - d) < 1e-9, "{a} -> {back}");
         }
         assert!(heading_from_habitat_quat([0.0, 0.0, 0.0, 2.0]).is_err());
+        // 30 degrees of roll about Habitat's forward axis (z): a tilt, not a heading
+        let (s, c) = (15f64.to_radians().sin(), 15f64.to_radians().cos());
+        let e = heading_from_habitat_quat([0.0, 0.0, s, c]).unwrap_err();
+        assert!(e.contains("not about the up axis"), "{e}");
     }
 
     #[test]

@@ -169,7 +169,16 @@ pub fn run(args: EvalArgs) -> Result<()> {
         ..gvln_scenes::HouseSpec::default()
     };
     let set = match &args.episodes_file {
-        Some(path) => EpisodeSet::load(path, None)?,
+        Some(path) => {
+            let (set, gt) = EpisodeSet::load_with_gt_beside(path)?;
+            if gt.is_none() {
+                eprintln!(
+                    "note: no ground truth beside {} (*_gt.json.gz): nDTW and SDTW use the episodes' reference paths",
+                    path.display()
+                );
+            }
+            set
+        }
         None => {
             let split = Split::parse(&args.split)?;
             let gen = EpisodeGenerator::new(EpisodeGenConfig {

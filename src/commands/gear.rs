@@ -72,8 +72,11 @@ pub fn run(args: GearArgs) -> Result<()> {
 fn map(args: GearMapArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
     let gen_cfg = EpisodeGenConfig::default();
-    let set =
-        EpisodeGenerator::new(gen_cfg.clone())?.generate(split, args.episode + 1, InstructionStyle::R2r, args.seed)?;
+    let count = args
+        .episode
+        .checked_add(1)
+        .with_context(|| format!("--episode {} is out of range", args.episode))?;
+    let set = EpisodeGenerator::new(gen_cfg.clone())?.generate(split, count, InstructionStyle::R2r, args.seed)?;
     let ep = set.episodes.last().context("no episode")?;
     let mut ctx = HouseContext::build(
         &gen_cfg.house,

@@ -44,8 +44,8 @@ pub struct RenderArgs {
     /// the rig's mount height is added to it).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub z_m: f32,
-    /// Camera rig preset: groundingvln, vlm_ce, r2r_ce.
-    #[arg(long, default_value = "groundingvln")]
+    /// Camera rig preset: groundingvln, vlm_ce, r2r_ce (not with --width: a single camera).
+    #[arg(long, default_value = "groundingvln", conflicts_with = "width")]
     pub rig: String,
     /// Camera pitch, degrees down (groundingvln default 15; single-camera default 0).
     #[arg(long)]
@@ -54,10 +54,10 @@ pub struct RenderArgs {
     #[arg(long, requires_all = ["height", "hfov_deg"])]
     pub width: Option<u32>,
     /// Single-camera height, pixels.
-    #[arg(long)]
+    #[arg(long, requires = "width")]
     pub height: Option<u32>,
     /// Single-camera horizontal field of view, degrees.
-    #[arg(long)]
+    #[arg(long, requires = "width")]
     pub hfov_deg: Option<f32>,
     /// Depth noise model: none, d435.
     #[arg(long, default_value = "none")]
@@ -83,7 +83,13 @@ fn rig_of(args: &RenderArgs) -> Result<CameraRig> {
     }
     Ok(match (args.rig.as_str(), args.pitch_deg) {
         ("groundingvln", Some(p)) => CameraRig::groundingvln(p.to_radians())?,
-        (name, _) => CameraRig::preset(name)?,
+        (name, Some(_)) => {
+            CameraRig::preset(name)?;
+            anyhow::bail!(
+                "--pitch-deg applies to the groundingvln rig or a single camera (--width), not the {name} preset"
+            )
+        }
+        (name, None) => CameraRig::preset(name)?,
     })
 }
 

@@ -26,7 +26,7 @@ use super::sample::{Sample, SftMessage};
 use super::sharegpt_writer::SHAREGPT_FILE;
 use super::swift_writer::SWIFT_FILE;
 use crate::gear::GearSet;
-use crate::protocol::{Action, Role};
+use crate::protocol::{parse_decision, Action, Role};
 use crate::{EnvError, Result};
 
 /// One audit failure.
@@ -115,8 +115,22 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
         }
         match messages.last() {
             Some(m) if m.role == Role::Assistant => {
-                if let Err(f) = filter.check_response(&m.content, sample.map(|s| &s.motion)) {
-                    report_push(file, Some(i), format!("{}: {}", f.reason.as_str(), f.message));
+                match filter.check_response(&m.content, sample.map(|s| &s.motion)) {
+                    Err(f) => report_push(file, Some(i), format!("{}: {}", f.reason.as_str(), f.message)),
+                    Ok(d) => {
+                        if let Some(s) = sample {
+                            if d.action != s.decision.action {
+                                report_push(
+                                    file,
+                                    Some(i),
+                                    format!(
+                                        "the response's action {:?} differs from the recorded decision's {:?}",
+                                        d.action, s.decision.action
+                                    ),
+                                );
+                            }
+                        }
+                    }
                 }
                 if let Some(s) = sample {
                     if s.response != m.content {
@@ -209,11 +223,27 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
         }
     }
 
-    // Episodes: every one needs its STOP.
+    // Episodes: every one needs its STOP, in the response itself (the row check compares it with the
+    // recorded decision).
     let mut stops: BTreeMap<&str, bool> = BTreeMap::new();
     for s in samples.iter().flatten() {
         let e = stops.entry(s.episode_id.as_str()).or_insert(false);
-        *e |= matches!(s.decision.action, Action::Stop);
+        *e |= parse_decision(&s.response).is_ok_and(|d| matches!(d.action, Action::Stop));
+    }
+    if samples.is_empty() {
+        report_push(SAMPLES_FILE, None, "no samples".to_owned());
+    }
+    let mut ids: BTreeMap<&str, usize> = BTreeMap::new();
+    for (i, s) in samples.iter().enumerate() {
+        if let Some(s) = s {
+            if let Some(first) = ids.insert(s.id.as_str(), i) {
+                report_push(
+                    SAMPLES_FILE,
+                    Some(i),
+                    format!("sample id {:?} repeats row {first}", s.id),
+                );
+            }
+        }
     }
     report.episodes = stops.len();
     for (ep, ok) in &stops {
@@ -259,6 +289,19 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                         .as_array()
                         .map(|a| a.iter().filter_map(|s| s.as_str().map(str::to_owned)).collect())
                         .unwrap_or_default();
+                    for p in &imgs {
+                        if Path::new(p).is_absolute() || p.split('/').any(|c| c == "..") {
+                            report_push(
+                                GEAR_PROMPTS_FILE,
+                                Some(i),
+                                format!("image path {p:?} leaves the export directory"),
+                            );
+                        }
+                    }
+                    let imgs: Vec<String> = imgs
+                        .into_iter()
+                        .filter(|p| !Path::new(p).is_absolute() && !p.split('/').any(|c| c == ".."))
+                        .collect();
                     if prompt_images != imgs.len() || imgs.is_empty() {
                         report_push(
                             GEAR_PROMPTS_FILE,

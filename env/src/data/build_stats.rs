@@ -78,8 +78,12 @@ pub struct BuildStats {
     pub filter_drops: BTreeMap<String, usize>,
     /// Candidate anchors the engine dropped, by reason.
     pub engine_drops: BTreeMap<String, usize>,
-    /// Samples by teacher status (`template`, `rewritten`, `failed`).
+    /// Samples by teacher status (`template`, `rewritten`, `failed`), filtered ones included (a failed
+    /// teacher's samples are all filtered).
     pub teacher_status: BTreeMap<String, usize>,
+    /// The first few distinct reasons the teacher failed (connection errors, unusable replies).
+    #[serde(default)]
+    pub teacher_errors: Vec<String>,
     /// Image files written.
     pub images: usize,
     /// Bytes of image files written.
@@ -170,6 +174,9 @@ impl BuildStats {
             out.push_str(&format!("  replay error: {e}\n"));
         }
         out.push_str(&format!("  teacher: {}\n", map_line(&self.teacher_status)));
+        for e in &self.teacher_errors {
+            out.push_str(&format!("  teacher error: {e}\n"));
+        }
         if let Some(g) = &self.gear {
             out.push_str(&format!(
                 "  GEAR RL set: {} anchors, MOVE/TURN/STOP {}/{}/{} = {:.3}/{:.3}/{:.3} (paper 0.50/0.30/0.20)\n",

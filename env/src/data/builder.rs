@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::build_stats::{BuildStats, CountSummary};
 use super::export::{EpisodeDrop, EpisodeExport, EpisodeExporter};
-use super::filters::SampleFilter;
+use super::filters::{FilterReason, SampleFilter};
 use super::gear_rl_set::{candidate_order, gear_slot, GearQuota, GearRlSetWriter, GearRow};
 use super::sharegpt_writer::SharegptWriter;
 use super::swift_writer::SwiftWriter;
@@ -266,6 +266,12 @@ impl DatasetBuilder {
                 }
                 for (_, f) in &ex.filtered {
                     *stats.filter_drops.entry(f.reason.as_str().to_owned()).or_default() += 1;
+                    if f.reason == FilterReason::TeacherStatus {
+                        *stats.teacher_status.entry("failed".to_owned()).or_default() += 1;
+                        if stats.teacher_errors.len() < 5 && !stats.teacher_errors.contains(&f.message) {
+                            stats.teacher_errors.push(f.message.clone());
+                        }
+                    }
                 }
                 if let Some(drop) = ex.episode_drop {
                     *stats.episode_drops.entry(drop.as_str().to_owned()).or_default() += 1;

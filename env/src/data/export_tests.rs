@@ -109,6 +109,7 @@ fn replay(anchors: Vec<AnchorRecord>, stop_survived: bool) -> ReplayedEpisode {
             trajectory_id: String::new(),
             scene_id: "test".into(),
             house_seed: None,
+            house_storeys: None,
             split: "train".into(),
             start_position_m: [0.0; 3],
             start_heading_rad: 0.0,

@@ -255,7 +255,9 @@ impl GearRlSetWriter {
 
 /// Decodes an 8-bit RGB PNG (what the export writes) into `(width, height, rgb)`; `Err` says why
 /// a file does not qualify.
-pub(crate) fn decode_png_rgb(path: &Path) -> std::result::Result<(u32, u32, Vec<u8>), String> {
+/// Decodes an 8-bit RGB PNG (what the export writes) to `(width, height, pixels)`; `Err` says why it
+/// cannot (unreadable, not a PNG, another colour type or bit depth).
+pub fn decode_png_rgb(path: &Path) -> std::result::Result<(u32, u32, Vec<u8>), String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
         .read_info()

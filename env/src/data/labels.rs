@@ -433,6 +433,7 @@ mod tests {
             trajectory_id: "t".into(),
             scene_id: "gvln/house_0".into(),
             house_seed: None,
+            house_storeys: None,
             split: "train".into(),
             start_position_m: [0.0, 0.0, 0.0],
             start_heading_rad: 0.0,

@@ -47,8 +47,8 @@ pub use export::{
 };
 pub use filters::{leak_phrase, visible_front_target, FilterFailure, FilterReason, SampleFilter, LEAK_PHRASES};
 pub use gear_rl_set::{
-    action_class, candidate_order, gear_slot, pick_class, GearQuota, GearRlSetWriter, GearRlSummary, GearRow, GEAR_DIR,
-    GEAR_MIX, GEAR_PROMPTS_FILE, ROWS_PER_EPISODE,
+    action_class, candidate_order, decode_png_rgb, gear_slot, pick_class, GearQuota, GearRlSetWriter, GearRlSummary,
+    GearRow, GEAR_DIR, GEAR_MIX, GEAR_PROMPTS_FILE, ROWS_PER_EPISODE,
 };
 pub use image_dedup::ImageDedup;
 pub use labels::{LabelAssembler, PixelTarget};

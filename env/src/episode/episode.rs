@@ -18,6 +18,9 @@ pub struct Episode {
     pub scene_id: String,
     /// Seed of the procedural house, when the scene is one of ours.
     pub house_seed: Option<u64>,
+    /// Storeys of that house (`HouseSpec::storeys`), when the file records it: the same seed with
+    /// another storey count is another house.
+    pub house_storeys: Option<u32>,
     /// Split name (`train`, `val_seen`, `val_unseen`, ...).
     pub split: String,
     /// Start position of the agent base, world frame, metres.

@@ -135,6 +135,7 @@ impl EpisodeSet {
     ///     trajectory_id: "1".into(),
     ///     scene_id: "gvln/house_7".into(),
     ///     house_seed: Some(7),
+    ///     house_storeys: Some(1),
     ///     split: "val_unseen".into(),
     ///     start_position_m: [1.0, 2.0, 0.0],
     ///     start_heading_rad: 0.5,
@@ -219,6 +220,24 @@ impl EpisodeSet {
             &dir.join(format!("{split}.json.gz")),
             gt.exists().then_some(gt.as_path()),
         )
+    }
+
+    /// The ground-truth file VLN-CE keeps beside an episode file: `{dir}/{stem}_gt.json.gz` (or
+    /// `{stem}_gt.json`) for `{dir}/{stem}.json.gz` (or `{stem}.json`), if one exists.
+    pub fn gt_path_beside(path: &Path) -> Option<PathBuf> {
+        let stem = split_from_path(path);
+        let dir = path.parent().unwrap_or(Path::new(""));
+        [format!("{stem}_gt.json.gz"), format!("{stem}_gt.json")]
+            .into_iter()
+            .map(|n| dir.join(n))
+            .find(|p| p.is_file())
+    }
+
+    /// [`load`](Self::load) of `path` with the ground truth beside it
+    /// ([`gt_path_beside`](Self::gt_path_beside)) when there is one; also returns that path.
+    pub fn load_with_gt_beside(path: &Path) -> Result<(Self, Option<PathBuf>)> {
+        let gt = Self::gt_path_beside(path);
+        Ok((Self::load(path, gt.as_deref())?, gt))
     }
 
     /// The ground truth of an episode, if present.

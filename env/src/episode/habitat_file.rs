@@ -55,6 +55,8 @@ pub(super) struct FileInfo {
 pub(super) struct GvlnExt {
     pub format: u32,
     pub house_seed: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub storeys: Option<u32>,
     pub split: String,
     pub style: InstructionStyle,
     pub subtasks: Vec<Subtask>,
@@ -154,6 +156,7 @@ pub(super) fn episode_to_file(e: &Episode) -> FileEpisode {
             gvln: Some(GvlnExt {
                 format: GVLN_FORMAT,
                 house_seed: e.house_seed,
+                storeys: e.house_storeys,
                 split: e.split.clone(),
                 style: i.style,
                 subtasks: i.subtasks.clone(),
@@ -202,15 +205,16 @@ pub(super) fn episode_from_file(f: FileEpisode, default_split: &str) -> Result<E
         None if role_present || fi.language.is_some() || fi.instruction_id.is_some() => InstructionStyle::Rxr,
         None => InstructionStyle::R2r,
     };
-    let (house_seed, split, subtasks) = match ext {
-        Some(ext) => (ext.house_seed, ext.split, ext.subtasks),
-        None => (None, default_split.to_string(), Vec::new()),
+    let (house_seed, house_storeys, split, subtasks) = match ext {
+        Some(ext) => (ext.house_seed, ext.storeys, ext.split, ext.subtasks),
+        None => (None, None, default_split.to_string(), Vec::new()),
     };
     Ok(Episode {
         episode_id: f.episode_id,
         trajectory_id: f.trajectory_id.unwrap_or_default(),
         scene_id: f.scene_id,
         house_seed,
+        house_storeys,
         split,
         start_position_m: to_world(f.start_position),
         start_heading_rad: heading as f32,

@@ -29,7 +29,8 @@
 //!
 //! # Our extension: `info.gvln`
 //! ```text
-//! "gvln": {"format": 1, "house_seed": 42 | null, "split": "val_unseen", "style": "r2r" | "rxr",
+//! "gvln": {"format": 1, "house_seed": 42 | null, "storeys": 1 (optional; the house's storey count),
+//!          "split": "val_unseen", "style": "r2r" | "rxr",
 //!          "subtasks": [{"text", "char_start", "char_end", "checklist": [..], "waypoint_start",
 //!                        "waypoint_end"}, ...]}
 //! ```

@@ -55,6 +55,7 @@ fn sample_episode() -> Episode {
         trajectory_id: "7".into(),
         scene_id: "gvln/house_42".into(),
         house_seed: Some(42),
+        house_storeys: Some(1),
         split: "val_unseen".into(),
         start_position_m: [1.0, 2.0, 0.5],
         start_heading_rad: 0.3,
@@ -218,6 +219,22 @@ fn round_trip_ours() {
         b.start_heading_rad = a.start_heading_rad;
         assert_eq!(a, &b);
     }
+}
+
+/// `gvln eval --episodes-file` reads the ground truth VLN-CE keeps beside the episode file, and says
+/// when there is none.
+#[test]
+fn ground_truth_is_found_beside_the_episode_file() {
+    let set = sample_set();
+    assert!(!set.ground_truth.is_empty());
+    let dir = tmp_dir("beside");
+    let (ep, gt) = set.save(&dir, "val_unseen").unwrap();
+    let (back, found) = EpisodeSet::load_with_gt_beside(&ep).unwrap();
+    assert_eq!(found.as_deref(), Some(gt.as_path()));
+    assert_eq!(back.ground_truth, set.ground_truth);
+    std::fs::remove_file(&gt).unwrap();
+    let (back, found) = EpisodeSet::load_with_gt_beside(&ep).unwrap();
+    assert!(found.is_none() && back.ground_truth.is_empty());
 }
 
 #[test]

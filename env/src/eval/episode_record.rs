@@ -20,6 +20,9 @@ pub struct EpisodeRecord {
     /// Decisions whose reply did not parse (each consumed one idle step); 0 for primitive policies.
     #[serde(default)]
     pub invalid_decisions: u32,
+    /// Why the first invalid reply did not parse (`decision N: <the parser's error>`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_invalid_reason: Option<String>,
     /// Grounding diagnostics of every valid decision (decision policies only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grounding: Option<GroundingDiagnostics>,

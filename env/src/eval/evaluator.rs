@@ -341,10 +341,32 @@ impl Evaluator {
         let fail = |what: String| EnvError::Invalid(format!("episode {}: {what}", ep.episode_id));
         let goal = [ep.goal_position_m[0], ep.goal_position_m[1]];
         let (sz, gz) = (ep.start_position_m[2], ep.goal_position_m[2]);
+        if let (Some(n), Ok(_)) = (ep.house_storeys, episode_house_seed(ep)) {
+            if n != self.cfg.house.storeys {
+                return Err(fail(format!(
+                    "the file's house {} has {n} storey(s), this evaluator builds {} (the same seed with another storey count is another house: gvln eval --storeys {n})",
+                    ctx.seed, self.cfg.house.storeys
+                )));
+            }
+        }
         if ctx.layered.is_none() && episode_house_seed(ep).is_ok() && (sz != 0.0 || gz != 0.0) {
             // a two-storey episode on a house built with one storey: another house entirely
             return Err(fail(format!(
                 "start/goal heights {sz} / {gz} m, but house {} was built with one storey (set the evaluator's house.storeys to the generator's: gvln eval --storeys 2)",
+                ctx.seed
+            )));
+        }
+        let sxy = [ep.start_position_m[0], ep.start_position_m[1]];
+        let b = &ctx.scene.bounds_m;
+        if !b.contains(sxy) {
+            return Err(fail(format!(
+                "start {sxy:?} lies outside the scene's bounds {:?}..{:?}",
+                b.min_m, b.max_m
+            )));
+        }
+        if ctx.layered.is_none() && episode_house_seed(ep).is_ok() && !ctx.grid.is_navigable(sxy) {
+            return Err(fail(format!(
+                "start {sxy:?} is not on the navigable grid of house {} (was the file made for another house spec?)",
                 ctx.seed
             )));
         }
@@ -414,6 +436,7 @@ impl Evaluator {
         let mut history: Vec<String> = Vec::new();
         let mut last_motion: Option<ExecutedMotion> = None;
         let (mut decisions, mut invalid) = (0u32, 0u32);
+        let mut first_invalid: Option<String> = None;
         // A shadow pixel oracle supplies the gold decision at every state for the diagnostics.
         let mut shadow = match self.cfg.grounding_diagnostics {
             true => Some(PixelOracle::new(ep, PixelOracleConfig::default())?),
@@ -455,7 +478,13 @@ impl Evaluator {
             let reply = policy.decide(&input)?;
             decisions += 1;
             let decision = match reply {
-                DecisionReply::Text(t) => parse_decision(&t).ok(),
+                DecisionReply::Text(t) => match parse_decision(&t) {
+                    Ok(d) => Some(d),
+                    Err(e) => {
+                        first_invalid.get_or_insert_with(|| format!("decision {decisions}: {e}"));
+                        None
+                    }
+                },
                 DecisionReply::Structured(d) => Some(d),
             };
             if let Some(v) = video.as_mut() {
@@ -541,6 +570,7 @@ impl Evaluator {
             invalid,
         )?;
         record.grounding = shadow.is_some().then_some(diagnostics);
+        record.first_invalid_reason = first_invalid;
         Ok(record)
     }
 
@@ -592,6 +622,7 @@ impl Evaluator {
             house_seed: ctx.seed,
             metrics,
             invalid_decisions,
+            first_invalid_reason: None,
             grounding: None,
             positions_m: positions,
             reference_locations_m: reference,
@@ -750,6 +781,48 @@ mod tests {
         }
     }
 
+    /// Episodes that cannot belong to the house the evaluator builds are errors naming the episode,
+    /// not runs in another house: a start outside the scene, a start off the navigable grid, and a
+    /// file made for another storey count.
+    #[test]
+    fn episodes_of_another_house_are_errors() {
+        let set = episodes(1);
+        let ev = Evaluator::new(EvalConfig::default()).unwrap();
+        let run = |edit: &dyn Fn(&mut Episode)| {
+            let mut s = set.clone();
+            edit(&mut s.episodes[0]);
+            ev.run(&s, &BuiltinPolicy::ShortestPath, None)
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        let id = set.episodes[0].episode_id.clone();
+        let e = run(&|ep| ep.start_position_m = [1e30, 0.0, 0.0]);
+        assert!(e.contains(&id) && e.contains("outside the scene's bounds"), "{e}");
+        let e = run(&|ep| ep.start_position_m = [0.01, 0.01, 0.0]);
+        assert!(e.contains("not on the navigable grid"), "{e}");
+        let e = run(&|ep| ep.house_storeys = Some(2));
+        assert!(e.contains("2 storey(s)") && e.contains("--storeys 2"), "{e}");
+        assert_eq!(set.episodes[0].house_storeys, Some(1));
+        ev.run(&set, &BuiltinPolicy::ShortestPath, None).unwrap();
+    }
+
+    /// More episodes than the split's houses can hold is an error before anything is allocated.
+    #[test]
+    fn impossible_episode_counts_are_errors() {
+        let gen = EpisodeGenerator::new(EpisodeGenConfig::default()).unwrap();
+        for count in [usize::MAX, 200 * 5 + 1] {
+            let e = gen
+                .generate(Split::ValUnseen, count, InstructionStyle::R2r, 0)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("has 200 houses of at most 5 episodes each (1000)"),
+                "{count}: {e}"
+            );
+        }
+    }
+
     #[test]
     fn results_do_not_depend_on_thread_count() {
         let set = episodes(8);
@@ -819,6 +892,9 @@ mod tests {
                 (20, 20, 20)
             );
             assert!(!r.metrics.success && !r.metrics.stop_called && r.metrics.tl_m == 0.0);
+            // the parser's own verdict on the first reply is kept
+            let want = format!("decision 1: {}", parse_decision("MOVE to the sofa please").unwrap_err());
+            assert_eq!(r.first_invalid_reason.as_deref(), Some(want.as_str()));
         }
         assert_eq!(report.invalid_decisions, 20.0);
     }

@@ -130,6 +130,14 @@ fn two_storey_episodes_on_a_one_storey_evaluator_are_a_named_error() {
         .run(&set, &BuiltinPolicy::ShortestPath, None)
         .unwrap_err()
         .to_string();
+    // the file records 2 storeys; without that record, the start/goal heights give it away
+    assert!(e.contains("has 2 storey(s)") && e.contains("--storeys 2"), "{e}");
+    let mut old = set.clone();
+    old.episodes.iter_mut().for_each(|ep| ep.house_storeys = None);
+    let e = ev
+        .run(&old, &BuiltinPolicy::ShortestPath, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("one storey") && e.contains("--storeys 2"), "{e}");
 }
 

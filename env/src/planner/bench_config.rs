@@ -68,6 +68,9 @@ impl Default for BenchConfig {
     }
 }
 
+/// Most start/goal pairs per house a bench may ask for (sampling each costs distance fields).
+pub const MAX_PAIRS: usize = 100_000;
+
 impl BenchConfig {
     /// Check every field; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
@@ -82,6 +85,16 @@ impl BenchConfig {
         }
         if self.pairs == 0 {
             return bad("pairs", "must be > 0".into());
+        }
+        let split_houses = crate::task::EpisodeGenConfig::default().houses_in(self.split);
+        if self.houses as u64 > split_houses {
+            return bad(
+                "houses",
+                format!("{} exceeds split {}'s {split_houses} houses", self.houses, self.split),
+            );
+        }
+        if self.pairs > MAX_PAIRS {
+            return bad("pairs", format!("{} exceeds {MAX_PAIRS} per house", self.pairs));
         }
         if self.max_steps == 0 {
             return bad("max_steps", "must be > 0".into());

@@ -151,7 +151,8 @@ impl EpisodeGenConfig {
         Ok(())
     }
 
-    fn houses_in(&self, split: Split) -> u64 {
+    /// Houses in `split` (its seeds are the split's first this many).
+    pub fn houses_in(&self, split: Split) -> u64 {
         match split {
             Split::Train | Split::ValSeen => self.train_houses,
             Split::ValUnseen => self.val_unseen_houses,
@@ -248,6 +249,14 @@ impl EpisodeGenerator {
     pub fn generate(&self, split: Split, count: usize, style: InstructionStyle, seed: u64) -> Result<EpisodeSet> {
         let per = self.cfg.episodes_per_house;
         let houses_in_split = self.cfg.houses_in(split);
+        // at most `per` episodes per house: a larger request can never be met (and must not be
+        // allocated up front)
+        let most = houses_in_split.saturating_mul(per as u64);
+        if count as u64 > most {
+            return Err(EnvError::Invalid(format!(
+                "{count} episodes asked of split {split}, which has {houses_in_split} houses of at most {per} episodes each ({most})"
+            )));
+        }
         let mut out: Vec<(Episode, GroundTruth)> = Vec::with_capacity(count);
         let mut next_house = 0u64;
         let mut last_error: Option<EnvError> = None;
@@ -364,6 +373,7 @@ impl EpisodeGenerator {
                 trajectory_id: ep_id,
                 scene_id: scene_id(ctx.seed),
                 house_seed: Some(ctx.seed),
+                house_storeys: Some(self.cfg.house.storeys),
                 split: split.name().to_string(),
                 start_position_m: [start[0], start[1], 0.0],
                 start_heading_rad: heading,
@@ -544,6 +554,7 @@ impl EpisodeGenerator {
                 trajectory_id: ep_id,
                 scene_id: scene_id(ctx.seed),
                 house_seed: Some(ctx.seed),
+                house_storeys: Some(self.cfg.house.storeys),
                 split: split.name().to_string(),
                 start_position_m: [sxy[0], sxy[1], sz],
                 start_heading_rad: heading,

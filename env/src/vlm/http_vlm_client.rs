@@ -238,6 +238,9 @@ fn parse_reply(body: &str) -> Result<VlmReply, VlmError> {
             .filter(|p| p.get("type").and_then(|t| t.as_str()) == Some("text"))
             .filter_map(|p| p.get("text").and_then(|t| t.as_str()))
             .collect(),
+        // null: the model produced no text (e.g. all of it went to a reasoning or tool-call field);
+        // an empty reply, which the caller counts as an invalid decision
+        serde_json::Value::Null => String::new(),
         _ => return Err(bad("message.content is neither a string nor a list of parts")),
     };
     let usage = |k: &str| v.get("usage").and_then(|u| u.get(k)).and_then(|n| n.as_u64());

@@ -214,6 +214,10 @@ fn non_completion_bodies_and_bad_configs_are_errors() {
         client(&url).complete(&messages()),
         Err(VlmError::BadResponse { .. })
     ));
+    // a null content is the model saying nothing: an empty reply (an invalid decision), not an error
+    let null = serde_json::json!({"choices": [{"message": {"role": "assistant", "content": null}}]});
+    let (url, _seen) = serve(vec![Script::Reply(200, null.to_string())]);
+    assert_eq!(client(&url).complete(&messages()).unwrap(), "");
     let parts = serde_json::json!({"choices": [{"message": {"content": [{"type": "text", "text": "a"}, {"type": "text", "text": "b"}]}}]});
     let (url, _seen) = serve(vec![Script::Reply(200, parts.to_string())]);
     assert_eq!(client(&url).complete(&messages()).unwrap(), "ab");
