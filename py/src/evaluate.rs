@@ -94,19 +94,31 @@ impl Policy for PyPolicy {
             .observation
             .ok_or_else(|| EnvError::Invalid("python policy needs observations".into()))?;
         let (h, w) = (obs.height_px as usize, obs.width_px as usize);
-        let result = Python::attach(|py| -> PyResult<i64> {
+        // Ok(Err(what)): the policy returned something that is not an int (described)
+        let result = Python::attach(|py| -> PyResult<Result<i64, String>> {
             let d = PyDict::new(py);
             d.set_item("rgb", PyArray1::from_slice(py, &obs.rgb).reshape([h, w, 3])?)?;
             d.set_item("depth", PyArray1::from_slice(py, &obs.depth_m).reshape([h, w, 1])?)?;
             d.set_item("instruction", &input.episode.instruction.text)?;
             d.set_item("episode_id", &input.episode.episode_id)?;
             d.set_item("step", input.step)?;
-            self.callable.bind(py).call1((d,))?.extract::<i64>()
+            let r = self.callable.bind(py).call1((d,))?;
+            Ok(r.extract::<i64>().map_err(|_| {
+                let repr = r.repr().map(|s| s.to_string()).unwrap_or_else(|_| "?".into());
+                let ty = r
+                    .get_type()
+                    .name()
+                    .map(|s| s.to_string())
+                    .unwrap_or_else(|_| "?".into());
+                format!("{repr} ({ty})")
+            }))
         });
+        const WANT: &str = "an int action in 0..=3 (0 STOP, 1 FORWARD, 2 LEFT, 3 RIGHT)";
         match result {
-            Ok(a) if (0..=3).contains(&a) => PrimitiveAction::from_index(a as u8).map_err(EnvError::from),
-            Ok(a) => Err(EnvError::Invalid(format!(
-                "policy returned {a}, expected an action in 0..=3"
+            Ok(Ok(a)) if (0..=3).contains(&a) => PrimitiveAction::from_index(a as u8).map_err(EnvError::from),
+            Ok(Ok(a)) => Err(EnvError::Invalid(format!("the policy returned {a}, expected {WANT}"))),
+            Ok(Err(what)) => Err(EnvError::Invalid(format!(
+                "the policy returned {what}, expected {WANT}"
             ))),
             Err(e) => Err(EnvError::Invalid(format!("policy raised {}", store(&self.error, e)))),
         }

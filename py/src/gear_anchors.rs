@@ -285,6 +285,22 @@ impl PyGearAnchorSet {
     }
 }
 
+/// An 8-bit RGB PNG (what the data engine exports) as a `[H, W, 3]` uint8 array; `IoError` naming
+/// the file when it cannot be read or is not such a PNG.
+#[pyfunction]
+pub fn read_png<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    let p = path.clone();
+    let (w, h, px) = enter_engine(py, move || {
+        gvln_env::data::decode_png_rgb(&p).map_err(|reason| EnvError::Io {
+            path: p.display().to_string(),
+            message: reason,
+        })
+    })?;
+    Ok(PyArray1::from_vec(py, px)
+        .reshape([h as usize, w as usize, 3])?
+        .into_any())
+}
+
 /// Group-relative advantages A_i = w·(r_i − r̄)/max(σ, ε_A) over consecutive groups of
 /// `group_size` (σ the population standard deviation; w = 0 when every output of the group is
 /// invalid or σ < τ_var, `w_wrong` when no decision is correct, else 1).

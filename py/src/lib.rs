@@ -23,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<decision_env::PyDecisionVecEnv>()?;
     m.add_class::<gear_anchors::PyGearAnchorSet>()?;
     m.add_function(wrap_pyfunction!(gear_anchors::gear_advantages, m)?)?;
+    m.add_function(wrap_pyfunction!(gear_anchors::read_png, m)?)?;
     m.add_function(wrap_pyfunction!(fork::_after_fork_in_child, m)?)?;
     m.add_function(wrap_pyfunction!(fork::_fork_generation, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;

@@ -220,13 +220,14 @@ impl PyVecEnv {
     }
 
     /// The oracle's primitive actions for env `i`'s current episode (ends with STOP).
-    fn ground_truth_actions(&self, py: Python<'_>, i: usize) -> PyResult<Vec<u8>> {
+    fn ground_truth_actions(&self, py: Python<'_>, i: usize) -> PyResult<Vec<u32>> {
         self.check_index(py, i)?;
+        // u32, not u8: pyo3 turns a Vec<u8> into bytes, and the stub promises a list of ints
         Ok(self
             .engine
             .nav(i)
             .ground_truth()
-            .map(|g| g.actions.clone())
+            .map(|g| g.actions.iter().map(|&a| u32::from(a)).collect())
             .unwrap_or_default())
     }
 

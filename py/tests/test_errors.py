@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -57,6 +58,36 @@ def test_action_errors(point_kw: dict[str, Any]) -> None:
         env.step(9)
 
 
+def test_vector_env_arguments(point_kw: dict[str, Any]) -> None:
+    # numpy integer seeds work like ints; other seeds, render modes and env counts are ConfigErrors
+    venv = gvln.PointNavVectorEnv(num_envs=2, **point_kw)
+    a, _ = venv.reset(seed=np.int64(3))
+    a = {k: v.copy() for k, v in a.items()}
+    b, _ = venv.reset(seed=3)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(gvln.ConfigError, match="seed"):
+        venv.reset(seed=1.5)  # type: ignore[arg-type]
+    with pytest.raises(gvln.ConfigError, match="render_mode"):
+        gvln.PointNavVectorEnv(num_envs=1, render_mode="bogus", **point_kw)
+    with pytest.raises(gvln.ConfigError, match="num_envs"):
+        gvln.PointNavVectorEnv(num_envs=-1, **point_kw)
+    # flags are fresh arrays even when observations are views (copy=False, the default)
+    term0 = venv.step(np.array([1, 1]))[2]
+    kept = term0.copy()
+    venv.step(np.array([0, 0]))  # STOP ends both episodes
+    assert np.array_equal(term0, kept)
+
+
+def test_sb3_reset_options_are_rejected(point_kw: dict[str, Any]) -> None:
+    from gvln.sb3 import GvlnSB3VecEnv
+
+    venv = GvlnSB3VecEnv("point_nav", num_envs=1, **point_kw)
+    venv.set_options({"foo": 1})
+    with pytest.raises(gvln.ConfigError, match="foo"):
+        venv.reset()
+    venv.reset()  # the rejected options are not kept
+
+
 def test_evaluate_errors() -> None:
     with pytest.raises(gvln.ConfigError, match="policy"):
         gvln.evaluate("teleport", episodes=1)
@@ -72,4 +103,15 @@ def test_python_policy_exception_propagates() -> None:
         raise Boom("from the policy")
 
     with pytest.raises(Boom, match="from the policy"):
+        gvln.evaluate(policy, episodes=1, rig="r2r_ce")
+
+
+@pytest.mark.parametrize(
+    "returned,shown", [("FORWARD", "'FORWARD' (str)"), (None, "None (NoneType)"), (1.0, "1.0 (float)"), (7, "7")]
+)
+def test_a_policy_returning_a_non_action_is_named(returned: Any, shown: str) -> None:
+    def policy(obs: dict[str, Any]) -> Any:
+        return returned
+
+    with pytest.raises(gvln.InvalidInputError, match=f"the policy returned {re.escape(shown)}, expected an int action"):
         gvln.evaluate(policy, episodes=1, rig="r2r_ce")

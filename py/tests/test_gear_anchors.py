@@ -141,7 +141,50 @@ def test_gear_set_round_trip_scores_identically(live: _core.GearAnchorSet, tmp_p
     assert ga.reset()[0]["messages"][0]["role"] == "system"
 
 
+def write_png(path: Path, rgb: np.ndarray) -> None:
+    """An 8-bit RGB PNG written with the standard library only (filter 0 on every row)."""
+    import struct
+    import zlib
+
+    h, w, _ = rgb.shape
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(h))
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    )
+
+
+def test_export_prompts_show_the_exported_current_image(live: _core.GearAnchorSet, tmp_path: Path) -> None:
+    # A data-engine export: gear/ beside gear_prompts.jsonl, whose rows list the prompt's image files
+    # (context first, the current visual-memory image last). GearAnchors must show that image, not rgb.npy.
+    root = tmp_path / "export"
+    live.save(str(root / "gear"))
+    h, w = live.image(0).shape[:2]
+    memory = np.random.default_rng(0).integers(0, 256, size=(h, w, 3), dtype=np.uint8)
+    write_png(root / "memory.png", memory)
+    assert np.array_equal(_core.read_png(str(root / "memory.png")), memory)
+    row = {
+        "anchor_id": live.ids[0],
+        "prompt": [{"role": "user", "content": [{"type": "image"}]}],
+        "images": ["memory.png"],
+    }
+    (root / "gear_prompts.jsonl").write_text(json.dumps(row) + "\n")
+    ga = gvln.gear.GearAnchors(1, gear_set_dir=root / "gear")
+    shown = ga.reset()[0]["images"][-1]
+    assert np.array_equal(shown, memory) and not np.array_equal(shown, live.image(0))
+    with pytest.raises(gvln.GvlnError, match="missing.png"):
+        _core.read_png(str(root / "missing.png"))
+
+
 def test_errors_name_the_problem(live: _core.GearAnchorSet, tmp_path: Path) -> None:
+    with pytest.raises(gvln.ShapeError, match="is a str"):
+        gvln.gear.GearAnchors(2, anchors=live).step(["ab", "cd"])
+    with pytest.raises(gvln.ShapeError, match="groups of 3"):
+        gvln.gear.advantages(np.zeros((2, 3)), 2)
     with pytest.raises(gvln.InvalidInputError, match="no anchor with id"):
         live.score("nope", "x")
     with pytest.raises(gvln.InvalidInputError, match="out of range"):

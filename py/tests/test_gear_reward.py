@@ -113,6 +113,9 @@ def test_verl_compute_score(live: _core.GearAnchorSet, tmp_path: Path) -> None:
     finally:
         del os.environ["GVLN_GEAR_ROOT"]
     assert out2["score"] == -1.0 and out2["invalid"] == 1.0
+    # anchor index 0 is an anchor, not a missing id
+    out0 = gvln.gear.compute_score("gvln/gear", gold, None, {"anchor_id": 0, "gear_set_dir": str(d)})
+    assert out0["score"] == want["total"]
     with pytest.raises(gvln.InvalidInputError, match="anchor id"):
         gvln.gear.compute_score("gvln/gear", gold, None, {"gear_set_dir": str(d)})
     rf = gvln.gear.RewardFunction(d.parent)  # the export root works too

@@ -56,7 +56,7 @@ def test_sb3_vec_env_same_step_reset() -> None:
     obs, rew, dones, infos = venv.step(np.array([1, 1]))
     assert dones[1] and infos[1]["TimeLimit.truncated"] is True
     gt = venv.env_method("ground_truth_actions", indices=[0])
-    assert len(gt) == 1 and gt[0][-1] == 0
+    assert len(gt) == 1 and isinstance(gt[0], list) and gt[0][-1] == 0 and all(type(a) is int for a in gt[0])
 
 
 def test_ppo_smoke_point_nav() -> None:

@@ -21,12 +21,13 @@ from gvln.torch import (  # noqa: E402 (after the importorskip)
     expected_coordinates,
     find_coordinates,
     gear_policy_loss,
+    space_token_ids,
     token_logprobs,
 )
 
 # A toy vocabulary: ids 0-9 are the digits '0'..'9' in a shuffled order, then markup tokens.
 DIGIT_TEXT = [str(d) for d in (3, 7, 0, 9, 1, 5, 8, 2, 6, 4)]
-OTHER = ["<t>", "|[", ",", "]", "]</t>", "a", "b", " ,", "[", "x"]
+OTHER = ["<t>", "|[", ",", "]", "]</t>", "a", "b", " ,", "[", "x", " "]
 VOCAB = DIGIT_TEXT + OTHER
 V = len(VOCAB)
 TOK = {t: i for i, t in enumerate(VOCAB)}
@@ -76,6 +77,18 @@ def test_find_coordinates_reads_points_only() -> None:
     opens, seps, closes = bracket_token_ids(ToyTokenizer())
     got = find_coordinates(labels, DIGITS, opens, seps, closes)
     assert [(c.batch, list(c.positions), c.value) for c in got] == want
+
+
+def test_find_coordinates_reads_the_action_json_split_at_spaces() -> None:
+    # '"point": [905, 961]' under Qwen-style pre-tokenisation: ',' and ' ' are separate tokens
+    row = encode(["a", "[", "9", "0", "5", ",", " ", "9", "6", "1", "]", "a", "[", " ", "7", " ", ",", "8", "]"])
+    labels = torch.tensor([row])
+    opens, seps, closes = bracket_token_ids(ToyTokenizer())
+    spaces = space_token_ids(ToyTokenizer())
+    assert spaces == [TOK[" "]]
+    got = find_coordinates(labels, DIGITS, opens, seps, closes, spaces)
+    assert [(list(c.positions), c.value) for c in got] == [([2, 3, 4], 905), ([7, 8, 9], 961), ([14], 7), ([17], 8)]
+    assert find_coordinates(labels, DIGITS, opens, seps, closes) == []  # without space_ids: not points
 
 
 def hand_expected(logits: np.ndarray, row: int, positions: list[int], shift: bool) -> float:
@@ -161,6 +174,25 @@ def test_expected_coordinate_of_a_confident_model_is_the_label() -> None:
     # uniform digit logits: every digit 4.5 in expectation
     flat = expected_coordinates(torch.zeros_like(logits), DIGITS, coords)
     assert flat.tolist() == pytest.approx([499.5, 49.5, 4.5, 4999.5])
+
+
+def test_bf16_logits_keep_the_coordinates_exact() -> None:
+    # bf16 has 8 significant bits: 586 is not representable (584 and 588 are). A confident bf16
+    # model must still reconstruct 586 and see the loss of a label 2 units off.
+    labels = torch.tensor([encode(["|[", "5", "8", "6", ",", "1", "0", "0", "]</t>", "a"])])
+    coords = [Coordinate(0, (1, 2, 3), 586), Coordinate(0, (5, 6, 7), 100)]
+    logits = torch.zeros(1, labels.shape[1], V, dtype=torch.bfloat16)
+    for c in coords:
+        for p in c.positions:
+            logits[0, p - 1, int(labels[0, p])] = 60.0
+    got = expected_coordinates(logits, DIGITS, coords)
+    assert got.dtype == torch.float32
+    assert got.tolist() == pytest.approx([586.0, 100.0], abs=1e-3)
+    off = [Coordinate(c.batch, c.positions, c.value + 2) for c in coords]
+    out = coordinate_sft_loss(
+        logits, labels, digit_token_ids=DIGITS, lambda_coord=1.0, delta=1.0, coord_scale=1.0, coordinates=off
+    )
+    assert float(out.coord) == pytest.approx(1.5, abs=1e-3)  # SmoothL1 of 2 with delta 1: 2 - 0.5
 
 
 def test_sft_gradient_reaches_only_predicting_logits() -> None:

@@ -1,7 +1,10 @@
 """gvln: grounded vision-and-language navigation in continuous environments, simulated in Rust.
 
-``import gvln`` registers ``gvln/Nav-v0`` and ``gvln/PointNav-v0`` with gymnasium (single-env
-``entry_point`` and native ``vector_entry_point``). Errors derive from :class:`GvlnError`.
+``import gvln`` registers ``gvln/Nav-v0``, ``gvln/PointNav-v0``, ``gvln/PixelGoal-v0`` and
+``gvln/Grounded-v0`` with gymnasium (single-env ``entry_point`` and native ``vector_entry_point``)
+and ``gvln/GearAnchors-v0`` (``vector_entry_point`` only: ``gymnasium.make_vec``). Errors of the
+envs and the native core derive from :class:`GvlnError`; ``gvln.torch`` raises plain
+``ValueError``/``TypeError`` for bad tensors.
 """
 
 from __future__ import annotations

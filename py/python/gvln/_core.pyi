@@ -1,5 +1,6 @@
 """Type stubs of the native module ``gvln._core`` (checked by ``python -m mypy.stubtest gvln._core``)."""
 
+import os
 from collections.abc import Callable
 from typing import Any, final
 
@@ -22,6 +23,7 @@ __all__ = [
     "DecisionVecEnv",
     "GearAnchorSet",
     "gear_advantages",
+    "read_png",
     "_after_fork_in_child",
     "_fork_generation",
     "bench_planners",
@@ -204,6 +206,7 @@ def gear_advantages(
     tau_var: float = 0.02,
     w_wrong: float = 0.40,
 ) -> np.ndarray: ...
+def read_png(path: str | os.PathLike[str]) -> np.ndarray: ...
 def _after_fork_in_child() -> None: ...
 def _fork_generation() -> int: ...
 def bench_planners(

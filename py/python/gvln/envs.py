@@ -69,6 +69,23 @@ def _obs_views(core: _core.VecEnv, views: dict[str, np.ndarray]) -> dict[str, np
     return {"depth": views["depth"].reshape(n, -1), "goal": views["goal"]}
 
 
+def _first_seed(seed: Any) -> int | None:
+    """The seed gymnasium's ``reset`` bookkeeping gets: None, an int (numpy integers included) or the
+    first of a list; anything else is a ``ConfigError`` naming it."""
+    if seed is None:
+        return None
+    if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+        return int(seed)
+    if isinstance(seed, list | tuple | np.ndarray) and len(seed) > 0:
+        return int(seed[0])
+    raise _core.ConfigError(f"seed must be an int, a list of ints or None, found {seed!r}")
+
+
+def _check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:
+    if render_mode is not None and render_mode not in metadata["render_modes"]:
+        raise _core.ConfigError(f"render_mode {render_mode!r} is not one of {metadata['render_modes']}")
+
+
 class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
     _kind = "nav"
@@ -186,6 +203,9 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     ) -> None:
         if info_level not in ("full", "minimal"):
             raise _core.ConfigError(f"info_level {info_level!r} is not 'full' or 'minimal'")
+        _check_render_mode(render_mode, self.metadata)
+        if int(num_envs) < 1:
+            raise _core.ConfigError(f"num_envs must be >= 1, found {num_envs}")
         self.num_envs = int(num_envs)
         self.copy = copy
         self.render_mode = render_mode
@@ -234,7 +254,7 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed if seed is None or isinstance(seed, int) else int(seed[0]))
+        super().reset(seed=_first_seed(seed))
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:
@@ -255,9 +275,9 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
         flags = self._core.step(actions)
         v = self._views
         rewards = v["rewards"].astype(np.float64)
-        term, trunc = v["terminated"], v["truncated"]
-        if self.copy:
-            term, trunc = term.copy(), trunc.copy()
+        # the flags are always fresh arrays (a few bytes): a caller keeping last step's flags must not
+        # see them change, as with gymnasium's own vector envs; only observations are views
+        term, trunc = v["terminated"].copy(), v["truncated"].copy()
         return self._observation(), rewards, term, trunc, self._infos(*flags)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
@@ -512,6 +532,9 @@ class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
         render_mode: str | None = None,
         **config: Any,
     ) -> None:
+        _check_render_mode(render_mode, self.metadata)
+        if int(num_envs) < 1:
+            raise _core.ConfigError(f"num_envs must be >= 1, found {num_envs}")
         self.num_envs = int(num_envs)
         self.copy = copy
         self.render_mode = render_mode
@@ -570,7 +593,7 @@ class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
     def reset(
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        super().reset(seed=seed if seed is None or isinstance(seed, int) else int(seed[0]))
+        super().reset(seed=_first_seed(seed))
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if options:
@@ -592,9 +615,9 @@ class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
             self._core.step_text(_texts(actions, self.num_envs))
         v = self._views
         rewards = v["rewards"].astype(np.float64)
-        term, trunc = v["terminated"], v["truncated"]
-        if self.copy:
-            term, trunc = term.copy(), trunc.copy()
+        # the flags are always fresh arrays (a few bytes): a caller keeping last step's flags must not
+        # see them change, as with gymnasium's own vector envs; only observations are views
+        term, trunc = v["terminated"].copy(), v["truncated"].copy()
         return self._observation(), rewards, term, trunc, self._infos(stepped=True)
 
     def prompts(self) -> list[list[dict[str, Any]]]:
@@ -674,7 +697,7 @@ class GearAnchorsVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
-        s = seed if seed is None or isinstance(seed, int) else int(seed[0])
+        s = _first_seed(seed)
         super().reset(seed=s)
         return self._obs_infos(self.anchors.reset(seed=s))
 

@@ -131,7 +131,10 @@ def compute_score(
     else ``extra_info["gear_set"]`` (the export writes ``"gear"``, relative) resolved against
     ``$GVLN_GEAR_ROOT`` (or the working directory). Returns ``{"score": R_t, ...}`` with the
     numeric reward terms alongside (verl logs them as ``reward_extra_info``)."""
-    anchor = _pick(extra_info, "anchor_id") or _pick(ground_truth, "anchor_id")
+    # `is None`, not `or`: anchor index 0 is an anchor
+    anchor = _pick(extra_info, "anchor_id")
+    if anchor is None:
+        anchor = _pick(ground_truth, "anchor_id")
     if anchor is None and isinstance(ground_truth, str):
         anchor = ground_truth
     if anchor is None:
@@ -173,6 +176,10 @@ def advantages(
     keeps its shape."""
     r = np.asarray(rewards, dtype=np.float64)
     shape = r.shape
+    if r.ndim == 2 and r.shape[1] != groups:
+        raise _core.ShapeError(f"rewards of shape {r.shape} are [N, G] groups of {r.shape[1]}, but groups = {groups}")
+    if r.ndim > 2:
+        raise _core.ShapeError(f"rewards must be 1-D or [N, G], found shape {r.shape}")
     flat = np.ascontiguousarray(r.reshape(-1))
     n = flat.size
     v = [True] * n if valid is None else [bool(x) for x in np.asarray(valid).reshape(-1)]
@@ -221,6 +228,7 @@ class GearAnchors:
 
         self.num_envs = int(num_envs)
         self._prompt_rows: dict[str, dict[str, Any]] = {}
+        self._prompt_root: Path | None = None
         if gear_set_dir is not None:
             self.set = open_set(gear_set_dir, num_threads=num_threads)
             self._load_prompt_rows(Path(gear_set_dir))
@@ -249,6 +257,7 @@ class GearAnchors:
                     for line in f:
                         row = json.loads(line)
                         self._prompt_rows[str(row["anchor_id"])] = row
+                self._prompt_root = p.parent
                 return
 
     def indices(self) -> list[int]:
@@ -263,6 +272,11 @@ class GearAnchors:
         aid = self.ids[i]
         image = self.set.image(i)
         row = self._prompt_rows.get(aid)
+        files = row.get("images") if row is not None else None
+        if files and self._prompt_root is not None:
+            # the dataset's own current image (the visual-memory rendering, landmarks marked), not
+            # the raw frame in rgb.npy: the policy sees what the SFT and RL rows show
+            image = _core.read_png(str(self._prompt_root / files[-1]))
         if row is not None:
             messages = row.get("prompt", [])
         else:
@@ -295,6 +309,12 @@ class GearAnchors:
         """Score ``completions[i]`` (G str) at sub-env ``i``'s anchor; then move to the next anchors."""
         if len(completions) != self.num_envs:
             raise _core.ShapeError(f"completions has {len(completions)} groups, expected num_envs = {self.num_envs}")
+        for i, g in enumerate(completions):
+            # a str is a sequence too: its characters are not G completions
+            if isinstance(g, (str, bytes)) or not isinstance(g, Sequence):
+                raise _core.ShapeError(
+                    f"completions[{i}] is a {type(g).__name__}; each sub-env takes a list of its G completions"
+                )
         groups = [[completion_text(c) for c in g] for g in completions]
         rewards, breakdowns, adv = self.set.score_groups(self.indices(), groups)
         self._cursor = (self._cursor + self.num_envs) % len(self._order)

@@ -36,6 +36,12 @@ class GvlnSB3VecEnv(VecEnv):
         return {k: v.copy() for k, v in self._obs.items()}
 
     def reset(self) -> VecEnvObs:
+        # SB3's set_options() feeds the next reset; this env takes no reset options (the gymnasium
+        # envs reject unknown ones too), so say so instead of dropping them
+        given = sorted({k for o in self._options for k in (o or {})})
+        if given:
+            self._reset_options()
+            raise _core.ConfigError(f"unknown reset options {given}; GvlnSB3VecEnv takes none")
         seeds = None if all(s is None for s in self._seeds) else [int(s or 0) for s in self._seeds]
         self._core.reset(None, seeds)
         self._reset_seeds()

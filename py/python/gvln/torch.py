@@ -51,6 +51,7 @@ __all__ = [
     "find_coordinates",
     "gear_policy_loss",
     "sampled_token_kl",
+    "space_token_ids",
     "token_logprobs",
 ]
 
@@ -131,6 +132,17 @@ def bracket_token_ids(tokenizer: Any) -> tuple[list[int], list[int], list[int]]:
     return opens, seps, closes
 
 
+def space_token_ids(tokenizer: Any) -> list[int]:
+    """Token ids whose text is whitespace only (Qwen-style pre-tokenisation splits ``", "`` into
+    ``","`` and ``" "``), for the ``space_ids`` of :func:`find_coordinates`."""
+    out = []
+    for token_id in sorted(set(_vocab(tokenizer).values())):
+        text = _token_text(tokenizer, token_id)
+        if text and not text.strip():
+            out.append(token_id)
+    return out
+
+
 def _check_digit_ids(digit_ids: Sequence[int]) -> list[int]:
     ids = [int(i) for i in digit_ids]
     if len(ids) != 10 or len(set(ids)) != 10:
@@ -144,14 +156,17 @@ def find_coordinates(
     open_ids: Iterable[int],
     sep_ids: Iterable[int],
     close_ids: Iterable[int],
+    space_ids: Iterable[int] = (),
 ) -> list[Coordinate]:
     """Every ``[x,y]`` point in ``labels`` [B, T]: an open token, digits, a separator, digits, a close
-    token, each digit one token. Returns two :class:`Coordinate` per point (x then y), in order.
-    Runs of digits outside such a span (counts, distances) are not coordinates."""
+    token, each digit one token, with whitespace-only tokens (``space_ids``, see
+    :func:`space_token_ids`) allowed around the separator and inside the brackets (the action JSON's
+    ``[905, 961]``). Returns two :class:`Coordinate` per point (x then y), in order. Runs of digits
+    outside such a span (counts, distances) are not coordinates."""
     if labels.dim() != 2:
         raise ValueError(f"labels must be [B, T], got shape {tuple(labels.shape)}")
     digit = {t: d for d, t in enumerate(_check_digit_ids(digit_token_ids))}
-    opens, seps, closes = set(open_ids), set(sep_ids), set(close_ids)
+    opens, seps, closes, spaces = set(open_ids), set(sep_ids), set(close_ids), set(space_ids)
     out: list[Coordinate] = []
     for b, row in enumerate(labels.tolist()):
         t, n = 0, len(row)
@@ -162,12 +177,17 @@ def find_coordinates(
             spans: list[tuple[int, ...]] = []
             k = t + 1
             for i, want_after in enumerate((seps, closes)):
+                while k < n and row[k] in spaces:
+                    k += 1
                 start = k
                 while k < n and row[k] in digit:
                     k += 1
-                if k == start or k >= n or row[k] not in want_after:
+                end = k
+                while k < n and row[k] in spaces:
+                    k += 1
+                if end == start or k >= n or row[k] not in want_after:
                     break
-                spans.append(tuple(range(start, k)))
+                spans.append(tuple(range(start, end)))
                 k += 1
                 if i == 1:
                     for span in spans:
@@ -196,16 +216,19 @@ def _logit_rows(logits: Tensor, coords: Sequence[Coordinate], shift: bool) -> tu
 def expected_coordinates(
     logits: Tensor, digit_token_ids: Sequence[int], coordinates: Sequence[Coordinate], *, shift: bool = True
 ) -> Tensor:
-    """``c_hat`` for each coordinate ([len(coordinates)], logits' dtype): per digit position the
+    """``c_hat`` for each coordinate ([len(coordinates)], float32 at least): per digit position the
     softmax over the ten digit logits only, the expected digit ``sum_d d p(d)``, times its place
-    value ``10^(n-1-k)`` for the ``k``-th of ``n`` digits, summed."""
+    value ``10^(n-1-k)`` for the ``k``-th of ``n`` digits, summed. Computed in float32 (float64 kept)
+    whatever the logits' dtype: bf16 holds 8 significant bits, so a coordinate of 586 would round
+    to 584 and errors of a few units would vanish from the loss."""
     if logits.dim() != 3:
         raise ValueError(f"logits must be [B, T, V], got shape {tuple(logits.shape)}")
     ids = _check_digit_ids(digit_token_ids)
     if not coordinates:
         return logits.new_zeros(0)
     rows, owner = _logit_rows(logits, coordinates, shift)
-    p = torch.softmax(rows[:, torch.tensor(ids, device=logits.device)], dim=-1)
+    wide = torch.promote_types(rows.dtype, torch.float32)
+    p = torch.softmax(rows[:, torch.tensor(ids, device=logits.device)].to(wide), dim=-1)
     digits = torch.arange(10, device=logits.device, dtype=p.dtype)
     d_hat = (p * digits).sum(-1)
     place = torch.tensor(
@@ -229,6 +252,7 @@ def coordinate_sft_loss(
     open_ids: Iterable[int] = (),
     sep_ids: Iterable[int] = (),
     close_ids: Iterable[int] = (),
+    space_ids: Iterable[int] = (),
     token_weights: Tensor | None = None,
     ignore_index: int = -100,
     shift: bool = True,
@@ -238,7 +262,7 @@ def coordinate_sft_loss(
     ``logits`` [B, T, V], ``labels`` [B, T] (``ignore_index`` where no loss). ``L_wCE`` is the
     cross-entropy of every valid label token weighted by ``token_weights`` [B, T] (default 1),
     divided by the sum of the weights. The coordinates are ``coordinates`` or, when ``None``, those
-    :func:`find_coordinates` finds from ``open_ids``/``sep_ids``/``close_ids``; their value ``c`` is
+    :func:`find_coordinates` finds from ``open_ids``/``sep_ids``/``close_ids``/``space_ids``; their value ``c`` is
     the label's. ``SmoothL1_delta(a, b)`` is ``0.5 (a-b)^2 / delta`` when ``|a-b| < delta``, else
     ``|a-b| - 0.5 delta`` (``torch.nn.functional.smooth_l1_loss`` with ``beta=delta``).
     """
@@ -263,7 +287,7 @@ def coordinate_sft_loss(
     coords = (
         list(coordinates)
         if coordinates is not None
-        else find_coordinates(labels, digit_token_ids, open_ids, sep_ids, close_ids)
+        else find_coordinates(labels, digit_token_ids, open_ids, sep_ids, close_ids, space_ids)
     )
     if not coords:
         zero = wce.new_zeros(())
