@@ -146,6 +146,20 @@ fn bad_arguments_are_clear_errors() {
             "bench.pairs",
         ),
         // flags that would otherwise be ignored
+        (vec!["eval", "--threads", "0"], "at least 1"),
+        (
+            vec!["eval", "--policy", "shortest-path", "--endpoint", "http://x"],
+            "--policy http",
+        ),
+        (
+            vec!["eval", "--episodes-file", "x.json.gz", "--split", "train"],
+            "--split",
+        ),
+        (
+            vec!["data", "build", "--format", "swift,swift", "--out", "x"],
+            "listed twice",
+        ),
+        (vec!["data", "build", "--format", "", "--out", "x"], "empty entry"),
         (vec!["render", "--rig", "vlm_ce", "--pitch-deg", "30"], "--pitch-deg"),
         (vec!["render", "--height", "10"], "--width"),
         (

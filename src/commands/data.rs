@@ -45,7 +45,7 @@ pub struct BuildArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Worker threads (default: all cores). The output is identical for any value.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::commands::parse_threads)]
     pub threads: Option<usize>,
     /// Formats: a comma-separated list of sharegpt, swift, gear.
     #[arg(long, default_value = "sharegpt,swift,gear")]

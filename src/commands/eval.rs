@@ -36,7 +36,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
     /// Evaluate an existing episode file (ours or VLN-CE's; `_gt.json.gz` is read beside it).
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["split", "episodes", "style"])]
     pub episodes_file: Option<PathBuf>,
     /// Directory in which the `scene_id`s of a VLN-CE episode file (`mp3d/X/X.glb`) resolve to
     /// mesh files (.glb, .gltf, .obj; Y up), for episodes that are not on generated houses.
@@ -90,7 +90,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub render: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::commands::parse_threads)]
     pub threads: Option<usize>,
     /// Write the summary JSON here.
     #[arg(long)]
@@ -126,6 +126,9 @@ enum ChosenPolicy {
 
 fn parse_policy(args: &EvalArgs) -> Result<ChosenPolicy> {
     let name = args.policy.as_str();
+    if name != "http" && (args.endpoint.is_some() || args.model.is_some()) {
+        anyhow::bail!("--endpoint and --model are for --policy http, not --policy {name}");
+    }
     if name == "pixel-oracle" {
         return Ok(ChosenPolicy::PixelOracle(PixelOracleFactory::default()));
     }

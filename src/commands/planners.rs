@@ -50,7 +50,7 @@ pub struct PlannersArgs {
     #[arg(long, default_value_t = 500)]
     pub max_steps: usize,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::commands::parse_threads)]
     pub threads: Option<usize>,
     /// Write the report JSON here.
     #[arg(long)]

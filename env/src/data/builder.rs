@@ -69,18 +69,26 @@ impl ExportFormats {
             swift: false,
             gear: false,
         };
-        for name in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            match name {
-                "sharegpt" => f.sharegpt = true,
-                "swift" => f.swift = true,
-                "gear" => f.gear = true,
-                other => {
-                    return Err(EnvError::Config {
-                        field: "format".into(),
-                        reason: format!("unknown format {other:?}; expected sharegpt, swift, gear"),
-                    })
+        let bad = |reason: String| EnvError::Config {
+            field: "format".into(),
+            reason,
+        };
+        for name in list.split(',').map(str::trim) {
+            let slot = match name {
+                "sharegpt" => &mut f.sharegpt,
+                "swift" => &mut f.swift,
+                "gear" => &mut f.gear,
+                "" => {
+                    return Err(bad(format!(
+                        "{list:?} has an empty entry; expected a list of sharegpt, swift, gear"
+                    )))
                 }
+                other => return Err(bad(format!("unknown format {other:?}; expected sharegpt, swift, gear"))),
+            };
+            if *slot {
+                return Err(bad(format!("{name} is listed twice in {list:?}")));
             }
+            *slot = true;
         }
         Ok(f)
     }

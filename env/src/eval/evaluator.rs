@@ -725,6 +725,15 @@ enum SceneKey {
 
 /// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
 pub fn episode_house_seed(ep: &Episode) -> Result<u64> {
+    // both given and different: which house is meant cannot be told
+    if let (Some(s), Some(from_id)) = (ep.house_seed, house_seed_of_scene_id(&ep.scene_id)) {
+        if s != from_id {
+            return Err(EnvError::Invalid(format!(
+                "episode {}: scene `{}` names house {from_id} but house_seed is {s}",
+                ep.episode_id, ep.scene_id
+            )));
+        }
+    }
     ep.house_seed
         .or_else(|| house_seed_of_scene_id(&ep.scene_id))
         .ok_or_else(|| {
@@ -801,6 +810,8 @@ mod tests {
         assert!(e.contains(&id) && e.contains("outside the scene's bounds"), "{e}");
         let e = run(&|ep| ep.start_position_m = [0.01, 0.01, 0.0]);
         assert!(e.contains("not on the navigable grid"), "{e}");
+        let e = run(&|ep| ep.scene_id = "gvln/house_0000001".into());
+        assert!(e.contains("names house 1 but house_seed is"), "{e}");
         let e = run(&|ep| ep.house_storeys = Some(2));
         assert!(e.contains("2 storey(s)") && e.contains("--storeys 2"), "{e}");
         assert_eq!(set.episodes[0].house_storeys, Some(1));
