@@ -19,23 +19,29 @@ fn tmp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("gvln-issue7-{}-{name}", std::process::id()))
 }
 
-fn build(dir: &Path, threads: &str) {
+/// `gvln data build --split train --seed 3` of `episodes` into a fresh `dir`, then `extra` flags.
+fn data_build(dir: &Path, episodes: &str, threads: &str, extra: &[&str]) -> Output {
     let _ = std::fs::remove_dir_all(dir);
-    let out = gvln(&[
+    let mut args = vec![
         "data",
         "build",
         "--split",
         "train",
         "--episodes",
-        "6",
+        episodes,
         "--seed",
         "3",
         "--threads",
         threads,
-        "--quiet",
         "--out",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    gvln(&args)
+}
+
+fn build(dir: &Path, threads: &str) {
+    let out = data_build(dir, "6", threads, &["--quiet"]);
     assert!(
         out.status.success(),
         "build failed: {}",
@@ -231,26 +237,8 @@ fn an_unreachable_teacher_is_reported() {
         .unwrap()
         .port();
     let dir = tmp("teacher");
-    let _ = std::fs::remove_dir_all(&dir);
     let url = format!("http://127.0.0.1:{port}");
-    let out = gvln(&[
-        "data",
-        "build",
-        "--split",
-        "train",
-        "--episodes",
-        "2",
-        "--seed",
-        "3",
-        "--threads",
-        "1",
-        "--out",
-        dir.to_str().unwrap(),
-        "--teacher-endpoint",
-        &url,
-        "--teacher-model",
-        "m",
-    ]);
+    let out = data_build(&dir, "2", "1", &["--teacher-endpoint", &url, "--teacher-model", "m"]);
     let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("stats.json")).unwrap()).unwrap();
     assert_eq!(stats["samples"], 0, "{text}");

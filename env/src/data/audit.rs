@@ -75,6 +75,11 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// Whether an image path of a row points outside the export directory (absolute, or through `..`).
+fn leaves_dir(p: &str) -> bool {
+    Path::new(p).is_absolute() || p.split('/').any(|c| c == "..")
+}
+
 /// Decodes a PNG fully (8-bit RGB, as the export writes); `Err` says why it fails.
 fn decode_png(path: &Path) -> std::result::Result<(u32, u32), String> {
     super::gear_rl_set::decode_png_rgb(path).map(|(w, h, _)| (w, h))
@@ -154,7 +159,7 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
             }
         }
         for p in imgs {
-            if Path::new(p).is_absolute() || p.split('/').any(|c| c == "..") {
+            if leaves_dir(p) {
                 report_push(file, Some(i), format!("image path {p:?} leaves the export directory"));
             } else {
                 images.insert(p.clone());
@@ -289,19 +294,14 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                         .as_array()
                         .map(|a| a.iter().filter_map(|s| s.as_str().map(str::to_owned)).collect())
                         .unwrap_or_default();
-                    for p in &imgs {
-                        if Path::new(p).is_absolute() || p.split('/').any(|c| c == "..") {
-                            report_push(
-                                GEAR_PROMPTS_FILE,
-                                Some(i),
-                                format!("image path {p:?} leaves the export directory"),
-                            );
-                        }
+                    let (imgs, outside): (Vec<String>, Vec<String>) = imgs.into_iter().partition(|p| !leaves_dir(p));
+                    for p in outside {
+                        report_push(
+                            GEAR_PROMPTS_FILE,
+                            Some(i),
+                            format!("image path {p:?} leaves the export directory"),
+                        );
                     }
-                    let imgs: Vec<String> = imgs
-                        .into_iter()
-                        .filter(|p| !Path::new(p).is_absolute() && !p.split('/').any(|c| c == ".."))
-                        .collect();
                     if prompt_images != imgs.len() || imgs.is_empty() {
                         report_push(
                             GEAR_PROMPTS_FILE,
@@ -318,11 +318,7 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
     }
 
     // Images: each distinct file decoded once, in parallel.
-    images.extend(
-        variants
-            .into_iter()
-            .filter(|p| !Path::new(p).is_absolute() && !p.split('/').any(|c| c == "..")),
-    );
+    images.extend(variants.into_iter().filter(|p| !leaves_dir(p)));
     let list: Vec<String> = images.into_iter().collect();
     report.images = list.len();
     let bad: Vec<(String, String)> = list

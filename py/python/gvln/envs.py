@@ -91,8 +91,7 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
     _kind = "nav"
 
     def __init__(self, render_mode: str | None = None, *, env_id: int = 0, copy: bool = True, **config: Any) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise _core.ConfigError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+        _check_render_mode(render_mode, self.metadata)
         self.render_mode = render_mode
         self.copy = copy
         self._core = _core.VecEnv(self._kind, 1, 1, env_id, config_json(self._kind, config))
@@ -388,8 +387,7 @@ class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
     _kind = "pixel_goal"
 
     def __init__(self, render_mode: str | None = None, *, env_id: int = 0, copy: bool = True, **config: Any) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise _core.ConfigError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+        _check_render_mode(render_mode, self.metadata)
         self.render_mode = render_mode
         self.copy = copy
         self._core = _core.DecisionVecEnv(self._kind, 1, 1, env_id, decision_config_json(self._kind, config))
