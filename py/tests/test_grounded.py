@@ -133,3 +133,25 @@ def test_bad_actions_raise_the_right_errors() -> None:
     with pytest.raises(gvln.ConfigError, match="no_such"):
         gvln.GroundedEnv(gear={"no_such": 1}, **KW)
     assert json.loads(venv._core.prompt_json(0))[0]["role"] == "system"
+
+
+def _gold_run(**kw: Any) -> list[dict[str, Any]]:
+    """The GEAR terms of every gold decision of one episode followed to its end."""
+    env = gvln.GroundedEnv(houses=4, episodes_per_house=2, vocab_houses=2, max_episode_steps=300, **kw)
+    env.reset(seed=1)
+    out, done = [], False
+    while not done:
+        _, _, term, trunc, info = env.step(env.gold_text())
+        out.append(info["gear"])
+        done = term or trunc
+    return out
+
+
+def test_the_gold_is_never_a_hallucination_a_copy_or_a_false_motion() -> None:
+    run = _gold_run()
+    for g in run:
+        assert not g["h_t"] and g["rho_cross"] < 0.85 and g["p_motion"] == 0.0, g
+    # a partial oracle dict keeps the grounded default (front-panel MOVE targets)
+    assert _gold_run(oracle={"reach_m": 1.0}) == run
+    # the evaluation policy's whole-view mode puts this episode's first MOVE on a side panel
+    assert any(g["h_t"] for g in _gold_run(oracle={"front_panel_moves": False}))

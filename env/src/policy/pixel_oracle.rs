@@ -46,8 +46,9 @@ use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
 use crate::executor::ExecutedMotion;
+use crate::gear::FRONT_PANEL;
 use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, RouteGrid};
-use crate::protocol::{Action, Decision, Target, TurnDirection};
+use crate::protocol::{motion_sentence, Action, Decision, MotionSummary, Target, TurnDirection};
 use crate::route::polyline::subdivide;
 use crate::task::route_analysis::room_at_height;
 
@@ -83,6 +84,12 @@ pub struct PixelOracleConfig {
     pub min_mask_px: u32,
     /// Objects farther than this from the route ahead are not grounded, metres (3.0).
     pub object_range_m: f32,
+    /// MOVE targets only in the front panel, on the pixel's own floor point (false). GEAR takes a gold
+    /// MOVE's F_t to be the front panel and scores a side-panel or off-floor MOVE as a hallucination
+    /// (h_t), as the paper's data engine never labels one; the grounded env's gold therefore turns
+    /// towards a route seen only from the side. Off for the `pixel-oracle` evaluation policy, which
+    /// may act on the whole stitched view.
+    pub front_panel_moves: bool,
 }
 
 impl Default for PixelOracleConfig {
@@ -101,6 +108,7 @@ impl Default for PixelOracleConfig {
             max_objects: 3,
             min_mask_px: 64,
             object_range_m: 3.0,
+            front_panel_moves: false,
         }
     }
 }
@@ -130,6 +138,9 @@ pub struct PixelOracle {
     progress: usize,
     grounded: BTreeSet<u16>,
     last_turn: Option<TurnDirection>,
+    /// Decisions made so far: picks the phrasing, so that consecutive reasonings differ (GEAR's
+    /// ρ_cross overrides a reasoning sharing ≥ 85% of its 4-grams with the previous one to −1).
+    decisions: usize,
 }
 
 impl PixelOracle {
@@ -162,6 +173,7 @@ impl PixelOracle {
             progress: 0,
             grounded: BTreeSet::new(),
             last_turn: None,
+            decisions: 0,
         })
     }
 
@@ -251,13 +263,19 @@ impl PixelOracle {
             } else {
                 None
             };
-            if let (Some(n), RouteGrid::Layered(_)) = (seen, nav) {
+            if let Some(n) = seen.filter(|_| self.cfg.front_panel_moves || matches!(nav, RouteGrid::Layered(_))) {
                 // On stairs a depth that agrees is not enough: the pixel of a point near a
                 // flight's open side may show the floor beside and below it, which is where the
-                // executor would go. The pixel's own point must be the route point's surface.
+                // executor would go. The pixel's own point must be the route point's surface (in
+                // the front-panel mode too: GEAR checks the support under the pixel, and the
+                // depth tolerance grows with d², enough to accept a wall's foot).
                 let px = rig.layout().pixel_from_normalized(n);
+                if self.cfg.front_panel_moves && px.panel != FRONT_PANEL {
+                    seen = None;
+                }
                 let q = rig.point_from_pixel_depth(world_from_base, obs, px)?;
-                if q.is_none_or(|q| (q.z - p[2]).abs() > 0.08 || (q.x - p[0]).hypot(q.y - p[1]) > 0.3) {
+                if seen.is_some() && q.is_none_or(|q| (q.z - p[2]).abs() > 0.08 || (q.x - p[0]).hypot(q.y - p[1]) > 0.3)
+                {
                     seen = None;
                 }
             }
@@ -338,10 +356,15 @@ impl PixelOracle {
         let perception = perception_sentence(&objects, &self.grounded);
         let subtask = self.subtask_text();
         let n_sub = route.segment_end.len();
-        let progress_txt = format!(
-            "Progress Estimation: I am on subtask {} of {n_sub}, \"{subtask}\"; {:.1} m of the route remain.",
-            self.subtask + 1,
-            route_remaining(&route.points[self.progress..])
+        let v = self.decisions;
+        let (k, left_m) = (self.subtask + 1, route_remaining(&route.points[self.progress..]));
+        let progress_txt = pick(
+            v,
+            [
+                format!("Progress Estimation: I am on subtask {k} of {n_sub}, \"{subtask}\"; {left_m:.1} m of the route remain."),
+                format!("Progress Estimation: subtask {k} of {n_sub} (\"{subtask}\") is under way, with about {left_m:.1} m of the route left."),
+                format!("Progress Estimation: working on \"{subtask}\", subtask {k} of {n_sub}; roughly {left_m:.1} m separate me from the goal."),
+            ],
         );
         let mut action = None;
         let mut plan_txt = String::new();
@@ -349,8 +372,15 @@ impl PixelOracle {
             && (goal_d <= self.cfg.stop_radius_m || (self.progress == last && goal_d <= self.cfg.blind_radius_m))
         {
             action = Some(Action::Stop);
-            plan_txt =
-                "Future Planning: every instruction condition is satisfied and the goal is here, so I stop.".into();
+            plan_txt = pick(
+                v,
+                [
+                    "Future Planning: every instruction condition is satisfied and the goal is here, so I stop.",
+                    "Future Planning: all parts of the instruction are done and I stand at the goal, so I stop.",
+                    "Future Planning: this is where the instruction ends and each condition holds, so I stop.",
+                ],
+            )
+            .into();
         }
         if action.is_none() && !final_subtask {
             // The segment ends under the camera (unseeable): it counts as reached.
@@ -371,10 +401,14 @@ impl PixelOracle {
                     label: label.clone(),
                     point: [n.x(), n.y()],
                 };
-                plan_txt = format!(
-                    "Future Planning: the route of this subtask stays in view up to <target>{label}|[{},{}]</target>, so I move there.",
-                    n.x(),
-                    n.y()
+                let t = format!("<target>{label}|[{},{}]</target>", n.x(), n.y());
+                plan_txt = pick(
+                    v,
+                    [
+                        format!("Future Planning: the route of this subtask stays in view up to {t}, so I move there."),
+                        format!("Future Planning: I can see the way ahead as far as {t}; I head there next."),
+                        format!("Future Planning: the path stays visible until {t}, which is where I go now."),
+                    ],
                 );
                 action = Some(Action::Move { target });
             }
@@ -390,9 +424,15 @@ impl PixelOracle {
             let goal_geo = nav.geodesic_m(here, goal).unwrap_or(goal_d);
             if final_subtask && goal_geo <= self.cfg.blind_radius_m {
                 action = Some(Action::Stop);
-                plan_txt =
-                    "Future Planning: the goal is right in front of me and every condition is satisfied, so I stop."
-                        .into();
+                plan_txt = pick(
+                    v,
+                    [
+                        "Future Planning: the goal is right in front of me and every condition is satisfied, so I stop.",
+                        "Future Planning: the goal lies just ahead, within reach, and nothing of the instruction is left, so I stop.",
+                        "Future Planning: I am next to the goal with every condition met, so I stop.",
+                    ],
+                )
+                .into();
             } else if !stuck {
                 // Hidden ahead (a corner, a door jamb, or the segment ends under the camera): the
                 // farthest visible point of the grid geodesic towards the route `far_probe_m` on.
@@ -410,10 +450,14 @@ impl PixelOracle {
                         self.farthest_visible(rig, &world_from_base, obs, nav, here, &dense[from..])?
                     {
                         let label = floor_label_at(scene, dense[from + i]);
-                        plan_txt = format!(
-                            "Future Planning: the route bends out of sight ahead; I move on towards it to <target>{label}|[{},{}]</target>.",
-                            n.x(),
-                            n.y()
+                        let t = format!("<target>{label}|[{},{}]</target>", n.x(), n.y());
+                        plan_txt = pick(
+                            v,
+                            [
+                                format!("Future Planning: the route bends out of sight ahead; I move on towards it to {t}."),
+                                format!("Future Planning: the way ahead curves out of view, so I advance along it to {t}."),
+                                format!("Future Planning: beyond a bend the route is hidden; going to {t} brings me nearer to it."),
+                            ],
                         );
                         action = Some(Action::Move {
                             target: Target {
@@ -432,22 +476,33 @@ impl PixelOracle {
                     .find(|&&p| dist3(p, here) >= self.cfg.far_probe_m)
                     .copied()
                     .unwrap_or(goal);
+                let panel = self.cfg.front_panel_moves.then_some(FRONT_PANEL);
                 let found = match (stuck, nav) {
                     (true, _) => None,
                     (false, RouteGrid::Planar(grid)) => {
-                        best_visible_floor(rig, &pose, obs, grid, [far[0], far[1]], self.cfg.min_target_m)?
+                        best_visible_floor(rig, &pose, obs, grid, ([far[0], far[1]], self.cfg.min_target_m), panel)?
                             .map(|(n, p)| (n, [p[0], p[1], 0.0]))
                     }
-                    (false, RouteGrid::Layered(grid)) => {
-                        best_visible_floor_layered(rig, &world_from_base, obs, grid, here, far, self.cfg.min_target_m)?
-                    }
+                    (false, RouteGrid::Layered(grid)) => best_visible_floor_layered(
+                        rig,
+                        &world_from_base,
+                        obs,
+                        grid,
+                        (here, far),
+                        self.cfg.min_target_m,
+                        panel,
+                    )?,
                 };
                 if let Some((n, p)) = found {
                     let label = floor_label_at(scene, p);
-                    plan_txt = format!(
-                        "Future Planning: the route is hidden from here; I move to open floor towards it at <target>{label}|[{},{}]</target>.",
-                        n.x(),
-                        n.y()
+                    let t = format!("<target>{label}|[{},{}]</target>", n.x(), n.y());
+                    plan_txt = pick(
+                        v,
+                        [
+                            format!("Future Planning: the route is hidden from here; I move to open floor towards it at {t}."),
+                            format!("Future Planning: I cannot see the route from this spot, so I walk to the open floor at {t}, closer to it."),
+                            format!("Future Planning: with the route out of sight, the clear floor at {t} is the best step towards it."),
+                        ],
                     );
                     action = Some(Action::Move {
                         target: Target {
@@ -459,9 +514,15 @@ impl PixelOracle {
             }
             if action.is_none() && final_subtask && goal_geo <= self.cfg.give_up_radius_m {
                 action = Some(Action::Stop);
-                plan_txt =
-                    "Future Planning: the goal is close but out of sight from everywhere I can look, so I stop here."
-                        .into();
+                plan_txt = pick(
+                    v,
+                    [
+                        "Future Planning: the goal is close but out of sight from everywhere I can look, so I stop here.",
+                        "Future Planning: I am within a few steps of the goal, though no view shows it, so I stop here.",
+                        "Future Planning: the goal must be just nearby, hidden from every direction I can see, so I stop here.",
+                    ],
+                )
+                .into();
             }
             if action.is_none() {
                 let mut direction = if bearing.abs() >= 0.75 * std::f32::consts::PI {
@@ -477,14 +538,21 @@ impl PixelOracle {
                     (Some(TurnDirection::Right), TurnDirection::Left) => direction = TurnDirection::Right,
                     _ => {}
                 }
-                plan_txt = format!(
-                    "Future Planning: the route continues {} and is not in view, so I turn {}.",
+                let (side, turn) = (
                     match direction {
                         TurnDirection::Around => "behind me",
                         TurnDirection::Left => "to my left",
                         TurnDirection::Right => "to my right",
                     },
-                    direction.as_str()
+                    direction.as_str(),
+                );
+                plan_txt = pick(
+                    v,
+                    [
+                        format!("Future Planning: the route continues {side} and is not in view, so I turn {turn}."),
+                        format!("Future Planning: nothing of the route shows ahead; it lies {side}, so turning {turn} should bring it into view."),
+                        format!("Future Planning: I cannot see where to go from this heading; the way on is {side}, hence I turn {turn}."),
+                    ],
                 );
                 action = Some(Action::Turn {
                     direction,
@@ -497,6 +565,7 @@ impl PixelOracle {
             Action::Turn { direction, .. } => Some(*direction),
             _ => None,
         };
+        self.decisions += 1;
         let think = format!("History Recall: {recall} Current Perception: {perception} {progress_txt} {plan_txt}");
         for o in &objects {
             self.grounded.insert(o.id);
@@ -624,15 +693,15 @@ fn point_visible(
 /// [`best_visible_floor`] on a layered grid: the visible standable floor, tread or landing pixel
 /// (every 4th; its point within 6 cm of a node's height) geodesically closest to `toward`, at
 /// least `min_m` from `here` (feet height in z) and closer to `toward` than the agent by 0.3 m;
-/// with the point at its support height.
+/// with the point at its support height. Only pixels of stitched panel `panel`, if given.
 fn best_visible_floor_layered(
     rig: &CameraRig,
     world_from_base: &Pose,
     obs: &Observation,
     grid: &Arc<LayeredNavGrid>,
-    here: [f32; 3],
-    toward: [f32; 3],
+    (here, toward): ([f32; 3], [f32; 3]),
     min_m: f32,
+    panel: Option<usize>,
 ) -> Result<Option<(NormalizedPoint, [f32; 3])>> {
     let Ok(field) = LayeredDistanceField::from_goal(Arc::clone(grid), [toward[0], toward[1]], toward[2]) else {
         return Ok(None);
@@ -643,28 +712,36 @@ fn best_visible_floor_layered(
     }) else {
         return Ok(None);
     };
-    nearest_visible_surface(rig, world_from_base, obs, [here[0], here[1]], d_here, min_m, |p| {
-        let n = grid
-            .node_at([p.x, p.y].into(), p.z)
-            .filter(|&n| (grid.node_z_m[n] - p.z).abs() <= 0.06)?;
-        Some((field.node_distance_m(n)?, [p.x, p.y, grid.node_z_m[n]]))
-    })
+    nearest_visible_surface(
+        rig,
+        world_from_base,
+        obs,
+        ([here[0], here[1]], d_here),
+        (min_m, panel),
+        |p| {
+            let n = grid
+                .node_at([p.x, p.y].into(), p.z)
+                .filter(|&n| (grid.node_z_m[n] - p.z).abs() <= 0.06)?;
+            Some((field.node_distance_m(n)?, [p.x, p.y, grid.node_z_m[n]]))
+        },
+    )
 }
 
 /// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
-/// to `toward`, at least `min_m` away and closer to `toward` than the agent by 0.3 m.
+/// to `toward`, at least `min_m` away and closer to `toward` than the agent by 0.3 m; only pixels
+/// of stitched panel `panel`, if given.
 pub(crate) fn best_visible_floor(
     rig: &CameraRig,
     pose: &PlanarPose,
     obs: &Observation,
     grid: &NavGrid,
-    toward: [f32; 2],
-    min_m: f32,
+    (toward, min_m): ([f32; 2], f32),
+    panel: Option<usize>,
 ) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
     let Ok(field) = DistanceField::from_goal(grid, toward) else {
         return Ok(None);
     };
-    best_visible_floor_in(&field, rig, pose, obs, grid, min_m)
+    planar_visible_floor(&field, rig, pose, obs, grid, (min_m, panel))
 }
 
 /// [`best_visible_floor`] with the distance field towards the target already built (callers that ask
@@ -677,6 +754,17 @@ pub(crate) fn best_visible_floor_in(
     grid: &NavGrid,
     min_m: f32,
 ) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
+    planar_visible_floor(field, rig, pose, obs, grid, (min_m, None))
+}
+
+fn planar_visible_floor(
+    field: &DistanceField,
+    rig: &CameraRig,
+    pose: &PlanarPose,
+    obs: &Observation,
+    grid: &NavGrid,
+    (min_m, panel): (f32, Option<usize>),
+) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
     let here = [pose.x_m, pose.y_m];
     let Some(d_here) = field
         .distance_m(here)
@@ -684,7 +772,7 @@ pub(crate) fn best_visible_floor_in(
     else {
         return Ok(None);
     };
-    nearest_visible_surface(rig, &pose.world_from_base(), obs, here, d_here, min_m, |p| {
+    nearest_visible_surface(rig, &pose.world_from_base(), obs, (here, d_here), (min_m, panel), |p| {
         let xy = [p.x, p.y];
         if p.z.abs() > 0.06 || !grid.is_navigable(xy) {
             return None;
@@ -696,14 +784,14 @@ pub(crate) fn best_visible_floor_in(
 /// The scan [`best_visible_floor_in`] and [`best_visible_floor_layered`] share: over every 4th
 /// stitched pixel's world point at least `min_m` (horizontally) from `here`, `surface` gives the
 /// point's distance to the target and the standable point itself (`None`: not floor there, or
-/// not reached); the smallest distance below `d_here - 0.3` wins.
+/// not reached); the smallest distance below `d_here - 0.3` wins. Only pixels of stitched panel
+/// `panel`, if given.
 fn nearest_visible_surface<P>(
     rig: &CameraRig,
     world_from_base: &Pose,
     obs: &Observation,
-    here: [f32; 2],
-    d_here: f32,
-    min_m: f32,
+    (here, d_here): ([f32; 2], f32),
+    (min_m, panel): (f32, Option<usize>),
     surface: impl Fn(Vec3) -> Option<(f32, P)>,
 ) -> Result<Option<(NormalizedPoint, P)>> {
     let l = rig.layout();
@@ -711,6 +799,9 @@ fn nearest_visible_surface<P>(
     for row in (0..l.height_px()).step_by(4) {
         for col in (0..l.width_px()).step_by(4) {
             let px = l.panel_pixel_from_stitched(col, row)?;
+            if panel.is_some_and(|k| px.panel != k) {
+                continue;
+            }
             let Some(p) = rig.point_from_pixel_depth(world_from_base, obs, px)? else {
                 continue;
             };
@@ -735,21 +826,18 @@ fn route_remaining(points: &[[f32; 3]]) -> f32 {
     points.windows(2).map(|w| dist3(w[0], w[1])).sum()
 }
 
+/// Phrasing `v` (cycled) of interchangeable sentences.
+fn pick<T, const N: usize>(v: usize, variants: [T; N]) -> T {
+    variants.into_iter().nth(v % N).expect("v % N < N")
+}
+
+/// The motion sentence of the P_motion grammar ([`motion_sentence`]), so GEAR's motion check reads
+/// back what was executed (a turn of ±180° is "turned around", whose sign the wrap decides).
 fn recall_sentence(m: Option<&ExecutedMotion>) -> String {
     match m {
         None => "This is the first step; I have not moved yet.".into(),
         Some(m) => {
-            let deg = m.heading_change_rad.to_degrees();
-            let turn = if deg.abs() < 1.0 {
-                "without turning".to_string()
-            } else {
-                format!(
-                    "turning {:.0} degrees {}",
-                    deg.abs(),
-                    if deg > 0.0 { "left" } else { "right" }
-                )
-            };
-            format!("I moved {:.1} m {turn}.", m.distance_m)
+            motion_sentence(&MotionSummary::from(m)).unwrap_or_else(|e| format!("I cannot tell how I moved ({e})."))
         }
     }
 }

@@ -125,7 +125,13 @@ fn grounded_oracle_run_equals_the_evaluator_and_rewards_are_gear_totals() {
         })
         .unwrap();
         let rec = ev
-            .run_decisions(&set, &crate::policy::PixelOracleFactory::default(), None)
+            .run_decisions(
+                &set,
+                &crate::policy::PixelOracleFactory {
+                    config: cfg.oracle.clone(),
+                },
+                None,
+            )
             .unwrap()
             .records
             .remove(0);
@@ -348,4 +354,59 @@ fn anchor_set_survives_a_gear_set_round_trip() {
         assert_eq!(a.messages().unwrap(), b.messages().unwrap());
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The grounded env's own gold answer is never scored as a hallucination, a copy or a false motion
+/// claim by GEAR: its MOVE targets lie in the front panel (F_t of a gold MOVE) on navigable support,
+/// consecutive reasonings share fewer than `cross_copy_threshold` of their 4-grams, and the recall
+/// sentence reads back the executed motion. (With `front_panel_moves` off, 9 of 53 gold decisions on
+/// these episodes are penalised; before the motion sentence and the varied prose, one episode
+/// turned in place until its step budget ran out, every third reasoning a copy.)
+#[test]
+fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
+    let mut cfg = grounded_cfg(300);
+    cfg.nav.houses = Some(4);
+    let mut env = GroundedEnv::new(cfg.clone(), 0).unwrap();
+    let mut b = Bufs::new(env.batch_obs_spec());
+    let (mut decisions, mut moves, mut turns, mut successes) = (0, 0, 0, 0);
+    let mut seen = std::collections::BTreeSet::new();
+    let mut bad = Vec::new();
+    for seed in 0..40u64 {
+        env.reset(Some(seed), b.slot()).unwrap();
+        if !seen.insert(env.inner().episode().unwrap().episode_id.clone()) {
+            continue;
+        }
+        loop {
+            let gold = env.anchor_here().unwrap().gold.clone().unwrap();
+            match gold.action {
+                crate::protocol::Action::Move { .. } => moves += 1,
+                crate::protocol::Action::Turn { .. } => turns += 1,
+                crate::protocol::Action::Stop => {}
+            }
+            let r = env.step(&gold.to_text(), b.slot()).unwrap();
+            let s = &env.last_score().unwrap().breakdown;
+            decisions += 1;
+            if s.h_t || s.rho_cross >= cfg.gear.cross_copy_threshold || s.p_motion != 0.0 {
+                bad.push((seed, s.clone(), gold.to_text()));
+            }
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+        successes += env.inner().metrics().unwrap().success as u32;
+        if seen.len() == 6 {
+            break;
+        }
+    }
+    assert_eq!(seen.len(), 6, "distinct episodes drawn");
+    assert!(
+        moves >= 12 && turns >= 2,
+        "{moves} moves, {turns} turns in {decisions} decisions"
+    );
+    assert!(
+        bad.is_empty(),
+        "{} of {decisions} gold decisions penalised: {bad:#?}",
+        bad.len()
+    );
+    assert!(successes >= 5, "{successes} of 6 episodes succeed");
 }

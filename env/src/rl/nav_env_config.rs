@@ -326,7 +326,7 @@ impl PixelGoalEnvConfig {
 /// Configuration of [`crate::rl::GroundedEnv`] (and of live GEAR anchors): the task, the
 /// executor, the GEAR constants, the motion-check tolerances and the pixel oracle that supplies the
 /// gold decision at every state.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GroundedEnvConfig {
     /// Task settings.
@@ -337,8 +337,25 @@ pub struct GroundedEnvConfig {
     pub gear: crate::gear::GearConfig,
     /// Tolerances of the P_motion check.
     pub motion_tolerances: crate::protocol::MotionTolerances,
-    /// The pixel oracle (the gold decision of each anchor).
+    /// The pixel oracle (the gold decision of each anchor); by default with
+    /// [`front_panel_moves`](crate::policy::PixelOracleConfig::front_panel_moves), so that GEAR never
+    /// scores the gold itself as a hallucination.
     pub oracle: crate::policy::PixelOracleConfig,
+}
+
+impl Default for GroundedEnvConfig {
+    fn default() -> Self {
+        GroundedEnvConfig {
+            nav: NavEnvConfig::default(),
+            executor: crate::executor::ExecutorConfig::default(),
+            gear: crate::gear::GearConfig::default(),
+            motion_tolerances: crate::protocol::MotionTolerances::default(),
+            oracle: crate::policy::PixelOracleConfig {
+                front_panel_moves: true,
+                ..Default::default()
+            },
+        }
+    }
 }
 
 impl GroundedEnvConfig {

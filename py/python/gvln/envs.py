@@ -321,9 +321,13 @@ _DECISION_SECTIONS = ("executor", "gear", "motion_tolerances", "oracle")
 def decision_config_json(kind: str, config: dict[str, Any]) -> str:
     """The JSON config of a high-level Rust env from keyword arguments: ``NavEnvConfig`` fields at
     the top level, plus the sections ``executor`` (and for ``grounded``: ``gear``,
-    ``motion_tolerances``, ``oracle``) as dicts."""
+    ``motion_tolerances``, ``oracle``) as dicts. A grounded ``oracle`` dict keeps the grounded
+    default ``front_panel_moves=True`` unless it sets the key itself (the Rust field default is
+    ``False``, the evaluation policy's)."""
     sections = _DECISION_SECTIONS if kind == "grounded" else ("executor",)
     top = {k: config[k] for k in sections if k in config}
+    if kind == "grounded" and isinstance(top.get("oracle"), dict):
+        top["oracle"] = {"front_panel_moves": True, **top["oracle"]}
     nav = {k: v for k, v in config.items() if k not in sections}
     return json.dumps({**top, "nav": nav})
 
@@ -486,7 +490,9 @@ class GroundedEnv(_DecisionEnvBase):
     -1, moves nothing (one idle primitive step of the budget) and never raises.
     :meth:`prompt` gives the chat messages of the current decision, :meth:`gold_text` the oracle's
     answer. Keyword arguments: ``NavEnvConfig`` fields, ``executor``, ``gear`` (``GearConfig``),
-    ``motion_tolerances``, ``oracle`` (``PixelOracleConfig``)."""
+    ``motion_tolerances``, ``oracle`` (``PixelOracleConfig``). The gold MOVE targets lie in the
+    front panel (``oracle={"front_panel_moves": True}``, the default here), where GEAR looks for a
+    gold MOVE's target, so the gold never scores as a hallucination."""
 
     _kind = "grounded"
 
