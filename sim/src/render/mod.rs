@@ -8,6 +8,7 @@
 
 mod camera_spec;
 mod occlusion_tiles;
+mod plan_occluders;
 mod raster;
 mod render_scratch;
 mod renderer;

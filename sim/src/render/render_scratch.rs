@@ -4,6 +4,7 @@ use std::marker::PhantomData;
 use std::ops::{Deref, DerefMut};
 
 use crate::render::occlusion_tiles::OcclusionTiles;
+use crate::render::plan_occluders::PlanShadow;
 
 /// Sentinel triangle id: no surface at this pixel.
 pub(crate) const NO_TRIANGLE: u32 = u32::MAX;
@@ -75,6 +76,8 @@ pub struct RenderScratch {
     pub(crate) tiles: OcclusionTiles,
     /// Draw order: (nearest camera z of the group's box, group index).
     pub(crate) order: Vec<(f32, u32)>,
+    /// The walls' plan-view shadows round the last eye (shared by the cameras of a rig).
+    pub(crate) plan: PlanShadow,
 }
 
 impl RenderScratch {

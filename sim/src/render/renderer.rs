@@ -1,7 +1,9 @@
 //! [`Renderer`]: the software RGB-D-semantic rasterizer.
 //!
 //! Pipeline per frame (single-threaded; parallelism is across environments):
-//! 1. cull whole objects by their world bounding box against the view frustum;
+//! 1. cull whole objects by their world bounding box against the view frustum, and (scenes with
+//!    wall boxes) those wholly behind walls in plan view (`plan_occluders.rs`); groups go front
+//!    to back, skipped when the coarse occlusion tiles already hide their box;
 //! 2. per triangle: back-face cull with the world plane, transform to the optical frame, reject
 //!    triangles outside one frustum plane, clip against `z = near` (never dropped), project;
 //! 3. rasterize into a **visibility buffer** (1/z and triangle id per pixel only). 1/z comes from the
@@ -20,6 +22,7 @@ use gvln_scenes::{InstanceId, MeshTexture, Pattern, Scene, TriMesh};
 use crate::error::{Result, SimError};
 use crate::math::{Mat3, Pose, Vec3};
 use crate::render::camera_spec::CameraSpec;
+use crate::render::plan_occluders::PlanOccluders;
 use crate::render::raster::{self, RunShade, TriSetup, TEX_OFFSET};
 use crate::render::render_scratch::{RenderScratch, NO_TRIANGLE};
 use crate::render::rgbd_target::RgbdTarget;
@@ -152,6 +155,8 @@ pub struct Renderer {
     textures: &'static [u8],
     simd: bool,
     occlusion: bool,
+    /// Solid wall leaves for the plan-view culling (empty for a bare mesh).
+    plan: PlanOccluders,
 }
 
 /// Camera-space triangle vertex after projection: pixel coordinates (camera band).
@@ -164,7 +169,9 @@ struct Screen {
 impl Renderer {
     /// Triangulate a scene ([`TriMesh::from_scene`]) and prepare it.
     pub fn new(scene: &Scene) -> Renderer {
-        Renderer::from_mesh(TriMesh::from_scene(scene))
+        let mut r = Renderer::from_mesh(TriMesh::from_scene(scene));
+        r.plan = PlanOccluders::from_scene(scene);
+        r
     }
 
     /// Prepare an already triangulated mesh (world frame, outward CCW winding). Degenerate
@@ -285,10 +292,13 @@ impl Renderer {
             textures: shading::textures(),
             simd: raster::avx2_available(),
             occlusion: true,
+            plan: PlanOccluders::default(),
         }
     }
 
-    /// Use (`true`, the default) or skip occlusion culling: groups drawn front to back, and a
+    /// Use (`true`, the default) or skip occlusion culling: groups drawn front to back, a group
+    /// skipped when its box lies wholly behind the scene's walls in plan view (see
+    /// `plan_occluders.rs`; scenes with wall boxes only), and a
     /// triangle skipped when its largest possible 1/z is below every stored 1/z of the 16x16-pixel
     /// tiles its bounding box meets. Depth ties go to the lower triangle index either way, so both
     /// settings give bit-identical images; the switch exists for tests and benchmarks.
@@ -387,8 +397,17 @@ impl Renderer {
             }
         }
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let plan = !self.plan.is_empty();
+        if plan {
+            scratch
+                .plan
+                .prepare(&self.plan, frame.eye, frame.min_leaf_m, frame.max_leaf_m);
+        }
         for &(z, i) in &order {
             let obj = &self.objects[i as usize];
+            if plan && scratch.plan.hides(&self.plan, obj.center, obj.half) {
+                continue;
+            }
             if z > 1.01 * frame.near && self.group_hidden(frame, obj, scratch) {
                 continue;
             }
@@ -742,6 +761,11 @@ struct Frame {
     planes: [(Vec3, f32); 6],
     /// Component-wise |world-frame plane normal|, for box radii.
     planes_world_abs: [Vec3; 6],
+    /// Plan distance below which a wall may be cut by the near plane somewhere in the view: a point
+    /// at 3-D distance d in the frustum has camera z ≥ d · cos(half-diagonal angle).
+    min_leaf_m: f32,
+    /// Plan distance beyond which every point of a wall in the view is beyond the far plane.
+    max_leaf_m: f32,
 }
 
 impl Frame {
@@ -756,7 +780,12 @@ impl Frame {
             (Vec3::new(0.0, c.fy_px, c.cy_px), 0.0),
             (Vec3::new(0.0, -c.fy_px, h - c.cy_px), 0.0),
         ];
+        let tx = c.cx_px.max(w - c.cx_px) / c.fx_px;
+        let ty = c.cy_px.max(h - c.cy_px) / c.fy_px;
+        let cos_diag = 1.0 / (1.0 + tx * tx + ty * ty).sqrt();
         Frame {
+            min_leaf_m: 1.01 * c.near_m / cos_diag + 1e-4,
+            max_leaf_m: 1.01 * c.far_m / cos_diag + 1e-4,
             rot,
             rot_t: rot.transpose(),
             eye,

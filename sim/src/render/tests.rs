@@ -474,7 +474,7 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
         CameraSpec::from_hfov(65, 41, 60f32.to_radians(), 0.05, 20.0).unwrap(),
     ];
     let mut scratch = RenderScratch::default();
-    let (mut culled, mut frames) = (0u64, 0u64);
+    let (mut culled, mut plan_culled, mut frames) = (0u64, 0u64, 0u64);
     for seed in 0..6u64 {
         let scene = gen.generate(seed).unwrap();
         let culling = Renderer::new(&scene);
@@ -500,6 +500,7 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
                     r.render(cam, &pose, &mut t, &mut scratch).unwrap();
                     if r.occlusion_culling() && r.simd() == culling.simd() {
                         culled += scratch.tiles.skipped;
+                        plan_culled += std::mem::take(&mut scratch.plan.skipped);
                         frames += 1;
                     }
                     assert_eq!(got.id, want.id, "seed {seed} pose {k} turn {turn}");
@@ -513,9 +514,96 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
             }
         }
     }
-    // the comparison must not be vacuous: hidden rooms behind near walls are actually skipped
-    eprintln!("hidden screen triangles: {culled} over {frames} frames");
-    assert!(culled > 10 * frames, "{culled} occluded triangles in {frames} frames");
+    // the comparison must not be vacuous: hidden rooms behind near walls are actually skipped,
+    // whole groups behind walls in plan view and single triangles by the tiles
+    eprintln!("hidden: {plan_culled} groups in plan view, {culled} screen triangles, over {frames} frames");
+    assert!(
+        plan_culled > 10 * frames,
+        "{plan_culled} groups behind walls in {frames} frames"
+    );
+    assert!(culled > frames, "{culled} occluded triangles in {frames} frames");
+}
+
+/// The plan-view wall culling changes no pixel where it is most delicate: eyes a few centimetres
+/// from walls (inside the near-plane guard and just outside it), in door openings, near the floor
+/// and the ceiling, looking up and down at any heading, on one- and two-storey houses, with a
+/// narrow and a very wide lens and a far plane inside the house; and it is not vacuous there.
+#[test]
+fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
+    let one = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let two = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec {
+        storeys: 2,
+        ..Default::default()
+    })
+    .unwrap();
+    let cams = [
+        CameraSpec::from_hfov(48, 36, 79f32.to_radians(), 0.05, 20.0).unwrap(),
+        CameraSpec::from_hfov(40, 24, 150f32.to_radians(), 0.05, 20.0).unwrap(),
+        // a far plane inside the house: walls beyond it are left out of the shadows
+        CameraSpec::from_hfov(44, 30, 100f32.to_radians(), 0.05, 3.0).unwrap(),
+    ];
+    let mut rng = Pcg64Mcg::seed_from_u64(11);
+    let mut scratch = RenderScratch::default();
+    let (mut skipped, mut frames) = (0u64, 0u64);
+    for (gen, seeds) in [(&one, 0..4u64), (&two, 0..2)] {
+        for seed in seeds {
+            let scene = gen.generate(seed).unwrap();
+            let culling = Renderer::new(&scene);
+            let plain = Renderer::new(&scene).with_occlusion_culling(false);
+            let storey_z: Vec<f32> = scene.storeys.iter().map(|s| s.floor_z_m).collect();
+            let mut eyes = Vec::new();
+            for d in &scene.doors {
+                eyes.push([d.center_m[0], d.center_m[1]]);
+            }
+            for room in &scene.rooms {
+                let r = room.rects[0];
+                for _ in 0..3 {
+                    // a point on the rectangle's edge (a wall's centre line), pulled in by 3-30 cm
+                    let inset = rng.random_range(0.03..0.3f32);
+                    let x = rng.random_range(r.min_m[0]..r.max_m[0]);
+                    let y = rng.random_range(r.min_m[1]..r.max_m[1]);
+                    let p = match rng.random_range(0..4) {
+                        0 => [r.min_m[0] + inset, y],
+                        1 => [r.max_m[0] - inset, y],
+                        2 => [x, r.min_m[1] + inset],
+                        _ => [x, r.max_m[1] - inset],
+                    };
+                    eyes.push(p);
+                }
+            }
+            for (k, p) in eyes.iter().enumerate() {
+                let floor = storey_z.get(k % storey_z.len().max(1)).copied().unwrap_or(0.0);
+                let z = floor + rng.random_range(0.05..2.55f32);
+                let pose = optical_pose(
+                    Vec3::new(p[0], p[1], z),
+                    rng.random_range(-3.2..3.2f32),
+                    rng.random_range(-0.7..0.7f32),
+                );
+                let cam = &cams[k % 3];
+                let want = render_image(&plain, cam, &pose);
+                let n = cam.pixel_count();
+                let mut got = Image {
+                    rgb: vec![7; 3 * n],
+                    depth: vec![-1.0; n],
+                    id: vec![999; n],
+                };
+                let mut t =
+                    RgbdTarget::new(&mut got.rgb, &mut got.depth, &mut got.id, cam.width_px, cam.height_px).unwrap();
+                culling.render(cam, &pose, &mut t, &mut scratch).unwrap();
+                skipped += std::mem::take(&mut scratch.plan.skipped);
+                frames += 1;
+                assert_eq!(got.id, want.id, "seed {seed} eye {k} {pose:?}");
+                assert_eq!(got.rgb, want.rgb, "seed {seed} eye {k}");
+                assert!(got
+                    .depth
+                    .iter()
+                    .zip(&want.depth)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+            }
+        }
+    }
+    eprintln!("plan view: {skipped} groups skipped over {frames} frames");
+    assert!(skipped > 5 * frames, "{skipped} groups skipped in {frames} frames");
 }
 
 #[test]
