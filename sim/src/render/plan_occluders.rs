@@ -28,8 +28,10 @@ use gvln_scenes::{category, Scene, Shape};
 
 use crate::math::Vec3;
 
-/// Direction bins round the eye.
+/// Direction bins round the eye, uniform in [`pseudo_angle`].
 const BINS: usize = 4096;
+/// Width of a bin in pseudo-angle units (a full turn is 4).
+const BIN_WIDTH: f32 = 4.0 / BINS as f32;
 /// Bins per summary chunk.
 const CHUNK: usize = 16;
 /// Leaves are shortened by this at both ends, metres.
@@ -64,7 +66,7 @@ pub(crate) struct PlanOccluders {
     /// scene never reads bins built for this one.
     id: u64,
     leaves: Vec<Leaf>,
-    /// Unit direction of bin edge `i` (angle `i * 2π / BINS - π`).
+    /// Unit direction of bin edge `i` (pseudo-angle `i * 4 / BINS`, see [`pseudo_angle`]).
     dirs: Vec<[f32; 2]>,
     /// Its reciprocal components (infinite where a component is 0).
     inv_dirs: Vec<[f32; 2]>,
@@ -107,12 +109,7 @@ impl PlanOccluders {
         let dirs = if leaves.is_empty() {
             Vec::new()
         } else {
-            (0..BINS)
-                .map(|i| {
-                    let a = i as f64 * std::f64::consts::TAU / BINS as f64 - std::f64::consts::PI;
-                    [a.cos() as f32, a.sin() as f32]
-                })
-                .collect()
+            (0..BINS).map(|i| direction_of(i as f64 * BIN_WIDTH as f64)).collect()
         };
         static NEXT_ID: AtomicU64 = AtomicU64::new(1);
         PlanOccluders {
@@ -129,31 +126,80 @@ impl PlanOccluders {
     }
 }
 
-/// The binned wall shadows round one eye (per-thread, rebuilt when the eye moves).
+/// The binned wall shadows round one eye (per-thread). [`PlanShadow::prepare`] only lists the leaves
+/// in view of the eye, nearest first; a chunk of bins is filled the first time a query needs it
+/// (mostly the bins in front of the cameras), from the nearest leaves until the chunk is covered
+/// by leaves nearer than the next one.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PlanShadow {
-    /// Occluder set, eye position and nearest allowed leaf distance (bits) of the bins.
+    /// Occluder set, eye position, nearest and farthest allowed leaf distance (bits) of the bins.
     key: Option<(u64, [u32; 5])>,
     eye: [f32; 3],
+    /// The leaves in use, by plan distance.
+    views: Vec<LeafView>,
     /// Per bin: crossing distance of its nearest covering leaf (infinite: none), its height range.
     w: Vec<f32>,
     z0: Vec<f32>,
     z1: Vec<f32>,
-    /// Per chunk of `CHUNK` bins: the largest distance, the highest bottom, the lowest top.
+    /// Per chunk of `CHUNK` bins: filled yet; the largest distance, highest bottom, lowest top.
+    filled: Vec<bool>,
     chunk: Vec<(f32, f32, f32)>,
-    /// The smallest distance of any bin: nothing nearer is behind a leaf.
-    w_min: f32,
     /// Groups skipped since the counter was last read (for tests).
     pub(crate) skipped: u64,
 }
 
-/// Shortest wrap of an angle difference into `[-π, π]`.
+/// A leaf as seen from the eye.
+#[derive(Clone, Copy, Debug)]
+struct LeafView {
+    /// Plan distance from the eye to the leaf's box (no crossing distance is smaller).
+    d: f32,
+    /// The bins `k0..k0 + len` (unwrapped, `k0` in `0..BINS`) it covers entirely.
+    k0: i64,
+    len: i64,
+    /// Centre line offset from the eye along its normal axis (0 = x, 1 = y).
+    off: f32,
+    axis: usize,
+    z0: f32,
+    z1: f32,
+}
+
+/// Pseudo-angle of the plan direction `(dx, dy)` (not both 0) in `[0, 4)`: 0 along +x, 1 along +y,
+/// 2 along -x, 3 along -y, increasing counter-clockwise like the angle, without a trigonometric call.
+fn pseudo_angle(dx: f32, dy: f32) -> f32 {
+    if dy >= 0.0 {
+        if dx >= 0.0 {
+            dy / (dx + dy)
+        } else {
+            1.0 - dx / (dy - dx)
+        }
+    } else if dx < 0.0 {
+        2.0 - dy / (-dx - dy)
+    } else {
+        3.0 + dx / (dx - dy)
+    }
+}
+
+/// The unit direction of pseudo-angle `p` (in `[0, 4]`).
+fn direction_of(p: f64) -> [f32; 2] {
+    let v = if p < 1.0 {
+        [1.0 - p, p]
+    } else if p < 2.0 {
+        [1.0 - p, 2.0 - p]
+    } else if p < 3.0 {
+        [p - 3.0, 2.0 - p]
+    } else {
+        [p - 3.0, p - 4.0]
+    };
+    let n = v[0].hypot(v[1]);
+    [(v[0] / n) as f32, (v[1] / n) as f32]
+}
+
+/// Shortest wrap of a pseudo-angle difference into `[-2, 2]` (half a turn).
 fn wrap(a: f32) -> f32 {
-    use std::f32::consts::{PI, TAU};
-    if a > PI {
-        a - TAU
-    } else if a < -PI {
-        a + TAU
+    if a > 2.0 {
+        a - 4.0
+    } else if a < -2.0 {
+        a + 4.0
     } else {
         a
     }
@@ -166,11 +212,16 @@ fn rect_distance(p: [f32; 2], lo: [f32; 2], hi: [f32; 2]) -> f32 {
     dx.hypot(dy)
 }
 
+/// Bin index of an unwrapped bin number.
+fn bin_index(k: i64) -> usize {
+    k.rem_euclid(BINS as i64) as usize
+}
+
 impl PlanShadow {
-    /// Bin the shadows of `occ` round `eye`, leaving out leaves nearer (plan) than `min_leaf_m`
-    /// and farther than `max_leaf_m` (they and what lies behind them are beyond the far plane
-    /// wherever they are in view); kept as they are when the last call had the same arguments (the
-    /// cameras of a rig).
+    /// List the leaves of `occ` for binning round `eye`, leaving out leaves nearer (plan) than
+    /// `min_leaf_m` and farther than `max_leaf_m` (they and what lies behind them are beyond the far
+    /// plane wherever they are in view); kept as they are when the last call had the same
+    /// arguments (the cameras of a rig).
     pub(crate) fn prepare(&mut self, occ: &PlanOccluders, eye: Vec3, min_leaf_m: f32, max_leaf_m: f32) {
         let key = (
             occ.id,
@@ -187,19 +238,14 @@ impl PlanShadow {
         }
         self.key = Some(key);
         self.eye = [eye.x, eye.y, eye.z];
-        self.w.clear();
-        self.w.resize(BINS, f32::INFINITY);
-        self.z0.resize(BINS, 0.0);
-        self.z1.resize(BINS, 0.0);
-        let bw = std::f32::consts::TAU / BINS as f32;
-        let pi = std::f32::consts::PI;
         let e = [eye.x, eye.y];
+        self.views.clear();
         for l in &occ.leaves {
             if !(eye.z > l.z0 + Z_MARGIN_M && eye.z < l.z1 - Z_MARGIN_M) {
                 continue;
             }
             let d = rect_distance(e, l.lo, l.hi);
-            if d <= min_leaf_m || d > max_leaf_m {
+            if !(d > min_leaf_m && d <= max_leaf_m) {
                 continue;
             }
             let (a, b) = if l.along_x {
@@ -207,42 +253,82 @@ impl PlanShadow {
             } else {
                 ([l.line, l.u0], [l.line, l.u1])
             };
-            let aa = (a[1] - e[1]).atan2(a[0] - e[0]);
-            let ab = (b[1] - e[1]).atan2(b[0] - e[0]);
-            let d = wrap(ab - aa);
-            let (start, span) = if d >= 0.0 { (aa, d) } else { (ab, -d) };
+            let pa = pseudo_angle(a[0] - e[0], a[1] - e[1]);
+            let pb = pseudo_angle(b[0] - e[0], b[1] - e[1]);
+            let turn = wrap(pb - pa);
+            let (start, span) = if turn >= 0.0 { (pa, turn) } else { (pb, -turn) };
             // the bins entirely inside the leaf's angular span
-            let k0 = ((start + pi) / bw).ceil() as i64;
-            let k1 = ((start + span + pi) / bw).floor() as i64;
+            let k0 = (start / BIN_WIDTH).ceil() as i64;
+            let k1 = ((start + span) / BIN_WIDTH).floor() as i64;
+            if k1 <= k0 {
+                continue;
+            }
             let (off, axis) = if l.along_x {
                 (l.line - e[1], 1)
             } else {
                 (l.line - e[0], 0)
             };
-            let cross = |k: i64| off * occ.inv_dirs[k.rem_euclid(BINS as i64) as usize][axis];
-            if k1 <= k0 {
-                continue;
+            self.views.push(LeafView {
+                d,
+                k0: k0.rem_euclid(BINS as i64),
+                len: k1 - k0,
+                off,
+                axis,
+                z0: l.z0,
+                z1: l.z1,
+            });
+        }
+        self.views.sort_unstable_by(|a, b| a.d.total_cmp(&b.d));
+        self.w.resize(BINS, f32::INFINITY);
+        self.z0.resize(BINS, 0.0);
+        self.z1.resize(BINS, 0.0);
+        self.chunk.resize(BINS / CHUNK, (f32::INFINITY, 0.0, 0.0));
+        self.filled.clear();
+        self.filled.resize(BINS / CHUNK, false);
+    }
+
+    /// Fill chunk `c` if not done yet: per bin the nearest leaf covering it entirely.
+    fn ensure(&mut self, occ: &PlanOccluders, c: usize) {
+        if self.filled[c] {
+            return;
+        }
+        self.filled[c] = true;
+        let base = (c * CHUNK) as i64;
+        let bins = c * CHUNK..(c + 1) * CHUNK;
+        self.w[bins.clone()].fill(f32::INFINITY);
+        let mut most = f32::INFINITY;
+        for v in &self.views {
+            // every bin already holds a leaf nearer than anything this or a later leaf can offer
+            if most <= v.d {
+                break;
             }
-            let mut prev = cross(k0);
-            for k in k0..k1 {
-                let next = cross(k + 1);
-                let w = prev.max(next);
-                prev = next;
-                let i = k.rem_euclid(BINS as i64) as usize;
-                if w > 0.0 && w < self.w[i] {
-                    (self.w[i], self.z0[i], self.z1[i]) = (w, l.z0, l.z1);
+            let mut changed = false;
+            for shift in [0, BINS as i64] {
+                let (ka, kb) = (v.k0.max(base + shift), (v.k0 + v.len).min(base + shift + CHUNK as i64));
+                for k in ka..kb {
+                    let cross = |j: i64| v.off * occ.inv_dirs[bin_index(j)][v.axis];
+                    let w = cross(k).max(cross(k + 1));
+                    let i = (k - shift) as usize;
+                    if w > 0.0 && w < self.w[i] {
+                        (self.w[i], self.z0[i], self.z1[i]) = (w, v.z0, v.z1);
+                        changed = true;
+                    }
                 }
             }
+            if changed {
+                most = self.w[bins.clone()].iter().fold(0.0f32, |m, &x| m.max(x));
+            }
         }
-        self.w_min = self.w.iter().fold(f32::INFINITY, |m, &v| m.min(v));
-        self.chunk.clear();
-        for c in 0..BINS / CHUNK {
-            let r = c * CHUNK..(c + 1) * CHUNK;
-            let w = self.w[r.clone()].iter().fold(0.0f32, |m, &v| m.max(v));
-            let z0 = self.z0[r.clone()].iter().fold(f32::MIN, |m, &v| m.max(v));
-            let z1 = self.z1[r].iter().fold(f32::MAX, |m, &v| m.min(v));
-            self.chunk.push((w, z0, z1));
-        }
+        let z0 = self.z0[bins.clone()].iter().fold(f32::MIN, |m, &x| m.max(x));
+        let z1 = self.z1[bins].iter().fold(f32::MAX, |m, &x| m.min(x));
+        self.chunk[c] = (most, z0, z1);
+    }
+
+    /// Bin `k` (unwrapped) after filling its chunk.
+    fn bin(&mut self, occ: &PlanOccluders, k: i64) -> (f32, f32, f32) {
+        let i = bin_index(k);
+        self.ensure(occ, i / CHUNK);
+        (self.w[i], self.z0[i], self.z1[i])
     }
 
     /// Whether every point of the world box (`center`, `half`) is hidden behind the binned leaves.
@@ -260,40 +346,41 @@ impl PlanShadow {
                 && ez + t * (lo.z - ez) >= z0 + Z_MARGIN_M
                 && ez + t * (hi.z - ez) <= z1 - Z_MARGIN_M
         };
-        if !behind(self.w_min, f32::MIN, f32::MAX, d_near) {
+        // no crossing distance is below the nearest leaf's plan distance
+        match self.views.first() {
+            Some(v) if behind(v.d, f32::MIN, f32::MAX, d_near) => {}
+            _ => return false,
+        }
+        let (cx, cy) = (center.x - ex, center.y - ey);
+        let pc = pseudo_angle(cx, cy);
+        if !pc.is_finite() {
             return false;
         }
-        let bw = std::f32::consts::TAU / BINS as f32;
-        let pi = std::f32::consts::PI;
-        let ac = (center.y - ey).atan2(center.x - ex);
         // A visible group usually shows in the direction of its centre, where the ray meets its box
         // (the centre is inside it) at a point no nearer than the box's nearest in that bin.
         {
-            let kc = ((ac + pi) / bw).floor() as i64;
-            let i = kc.rem_euclid(BINS as i64) as usize;
-            let (cx, cy) = (center.x - ex, center.y - ey);
+            let (w, z0, z1) = self.bin(occ, (pc / BIN_WIDTH).floor() as i64);
             let len = cx.hypot(cy);
             let t = ray_entry([ex, ey], [cx / len, cy / len], [lo.x, lo.y], [hi.x, hi.y]);
-            if t.is_none_or(|t| !behind(self.w[i], self.z0[i], self.z1[i], t.max(d_near))) {
+            if t.is_none_or(|t| !behind(w, z0, z1, t.max(d_near))) {
                 return false;
             }
         }
         let corners = [[lo.x, lo.y], [hi.x, lo.y], [lo.x, hi.y], [hi.x, hi.y]];
         // corner directions in bin units, unwrapped round the centre's direction
-        let q = corners.map(|[x, y]| (ac + wrap((y - ey).atan2(x - ex) - ac) + pi) / bw);
+        let q = corners.map(|[x, y]| (pc + wrap(pseudo_angle(x - ex, y - ey) - pc)) / BIN_WIDTH);
         let qmin = q.iter().fold(f32::MAX, |m, &v| m.min(v));
         let qmax = q.iter().fold(f32::MIN, |m, &v| m.max(v));
         if !(qmin.is_finite() && qmax.is_finite()) {
             return false;
         }
-        // a thousandth of a bin more on both sides: atan2's rounding never drops an edge bin
+        // a thousandth of a bin more on both sides: rounding never drops an edge bin
         let (k0, k1) = ((qmin - 1e-3).floor() as i64, (qmax + 1e-3).floor() as i64);
-        // the nearest plan distance of the box within bins ka..kb (infinite: the box misses them)
+        // the nearest plan distance of the box within bins ka..=kb (infinite: the box misses them)
         let in_bins = |ka: i64, kb: i64| {
             let mut d = f32::INFINITY;
             for j in [ka, kb + 1] {
-                let [dx, dy] = occ.dirs[j.rem_euclid(BINS as i64) as usize];
-                if let Some(t) = ray_entry([ex, ey], [dx, dy], [lo.x, lo.y], [hi.x, hi.y]) {
+                if let Some(t) = ray_entry([ex, ey], occ.dirs[bin_index(j)], [lo.x, lo.y], [hi.x, hi.y]) {
                     d = d.min(t);
                 }
             }
@@ -309,19 +396,17 @@ impl PlanShadow {
                 d
             }
         };
-        let bin = |k: i64| {
-            let i = k.rem_euclid(BINS as i64) as usize;
-            (self.w[i], self.z0[i], self.z1[i])
-        };
         // chunk by chunk (aligned to CHUNK, clipped to k0..=k1): the chunk's summary against the
         // box's nearest distance overall, then inside the chunk's wedge, then bin by bin
         let mut ka = k0;
         while ka <= k1 {
             let kb = (ka.div_euclid(CHUNK as i64) * CHUNK as i64 + CHUNK as i64 - 1).min(k1);
+            let c = bin_index(ka) / CHUNK;
+            self.ensure(occ, c);
             let whole = ka.rem_euclid(CHUNK as i64) == 0 && kb - ka + 1 == CHUNK as i64;
             let mut d_chunk = None;
             if whole {
-                let (w, z0, z1) = self.chunk[ka.rem_euclid(BINS as i64) as usize / CHUNK];
+                let (w, z0, z1) = self.chunk[c];
                 if behind(w, z0, z1, d_near) {
                     ka = kb + 1;
                     continue;
@@ -336,7 +421,8 @@ impl PlanShadow {
                 }
             }
             for k in ka..=kb {
-                let (w, z0, z1) = bin(k);
+                let i = bin_index(k);
+                let (w, z0, z1) = (self.w[i], self.z0[i], self.z1[i]);
                 if behind(w, z0, z1, d_near) {
                     continue;
                 }
@@ -375,4 +461,33 @@ fn ray_entry(e: [f32; 2], dir: [f32; 2], lo: [f32; 2], hi: [f32; 2]) -> Option<f
         }
     }
     (t0 <= t1).then_some(t0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pseudo_angles_increase_with_the_angle_and_invert() {
+        let mut last = -1.0f32;
+        for i in 0..3600 {
+            let a = (i as f64 / 10.0).to_radians();
+            let p = pseudo_angle(a.cos() as f32, a.sin() as f32);
+            assert!((0.0..4.0).contains(&p) && p >= last, "{i}: {p} after {last}");
+            last = p;
+            let d = direction_of(p as f64);
+            assert!(
+                (d[0] as f64 - a.cos()).abs() < 1e-5 && (d[1] as f64 - a.sin()).abs() < 1e-5,
+                "{i}: {d:?}"
+            );
+        }
+        for (v, p) in [
+            ([1.0, 0.0], 0.0),
+            ([0.0, 2.0], 1.0),
+            ([-3.0, 0.0], 2.0),
+            ([0.0, -1.0], 3.0),
+        ] {
+            assert_eq!(pseudo_angle(v[0], v[1]), p);
+        }
+    }
 }

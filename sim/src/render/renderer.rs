@@ -55,6 +55,27 @@ struct TriShade {
     instance: InstanceId,
 }
 
+impl TriShade {
+    /// Every field's bits: equal keys shade every pixel alike.
+    fn key(&self) -> [u32; 12] {
+        let b = |v: f32| v.to_bits();
+        [
+            b(self.k[0]),
+            b(self.k[1]),
+            b(self.k[2]),
+            b(self.tex_u.x),
+            b(self.tex_u.y),
+            b(self.tex_u.z),
+            b(self.tex_v.x),
+            b(self.tex_v.y),
+            b(self.tex_v.z),
+            self.tex.unwrap_or(u32::MAX),
+            self.uv.unwrap_or(u32::MAX),
+            u32::from(self.instance),
+        ]
+    }
+}
+
 /// The affine map from world points on a textured triangle's plane to texel coordinates.
 #[derive(Clone, Copy, Debug)]
 struct UvMap {
@@ -112,6 +133,11 @@ const OCCLUSION_TEST_MIN_PX: usize = 64;
 /// Largest pixel bounding box (pixels) drawn by testing each pixel instead of row spans.
 const TINY_TRIANGLE_PX: usize = 4;
 
+/// Smallest camera (pixels) for which groups are culled behind walls in plan view: interleaved
+/// timings on generated houses, one camera per eye, had 107x86 and 160x128 4-9% slower with it and
+/// 320x256 6% faster (with the shared binning of a three-camera rig, more).
+const PLAN_CULLING_MIN_PX: u32 = 32_768;
+
 /// Triangles per frustum-culling group (a box has 12).
 const CULL_GROUP_TRIANGLES: u32 = 12;
 
@@ -148,6 +174,9 @@ const CULL_GROUP_TRIANGLES: u32 = 12;
 pub struct Renderer {
     geom: Vec<TriGeom>,
     shade: Vec<TriShade>,
+    /// Per triangle: the first triangle with bit-identical shading (coplanar faces of one
+    /// material), so the resolve shades a row's run across them at once.
+    shade_key: Vec<u32>,
     objects: Vec<ObjectBounds>,
     /// Texel maps of textured mesh triangles, and their images.
     uv_maps: Vec<UvMap>,
@@ -157,6 +186,8 @@ pub struct Renderer {
     occlusion: bool,
     /// Solid wall leaves for the plan-view culling (empty for a bare mesh).
     plan: PlanOccluders,
+    /// Smallest camera (pixels) culled in plan view ([`PLAN_CULLING_MIN_PX`]; tests lower it).
+    plan_min_px: u32,
 }
 
 /// Camera-space triangle vertex after projection: pixel coordinates (camera band).
@@ -283,9 +314,16 @@ impl Renderer {
         if (covered as usize) < mesh.len() {
             chunked(covered..mesh.len() as u32, &mut geom, &mut shade);
         }
+        let mut first = std::collections::HashMap::new();
+        let shade_key = shade
+            .iter()
+            .enumerate()
+            .map(|(t, s)| *first.entry(s.key()).or_insert(t as u32))
+            .collect();
         Renderer {
             geom,
             shade,
+            shade_key,
             objects,
             uv_maps,
             mesh_textures: mesh.textures,
@@ -293,6 +331,7 @@ impl Renderer {
             simd: raster::avx2_available(),
             occlusion: true,
             plan: PlanOccluders::default(),
+            plan_min_px: PLAN_CULLING_MIN_PX,
         }
     }
 
@@ -304,6 +343,13 @@ impl Renderer {
     /// settings give bit-identical images; the switch exists for tests and benchmarks.
     pub fn with_occlusion_culling(mut self, enabled: bool) -> Renderer {
         self.occlusion = enabled;
+        self
+    }
+
+    /// Cull in plan view from this camera size on (tests: small cameras exercise it too).
+    #[cfg(test)]
+    pub(crate) fn with_plan_min_px(mut self, px: u32) -> Renderer {
+        self.plan_min_px = px;
         self
     }
 
@@ -397,7 +443,8 @@ impl Renderer {
             }
         }
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let plan = !self.plan.is_empty();
+        // on small images the fill it saves costs less than the test (measured)
+        let plan = !self.plan.is_empty() && frame.w * frame.h >= self.plan_min_px;
         if plan {
             scratch
                 .plan
@@ -564,13 +611,13 @@ impl Renderer {
                 let t = ids[x];
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: AVX2 was detected; ids has PAD elements past every row.
-                let e = if self.simd {
+                let mut e = if self.simd {
                     unsafe { raster::avx2::run_end(ids, x, w) }
                 } else {
                     run_end(ids, x, w)
                 };
                 #[cfg(not(target_arch = "x86_64"))]
-                let e = run_end(ids, x, w);
+                let mut e = run_end(ids, x, w);
                 if t == NO_TRIANGLE {
                     for c in rgb[3 * x..3 * e].chunks_exact_mut(3) {
                         c.copy_from_slice(&BACKGROUND_RGB);
@@ -579,6 +626,20 @@ impl Renderer {
                     inst[x..e].fill(0);
                     x = e;
                     continue;
+                }
+                // runs of triangles shaded alike (a face's two triangles) are one run
+                let key = self.shade_key[t as usize];
+                while e < w && ids[e] != NO_TRIANGLE && self.shade_key[ids[e] as usize] == key {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: as above.
+                    let next = if self.simd {
+                        unsafe { raster::avx2::run_end(ids, e, w) }
+                    } else {
+                        run_end(ids, e, w)
+                    };
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let next = run_end(ids, e, w);
+                    e = next;
                 }
                 let s = &self.shade[t as usize];
                 if let Some(ui) = s.uv {
@@ -784,8 +845,10 @@ impl Frame {
         let ty = c.cy_px.max(h - c.cy_px) / c.fy_px;
         let cos_diag = 1.0 / (1.0 + tx * tx + ty * ty).sqrt();
         Frame {
-            min_leaf_m: 1.01 * c.near_m / cos_diag + 1e-4,
-            max_leaf_m: 1.01 * c.far_m / cos_diag + 1e-4,
+            // rounded up (to 1 cm, 1 m) so the cameras of a rig, whose principal points may differ,
+            // share one binning of the shadows; larger is safe for both
+            min_leaf_m: ((1.01 * c.near_m / cos_diag + 1e-4) * 100.0).ceil() / 100.0,
+            max_leaf_m: (1.01 * c.far_m / cos_diag + 1e-4).ceil(),
             rot,
             rot_t: rot.transpose(),
             eye,
@@ -844,5 +907,84 @@ impl Frame {
         self.planes[..2]
             .iter()
             .any(|(n, o)| p.iter().all(|q| n.dot(*q) + o < 0.0))
+    }
+}
+
+#[cfg(test)]
+mod run_tests {
+    use super::*;
+    use crate::render::tests::optical_pose;
+
+    /// The resolve shades a row's run across triangles shaded alike at once; every pixel must still
+    /// get exactly the colour and depth of its own triangle, computed pixel by pixel here.
+    #[test]
+    fn merged_runs_shade_each_pixel_as_its_own_triangle() {
+        let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+        let cam = CameraSpec::from_hfov(97, 61, 70f32.to_radians(), 0.05, 10.0).unwrap();
+        let (w, h) = (97usize, 61usize);
+        let (mut merged, mut checked) = (0u64, 0u64);
+        for seed in 0..3u64 {
+            let scene = gen.generate(seed).unwrap();
+            for simd in [true, false] {
+                let r = Renderer::new(&scene).with_simd(simd);
+                for (k, room) in scene.rooms.iter().enumerate() {
+                    let c = room.rects[0].center_m();
+                    let pose = optical_pose(Vec3::new(c[0], c[1], 1.25), 1.1 * k as f32, 0.3);
+                    let (mut rgb, mut depth, mut inst) = (vec![0u8; 3 * w * h], vec![0f32; w * h], vec![0u16; w * h]);
+                    let mut t = RgbdTarget::new(&mut rgb, &mut depth, &mut inst, w as u32, h as u32).unwrap();
+                    let mut scratch = RenderScratch::default();
+                    r.render(&cam, &pose, &mut t, &mut scratch).unwrap();
+                    let f = Frame::new(&cam, Mat3::from_quat(pose.rotation.normalize()), pose.translation);
+                    let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
+                    for y in 0..h {
+                        let yn = (y as f32 + 0.5 - f.cy) / f.fy;
+                        let row_dir = f.rot * Vec3::new((0.5 - f.cx) / f.fx, yn, 1.0);
+                        for x in 0..w {
+                            let tri = scratch.tri[y * w + x];
+                            if tri == NO_TRIANGLE {
+                                continue;
+                            }
+                            if x > 0 {
+                                let prev = scratch.tri[y * w + x - 1];
+                                if prev != tri
+                                    && prev != NO_TRIANGLE
+                                    && r.shade_key[prev as usize] == r.shade_key[tri as usize]
+                                {
+                                    merged += 1;
+                                }
+                            }
+                            let s = &r.shade[tri as usize];
+                            if s.uv.is_some() {
+                                continue;
+                            }
+                            let run = RunShade {
+                                k: s.k,
+                                cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
+                                au: s.tex_u.dot(row_dir),
+                                bu: s.tex_u.dot(step),
+                                cv: s.tex_v.dot(f.eye) + TEX_OFFSET,
+                                av: s.tex_v.dot(row_dir),
+                                bv: s.tex_v.dot(step),
+                                tex: s.tex,
+                            };
+                            let (col, z) = raster::shade_scalar(&run, x, scratch.inv_z[y * w + x], r.textures);
+                            let o = y * w + x;
+                            assert_eq!(
+                                &rgb[3 * o..3 * o + 3],
+                                &col.to_le_bytes()[..3],
+                                "seed {seed} ({x},{y}) simd {simd}"
+                            );
+                            assert_eq!(depth[o].to_bits(), z.to_bits());
+                            assert_eq!(inst[o], s.instance);
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            checked > 50_000 && merged > 1_000,
+            "{checked} pixels checked, {merged} merged run joins"
+        );
     }
 }

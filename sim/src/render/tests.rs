@@ -477,11 +477,12 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
     let (mut culled, mut plan_culled, mut frames) = (0u64, 0u64, 0u64);
     for seed in 0..6u64 {
         let scene = gen.generate(seed).unwrap();
-        let culling = Renderer::new(&scene);
+        // small cameras: plan-view culling lowered to them
+        let culling = Renderer::new(&scene).with_plan_min_px(0);
         assert!(culling.occlusion_culling());
         let plain = Renderer::new(&scene).with_occlusion_culling(false);
         let plain_scalar = Renderer::new(&scene).with_occlusion_culling(false).with_simd(false);
-        let culling_scalar = Renderer::new(&scene).with_simd(false);
+        let culling_scalar = Renderer::new(&scene).with_simd(false).with_plan_min_px(0);
         for (k, base) in room_poses(&scene, 0.2).iter().enumerate().take(4) {
             for turn in 0..3 {
                 let yaw = Rot3::from_rotation_z(2.1 * turn as f32);
@@ -527,7 +528,8 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
 /// The plan-view wall culling changes no pixel where it is most delicate: eyes a few centimetres
 /// from walls (inside the near-plane guard and just outside it), in door openings, near the floor
 /// and the ceiling, looking up and down at any heading, on one- and two-storey houses, with a
-/// narrow and a very wide lens and a far plane inside the house; and it is not vacuous there.
+/// narrow and a very wide lens and a far plane inside the house, and at the default size threshold;
+/// and it is not vacuous there.
 #[test]
 fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
     let one = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
@@ -541,14 +543,16 @@ fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
         CameraSpec::from_hfov(40, 24, 150f32.to_radians(), 0.05, 20.0).unwrap(),
         // a far plane inside the house: walls beyond it are left out of the shadows
         CameraSpec::from_hfov(44, 30, 100f32.to_radians(), 0.05, 3.0).unwrap(),
+        // the smallest camera culled at the default threshold
+        CameraSpec::from_hfov(256, 128, 90f32.to_radians(), 0.05, 10.0).unwrap(),
     ];
     let mut rng = Pcg64Mcg::seed_from_u64(11);
     let mut scratch = RenderScratch::default();
-    let (mut skipped, mut frames) = (0u64, 0u64);
+    let (mut skipped, mut frames, mut skipped_default, mut frames_default) = (0u64, 0u64, 0u64, 0u64);
     for (gen, seeds) in [(&one, 0..4u64), (&two, 0..2)] {
         for seed in seeds {
             let scene = gen.generate(seed).unwrap();
-            let culling = Renderer::new(&scene);
+            let (culling, small) = (Renderer::new(&scene), Renderer::new(&scene).with_plan_min_px(0));
             let plain = Renderer::new(&scene).with_occlusion_culling(false);
             let storey_z: Vec<f32> = scene.storeys.iter().map(|s| s.floor_z_m).collect();
             let mut eyes = Vec::new();
@@ -579,7 +583,8 @@ fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
                     rng.random_range(-3.2..3.2f32),
                     rng.random_range(-0.7..0.7f32),
                 );
-                let cam = &cams[k % 3];
+                let cam = &cams[k % 4];
+                let culling = if k % 4 == 3 { &culling } else { &small };
                 let want = render_image(&plain, cam, &pose);
                 let n = cam.pixel_count();
                 let mut got = Image {
@@ -590,8 +595,11 @@ fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
                 let mut t =
                     RgbdTarget::new(&mut got.rgb, &mut got.depth, &mut got.id, cam.width_px, cam.height_px).unwrap();
                 culling.render(cam, &pose, &mut t, &mut scratch).unwrap();
-                skipped += std::mem::take(&mut scratch.plan.skipped);
-                frames += 1;
+                let s = std::mem::take(&mut scratch.plan.skipped);
+                (skipped, frames) = (skipped + s, frames + 1);
+                if k % 4 == 3 {
+                    (skipped_default, frames_default) = (skipped_default + s, frames_default + 1);
+                }
                 assert_eq!(got.id, want.id, "seed {seed} eye {k} {pose:?}");
                 assert_eq!(got.rgb, want.rgb, "seed {seed} eye {k}");
                 assert!(got
@@ -602,8 +610,12 @@ fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
             }
         }
     }
-    eprintln!("plan view: {skipped} groups skipped over {frames} frames");
+    eprintln!("plan view: {skipped} groups skipped over {frames} frames ({skipped_default} over {frames_default} at the default threshold)");
     assert!(skipped > 5 * frames, "{skipped} groups skipped in {frames} frames");
+    assert!(
+        skipped_default > 5 * frames_default,
+        "{skipped_default} in {frames_default} frames"
+    );
 }
 
 #[test]
