@@ -352,6 +352,22 @@ fn corrupted_copies_fail_the_audit() {
         std::fs::write(&p, format!("{v}\n{rest}")).unwrap();
     });
     assert!(t.contains("leaves the export directory"), "{t}");
+    let t = edit("resized-image", &|d| {
+        // a valid PNG of another size in place of the first row's image
+        let rows: Vec<serde_json::Value> =
+            serde_json::from_slice(&std::fs::read(d.join("sharegpt.json")).unwrap()).unwrap();
+        let p = rows[0]["images"][0].as_str().unwrap().to_owned();
+        let mut bytes = Vec::new();
+        let mut enc = png::Encoder::new(&mut bytes, 12, 5);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.write_header()
+            .unwrap()
+            .write_image_data(&[90u8; 12 * 5 * 3])
+            .unwrap();
+        std::fs::write(d.join(&p), bytes).unwrap();
+    });
+    assert!(t.contains("12x5 px") && t.contains("960x256 px"), "{t}");
     let t = edit("empty", &|d| std::fs::write(d.join("samples.jsonl"), "").unwrap());
     assert!(t.contains("no samples"), "{t}");
 }

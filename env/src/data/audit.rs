@@ -8,13 +8,14 @@
 //! * the response passes [`SampleFilter::check_response`] with the recorded motion of `samples.jsonl`: the
 //!   protocol parser (tags, coordinates in [0, 1000]², one `<target>` equal to the JSON target), the four
 //!   stages, the P_motion sentence, action agreement, no leak phrase;
-//! * every image path exists under `DIR` and decodes as a PNG (each file decoded once);
+//! * every image path exists under `DIR` and decodes as a PNG (each file decoded once), all of one size
+//!   (every image is a stitched view of the one rig; another size is a replaced or resized file);
 //! * the format rows agree with `samples.jsonl` (same count, same response, same images);
 //! * every episode has a STOP sample;
 //! * `gear_prompts.jsonl` rows name anchors of `gear/` and their images exist.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -80,8 +81,11 @@ fn leaves_dir(p: &str) -> bool {
     Path::new(p).is_absolute() || p.split('/').any(|c| c == "..")
 }
 
+/// A decoded PNG's width and height, or why it does not decode.
+type PngSize = std::result::Result<(u32, u32), String>;
+
 /// Decodes a PNG fully (8-bit RGB, as the export writes); `Err` says why it fails.
-fn decode_png(path: &Path) -> std::result::Result<(u32, u32), String> {
+fn decode_png(path: &Path) -> PngSize {
     super::gear_rl_set::decode_png_rgb(path).map(|(w, h, _)| (w, h))
 }
 
@@ -321,15 +325,28 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
     images.extend(variants.into_iter().filter(|p| !leaves_dir(p)));
     let list: Vec<String> = images.into_iter().collect();
     report.images = list.len();
-    let bad: Vec<(String, String)> = list
-        .par_iter()
-        .filter_map(|p| {
-            let full: PathBuf = dir.join(p);
-            decode_png(&full).err().map(|e| (p.clone(), e))
-        })
-        .collect();
-    for (p, e) in bad {
-        report_push("images", None, format!("{p}: {e}"));
+    let decoded: Vec<(&String, PngSize)> = list.par_iter().map(|p| (p, decode_png(&dir.join(p)))).collect();
+    let mut sizes: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+    for (_, r) in &decoded {
+        if let Ok(wh) = r {
+            *sizes.entry(*wh).or_default() += 1;
+        }
+    }
+    // the most common size is the export's (ties: the smaller, deterministically)
+    let common = sizes
+        .iter()
+        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+        .map(|(wh, _)| *wh);
+    for (p, r) in decoded {
+        match (r, common) {
+            (Err(e), _) => report_push("images", None, format!("{p}: {e}")),
+            (Ok((w, h)), Some((cw, ch))) if (w, h) != (cw, ch) => report_push(
+                "images",
+                None,
+                format!("{p}: {w}x{h} px, where the export's other images are {cw}x{ch} px"),
+            ),
+            _ => {}
+        }
     }
     report.failures = failures.into_inner();
     Ok(report)
