@@ -162,6 +162,12 @@ fn bad_arguments_are_clear_errors() {
         (vec!["data", "build", "--format", "", "--out", "x"], "empty entry"),
         (vec!["render", "--rig", "vlm_ce", "--pitch-deg", "30"], "--pitch-deg"),
         (vec!["render", "--height", "10"], "--width"),
+        // poses outside the house: every view would be empty
+        (vec!["render", "--pose", "500,2,0"], "outside the scene's bounds"),
+        (
+            vec!["drive", "--start=-40,2,0", "--actions", "F"],
+            "outside the scene's bounds",
+        ),
         (
             vec![
                 "render",

@@ -13,7 +13,7 @@ use gvln_sim::viz::Marker;
 use gvln_sim::world::World;
 
 use super::house::map_of;
-use super::util::{ensure_dir, parse_pose, write_file};
+use super::util::{check_in_bounds, ensure_dir, parse_pose, write_file};
 
 /// Arguments of `gvln drive`.
 #[derive(Args, Debug)]
@@ -57,7 +57,11 @@ pub fn run(args: DriveArgs) -> Result<()> {
     let scene = HouseGenerator::new(HouseSpec::default())?.generate(args.seed)?;
     let (mut map, grid) = map_of(&scene, &agent)?;
     let (x, y, yaw) = match &args.start {
-        Some(s) => parse_pose(s)?,
+        Some(s) => {
+            let (x, y, yaw) = parse_pose(s)?;
+            check_in_bounds(&scene, x, y)?;
+            (x, y, yaw)
+        }
         None => {
             let comp = grid.largest_component().context("the house has no navigable area")?;
             let p = grid

@@ -15,7 +15,7 @@ use gvln_sim::sensor::observation_images::{depth_colormap, instance_colors, obse
 use gvln_sim::sensor::{CameraMount, CameraRig, DepthNoise, MountedCamera, Observation};
 
 use super::house::map_of;
-use super::util::{ensure_dir, parse_pose};
+use super::util::{check_in_bounds, ensure_dir, parse_pose};
 
 /// Depth shown as the far end of the colour map, metres.
 const DEPTH_VIS_MAX_M: f32 = 8.0;
@@ -149,6 +149,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let pose = match (&args.pose, box_pose) {
         (Some(s), _) => {
             let (x, y, yaw) = parse_pose(s)?;
+            check_in_bounds(&scene, x, y)?;
             PlanarPose::new(x, y, yaw)
         }
         (None, Some(p)) => p,

@@ -34,6 +34,22 @@ pub fn parse_pose(s: &str) -> Result<(f32, f32, f32)> {
     Ok((v[0], v[1], v[2].to_radians()))
 }
 
+/// Errors unless `(x, y)` lies inside the scene's bounds: outside the house every camera would
+/// show nothing but background.
+pub fn check_in_bounds(scene: &gvln_scenes::Scene, x: f32, y: f32) -> Result<()> {
+    let b = &scene.bounds_m;
+    if !b.contains([x, y]) {
+        bail!(
+            "pose ({x}, {y}) m is outside the scene's bounds (x {} to {}, y {} to {} m): the views would be empty",
+            b.min_m[0],
+            b.max_m[0],
+            b.min_m[1],
+            b.max_m[1]
+        );
+    }
+    Ok(())
+}
+
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
