@@ -937,3 +937,43 @@ fn textured_meshes_render_alike_on_every_path() {
     assert_eq!(a.id, b.id);
     assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+/// The plan-view culling on the peers' box house (walls of the peer format, full height, no door
+/// lintels) changes no pixel either, from every camera pose of the file, level and pitched.
+#[test]
+fn plan_culling_changes_no_pixel_in_the_box_house() {
+    let (scene, bh) = box_house();
+    let cam = CameraSpec::from_hfov(96, 64, bh.camera.hfov_deg.to_radians(), bh.camera.near, bh.camera.far).unwrap();
+    let culling = Renderer::new(&scene).with_plan_min_px(0);
+    let plain = Renderer::new(&scene).with_occlusion_culling(false);
+    let mut poses = box_house_poses(&bh, 0.0);
+    poses.extend(box_house_poses(&bh, 0.35));
+    let (mut scratch, mut skipped) = (RenderScratch::default(), 0u64);
+    for (k, pose) in poses.iter().enumerate() {
+        let want = render_image(&plain, &cam, pose);
+        let got = {
+            let n = cam.pixel_count();
+            let mut img = Image {
+                rgb: vec![7; 3 * n],
+                depth: vec![-1.0; n],
+                id: vec![999; n],
+            };
+            let mut t =
+                RgbdTarget::new(&mut img.rgb, &mut img.depth, &mut img.id, cam.width_px, cam.height_px).unwrap();
+            culling.render(&cam, pose, &mut t, &mut scratch).unwrap();
+            img
+        };
+        skipped += std::mem::take(&mut scratch.plan.skipped);
+        assert_eq!(got.id, want.id, "pose {k}");
+        assert_eq!(got.rgb, want.rgb, "pose {k}");
+        assert!(
+            got.depth
+                .iter()
+                .zip(&want.depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "pose {k}"
+        );
+    }
+    eprintln!("box house: {skipped} groups skipped over {} frames", poses.len());
+    assert!(skipped > 0, "nothing culled in the box house");
+}
