@@ -56,6 +56,22 @@ struct TriShade {
 }
 
 impl TriShade {
+    /// The pattern coordinates of a row: texel `c + z (a + x b)` at the world point
+    /// `eye + z (row_dir + x step)` of pixel `x` with depth `z`.
+    #[inline(always)]
+    fn run_shade(&self, eye: Vec3, row_dir: Vec3, step: Vec3) -> RunShade {
+        RunShade {
+            k: self.k,
+            cu: self.tex_u.dot(eye) + TEX_OFFSET,
+            au: self.tex_u.dot(row_dir),
+            bu: self.tex_u.dot(step),
+            cv: self.tex_v.dot(eye) + TEX_OFFSET,
+            av: self.tex_v.dot(row_dir),
+            bv: self.tex_v.dot(step),
+            tex: self.tex,
+        }
+    }
+
     /// Every field's bits: equal keys shade every pixel alike.
     fn key(&self) -> [u32; 12] {
         let b = |v: f32| v.to_bits();
@@ -609,15 +625,7 @@ impl Renderer {
             let mut x = 0;
             while x < w {
                 let t = ids[x];
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: AVX2 was detected; ids has PAD elements past every row.
-                let mut e = if self.simd {
-                    unsafe { raster::avx2::run_end(ids, x, w) }
-                } else {
-                    run_end(ids, x, w)
-                };
-                #[cfg(not(target_arch = "x86_64"))]
-                let mut e = run_end(ids, x, w);
+                let mut e = self.row_run_end(ids, x, w);
                 if t == NO_TRIANGLE {
                     for c in rgb[3 * x..3 * e].chunks_exact_mut(3) {
                         c.copy_from_slice(&BACKGROUND_RGB);
@@ -630,16 +638,7 @@ impl Renderer {
                 // runs of triangles shaded alike (a face's two triangles) are one run
                 let key = self.shade_key[t as usize];
                 while e < w && ids[e] != NO_TRIANGLE && self.shade_key[ids[e] as usize] == key {
-                    #[cfg(target_arch = "x86_64")]
-                    // SAFETY: as above.
-                    let next = if self.simd {
-                        unsafe { raster::avx2::run_end(ids, e, w) }
-                    } else {
-                        run_end(ids, e, w)
-                    };
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let next = run_end(ids, e, w);
-                    e = next;
+                    e = self.row_run_end(ids, e, w);
                 }
                 let s = &self.shade[t as usize];
                 if let Some(ui) = s.uv {
@@ -649,16 +648,7 @@ impl Renderer {
                     x = e;
                     continue;
                 }
-                let run = RunShade {
-                    k: s.k,
-                    cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
-                    au: s.tex_u.dot(row_dir),
-                    bu: s.tex_u.dot(step),
-                    cv: s.tex_v.dot(f.eye) + TEX_OFFSET,
-                    av: s.tex_v.dot(row_dir),
-                    bv: s.tex_v.dot(step),
-                    tex: s.tex,
-                };
+                let run = s.run_shade(f.eye, row_dir, step);
                 #[cfg(target_arch = "x86_64")]
                 if self.simd {
                     // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
@@ -675,6 +665,18 @@ impl Renderer {
                 }
             }
         }
+    }
+
+    /// End of the run of equal ids starting at `x` of a row (at most `w`), with the AVX2 scan when
+    /// available.
+    #[inline(always)]
+    fn row_run_end(&self, ids: &[u32], x: usize, w: usize) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: AVX2 was detected; ids has PAD elements past every row.
+            return unsafe { raster::avx2::run_end(ids, x, w) };
+        }
+        run_end(ids, x, w)
     }
 
     /// Colour and depth of the pixels `run.0..run.1` of a row showing one textured triangle:
@@ -957,16 +959,7 @@ mod run_tests {
                             if s.uv.is_some() {
                                 continue;
                             }
-                            let run = RunShade {
-                                k: s.k,
-                                cu: s.tex_u.dot(f.eye) + TEX_OFFSET,
-                                au: s.tex_u.dot(row_dir),
-                                bu: s.tex_u.dot(step),
-                                cv: s.tex_v.dot(f.eye) + TEX_OFFSET,
-                                av: s.tex_v.dot(row_dir),
-                                bv: s.tex_v.dot(step),
-                                tex: s.tex,
-                            };
+                            let run = s.run_shade(f.eye, row_dir, step);
                             let (col, z) = raster::shade_scalar(&run, x, scratch.inv_z[y * w + x], r.textures);
                             let o = y * w + x;
                             assert_eq!(

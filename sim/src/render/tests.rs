@@ -31,6 +31,11 @@ pub(crate) struct Image {
 }
 
 pub(crate) fn render_image(r: &Renderer, cam: &CameraSpec, pose: &Pose) -> Image {
+    render_image_with(r, cam, pose, &mut RenderScratch::default())
+}
+
+/// [`render_image`] with the caller's scratch (whose culling counters it then holds).
+fn render_image_with(r: &Renderer, cam: &CameraSpec, pose: &Pose, scratch: &mut RenderScratch) -> Image {
     let n = cam.pixel_count();
     let mut img = Image {
         rgb: vec![7; 3 * n],
@@ -38,8 +43,21 @@ pub(crate) fn render_image(r: &Renderer, cam: &CameraSpec, pose: &Pose) -> Image
         id: vec![999; n],
     };
     let mut t = RgbdTarget::new(&mut img.rgb, &mut img.depth, &mut img.id, cam.width_px, cam.height_px).unwrap();
-    r.render(cam, pose, &mut t, &mut RenderScratch::default()).unwrap();
+    r.render(cam, pose, &mut t, scratch).unwrap();
     img
+}
+
+/// Ids, colours and depth bits all equal.
+fn assert_same_image(got: &Image, want: &Image, what: &str) {
+    assert_eq!(got.id, want.id, "{what}");
+    assert_eq!(got.rgb, want.rgb, "{what}");
+    assert!(
+        got.depth
+            .iter()
+            .zip(&want.depth)
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "{what}"
+    );
 }
 
 fn boxed(id: u16, center: [f32; 3], half: [f32; 3], yaw: f32) -> Object {
@@ -490,27 +508,13 @@ fn occlusion_culling_changes_no_pixel_on_generated_houses() {
                 let cam = &cams[(k + turn) % 2];
                 let want = render_image(&plain, cam, &pose);
                 for r in [&culling, &culling_scalar, &plain_scalar] {
-                    let n = cam.pixel_count();
-                    let mut got = Image {
-                        rgb: vec![7; 3 * n],
-                        depth: vec![-1.0; n],
-                        id: vec![999; n],
-                    };
-                    let mut t = RgbdTarget::new(&mut got.rgb, &mut got.depth, &mut got.id, cam.width_px, cam.height_px)
-                        .unwrap();
-                    r.render(cam, &pose, &mut t, &mut scratch).unwrap();
+                    let got = render_image_with(r, cam, &pose, &mut scratch);
                     if r.occlusion_culling() && r.simd() == culling.simd() {
                         culled += scratch.tiles.skipped;
                         plan_culled += std::mem::take(&mut scratch.plan.skipped);
                         frames += 1;
                     }
-                    assert_eq!(got.id, want.id, "seed {seed} pose {k} turn {turn}");
-                    assert_eq!(got.rgb, want.rgb, "seed {seed} pose {k} turn {turn}");
-                    assert!(got
-                        .depth
-                        .iter()
-                        .zip(&want.depth)
-                        .all(|(a, b)| a.to_bits() == b.to_bits()));
+                    assert_same_image(&got, &want, &format!("seed {seed} pose {k} turn {turn}"));
                 }
             }
         }
@@ -586,27 +590,13 @@ fn plan_culling_changes_no_pixel_next_to_walls_and_in_doorways() {
                 let cam = &cams[k % 4];
                 let culling = if k % 4 == 3 { &culling } else { &small };
                 let want = render_image(&plain, cam, &pose);
-                let n = cam.pixel_count();
-                let mut got = Image {
-                    rgb: vec![7; 3 * n],
-                    depth: vec![-1.0; n],
-                    id: vec![999; n],
-                };
-                let mut t =
-                    RgbdTarget::new(&mut got.rgb, &mut got.depth, &mut got.id, cam.width_px, cam.height_px).unwrap();
-                culling.render(cam, &pose, &mut t, &mut scratch).unwrap();
+                let got = render_image_with(culling, cam, &pose, &mut scratch);
                 let s = std::mem::take(&mut scratch.plan.skipped);
                 (skipped, frames) = (skipped + s, frames + 1);
                 if k % 4 == 3 {
                     (skipped_default, frames_default) = (skipped_default + s, frames_default + 1);
                 }
-                assert_eq!(got.id, want.id, "seed {seed} eye {k} {pose:?}");
-                assert_eq!(got.rgb, want.rgb, "seed {seed} eye {k}");
-                assert!(got
-                    .depth
-                    .iter()
-                    .zip(&want.depth)
-                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+                assert_same_image(&got, &want, &format!("seed {seed} eye {k} {pose:?}"));
             }
         }
     }
@@ -951,28 +941,9 @@ fn plan_culling_changes_no_pixel_in_the_box_house() {
     let (mut scratch, mut skipped) = (RenderScratch::default(), 0u64);
     for (k, pose) in poses.iter().enumerate() {
         let want = render_image(&plain, &cam, pose);
-        let got = {
-            let n = cam.pixel_count();
-            let mut img = Image {
-                rgb: vec![7; 3 * n],
-                depth: vec![-1.0; n],
-                id: vec![999; n],
-            };
-            let mut t =
-                RgbdTarget::new(&mut img.rgb, &mut img.depth, &mut img.id, cam.width_px, cam.height_px).unwrap();
-            culling.render(&cam, pose, &mut t, &mut scratch).unwrap();
-            img
-        };
+        let got = render_image_with(&culling, &cam, pose, &mut scratch);
         skipped += std::mem::take(&mut scratch.plan.skipped);
-        assert_eq!(got.id, want.id, "pose {k}");
-        assert_eq!(got.rgb, want.rgb, "pose {k}");
-        assert!(
-            got.depth
-                .iter()
-                .zip(&want.depth)
-                .all(|(a, b)| a.to_bits() == b.to_bits()),
-            "pose {k}"
-        );
+        assert_same_image(&got, &want, &format!("pose {k}"));
     }
     eprintln!("box house: {skipped} groups skipped over {} frames", poses.len());
     assert!(skipped > 0, "nothing culled in the box house");
