@@ -410,3 +410,27 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
     );
     assert!(successes >= 5, "{successes} of 6 episodes succeed");
 }
+
+/// The grounded config's oracle keeps `front_panel_moves` on unless a config sets it, also when an
+/// `oracle` object sets other fields only; unknown oracle fields are still errors.
+#[test]
+fn grounded_oracle_config_defaults_to_front_panel_moves() {
+    let read = |j: &str| serde_json::from_str::<GroundedEnvConfig>(j);
+    assert!(read("{}").unwrap().oracle.front_panel_moves);
+    let partial = read(r#"{"oracle": {"reach_m": 1.2}}"#).unwrap().oracle;
+    assert!(partial.front_panel_moves && partial.reach_m == 1.2);
+    assert!(
+        !read(r#"{"oracle": {"front_panel_moves": false}}"#)
+            .unwrap()
+            .oracle
+            .front_panel_moves
+    );
+    assert!(read(r#"{"oracle": {"reach": 1}}"#)
+        .unwrap_err()
+        .to_string()
+        .contains("reach"));
+    let cfg = GroundedEnvConfig::default();
+    assert_eq!(read(&serde_json::to_string(&cfg).unwrap()).unwrap(), cfg);
+    // the evaluation policy's oracle stays whole-view
+    assert!(!crate::policy::PixelOracleConfig::default().front_panel_moves);
+}

@@ -339,8 +339,21 @@ pub struct GroundedEnvConfig {
     pub motion_tolerances: crate::protocol::MotionTolerances,
     /// The pixel oracle (the gold decision of each anchor); by default with
     /// [`front_panel_moves`](crate::policy::PixelOracleConfig::front_panel_moves), so that GEAR never
-    /// scores the gold itself as a hallucination.
+    /// scores the gold itself as a hallucination. A deserialized `oracle` object that does not set
+    /// `front_panel_moves` keeps it on too (the oracle's own default, for the evaluation, is off).
+    #[serde(deserialize_with = "grounded_oracle")]
     pub oracle: crate::policy::PixelOracleConfig,
+}
+
+/// The `oracle` of a grounded config: `front_panel_moves` defaults to on.
+fn grounded_oracle<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<crate::policy::PixelOracleConfig, D::Error> {
+    let mut v = serde_json::Value::deserialize(d)?;
+    if let Some(m) = v.as_object_mut() {
+        m.entry("front_panel_moves").or_insert(true.into());
+    }
+    serde_json::from_value(v).map_err(serde::de::Error::custom)
 }
 
 impl Default for GroundedEnvConfig {

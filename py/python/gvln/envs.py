@@ -321,13 +321,10 @@ _DECISION_SECTIONS = ("executor", "gear", "motion_tolerances", "oracle")
 def decision_config_json(kind: str, config: dict[str, Any]) -> str:
     """The JSON config of a high-level Rust env from keyword arguments: ``NavEnvConfig`` fields at
     the top level, plus the sections ``executor`` (and for ``grounded``: ``gear``,
-    ``motion_tolerances``, ``oracle``) as dicts. A grounded ``oracle`` dict keeps the grounded
-    default ``front_panel_moves=True`` unless it sets the key itself (the Rust field default is
-    ``False``, the evaluation policy's)."""
+    ``motion_tolerances``, ``oracle``) as dicts. A grounded ``oracle`` dict that does not set
+    ``front_panel_moves`` keeps the grounded default (on; the Rust config applies it)."""
     sections = _DECISION_SECTIONS if kind == "grounded" else ("executor",)
     top = {k: config[k] for k in sections if k in config}
-    if kind == "grounded" and isinstance(top.get("oracle"), dict):
-        top["oracle"] = {"front_panel_moves": True, **top["oracle"]}
     nav = {k: v for k, v in config.items() if k not in sections}
     return json.dumps({**top, "nav": nav})
 
