@@ -46,6 +46,7 @@ use gvln_sim::sensor::{CameraRig, NormalizedPoint, Observation};
 use crate::episode::Episode;
 use crate::error::{EnvError, Result};
 use crate::executor::ExecutedMotion;
+use crate::gear::GoalMap;
 use crate::gear::FRONT_PANEL;
 use crate::policy::{DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, RouteGrid};
 use crate::protocol::{motion_sentence, Action, Decision, MotionSummary, Target, TurnDirection};
@@ -130,6 +131,7 @@ struct SeenObject {
 }
 
 /// The pixel-goal oracle of one episode.
+#[derive(Clone)]
 pub struct PixelOracle {
     cfg: PixelOracleConfig,
     episode: Episode,
@@ -141,6 +143,11 @@ pub struct PixelOracle {
     /// Decisions made so far: picks the phrasing, so that consecutive reasonings differ (GEAR's
     /// ρ_cross overrides a reasoning sharing ≥ 85% of its 4-grams with the previous one to −1).
     decisions: usize,
+    /// While set, MOVE targets only in cells this map marks valid with at least this Q (see
+    /// [`Self::gold_on_within`]).
+    target_cells: Option<(GoalMap, f64)>,
+    /// Quarter turns in place since the last MOVE or STOP (a TURN around counts two).
+    turns_in_place: u32,
 }
 
 impl PixelOracle {
@@ -173,6 +180,8 @@ impl PixelOracle {
             progress: 0,
             grounded: BTreeSet::new(),
             last_turn: None,
+            target_cells: None,
+            turns_in_place: 0,
             decisions: 0,
         })
     }
@@ -281,7 +290,8 @@ impl PixelOracle {
             }
             match seen {
                 Some(n) => {
-                    if d >= self.cfg.min_target_m {
+                    // a point outside the allowed cells keeps the walk going but is no target
+                    if d >= self.cfg.min_target_m && self.accepts(n) {
                         best = Some((i, n));
                     }
                 }
@@ -290,6 +300,14 @@ impl PixelOracle {
             }
         }
         Ok(best)
+    }
+
+    /// Whether `n` may be a MOVE target: inside an allowed cell of `target_cells`, if set.
+    fn accepts(&self, n: NormalizedPoint) -> bool {
+        self.target_cells.as_ref().is_none_or(|(m, q_min)| {
+            let c = m.cell_at([n.x(), n.y()]);
+            c.valid && c.q() >= *q_min
+        })
     }
 
     fn update_progress(&mut self, nav: RouteGrid, here: [f32; 3]) {
@@ -320,6 +338,29 @@ impl PixelOracle {
         last_motion: Option<&ExecutedMotion>,
     ) -> Result<Decision> {
         self.gold_on(pose, 0.0, obs, rig, scene, RouteGrid::Planar(grid), last_motion)
+    }
+
+    /// [`Self::gold_on`] with MOVE targets only in the cells `cells` marks valid (V_score = 1 at
+    /// every point) with Q ≥ `q_min`: GEAR's goal map of the same state, whose validity does not
+    /// depend on the gold target beyond κ_t. A route point outside them does not end the walk along the route; it is
+    /// just not a target. The grounded env asks this when the plain gold's cell is not one GEAR
+    /// retains, from the oracle's state before that call.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gold_on_within(
+        &mut self,
+        (cells, q_min): (&GoalMap, f64),
+        pose: PlanarPose,
+        feet_z_m: f32,
+        obs: &Observation,
+        rig: &CameraRig,
+        scene: &Scene,
+        nav: RouteGrid,
+        last_motion: Option<&ExecutedMotion>,
+    ) -> Result<Decision> {
+        self.target_cells = Some((cells.clone(), q_min));
+        let gold = self.gold_on(pose, feet_z_m, obs, rig, scene, nav, last_motion);
+        self.target_cells = None;
+        gold
     }
 
     /// The gold decision at the true `pose` with the feet at `feet_z_m` (the cameras ride on
@@ -476,11 +517,23 @@ impl PixelOracle {
                     .find(|&&p| dist3(p, here) >= self.cfg.far_probe_m)
                     .copied()
                     .unwrap_or(goal);
-                let panel = self.cfg.front_panel_moves.then_some(FRONT_PANEL);
+                let accept = |n: NormalizedPoint| self.accepts(n);
+                let only = FloorPick {
+                    panel: self.cfg.front_panel_moves.then_some(FRONT_PANEL),
+                    accept: &accept,
+                    // A full sweep in place found nothing (at a corner whose far side is hidden,
+                    // its near side under the cameras): step to the visible floor nearest the
+                    // route ahead, even if no nearer than here, to look again from there.
+                    gain_m: if self.cfg.front_panel_moves && self.turns_in_place >= 4 {
+                        f32::NEG_INFINITY
+                    } else {
+                        0.3
+                    },
+                };
                 let found = match (stuck, nav) {
                     (true, _) => None,
                     (false, RouteGrid::Planar(grid)) => {
-                        best_visible_floor(rig, &pose, obs, grid, ([far[0], far[1]], self.cfg.min_target_m), panel)?
+                        best_visible_floor(rig, &pose, obs, grid, ([far[0], far[1]], self.cfg.min_target_m), only)?
                             .map(|(n, p)| (n, [p[0], p[1], 0.0]))
                     }
                     (false, RouteGrid::Layered(grid)) => best_visible_floor_layered(
@@ -490,7 +543,7 @@ impl PixelOracle {
                         grid,
                         (here, far),
                         self.cfg.min_target_m,
-                        panel,
+                        only,
                     )?,
                 };
                 if let Some((n, p)) = found {
@@ -536,6 +589,13 @@ impl PixelOracle {
                 match (self.last_turn, direction) {
                     (Some(TurnDirection::Left), TurnDirection::Right) => direction = TurnDirection::Left,
                     (Some(TurnDirection::Right), TurnDirection::Left) => direction = TurnDirection::Right,
+                    // With targets only in the front panel, a sweep must face all four quarters:
+                    // left, left, around revisits the first heading and never faces the fourth.
+                    (Some(d @ (TurnDirection::Left | TurnDirection::Right)), TurnDirection::Around)
+                        if self.cfg.front_panel_moves =>
+                    {
+                        direction = d
+                    }
                     _ => {}
                 }
                 let (side, turn) = (
@@ -564,6 +624,12 @@ impl PixelOracle {
         self.last_turn = match &action {
             Action::Turn { direction, .. } => Some(*direction),
             _ => None,
+        };
+        self.turns_in_place = match &action {
+            Action::Turn { direction, .. } => {
+                self.turns_in_place + if *direction == TurnDirection::Around { 2 } else { 1 }
+            }
+            _ => 0,
         };
         self.decisions += 1;
         let think = format!("History Recall: {recall} Current Perception: {perception} {progress_txt} {plan_txt}");
@@ -701,7 +767,7 @@ fn best_visible_floor_layered(
     grid: &Arc<LayeredNavGrid>,
     (here, toward): ([f32; 3], [f32; 3]),
     min_m: f32,
-    panel: Option<usize>,
+    only: FloorPick<'_>,
 ) -> Result<Option<(NormalizedPoint, [f32; 3])>> {
     let Ok(field) = LayeredDistanceField::from_goal(Arc::clone(grid), [toward[0], toward[1]], toward[2]) else {
         return Ok(None);
@@ -717,7 +783,7 @@ fn best_visible_floor_layered(
         world_from_base,
         obs,
         ([here[0], here[1]], d_here),
-        (min_m, panel),
+        (min_m, only),
         |p| {
             let n = grid
                 .node_at([p.x, p.y].into(), p.z)
@@ -727,21 +793,42 @@ fn best_visible_floor_layered(
     )
 }
 
+/// Which pixels a floor scan may pick, and how much geodesically nearer the target than the agent
+/// their point must be.
+#[derive(Clone, Copy)]
+struct FloorPick<'a> {
+    /// Only pixels of this stitched panel, if given.
+    panel: Option<usize>,
+    /// Only pixels whose normalized point this accepts.
+    accept: &'a dyn Fn(NormalizedPoint) -> bool,
+    /// The required gain, metres (0.3; −∞ takes the nearest to the target whatever the agent's).
+    gain_m: f32,
+}
+
+impl FloorPick<'_> {
+    /// Any pixel that brings the agent 0.3 m nearer.
+    const ANY: FloorPick<'static> = FloorPick {
+        panel: None,
+        accept: &|_| true,
+        gain_m: 0.3,
+    };
+}
+
 /// The visible, navigable floor pixel (every 4th, true pose) whose point is geodesically closest
-/// to `toward`, at least `min_m` away and closer to `toward` than the agent by 0.3 m; only pixels
-/// of stitched panel `panel`, if given.
-pub(crate) fn best_visible_floor(
+/// to `toward`, at least `min_m` away and closer to `toward` than the agent by `only.gain_m`; only
+/// pixels `only` allows.
+fn best_visible_floor(
     rig: &CameraRig,
     pose: &PlanarPose,
     obs: &Observation,
     grid: &NavGrid,
     (toward, min_m): ([f32; 2], f32),
-    panel: Option<usize>,
+    only: FloorPick<'_>,
 ) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
     let Ok(field) = DistanceField::from_goal(grid, toward) else {
         return Ok(None);
     };
-    planar_visible_floor(&field, rig, pose, obs, grid, (min_m, panel))
+    planar_visible_floor(&field, rig, pose, obs, grid, (min_m, only))
 }
 
 /// [`best_visible_floor`] with the distance field towards the target already built (callers that ask
@@ -754,7 +841,7 @@ pub(crate) fn best_visible_floor_in(
     grid: &NavGrid,
     min_m: f32,
 ) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
-    planar_visible_floor(field, rig, pose, obs, grid, (min_m, None))
+    planar_visible_floor(field, rig, pose, obs, grid, (min_m, FloorPick::ANY))
 }
 
 fn planar_visible_floor(
@@ -763,7 +850,7 @@ fn planar_visible_floor(
     pose: &PlanarPose,
     obs: &Observation,
     grid: &NavGrid,
-    (min_m, panel): (f32, Option<usize>),
+    (min_m, only): (f32, FloorPick<'_>),
 ) -> Result<Option<(NormalizedPoint, [f32; 2])>> {
     let here = [pose.x_m, pose.y_m];
     let Some(d_here) = field
@@ -772,7 +859,7 @@ fn planar_visible_floor(
     else {
         return Ok(None);
     };
-    nearest_visible_surface(rig, &pose.world_from_base(), obs, (here, d_here), (min_m, panel), |p| {
+    nearest_visible_surface(rig, &pose.world_from_base(), obs, (here, d_here), (min_m, only), |p| {
         let xy = [p.x, p.y];
         if p.z.abs() > 0.06 || !grid.is_navigable(xy) {
             return None;
@@ -784,14 +871,14 @@ fn planar_visible_floor(
 /// The scan [`best_visible_floor_in`] and [`best_visible_floor_layered`] share: over every 4th
 /// stitched pixel's world point at least `min_m` (horizontally) from `here`, `surface` gives the
 /// point's distance to the target and the standable point itself (`None`: not floor there, or
-/// not reached); the smallest distance below `d_here - 0.3` wins. Only pixels of stitched panel
-/// `panel`, if given.
+/// not reached); the smallest distance below `d_here - pick.gain_m` wins, among the pixels `pick`
+/// allows.
 fn nearest_visible_surface<P>(
     rig: &CameraRig,
     world_from_base: &Pose,
     obs: &Observation,
     (here, d_here): ([f32; 2], f32),
-    (min_m, panel): (f32, Option<usize>),
+    (min_m, pick): (f32, FloorPick<'_>),
     surface: impl Fn(Vec3) -> Option<(f32, P)>,
 ) -> Result<Option<(NormalizedPoint, P)>> {
     let l = rig.layout();
@@ -799,7 +886,7 @@ fn nearest_visible_surface<P>(
     for row in (0..l.height_px()).step_by(4) {
         for col in (0..l.width_px()).step_by(4) {
             let px = l.panel_pixel_from_stitched(col, row)?;
-            if panel.is_some_and(|k| px.panel != k) {
+            if pick.panel.is_some_and(|k| px.panel != k) {
                 continue;
             }
             let Some(p) = rig.point_from_pixel_depth(world_from_base, obs, px)? else {
@@ -809,8 +896,11 @@ fn nearest_visible_surface<P>(
                 continue;
             }
             let Some((d, q)) = surface(p) else { continue };
-            if d < d_here - 0.3 && best.as_ref().is_none_or(|b| d < b.0) {
-                best = Some((d, l.normalized_from_pixel(px)?, q));
+            if d < d_here - pick.gain_m && best.as_ref().is_none_or(|b| d < b.0) {
+                let n = l.normalized_from_pixel(px)?;
+                if (pick.accept)(n) {
+                    best = Some((d, n, q));
+                }
             }
         }
     }

@@ -358,10 +358,14 @@ fn anchor_set_survives_a_gear_set_round_trip() {
 
 /// The grounded env's own gold answer is never scored as a hallucination, a copy or a false motion
 /// claim by GEAR: its MOVE targets lie in the front panel (F_t of a gold MOVE) on navigable support,
-/// consecutive reasonings share fewer than `cross_copy_threshold` of their 4-grams, and the recall
-/// sentence reads back the executed motion. (With `front_panel_moves` off, 9 of 53 gold decisions on
-/// these episodes are penalised; before the motion sentence and the varied prose, one episode
-/// turned in place until its step budget ran out, every third reasoning a copy.)
+/// in a cell GEAR's retention rule keeps when the view has one (R_goal ≥ 2·0.80 − 1), consecutive
+/// reasonings share fewer than `cross_copy_threshold` of their 4-grams, and the recall sentence
+/// reads back the executed motion. At most a fifth of the gold MOVEs score R_goal = −1 (no valid
+/// cell to aim at). (Before the grounded env re-decided a gold MOVE outside the retained cells, 8
+/// of 19 gold MOVEs on these episodes scored R_goal = −1: on the front panel's edge, or in a cell
+/// that also held a wall's foot. With `front_panel_moves` off, 9 of 53 gold decisions were
+/// penalised; before the motion sentence and the varied prose, one episode turned in place until
+/// its step budget ran out, every third reasoning a copy.)
 #[test]
 fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
     let mut cfg = grounded_cfg(300);
@@ -369,6 +373,7 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
     let mut env = GroundedEnv::new(cfg.clone(), 0).unwrap();
     let mut b = Bufs::new(env.batch_obs_spec());
     let (mut decisions, mut moves, mut turns, mut successes) = (0, 0, 0, 0);
+    let (mut no_valid_cell, mut unscored_moves) = (0, 0);
     let mut seen = std::collections::BTreeSet::new();
     let mut bad = Vec::new();
     for seed in 0..40u64 {
@@ -383,10 +388,26 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
                 crate::protocol::Action::Turn { .. } => turns += 1,
                 crate::protocol::Action::Stop => {}
             }
+            // the best R_goal any MOVE could get here: a retained cell, a valid one, or none
+            let map = &env.anchor_here().unwrap().map;
+            let cells = (0..crate::gear::MAP_H).flat_map(|r| (0..crate::gear::MAP_W).map(move |c| (r, c)));
+            let (mut any_valid, mut any_retained) = (false, false);
+            for (r, c) in cells {
+                let k = map.cell(r, c).unwrap();
+                any_valid |= k.valid;
+                any_retained |= k.valid && k.q() >= cfg.gear.retain_q_min;
+            }
             let r = env.step(&gold.to_text(), b.slot()).unwrap();
             let s = &env.last_score().unwrap().breakdown;
             decisions += 1;
-            if s.h_t || s.rho_cross >= cfg.gear.cross_copy_threshold || s.p_motion != 0.0 {
+            // a gold MOVE GEAR scores lies in a cell it retains when the view has one (R_goal =
+            // 2Q − 1 ≥ 2·retain_q_min − 1); R_goal = −1 (no valid cell to aim at) is counted
+            let is_move = matches!(gold.action, crate::protocol::Action::Move { .. });
+            let unscored = is_move && s.r_goal == -1.0;
+            let goal_ok = !is_move || unscored || !any_retained || s.r_goal >= 2.0 * cfg.gear.retain_q_min - 1.0;
+            unscored_moves += usize::from(unscored);
+            no_valid_cell += usize::from(is_move && !any_valid);
+            if s.h_t || s.rho_cross >= cfg.gear.cross_copy_threshold || s.p_motion != 0.0 || !goal_ok {
                 bad.push((seed, s.clone(), gold.to_text()));
             }
             if r.terminated || r.truncated {
@@ -407,6 +428,13 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
         bad.is_empty(),
         "{} of {decisions} gold decisions penalised: {bad:#?}",
         bad.len()
+    );
+    // GEAR can score no MOVE at all where every visible floor point projects behind the agent's
+    // route position (a route that doubles back) or too far from the route, and not the step back
+    // from a corner after a full sweep in place; those stay rare
+    assert!(
+        unscored_moves * 5 <= moves,
+        "{unscored_moves} of {moves} gold MOVEs scored R_goal = -1 ({no_valid_cell} with no valid cell)"
     );
     assert!(successes >= 5, "{successes} of 6 episodes succeed");
 }

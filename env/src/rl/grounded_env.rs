@@ -7,7 +7,7 @@ use crate::error::{EnvError, Result};
 use crate::executor::ExecutorCommand;
 use crate::gear::{Anchor, RewardBreakdown};
 use crate::policy::{PixelOracle, RouteGrid};
-use crate::protocol::{parse_decision, MotionSummary, MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS};
+use crate::protocol::{parse_decision, Action, Decision, MotionSummary, MAX_CONTEXT_IMAGES, MAX_HISTORY_TURNS};
 use crate::rl::live_anchor::{instance_categories, GearScore, InvalidReason};
 use crate::rl::{
     BatchEnv, EnvStatus, GroundedEnvConfig, HouseCache, LiveAnchor, ObsSlot, ObsSpec, PixelGoalEnv, StepResult,
@@ -122,22 +122,13 @@ impl GroundedEnv {
             None => RouteGrid::Planar(&house.ctx.grid),
         };
         let feet_z_m = inner.true_z_m().unwrap_or(0.0);
+        let before = oracle.clone();
         let gold = oracle.gold_on(pose, feet_z_m, obs, rig, &house.ctx.scene, nav, last)?;
         let recent = last.map(|m| MotionSummary {
             distance_m: f64::from(m.distance_m),
             heading_change_rad: f64::from(m.heading_change_rad),
             collisions: m.collisions,
         });
-        let anchor = Anchor::from_live(
-            pose,
-            obs.clone(),
-            rig.clone(),
-            &ep.reference_path_m,
-            &gold,
-            self.previous_reasoning.clone(),
-            recent,
-        )?
-        .with_feet_z(feet_z_m);
         let categories = self
             .categories
             .as_ref()
@@ -149,18 +140,63 @@ impl GroundedEnv {
         } else {
             crate::gear::SupportParams::default()
         };
-        LiveAnchor::with_support(
-            anchor_id(&ep.episode_id, inner.decisions()),
-            anchor,
-            Some(gold),
-            categories,
-            Some(ep.instruction.text.clone()),
-            ep.instruction.subtasks.iter().map(|s| s.text.clone()).collect(),
-            self.history.clone(),
-            &self.cfg.gear,
-            &support,
-        )?
-        .with_context_images(self.context.iter().cloned().collect())
+        let live = |gold: Decision| -> Result<LiveAnchor> {
+            let anchor = Anchor::from_live(
+                pose,
+                obs.clone(),
+                rig.clone(),
+                &ep.reference_path_m,
+                &gold,
+                self.previous_reasoning.clone(),
+                recent,
+            )?
+            .with_feet_z(feet_z_m);
+            LiveAnchor::with_support(
+                anchor_id(&ep.episode_id, inner.decisions()),
+                anchor,
+                Some(gold),
+                categories.clone(),
+                Some(ep.instruction.text.clone()),
+                ep.instruction.subtasks.iter().map(|s| s.text.clone()).collect(),
+                self.history.clone(),
+                &self.cfg.gear,
+                &support,
+            )
+        };
+        let mut here = live(gold)?;
+        // The oracle aims at route points, GEAR scores cells: a gold MOVE on the front panel's
+        // edge, or in a cell that also holds a wall's foot or floor the view does not connect to
+        // the agent, would score R_goal = −1 (and the last an h_t). Such a gold is decided again,
+        // from the oracle's state before, with targets only in cells the map retains (valid, Q ≥
+        // retain_q_min), else only in valid ones; a retry that finds none (and would turn
+        // instead) keeps the first answer.
+        let mut retry = None;
+        if let Some(Action::Move { target }) = here.gold.as_ref().map(|g| &g.action) {
+            if !here.map.retains(target.point, &self.cfg.gear) {
+                for q_min in [self.cfg.gear.retain_q_min, 0.0] {
+                    let mut again = before.clone();
+                    let d = again.gold_on_within(
+                        (&here.map, q_min),
+                        pose,
+                        feet_z_m,
+                        obs,
+                        rig,
+                        &house.ctx.scene,
+                        nav,
+                        last,
+                    )?;
+                    if matches!(d.action, Action::Move { .. }) {
+                        retry = Some((again, d));
+                        break;
+                    }
+                }
+            }
+        }
+        if let Some((again, d)) = retry {
+            *oracle = again;
+            here = live(d)?;
+        }
+        here.with_context_images(self.context.iter().cloned().collect())
     }
 
     /// Parse, score and execute one output (type docs); write the new observation. The reward is
