@@ -368,6 +368,29 @@ fn corrupted_copies_fail_the_audit() {
         std::fs::write(d.join(&p), bytes).unwrap();
     });
     assert!(t.contains("12x5 px") && t.contains("960x256 px"), "{t}");
+    // a blank line is named by number and shifts nothing: no count mismatch, no row compared with
+    // the wrong sample
+    let t = edit("blank-line", &|d| {
+        let p = d.join("samples.jsonl");
+        let text = std::fs::read_to_string(&p).unwrap();
+        let (first, rest) = text.split_once('\n').unwrap();
+        std::fs::write(&p, format!("{first}\n\n{rest}")).unwrap();
+    });
+    assert!(t.contains("line 2 is blank"), "{t}");
+    assert!(t.contains(": 1 failure\n"), "only the blank line fails: {t}");
+    // a GEAR anchor's stored valid mask with an entry of 2 (its last byte: the array's last cell)
+    let t = edit("gear-mask", &|d| {
+        let mut dirs: Vec<_> = std::fs::read_dir(d.join("gear/anchors"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        dirs.sort();
+        let p = dirs[0].join("valid.npy");
+        let mut bytes = std::fs::read(&p).unwrap();
+        *bytes.last_mut().unwrap() = 2;
+        std::fs::write(&p, bytes).unwrap();
+    });
+    assert!(t.contains("gear: anchor") && t.contains("valid"), "{t}");
     let t = edit("empty", &|d| std::fs::write(d.join("samples.jsonl"), "").unwrap());
     assert!(t.contains("no samples"), "{t}");
 }

@@ -134,7 +134,8 @@ fn audit(args: AuditArgs) -> Result<()> {
         if report.passed() {
             "passed".to_owned()
         } else {
-            format!("{} failures", report.failures.len())
+            let n = report.failures.len();
+            format!("{n} failure{}", if n == 1 { "" } else { "s" })
         }
     );
     for f in report.failures.iter().take(args.max_listed) {

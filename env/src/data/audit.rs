@@ -12,7 +12,8 @@
 //!   (every image is a stitched view of the one rig; another size is a replaced or resized file);
 //! * the format rows agree with `samples.jsonl` (same count, same response, same images);
 //! * every episode has a STOP sample;
-//! * `gear_prompts.jsonl` rows name anchors of `gear/` and their images exist.
+//! * `gear_prompts.jsonl` rows name anchors of `gear/` and their images exist; every anchor's stored
+//!   arrays (observation, goal map, context images) load with their dtype and shape, masks 0 or 1.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -76,6 +77,25 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// The records of a JSON Lines text, in order. A blank line (the exporter writes none) is a failure of
+/// its own, named by its 1-based line number, and is not a row: the rows after it keep their
+/// indices, so one stray line does not misalign every later comparison with `samples.jsonl`.
+fn jsonl_records<'a>(text: &'a str, file: &str, push: &dyn Fn(&str, Option<usize>, String)) -> Vec<&'a str> {
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            push(
+                file,
+                None,
+                format!("line {} is blank (rows are counted without it)", n + 1),
+            );
+        } else {
+            out.push(line);
+        }
+    }
+    out
+}
+
 /// Whether an image path of a row points outside the export directory (absolute, or through `..`).
 fn leaves_dir(p: &str) -> bool {
     Path::new(p).is_absolute() || p.split('/').any(|c| c == "..")
@@ -106,7 +126,7 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
 
     let text = read_text(&dir.join(SAMPLES_FILE))?;
     let mut samples: Vec<Option<Sample>> = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    for (i, line) in jsonl_records(&text, SAMPLES_FILE, &report_push).into_iter().enumerate() {
         match serde_json::from_str::<Sample>(line) {
             Ok(s) => samples.push(Some(s)),
             Err(e) => {
@@ -205,7 +225,8 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                 }
             }
         } else {
-            text.lines()
+            jsonl_records(&text, file, &report_push)
+                .into_iter()
                 .map(|l| serde_json::from_str(l).map_err(|e| e.to_string()))
                 .collect()
         };
@@ -267,7 +288,10 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
         let set = GearSet::open(dir.join(GEAR_DIR));
         match (read_text(&gpath), set) {
             (Ok(text), Ok(set)) => {
-                for (i, line) in text.lines().enumerate() {
+                for (i, line) in jsonl_records(&text, GEAR_PROMPTS_FILE, &report_push)
+                    .into_iter()
+                    .enumerate()
+                {
                     report.gear_rows += 1;
                     let v: serde_json::Value = match serde_json::from_str(line) {
                         Ok(v) => v,
@@ -314,6 +338,19 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                         );
                     }
                     images.extend(imgs);
+                }
+                // Every anchor's arrays load: dtype, shape and 0/1 masks (what a reward call reads),
+                // in parallel (a few MB each).
+                let ids: Vec<&str> = set.ids().collect();
+                let bad: Vec<String> = ids
+                    .par_iter()
+                    .filter_map(|id| {
+                        let load = set.anchor(id).and(set.goal_map(id)).and(set.context_images(id));
+                        load.err().map(|e| format!("anchor {id:?}: {e}"))
+                    })
+                    .collect();
+                for reason in bad {
+                    report_push(GEAR_DIR, None, reason);
                 }
             }
             (Err(e), _) => report_push(GEAR_PROMPTS_FILE, None, e.to_string()),
