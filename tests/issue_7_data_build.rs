@@ -15,8 +15,10 @@ fn gvln(args: &[&str]) -> Output {
         .expect("run gvln")
 }
 
+/// A scratch directory under Cargo's per-target temp dir (not the system's: the shared build of
+/// [`fresh`] outlives every test, so a per-process name there would pile up run after run).
 fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("gvln-issue7-{}-{name}", std::process::id()))
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("issue7-{name}"))
 }
 
 /// `gvln data build --split train --seed 3` of `episodes` into a fresh `dir`, then `extra` flags.
