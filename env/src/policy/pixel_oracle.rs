@@ -342,9 +342,9 @@ impl PixelOracle {
 
     /// [`Self::gold_on`] with MOVE targets only in the cells `cells` marks valid (V_score = 1 at
     /// every point) with Q ≥ `q_min`: GEAR's goal map of the same state, whose validity does not
-    /// depend on the gold target beyond κ_t. A route point outside them does not end the walk along the route; it is
-    /// just not a target. The grounded env asks this when the plain gold's cell is not one GEAR
-    /// retains, from the oracle's state before that call.
+    /// depend on the gold target beyond κ_t. A route point outside them does not end the walk
+    /// along the route; it is just not a target. The grounded env asks this when the plain gold's
+    /// cell is not one GEAR retains, from the oracle's state before that call.
     #[allow(clippy::too_many_arguments)]
     pub fn gold_on_within(
         &mut self,
