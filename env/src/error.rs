@@ -32,5 +32,16 @@ pub enum EnvError {
     },
 }
 
+impl EnvError {
+    /// The message without the "invalid input: " prefix of [`EnvError::Invalid`] (the others as
+    /// displayed), for quoting one error inside another's message without repeating the prefix.
+    pub fn reason(&self) -> String {
+        match self {
+            EnvError::Invalid(m) => m.clone(),
+            other => other.to_string(),
+        }
+    }
+}
+
 /// `Result` with [`EnvError`].
 pub type Result<T> = std::result::Result<T, EnvError>;

@@ -345,8 +345,11 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                 let bad: Vec<String> = ids
                     .par_iter()
                     .filter_map(|id| {
-                        let load = set.anchor(id).and(set.goal_map(id)).and(set.context_images(id));
-                        load.err().map(|e| format!("anchor {id:?}: {e}"))
+                        let load = set
+                            .anchor(id)
+                            .and_then(|_| set.goal_map(id))
+                            .and_then(|_| set.context_images(id));
+                        load.err().map(|e| format!("anchor {id:?}: {}", e.reason()))
                     })
                     .collect();
                 for reason in bad {

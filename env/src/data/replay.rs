@@ -184,7 +184,7 @@ fn field_towards<'f>(
     fields[at].1.as_ref()
 }
 
-/// `crate::policy::best_visible_floor` (the same scan, the same result) with the distance field towards
+/// The pixel oracle's `best_visible_floor` (the same scan, the same result) with the distance field towards
 /// `toward` taken from `fields`: the driver falls back to it while stalled at one progress point, so it
 /// asks for the field of the same route point again and again, and building one is a Dijkstra over the
 /// whole house grid.

@@ -97,7 +97,7 @@ impl EpisodeSet {
         let mut ids = HashSet::with_capacity(self.episodes.len());
         for (i, e) in self.episodes.iter().enumerate() {
             e.validate()
-                .map_err(|err| EnvError::Invalid(format!("episodes[{i}]: {}", strip_invalid(err))))?;
+                .map_err(|err| EnvError::Invalid(format!("episodes[{i}]: {}", err.reason())))?;
             if !ids.insert(e.episode_id.as_str()) {
                 return Err(EnvError::Invalid(format!(
                     "episodes[{i}]: episode_id `{}` is a duplicate",
@@ -209,7 +209,7 @@ impl EpisodeSet {
             let doc: FileGtDoc = read_json(gt)?;
             set.ground_truth = doc.into_iter().map(|(k, g)| (k, hf::gt_from_file(g))).collect();
         }
-        set.validate().map_err(|e| io_err(path, strip_invalid(e)))?;
+        set.validate().map_err(|e| io_err(path, e.reason()))?;
         Ok(set)
     }
 
@@ -243,13 +243,5 @@ impl EpisodeSet {
     /// The ground truth of an episode, if present.
     pub fn ground_truth_of(&self, episode_id: &str) -> Option<&GroundTruth> {
         self.ground_truth.get(episode_id)
-    }
-}
-
-/// The message of an [`EnvError::Invalid`] without its "invalid input: " prefix (others as shown).
-fn strip_invalid(e: EnvError) -> String {
-    match e {
-        EnvError::Invalid(m) => m,
-        other => other.to_string(),
     }
 }

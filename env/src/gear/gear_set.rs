@@ -558,6 +558,11 @@ impl GearSet {
             )));
         }
         let (w, h) = (r.width_px as usize, r.height_px as usize);
+        if w * h == 0 {
+            return Err(EnvError::Invalid(format!(
+                "gear set anchor `{id}`: stored size {w}x{h}"
+            )));
+        }
         match (&r.files.context, k) {
             (None, 0) => Ok(Vec::new()),
             (Some(rel), k) if k > 0 => {

@@ -146,7 +146,8 @@ pub struct PixelOracle {
     /// While set, MOVE targets only in cells this map marks valid with at least this Q (see
     /// [`Self::gold_on_within`]).
     target_cells: Option<(GoalMap, f64)>,
-    /// Quarter turns in place since the last MOVE or STOP (a TURN around counts two).
+    /// Quarter turns this oracle answered since the agent last moved or it answered a MOVE or STOP
+    /// (a TURN around counts two).
     turns_in_place: u32,
 }
 
@@ -340,9 +341,9 @@ impl PixelOracle {
         self.gold_on(pose, 0.0, obs, rig, scene, RouteGrid::Planar(grid), last_motion)
     }
 
-    /// [`Self::gold_on`] with MOVE targets only in the cells `cells` marks valid (V_score = 1 at
-    /// every point) with Q ≥ `q_min`: GEAR's goal map of the same state, whose validity does not
-    /// depend on the gold target beyond κ_t. A route point outside them does not end the walk
+    /// [`Self::gold_on`] with MOVE targets only in the cells `cells` marks valid with Q ≥ `q_min`
+    /// (GEAR's goal map of the same state, built around another target: the caller checks the
+    /// answer on the map rebuilt around its own). A route point outside them does not end the walk
     /// along the route; it is just not a target. The grounded env asks this when the plain gold's
     /// cell is not one GEAR retains, from the oracle's state before that call.
     #[allow(clippy::too_many_arguments)]
@@ -382,6 +383,10 @@ impl PixelOracle {
             self.route = Some(self.build_route(nav));
         }
         let here = [pose.x_m, pose.y_m, feet_z_m];
+        // the agent moved (whatever the policy chose): a new place, a new sweep
+        if last_motion.is_some_and(|m| m.distance_m > 0.05) {
+            self.turns_in_place = 0;
+        }
         let mut world_from_base = pose.world_from_base();
         world_from_base.translation.z = feet_z_m;
         self.update_progress(nav, here);

@@ -360,8 +360,8 @@ fn anchor_set_survives_a_gear_set_round_trip() {
 /// claim by GEAR: its MOVE targets lie in the front panel (F_t of a gold MOVE) on navigable support,
 /// in a cell GEAR's retention rule keeps when the view has one (R_goal ≥ 2·0.80 − 1), consecutive
 /// reasonings share fewer than `cross_copy_threshold` of their 4-grams, and the recall sentence
-/// reads back the executed motion. At most a fifth of the gold MOVEs score R_goal = −1 (no valid
-/// cell to aim at). (Before the grounded env re-decided a gold MOVE outside the retained cells, 8
+/// reads back the executed motion. At most a fifth of the gold MOVEs score R_goal = −1, and none
+/// where the view has a retained cell (no valid cell, or none the oracle can take as a target). (Before the grounded env re-decided a gold MOVE outside the retained cells, 8
 /// of 19 gold MOVEs on these episodes scored R_goal = −1: on the front panel's edge, or in a cell
 /// that also held a wall's foot. With `front_panel_moves` off, 9 of 53 gold decisions were
 /// penalised; before the motion sentence and the varied prose, one episode turned in place until
@@ -373,7 +373,7 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
     let mut env = GroundedEnv::new(cfg.clone(), 0).unwrap();
     let mut b = Bufs::new(env.batch_obs_spec());
     let (mut decisions, mut moves, mut turns, mut successes) = (0, 0, 0, 0);
-    let (mut no_valid_cell, mut unscored_moves) = (0, 0);
+    let (mut no_valid_cell, mut unscored_moves, mut missed_retained) = (0, 0, 0);
     let mut seen = std::collections::BTreeSet::new();
     let mut bad = Vec::new();
     for seed in 0..40u64 {
@@ -401,12 +401,13 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
             let s = &env.last_score().unwrap().breakdown;
             decisions += 1;
             // a gold MOVE GEAR scores lies in a cell it retains when the view has one (R_goal =
-            // 2Q − 1 ≥ 2·retain_q_min − 1); R_goal = −1 (no valid cell to aim at) is counted
+            // 2Q − 1 ≥ 2·retain_q_min − 1); R_goal = −1 is counted
             let is_move = matches!(gold.action, crate::protocol::Action::Move { .. });
             let unscored = is_move && s.r_goal == -1.0;
             let goal_ok = !is_move || unscored || !any_retained || s.r_goal >= 2.0 * cfg.gear.retain_q_min - 1.0;
             unscored_moves += usize::from(unscored);
             no_valid_cell += usize::from(is_move && !any_valid);
+            missed_retained += usize::from(unscored && any_retained);
             if s.h_t || s.rho_cross >= cfg.gear.cross_copy_threshold || s.p_motion != 0.0 || !goal_ok {
                 bad.push((seed, s.clone(), gold.to_text()));
             }
@@ -435,6 +436,10 @@ fn grounded_gold_is_never_a_hallucination_a_copy_or_a_false_motion() {
     assert!(
         unscored_moves * 5 <= moves,
         "{unscored_moves} of {moves} gold MOVEs scored R_goal = -1 ({no_valid_cell} with no valid cell)"
+    );
+    assert_eq!(
+        missed_retained, 0,
+        "a gold MOVE scored R_goal = -1 with a retained cell in view"
     );
     assert!(successes >= 5, "{successes} of 6 episodes succeed");
 }

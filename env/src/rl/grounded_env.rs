@@ -164,37 +164,37 @@ impl GroundedEnv {
             )
         };
         let mut here = live(gold)?;
-        // The oracle aims at route points, GEAR scores cells: a gold MOVE on the front panel's
-        // edge, or in a cell that also holds a wall's foot or floor the view does not connect to
-        // the agent, would score R_goal = −1 (and the last an h_t). Such a gold is decided again,
-        // from the oracle's state before, with targets only in cells the map retains (valid, Q ≥
-        // retain_q_min), else only in valid ones; a retry that finds none (and would turn
-        // instead) keeps the first answer.
-        let mut retry = None;
-        if let Some(Action::Move { target }) = here.gold.as_ref().map(|g| &g.action) {
-            if !here.map.retains(target.point, &self.cfg.gear) {
-                for q_min in [self.cfg.gear.retain_q_min, 0.0] {
-                    let mut again = before.clone();
-                    let d = again.gold_on_within(
-                        (&here.map, q_min),
-                        pose,
-                        feet_z_m,
-                        obs,
-                        rig,
-                        &house.ctx.scene,
-                        nav,
-                        last,
-                    )?;
-                    if matches!(d.action, Action::Move { .. }) {
-                        retry = Some((again, d));
-                        break;
-                    }
+        // The oracle aims at route points, GEAR scores cells: a front-panel gold MOVE on the
+        // panel's edge, or in a cell that also holds a wall's foot or floor the view does not
+        // connect to the agent, would score R_goal = −1 (and the last an h_t). Such a gold is
+        // decided again from the oracle's state before, with targets only in cells this map
+        // retains (valid, Q ≥ retain_q_min), else only in valid ones. A retry stands only when its
+        // target's cell, on the map rebuilt around it, is retained (resp. valid); otherwise, or if
+        // it turns, stops or errs, the first answer stays. (With whole-view targets, the user's
+        // choice, side-panel MOVEs are what was asked for and are not retried.)
+        let first_ok = |a: &LiveAnchor| match a.gold.as_ref().map(|g| &g.action) {
+            Some(Action::Move { target }) => a.map_note.is_some() || a.map.retains(target.point, &self.cfg.gear),
+            _ => true,
+        };
+        if self.cfg.oracle.front_panel_moves && !first_ok(&here) {
+            for q_min in [self.cfg.gear.retain_q_min, 0.0] {
+                let mut again = before.clone();
+                let scene = &house.ctx.scene;
+                let Ok(d) = again.gold_on_within((&here.map, q_min), pose, feet_z_m, obs, rig, scene, nav, last) else {
+                    break;
+                };
+                let point = match &d.action {
+                    Action::Move { target } => target.point,
+                    _ => continue,
+                };
+                let Ok(next) = live(d) else { break };
+                let c = next.map.cell_at(point);
+                if next.map_note.is_none() && c.valid && c.q() >= q_min {
+                    *oracle = again;
+                    here = next;
+                    break;
                 }
             }
-        }
-        if let Some((again, d)) = retry {
-            *oracle = again;
-            here = live(d)?;
         }
         here.with_context_images(self.context.iter().cloned().collect())
     }
