@@ -111,8 +111,13 @@ impl GoalMap {
 
     /// The retention rule: keep a target-bearing anchor only when its annotated cell has V = 1 and Q ≥ 0.80.
     pub fn retains(&self, gold_point: [u16; 2], cfg: &GearConfig) -> bool {
-        let c = self.cell_at(gold_point);
-        c.valid && c.q() >= cfg.retain_q_min
+        self.allows(gold_point, cfg.retain_q_min)
+    }
+
+    /// Whether the cell of `p` is valid with Q ≥ `q_min` (the retention rule at another threshold).
+    pub fn allows(&self, p: [u16; 2], q_min: f64) -> bool {
+        let c = self.cell_at(p);
+        c.valid && c.q() >= q_min
     }
 
     /// A map from stored row-major `[MAP_H, MAP_W]` arrays (as [`GoalMap::q_u8`], [`GoalMap::valid_mask`]

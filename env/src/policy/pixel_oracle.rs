@@ -305,10 +305,9 @@ impl PixelOracle {
 
     /// Whether `n` may be a MOVE target: inside an allowed cell of `target_cells`, if set.
     fn accepts(&self, n: NormalizedPoint) -> bool {
-        self.target_cells.as_ref().is_none_or(|(m, q_min)| {
-            let c = m.cell_at([n.x(), n.y()]);
-            c.valid && c.q() >= *q_min
-        })
+        self.target_cells
+            .as_ref()
+            .is_none_or(|(m, q_min)| m.allows([n.x(), n.y()], *q_min))
     }
 
     fn update_progress(&mut self, nav: RouteGrid, here: [f32; 3]) {

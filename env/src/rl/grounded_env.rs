@@ -122,7 +122,8 @@ impl GroundedEnv {
             None => RouteGrid::Planar(&house.ctx.grid),
         };
         let feet_z_m = inner.true_z_m().unwrap_or(0.0);
-        let before = oracle.clone();
+        // the state a retry starts from (retries happen with front-panel targets only)
+        let before = self.cfg.oracle.front_panel_moves.then(|| oracle.clone());
         let gold = oracle.gold_on(pose, feet_z_m, obs, rig, &house.ctx.scene, nav, last)?;
         let recent = last.map(|m| MotionSummary {
             distance_m: f64::from(m.distance_m),
@@ -172,11 +173,11 @@ impl GroundedEnv {
         // target's cell, on the map rebuilt around it, is retained (resp. valid); otherwise, or if
         // it turns, stops or errs, the first answer stays. (With whole-view targets, the user's
         // choice, side-panel MOVEs are what was asked for and are not retried.)
-        let first_ok = |a: &LiveAnchor| match a.gold.as_ref().map(|g| &g.action) {
-            Some(Action::Move { target }) => a.map_note.is_some() || a.map.retains(target.point, &self.cfg.gear),
-            _ => true,
+        let unretained_move = match here.gold.as_ref().map(|g| &g.action) {
+            Some(Action::Move { target }) => here.map_note.is_none() && !here.map.retains(target.point, &self.cfg.gear),
+            _ => false,
         };
-        if self.cfg.oracle.front_panel_moves && !first_ok(&here) {
+        if let Some(before) = before.filter(|_| unretained_move) {
             for q_min in [self.cfg.gear.retain_q_min, 0.0] {
                 let mut again = before.clone();
                 let scene = &house.ctx.scene;
@@ -188,8 +189,7 @@ impl GroundedEnv {
                     _ => continue,
                 };
                 let Ok(next) = live(d) else { break };
-                let c = next.map.cell_at(point);
-                if next.map_note.is_none() && c.valid && c.q() >= q_min {
+                if next.map_note.is_none() && next.map.allows(point, q_min) {
                     *oracle = again;
                     here = next;
                     break;
