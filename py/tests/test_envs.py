@@ -79,8 +79,9 @@ def _run_single(kind: type, kw: dict[str, Any], env_id: int, seed: int, actions:
 @pytest.mark.parametrize(
     "kind,vkind,kw", [(gvln.NavEnv, gvln.NavVectorEnv, NAV_KW), (gvln.PointNavEnv, gvln.PointNavVectorEnv, POINT_KW)]
 )
-def test_vectorized_equals_single(kind: type, vkind: type, kw: dict[str, Any]) -> None:
-    n, steps = 3, 14
+@pytest.mark.parametrize("n", [1, 3])  # one env on two threads: its panels render in parallel
+def test_vectorized_equals_single(kind: type, vkind: type, kw: dict[str, Any], n: int) -> None:
+    steps = 14
     kw = {**kw, "max_episode_steps": 5}
     rng = np.random.default_rng(0)
     actions = rng.integers(0, 4, size=(steps, n))

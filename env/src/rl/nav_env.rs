@@ -6,6 +6,7 @@ use std::sync::{Arc, Mutex};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
 
 use gvln_sim::nav::GoalField;
 use gvln_sim::render::{RenderScratch, RgbdTarget};
@@ -82,9 +83,9 @@ pub struct NavEnv {
 }
 
 thread_local! {
-    /// One render scratch and instance-id buffer per worker thread, shared by every env the thread
-    /// steps (each render clears what it reads, so sharing cannot leak state between envs).
-    static RENDER_SCRATCH: RefCell<(RenderScratch, Vec<u16>)> = RefCell::new((RenderScratch::default(), Vec::new()));
+    /// One render scratch per worker thread, shared by every env and panel the thread renders
+    /// (each render clears what it reads, so sharing cannot leak state between them).
+    static RENDER_SCRATCH: RefCell<RenderScratch> = RefCell::new(RenderScratch::default());
 }
 
 /// Vocabularies built so far, keyed by what determines them (building one generates episodes).
@@ -372,18 +373,28 @@ impl NavEnv {
         // Render straight into the caller's slot with this thread's scratch: a batch of N envs on
         // T threads keeps T render buffers hot instead of N, plus no intermediate frame to copy
         // (at 8 envs of 960x256 the per-env copies overflowed the L3 cache).
-        RENDER_SCRATCH.with_borrow_mut(|(scratch, instance)| -> Result<()> {
-            let mut target = if out.rgb.is_empty() {
-                // depth-only observers (PointNav): no shading; depth bits equal a full render's
-                RgbdTarget::depth_only(&mut *out.depth_m, None, w, h)?
-            } else {
-                // the instance ids are not part of the observation, but the RGB path writes them
-                instance.resize(w as usize * h as usize, 0);
-                RgbdTarget::new(&mut *out.rgb, &mut *out.depth_m, instance, w, h)?
-            };
-            rig.render_into(&house.renderer, &world_from_base, &mut target, scratch)?;
-            Ok(())
-        })?;
+        let mut target = if out.rgb.is_empty() {
+            // depth-only observers (PointNav): no shading; depth bits equal a full render's
+            RgbdTarget::depth_only(&mut *out.depth_m, None, w, h)?
+        } else {
+            // the instance ids are not part of the observation
+            RgbdTarget::without_instance(&mut *out.rgb, &mut *out.depth_m, w, h)?
+        };
+        let render = |i: usize, panel: &mut RgbdTarget| {
+            RENDER_SCRATCH
+                .with_borrow_mut(|scratch| rig.render_panel(i, &house.renderer, &world_from_base, panel, scratch))
+        };
+        if rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1 {
+            // On a vector env's pool, panels are tasks of their own: a batch's last env step
+            // no longer leaves the other workers idle for a whole env step (same bits).
+            rig.panel_targets(&mut target)?
+                .into_par_iter()
+                .try_for_each(|(i, mut panel)| render(i, &mut panel))?;
+        } else {
+            for (i, mut panel) in rig.panel_targets(&mut target)? {
+                render(i, &mut panel)?;
+            }
+        }
         self.resolved
             .depth_noise
             .apply_to_depth(rig, out.depth_m, &mut r.noise_rng)?;

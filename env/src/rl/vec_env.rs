@@ -251,8 +251,9 @@ impl<E: BatchEnv> VecEnv<E> {
             out.was_reset = true;
             Ok(())
         };
-        if n == 1 {
-            // One env: no thread hop (the result is the same on any thread).
+        if n == 1 && self.pool.current_num_threads() == 1 {
+            // One env, one thread: no thread hop (the result is the same on any thread). With
+            // more threads the env's own work (a rig's panels) spreads over the pool.
             one(0, &mut envs[0], rgb, depth, tokens, goal, &mut slots[0])?;
         } else {
             self.pool.install(|| {
@@ -321,8 +322,9 @@ impl<E: BatchEnv> VecEnv<E> {
             }
             Ok(())
         };
-        if n == 1 {
-            // One env: no thread hop (the result is the same on any thread).
+        if n == 1 && self.pool.current_num_threads() == 1 {
+            // One env, one thread: no thread hop (the result is the same on any thread). With
+            // more threads the env's own work (a rig's panels) spreads over the pool.
             one(0, &mut envs[0], rgb, depth, tokens, goal, &mut slots[0])?;
         } else {
             self.pool.install(|| {

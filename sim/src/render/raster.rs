@@ -478,10 +478,11 @@ pub(crate) mod avx2 {
         tex: &[u8],
         rgb: &mut [u8],
         depth: &mut [f32],
-        inst: &mut [u16],
+        mut inst: Option<&mut [u16]>,
         instance: u16,
     ) {
-        assert!(e <= w && e + 7 <= inv_z.len() && rgb.len() >= 3 * w && depth.len() >= w && inst.len() >= w);
+        assert!(e <= w && e + 7 <= inv_z.len() && rgb.len() >= 3 * w && depth.len() >= w);
+        assert!(inst.as_ref().is_none_or(|i| i.len() >= w));
         let id8 = _mm_set1_epi16(instance as i16);
         let one = _mm256_set1_ps(1.0);
         let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
@@ -531,7 +532,9 @@ pub(crate) mod avx2 {
                 _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
                 _mm_storeu_si128(p.add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(bytes));
                 _mm256_storeu_ps(depth.as_mut_ptr().add(x), zv);
-                _mm_storeu_si128(inst.as_mut_ptr().add(x) as *mut __m128i, id8);
+                if let Some(inst) = inst.as_deref_mut() {
+                    _mm_storeu_si128(inst.as_mut_ptr().add(x) as *mut __m128i, id8);
+                }
             } else {
                 let mut c = [0u32; 8];
                 let mut z = [0f32; 8];
@@ -545,7 +548,9 @@ pub(crate) mod avx2 {
                     rgb[o + 2] = (ck >> 16) as u8;
                 }
                 depth[x..x + n].copy_from_slice(&z[..n]);
-                inst[x..x + n].fill(instance);
+                if let Some(inst) = inst.as_deref_mut() {
+                    inst[x..x + n].fill(instance);
+                }
             }
             x += n;
         }

@@ -603,12 +603,11 @@ impl Renderer {
 
     #[inline(always)]
     fn resolve(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
-        if target.rgb.is_none() {
+        if !target.has_rgb() {
             self.resolve_depth(f, target, scratch);
             return;
         }
         let w = f.w as usize;
-        let iw = target.image_width_px as usize;
         let x0 = target.x_offset_px as usize;
         let tex = self.textures;
         let step = f.rot * Vec3::new(1.0 / f.fx, 0.0, 0.0);
@@ -618,10 +617,8 @@ impl Renderer {
             let row_dir = f.rot * Vec3::new((0.5 - f.cx) / f.fx, yn, 1.0);
             let ids = &scratch.tri[y * w..];
             let inv_z = &scratch.inv_z[y * w..];
-            let o = y * iw + x0;
-            let rgb = &mut target.rgb.as_deref_mut().expect("checked above")[3 * o..3 * (o + w)];
-            let depth = &mut target.depth_m[o..o + w];
-            let inst = &mut target.instance.as_deref_mut().expect("a target with RGB has instances")[o..o + w];
+            let row = target.row(y, x0, w);
+            let (rgb, depth, mut inst) = (row.rgb.expect("checked above"), row.depth_m, row.instance);
             let mut x = 0;
             while x < w {
                 let t = ids[x];
@@ -631,7 +628,9 @@ impl Renderer {
                         c.copy_from_slice(&BACKGROUND_RGB);
                     }
                     depth[x..e].fill(0.0);
-                    inst[x..e].fill(0);
+                    if let Some(inst) = inst.as_deref_mut() {
+                        inst[x..e].fill(0);
+                    }
                     x = e;
                     continue;
                 }
@@ -642,7 +641,9 @@ impl Renderer {
                 }
                 let s = &self.shade[t as usize];
                 if let Some(ui) = s.uv {
-                    inst[x..e].fill(s.instance);
+                    if let Some(inst) = inst.as_deref_mut() {
+                        inst[x..e].fill(s.instance);
+                    }
                     let m = &self.uv_maps[ui as usize];
                     self.resolve_textured(f, m, s.k, (row_dir, step), (x, e), inv_z, rgb, depth);
                     x = e;
@@ -652,11 +653,26 @@ impl Renderer {
                 #[cfg(target_arch = "x86_64")]
                 if self.simd {
                     // SAFETY: AVX2 was detected; inv_z has PAD elements past every row.
-                    unsafe { raster::avx2::resolve_run(&run, x, e, w, inv_z, tex, rgb, depth, inst, s.instance) };
+                    unsafe {
+                        raster::avx2::resolve_run(
+                            &run,
+                            x,
+                            e,
+                            w,
+                            inv_z,
+                            tex,
+                            rgb,
+                            depth,
+                            inst.as_deref_mut(),
+                            s.instance,
+                        )
+                    };
                     x = e;
                     continue;
                 }
-                inst[x..e].fill(s.instance);
+                if let Some(inst) = inst.as_deref_mut() {
+                    inst[x..e].fill(s.instance);
+                }
                 while x < e {
                     let (c, z) = raster::shade_scalar(&run, x, inv_z[x], tex);
                     depth[x] = z;
@@ -726,13 +742,12 @@ impl Renderer {
     #[inline(always)]
     fn resolve_depth(&self, f: &Frame, target: &mut RgbdTarget, scratch: &RenderScratch) {
         let w = f.w as usize;
-        let iw = target.image_width_px as usize;
         let x0 = target.x_offset_px as usize;
         for y in 0..f.h as usize {
             let ids = &scratch.tri[y * w..];
             let inv_z = &scratch.inv_z[y * w..];
-            let o = y * iw + x0;
-            let depth = &mut target.depth_m[o..o + w];
+            let row = target.row(y, x0, w);
+            let depth = row.depth_m;
             #[cfg(target_arch = "x86_64")]
             if self.simd {
                 // SAFETY: AVX2 was detected; ids and inv_z have PAD elements past every row.
@@ -742,8 +757,8 @@ impl Renderer {
             }
             #[cfg(not(target_arch = "x86_64"))]
             raster::resolve_depth_row(ids, inv_z, depth);
-            if let Some(inst) = target.instance.as_deref_mut() {
-                for (i, &t) in inst[o..o + w].iter_mut().zip(&ids[..w]) {
+            if let Some(inst) = row.instance {
+                for (i, &t) in inst.iter_mut().zip(&ids[..w]) {
                     *i = if t == NO_TRIANGLE {
                         0
                     } else {

@@ -1,5 +1,9 @@
 //! [`RgbdTarget`]: caller-owned RGB, depth and instance buffers a camera renders into.
 
+use std::marker::PhantomData;
+use std::ops::Range;
+use std::ptr::NonNull;
+
 use crate::error::{Result, SimError};
 
 /// Mutable views of one image's RGB (`[H, W, 3]` u8, sRGB), depth (`[H, W]` f32, metres, z-distance,
@@ -7,18 +11,55 @@ use crate::error::{Result, SimError};
 ///
 /// A camera narrower than the image renders into the column band `[x_offset_px, x_offset_px + W)`
 /// (the panels of a stitched view share one image this way); other columns are left untouched.
+/// [`RgbdTarget::split_at_column`] splits a target into two that own disjoint column ranges, so
+/// the panels of one image can be rendered on different threads.
 ///
 /// A target made with [`RgbdTarget::depth_only`] has no RGB (and optionally no instance) buffer:
 /// the renderer then skips shading entirely, and the depth and instance ids it writes are bit for
-/// bit those of a full render.
+/// bit those of a full render. [`RgbdTarget::without_instance`] has RGB and depth only.
 #[derive(Debug)]
 pub struct RgbdTarget<'a> {
-    pub(crate) rgb: Option<&'a mut [u8]>,
-    pub(crate) depth_m: &'a mut [f32],
-    pub(crate) instance: Option<&'a mut [u16]>,
+    // Raw parts of the caller's buffers (lengths checked at construction): a split target shares
+    // the rows with its sibling, so it cannot hold `&mut` slices of them. Every access goes
+    // through `row`, which only hands out columns of `columns`.
+    rgb: Option<NonNull<u8>>,
+    depth_m: NonNull<f32>,
+    instance: Option<NonNull<u16>>,
     pub(crate) image_width_px: u32,
     pub(crate) image_height_px: u32,
     pub(crate) x_offset_px: u32,
+    /// The columns this target may write; the whole width unless split.
+    columns: Range<u32>,
+    _buffers: PhantomData<(&'a mut [u8], &'a mut [f32], &'a mut [u16])>,
+}
+
+// SAFETY: a target is a unique borrow of its buffers' `columns` (split siblings own disjoint
+// column ranges), like a `&mut [T]` of plain data, which is `Send`.
+unsafe impl Send for RgbdTarget<'_> {}
+
+/// One row of a target's column band: the RGB (if any), depth and instance (if any) slices.
+pub(crate) struct TargetRow<'r> {
+    pub(crate) rgb: Option<&'r mut [u8]>,
+    pub(crate) depth_m: &'r mut [f32],
+    pub(crate) instance: Option<&'r mut [u16]>,
+}
+
+fn check_len(name: &'static str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(SimError::BufferSize { name, got, expected })
+    }
+}
+
+fn pixel_count(image_width_px: u32, image_height_px: u32) -> Result<usize> {
+    if image_width_px == 0 || image_height_px == 0 {
+        return Err(SimError::config(
+            "image size",
+            format!("must be at least 1x1, found {image_width_px}x{image_height_px}"),
+        ));
+    }
+    Ok(image_width_px as usize * image_height_px as usize)
 }
 
 impl<'a> RgbdTarget<'a> {
@@ -31,23 +72,25 @@ impl<'a> RgbdTarget<'a> {
         image_width_px: u32,
         image_height_px: u32,
     ) -> Result<Self> {
-        if image_width_px == 0 || image_height_px == 0 {
-            return Err(SimError::config(
-                "image size",
-                format!("must be at least 1x1, found {image_width_px}x{image_height_px}"),
-            ));
-        }
-        let n = image_width_px as usize * image_height_px as usize;
-        let check = |name: &'static str, got: usize, expected: usize| {
-            if got == expected {
-                Ok(())
-            } else {
-                Err(SimError::BufferSize { name, got, expected })
-            }
-        };
-        check("rgb", rgb.len(), 3 * n)?;
-        let mut t = RgbdTarget::depth_only(depth_m, Some(instance), image_width_px, image_height_px)?;
-        t.rgb = Some(rgb);
+        let mut t = RgbdTarget::without_instance(rgb, depth_m, image_width_px, image_height_px)?;
+        check_len("instance", instance.len(), t.pixels())?;
+        t.instance = Some(NonNull::from(instance).cast());
+        Ok(t)
+    }
+
+    /// Wrap the RGB (`W*H*3` u8) and depth (`W*H` f32) buffers of an `image_width_px x
+    /// image_height_px` image, without instance ids: the shaded observation alone (e.g. Nav-v0's),
+    /// with the same colour and depth bits as [`RgbdTarget::new`]. Same errors.
+    pub fn without_instance(
+        rgb: &'a mut [u8],
+        depth_m: &'a mut [f32],
+        image_width_px: u32,
+        image_height_px: u32,
+    ) -> Result<Self> {
+        let n = pixel_count(image_width_px, image_height_px)?;
+        check_len("rgb", rgb.len(), 3 * n)?;
+        let mut t = RgbdTarget::depth_only(depth_m, None, image_width_px, image_height_px)?;
+        t.rgb = Some(NonNull::from(rgb).cast());
         Ok(t)
     }
 
@@ -60,32 +103,91 @@ impl<'a> RgbdTarget<'a> {
         image_width_px: u32,
         image_height_px: u32,
     ) -> Result<Self> {
-        if image_width_px == 0 || image_height_px == 0 {
-            return Err(SimError::config(
-                "image size",
-                format!("must be at least 1x1, found {image_width_px}x{image_height_px}"),
-            ));
-        }
-        let n = image_width_px as usize * image_height_px as usize;
-        let check = |name: &'static str, got: usize, expected: usize| {
-            if got == expected {
-                Ok(())
-            } else {
-                Err(SimError::BufferSize { name, got, expected })
-            }
-        };
-        check("depth_m", depth_m.len(), n)?;
+        let n = pixel_count(image_width_px, image_height_px)?;
+        check_len("depth_m", depth_m.len(), n)?;
         if let Some(i) = &instance {
-            check("instance", i.len(), n)?;
+            check_len("instance", i.len(), n)?;
         }
         Ok(RgbdTarget {
             rgb: None,
-            depth_m,
-            instance,
+            depth_m: NonNull::from(depth_m).cast(),
+            instance: instance.map(|i| NonNull::from(i).cast()),
             image_width_px,
             image_height_px,
             x_offset_px: 0,
+            columns: 0..image_width_px,
+            _buffers: PhantomData,
         })
+    }
+
+    fn pixels(&self) -> usize {
+        self.image_width_px as usize * self.image_height_px as usize
+    }
+
+    /// A target over the same buffers and columns that borrows this one (to split it while keeping
+    /// it for later).
+    pub fn reborrow(&mut self) -> RgbdTarget<'_> {
+        RgbdTarget {
+            columns: self.columns.clone(),
+            _buffers: PhantomData,
+            ..*self
+        }
+    }
+
+    /// Split into the columns `[first, x_px)` and `[x_px, end)` of this target's band, each a
+    /// target of the same image that renders only there (offset at its first column): the panels of
+    /// a stitched view rendered in parallel. Errors if `x_px` is outside the band.
+    pub fn split_at_column(self, x_px: u32) -> Result<(RgbdTarget<'a>, RgbdTarget<'a>)> {
+        let Range { start, end } = self.columns.clone();
+        if !(start..=end).contains(&x_px) {
+            return Err(SimError::OutOfRange(format!(
+                "split column {x_px} is outside the target's columns [{start}, {end})"
+            )));
+        }
+        let part = |columns: Range<u32>| RgbdTarget {
+            rgb: self.rgb,
+            depth_m: self.depth_m,
+            instance: self.instance,
+            image_width_px: self.image_width_px,
+            image_height_px: self.image_height_px,
+            x_offset_px: columns.start,
+            columns,
+            _buffers: PhantomData,
+        };
+        Ok((part(start..x_px), part(x_px..end)))
+    }
+
+    /// The columns this target may render into: the whole width unless it was split.
+    pub fn columns(&self) -> Range<u32> {
+        self.columns.clone()
+    }
+
+    /// Columns `[x0, x0 + w)` of row `y`. Panics outside the target's columns or rows: the
+    /// renderer checks the camera fits ([`RgbdTarget::check_fits`]) before it asks.
+    #[inline(always)]
+    pub(crate) fn row(&mut self, y: usize, x0: usize, w: usize) -> TargetRow<'_> {
+        assert!(
+            y < self.image_height_px as usize
+                && x0 >= self.columns.start as usize
+                && x0 + w <= self.columns.end as usize,
+            "row {y}, columns [{x0}, {}) outside the target",
+            x0 + w
+        );
+        let o = y * self.image_width_px as usize + x0;
+        // SAFETY: the buffers hold W*H (rgb: 3*W*H) elements (checked at construction) and the
+        // range lies in row y inside `columns`, which no sibling target may touch; the slices
+        // borrow `self` mutably, so they do not overlap other rows handed out by this target.
+        unsafe {
+            TargetRow {
+                rgb: self
+                    .rgb
+                    .map(|p| std::slice::from_raw_parts_mut(p.as_ptr().add(3 * o), 3 * w)),
+                depth_m: std::slice::from_raw_parts_mut(self.depth_m.as_ptr().add(o), w),
+                instance: self
+                    .instance
+                    .map(|p| std::slice::from_raw_parts_mut(p.as_ptr().add(o), w)),
+            }
+        }
     }
 
     /// Whether the target has an RGB buffer (false: depth only, shading skipped).
@@ -133,12 +235,18 @@ impl<'a> RgbdTarget<'a> {
                 self.image_height_px
             )));
         }
-        if self.x_offset_px as u64 + width_px as u64 > self.image_width_px as u64 {
+        let end = self.x_offset_px as u64 + width_px as u64;
+        if end > self.image_width_px as u64 {
             return Err(SimError::OutOfRange(format!(
-                "camera columns [{}, {}) exceed the target image width {} px",
-                self.x_offset_px,
-                self.x_offset_px as u64 + width_px as u64,
-                self.image_width_px
+                "camera columns [{}, {end}) exceed the target image width {} px",
+                self.x_offset_px, self.image_width_px
+            )));
+        }
+        let Range { start, end: last } = self.columns;
+        if self.x_offset_px < start || end > last as u64 {
+            return Err(SimError::OutOfRange(format!(
+                "camera columns [{}, {end}) are outside this split target's columns [{start}, {last})",
+                self.x_offset_px
             )));
         }
         Ok(())

@@ -272,6 +272,70 @@ impl CameraRig {
         if !world_from_base.is_finite() {
             return Err(SimError::config("world_from_base", "must be finite"));
         }
+        self.check_target(target)?;
+        for (i, cam) in self.cameras.iter().enumerate() {
+            target.set_x_offset(self.layout.panel_x_offset_px(i));
+            let world_from_camera = *world_from_base * *cam.base_from_camera();
+            renderer.render(cam.spec(), &world_from_camera, target, scratch)?;
+        }
+        Ok(())
+    }
+
+    /// `target` (sized for the stitched view) split into one target per panel, as `(panel, target)`
+    /// from left to right, each target owning its panel's columns (up to the next panel's): render
+    /// them with [`CameraRig::render_panel`], on different threads if wanted; the bits equal
+    /// [`CameraRig::render_into`]'s. Errors on a target of the wrong size.
+    pub fn panel_targets<'t>(&self, target: &'t mut RgbdTarget) -> Result<Vec<(usize, RgbdTarget<'t>)>> {
+        self.check_target(target)?;
+        let mut order: Vec<usize> = (0..self.cameras.len()).collect();
+        order.sort_by_key(|&i| self.layout.panel_x_offset_px(i));
+        let mut panels = Vec::with_capacity(order.len());
+        let mut rest = target.reborrow();
+        for (k, &i) in order.iter().enumerate() {
+            let x = self.layout.panel_x_offset_px(i);
+            // the columns left of the first panel (none in the built-in layouts) are nobody's
+            let (_, tail) = rest.split_at_column(x)?;
+            match order.get(k + 1) {
+                Some(&next) => {
+                    let (panel, after) = tail.split_at_column(self.layout.panel_x_offset_px(next))?;
+                    panels.push((i, panel));
+                    rest = after;
+                }
+                None => {
+                    panels.push((i, tail));
+                    break;
+                }
+            }
+        }
+        Ok(panels)
+    }
+
+    /// Render panel `i` into its columns of the stitched view in `target` (a target of
+    /// [`CameraRig::panel_targets`], or any target of the stitched size). Errors on a bad panel
+    /// index, a non-finite pose, or a target that does not own those columns.
+    pub fn render_panel(
+        &self,
+        i: usize,
+        renderer: &Renderer,
+        world_from_base: &Pose,
+        target: &mut RgbdTarget,
+        scratch: &mut RenderScratch,
+    ) -> Result<()> {
+        if !world_from_base.is_finite() {
+            return Err(SimError::config("world_from_base", "must be finite"));
+        }
+        let cam = self.camera(i)?;
+        self.check_target(target)?;
+        target.set_x_offset(self.layout.panel_x_offset_px(i));
+        renderer.render(
+            cam.spec(),
+            &(*world_from_base * *cam.base_from_camera()),
+            target,
+            scratch,
+        )
+    }
+
+    fn check_target(&self, target: &RgbdTarget) -> Result<()> {
         let (w, h) = (self.layout.width_px(), self.layout.height_px());
         if (target.image_width_px(), target.image_height_px()) != (w, h) {
             return Err(SimError::config(
@@ -282,11 +346,6 @@ impl CameraRig {
                     target.image_height_px()
                 ),
             ));
-        }
-        for (i, cam) in self.cameras.iter().enumerate() {
-            target.set_x_offset(self.layout.panel_x_offset_px(i));
-            let world_from_camera = *world_from_base * *cam.base_from_camera();
-            renderer.render(cam.spec(), &world_from_camera, target, scratch)?;
         }
         Ok(())
     }

@@ -460,3 +460,72 @@ fn render_depth_writes_the_full_renders_depth_and_ids_and_nothing_else() {
         .render_depth(&renderer, &pose, &mut wrong, &mut scratch, false)
         .is_err());
 }
+
+#[test]
+fn panels_rendered_on_their_own_threads_equal_the_sequential_render() {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let scene = gen.generate(5).unwrap();
+    let renderer = Renderer::new(&scene);
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let c = scene.rooms[0].rects[0].center_m();
+    let pose = agent_pose(c[0], c[1], -1.1);
+    let mut full = Observation::for_rig(&rig);
+    rig.render(&renderer, &pose, &mut full, &mut RenderScratch::default())
+        .unwrap();
+    let (w, h) = (rig.layout().width_px(), rig.layout().height_px());
+    let mut rgb = vec![9u8; full.rgb.len()];
+    let mut depth = vec![-1f32; full.depth_m.len()];
+    let mut target = RgbdTarget::without_instance(&mut rgb, &mut depth, w, h).unwrap();
+    let panels = rig.panel_targets(&mut target).unwrap();
+    assert_eq!(panels.iter().map(|p| p.0).collect::<Vec<_>>(), [0, 1, 2]);
+    std::thread::scope(|s| {
+        for (i, mut panel) in panels {
+            let (rig, renderer) = (&rig, &renderer);
+            s.spawn(move || {
+                rig.render_panel(i, renderer, &pose, &mut panel, &mut RenderScratch::default())
+                    .unwrap()
+            });
+        }
+    });
+    assert_eq!(rgb, full.rgb);
+    assert!(depth.iter().zip(&full.depth_m).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(full.depth_m.iter().filter(|&&d| d > 0.0).count() > full.depth_m.len() / 2);
+}
+
+#[test]
+fn a_split_target_renders_only_inside_its_columns() {
+    let rig = CameraRig::preset("groundingvln").unwrap();
+    let renderer = Renderer::new(&gvln_scenes::Scene::empty(
+        "empty",
+        gvln_scenes::Rect::new([-1.0, -1.0], [1.0, 1.0]),
+        2.5,
+    ));
+    let (w, h) = (rig.layout().width_px(), rig.layout().height_px());
+    let n = (w * h) as usize;
+    let (mut rgb, mut depth) = (vec![0u8; 3 * n], vec![0f32; n]);
+    let target = RgbdTarget::without_instance(&mut rgb, &mut depth, w, h).unwrap();
+    assert!(!target.has_instance() && target.has_rgb() && target.columns() == (0..w));
+    let (mut left, right) = target.split_at_column(400).unwrap();
+    assert_eq!((left.columns(), right.columns()), (0..400, 400..w));
+    assert_eq!(right.x_offset_px(), 400);
+    let pose = agent_pose(0.0, 0.0, 0.0);
+    let mut scratch = RenderScratch::default();
+    // panel 1 (columns 320..640) crosses the split: an error naming the columns, not a write
+    let e = rig
+        .render_panel(1, &renderer, &pose, &mut left, &mut scratch)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("[320, 640)") && e.to_string().contains("[0, 400)"),
+        "{e}"
+    );
+    assert!(rig.render_panel(0, &renderer, &pose, &mut left, &mut scratch).is_ok());
+    assert!(rig.render_panel(3, &renderer, &pose, &mut left, &mut scratch).is_err());
+    // a split column outside the band is an error
+    assert!(left.reborrow().split_at_column(401).is_err());
+    let (a, b) = left.split_at_column(0).unwrap();
+    assert_eq!((a.columns(), b.columns()), (0..0, 0..400));
+    // a rig's panel targets need a target of the stitched size
+    let (mut r2, mut d2) = (vec![0u8; 3 * 320 * 256], vec![0f32; 320 * 256]);
+    let mut small = RgbdTarget::without_instance(&mut r2, &mut d2, 320, 256).unwrap();
+    assert!(rig.panel_targets(&mut small).is_err());
+}
