@@ -498,43 +498,78 @@ pub(crate) mod avx2 {
             0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1,
             -1,
         );
-        while x < e {
-            let iz = _mm256_loadu_ps(inv_z.as_ptr().add(x));
-            let zv = _mm256_div_ps(one, iz);
-            let f = match s.tex {
-                None => flat,
-                Some(base) => {
-                    let xf = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
-                    let u = _mm256_add_ps(cu, _mm256_mul_ps(zv, _mm256_add_ps(au, _mm256_mul_ps(xf, bu))));
-                    let v = _mm256_add_ps(cv, _mm256_mul_ps(zv, _mm256_add_ps(av, _mm256_mul_ps(xf, bv))));
-                    let iu = _mm256_and_si256(_mm256_cvttps_epi32(u), mask);
-                    let iv = _mm256_and_si256(_mm256_cvttps_epi32(v), mask);
-                    let idx = _mm256_add_epi32(
-                        _mm256_set1_epi32(base as i32),
-                        _mm256_or_si256(_mm256_slli_epi32::<8>(iv), iu),
-                    );
-                    let t = _mm256_i32gather_epi32::<1>(tex.as_ptr() as *const i32, idx);
-                    _mm256_cvtepi32_ps(_mm256_and_si256(t, mask))
-                }
-            };
+        // depth and the texel word of the 8 pixels at x (texture at byte offset `base`)
+        let fetch = |base: u32, x: usize| -> (__m256, __m256i) {
+            let zv = _mm256_div_ps(one, _mm256_loadu_ps(inv_z.as_ptr().add(x)));
+            let xf = _mm256_add_ps(_mm256_set1_ps(x as f32), lanes);
+            let u = _mm256_add_ps(cu, _mm256_mul_ps(zv, _mm256_add_ps(au, _mm256_mul_ps(xf, bu))));
+            let v = _mm256_add_ps(cv, _mm256_mul_ps(zv, _mm256_add_ps(av, _mm256_mul_ps(xf, bv))));
+            let iu = _mm256_and_si256(_mm256_cvttps_epi32(u), mask);
+            let iv = _mm256_and_si256(_mm256_cvttps_epi32(v), mask);
+            let idx = _mm256_add_epi32(
+                _mm256_set1_epi32(base as i32),
+                _mm256_or_si256(_mm256_slli_epi32::<8>(iv), iu),
+            );
+            (zv, _mm256_i32gather_epi32::<1>(tex.as_ptr() as *const i32, idx))
+        };
+        // packed r g b 0 bytes of 8 pixels with pattern factor f
+        let shade = |f: __m256| {
             let ch = |k: __m256| _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(k, f), half), max));
-            let packed = _mm256_or_si256(
+            _mm256_or_si256(
                 ch(k0),
                 _mm256_or_si256(_mm256_slli_epi32::<8>(ch(k1)), _mm256_slli_epi32::<16>(ch(k2))),
-            );
+            )
+        };
+        let texel = |t: __m256i| _mm256_cvtepi32_ps(_mm256_and_si256(t, mask));
+        // 8 pixels at x with x + 10 <= w: two 16-byte stores of colour; lanes past the run's end
+        // and the 4 spare bytes land on pixels of this row that later runs overwrite (runs go
+        // left to right and cover the row)
+        let put = |x: usize,
+                   packed: __m256i,
+                   zv: __m256,
+                   rgb: &mut [u8],
+                   depth: &mut [f32],
+                   inst: &mut Option<&mut [u16]>| {
+            let bytes = _mm256_shuffle_epi8(packed, pack);
+            let p = rgb.as_mut_ptr().add(3 * x);
+            _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
+            _mm_storeu_si128(p.add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(bytes));
+            _mm256_storeu_ps(depth.as_mut_ptr().add(x), zv);
+            if let Some(inst) = inst.as_deref_mut() {
+                _mm_storeu_si128(inst.as_mut_ptr().add(x) as *mut __m128i, id8);
+            }
+        };
+        if let Some(base) = s.tex {
+            // Long textured runs: the texel gathers of 4 (then 2) blocks are issued before any
+            // block is shaded, so their latency overlaps (in-process A/B on generated houses:
+            // renders 4-6% faster). The same operations per pixel, so the same bits.
+            while x + 32 <= e && x + 34 <= w {
+                let blocks = [0, 8, 16, 24].map(|o| fetch(base, x + o));
+                for (o, (zv, t)) in [0, 8, 16, 24].into_iter().zip(blocks) {
+                    put(x + o, shade(texel(t)), zv, rgb, depth, &mut inst);
+                }
+                x += 32;
+            }
+            while x + 16 <= e && x + 18 <= w {
+                let blocks = [0, 8].map(|o| fetch(base, x + o));
+                for (o, (zv, t)) in [0, 8].into_iter().zip(blocks) {
+                    put(x + o, shade(texel(t)), zv, rgb, depth, &mut inst);
+                }
+                x += 16;
+            }
+        }
+        while x < e {
+            let (zv, f) = match s.tex {
+                None => (_mm256_div_ps(one, _mm256_loadu_ps(inv_z.as_ptr().add(x))), flat),
+                Some(base) => {
+                    let (zv, t) = fetch(base, x);
+                    (zv, texel(t))
+                }
+            };
+            let packed = shade(f);
             let n = (e - x).min(8);
             if x + 10 <= w {
-                // two 16-byte stores of 8 pixels; lanes past the run's end (n < 8) and the 4
-                // spare bytes land on pixels of this row that later runs overwrite (runs go left
-                // to right and cover the row)
-                let bytes = _mm256_shuffle_epi8(packed, pack);
-                let p = rgb.as_mut_ptr().add(3 * x);
-                _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(bytes));
-                _mm_storeu_si128(p.add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(bytes));
-                _mm256_storeu_ps(depth.as_mut_ptr().add(x), zv);
-                if let Some(inst) = inst.as_deref_mut() {
-                    _mm_storeu_si128(inst.as_mut_ptr().add(x) as *mut __m128i, id8);
-                }
+                put(x, packed, zv, rgb, depth, &mut inst);
             } else {
                 let mut c = [0u32; 8];
                 let mut z = [0f32; 8];
