@@ -175,10 +175,12 @@ class PointNavEnv(_GvlnEnvBase):
 
 
 class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
-    """A native vector env: ``num_envs`` Rust envs stepped in parallel on a thread pool.
-    Observations are views on preallocated buffers (rewritten by the next ``step``/``reset``)
-    unless ``copy=True``. Autoreset: NEXT_STEP. ``reset(options={"reset_mask": mask})`` resets only
-    the masked envs. ``infos`` hold ``env_id``, ``geodesic_distance``, ``collisions`` every step
+    """A native vector env: ``num_envs`` Rust envs stepped in parallel on a pool of ``num_threads``
+    threads (0 = all cores); each env's camera panels render as tasks of their own, so even one env
+    uses the pool, and the results are the same bits for any thread count. Observations are views
+    on preallocated buffers (rewritten by the next ``step``/``reset``) unless ``copy=True``.
+    Autoreset: NEXT_STEP. ``reset(options={"reset_mask": mask})`` resets only the masked envs.
+    ``infos`` hold ``env_id``, ``geodesic_distance``, ``collisions`` every step
     (``info_level="minimal"`` leaves these per-step arrays out), and ``success``/``spl`` (with
     ``_success``/``_spl`` masks) where an episode ended, ``episode_id``/``instruction`` where one
     started. ``env_id`` and the all-true masks are shared read-only arrays (they never change)."""
