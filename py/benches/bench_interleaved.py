@@ -1,6 +1,7 @@
 """Steps/s of contenders that take turns: persistent worker processes run short windows of
 ``gvln/Nav-v0`` steps one after another (order reversed every window), so the slow phases of a
-noisy shared host hit every contender alike. Ratios of medians are what to read.
+noisy shared host hit every contender alike. Read the per-window ratios (median and IQR over
+the windows of the first contender's rate divided by each one's), not the absolute rates.
 
     .venv-ci/bin/python py/benches/bench_interleaved.py [--envs 8] [--windows 30] [--steps 100]
         [CONTENDER ...]
@@ -53,7 +54,7 @@ def run(contenders: list[tuple[str, str, str | None]], n: int, windows: int, ste
     for _, kind, path in contenders:
         env = dict(os.environ)
         if path:
-            env["PYTHONPATH"] = path
+            env["PYTHONPATH"] = os.pathsep.join(x for x in (path, env.get("PYTHONPATH")) if x)
         p = subprocess.Popen(
             [sys.executable, "-c", WORKER, kind, str(n), str(steps)],
             stdin=subprocess.PIPE,
@@ -66,18 +67,25 @@ def run(contenders: list[tuple[str, str, str | None]], n: int, windows: int, ste
             raise RuntimeError(f"worker {kind} failed to start")
         procs.append(p)
     rates: list[list[float]] = [[] for _ in procs]
-    for w in range(windows):
-        order = range(len(procs)) if w % 2 == 0 else reversed(range(len(procs)))
-        for i in order:
-            p = procs[i]
-            assert p.stdin is not None and p.stdout is not None
-            p.stdin.write("go\n")
-            p.stdin.flush()
-            rates[i].append(float(p.stdout.readline()))
-    for p in procs:
-        assert p.stdin is not None
-        p.stdin.close()
-        p.wait()
+    try:
+        for w in range(windows):
+            order = range(len(procs)) if w % 2 == 0 else reversed(range(len(procs)))
+            for i in order:
+                p = procs[i]
+                assert p.stdin is not None and p.stdout is not None
+                p.stdin.write("go\n")
+                p.stdin.flush()
+                line = p.stdout.readline()
+                if not line.strip():
+                    raise RuntimeError(f"worker {contenders[i][0]} ({contenders[i][1]}) died (exit {p.wait()})")
+                rates[i].append(float(line))
+    finally:
+        for p in procs:
+            if p.stdin is not None and not p.stdin.closed:
+                p.stdin.close()
+            if p.poll() is None and rates and len(rates[0]) < windows:
+                p.kill()
+            p.wait()
     return rates
 
 

@@ -385,8 +385,9 @@ impl NavEnv {
                 .with_borrow_mut(|scratch| rig.render_panel(i, &house.renderer, &world_from_base, panel, scratch))
         };
         if rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1 {
-            // On a vector env's pool, panels are tasks of their own: a batch's last env step
-            // no longer leaves the other workers idle for a whole env step (same bits).
+            // On a pool (a vector env's, or any caller's), panels are tasks of their own: a
+            // batch's last env step no longer leaves the other workers idle for a whole env step
+            // (same bits).
             rig.panel_targets(&mut target)?
                 .into_par_iter()
                 .try_for_each(|(i, mut panel)| render(i, &mut panel))?;

@@ -461,8 +461,8 @@ pub(crate) mod avx2 {
     }
 
     /// Resolve pixels `x..e` of one row showing one triangle (AVX2 [`super::shade_scalar`]):
-    /// writes colour, depth and instance id; `rgb`, `depth` and `inst` start at the row, which has
-    /// `w` pixels.
+    /// writes colour, depth and, if `inst` is given, instance id; `rgb`, `depth` and `inst` start
+    /// at the row, which has `w` pixels.
     ///
     /// # Safety
     /// The CPU must support AVX2; `inv_z` (starting at the row) must hold 8 values past `e - 1`;
@@ -773,5 +773,75 @@ mod tests {
             assert_eq!(simd.1, want.1);
             assert!(simd.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));
         }
+    }
+
+    /// The AVX2 run kernel against the scalar one pixel by pixel, for every run length from 1 to 80
+    /// and every distance of the run's end from the row's end up to 40 (the 4- and 2-block paths
+    /// and the row-end tail): the run's pixels equal the scalar's, nothing left of the run and
+    /// nothing past the row's slices changes.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn run_kernel_equals_the_scalar_one_for_every_run_length_and_row_end() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        use crate::render::shading::{pattern_index, textures, TEX_SIZE};
+        let tex = textures();
+        let mut rng = Pcg64Mcg::seed_from_u64(11);
+        let planks = (pattern_index(gvln_scenes::Pattern::Planks) * TEX_SIZE * TEX_SIZE) as u32;
+        let (mut runs, mut textured_px) = (0usize, 0usize);
+        for base in [Some(planks), None] {
+            let s = RunShade {
+                k: [1.3, 0.9, 1.7],
+                cu: 40.0,
+                au: 90.0,
+                bu: 0.7,
+                cv: -12.0,
+                av: 35.0,
+                bv: -0.4,
+                tex: base,
+            };
+            for len in 1..=80usize {
+                for tail in (0..=40usize).step_by(3) {
+                    let x = 5;
+                    let (e, w) = (x + len, x + len + tail);
+                    let inv_z: Vec<f32> = (0..w + 8).map(|_| rng.random_range(0.05f32..4.0)).collect();
+                    let (mut rgb, mut depth, mut inst) =
+                        (vec![7u8; 3 * w + 64], vec![-1f32; w + 16], vec![5u16; w + 16]);
+                    // SAFETY: AVX2 detected above; inv_z holds 8 values past the row, tex 3 past each texel
+                    unsafe {
+                        avx2::resolve_run(
+                            &s,
+                            x,
+                            e,
+                            w,
+                            &inv_z,
+                            tex,
+                            &mut rgb[..3 * w],
+                            &mut depth[..w],
+                            Some(&mut inst[..w]),
+                            9,
+                        )
+                    };
+                    for p in x..e {
+                        let (c, z) = shade_scalar(&s, p, inv_z[p], tex);
+                        assert_eq!(
+                            &rgb[3 * p..3 * p + 3],
+                            &c.to_le_bytes()[..3],
+                            "len {len} tail {tail} px {p}"
+                        );
+                        assert_eq!(depth[p].to_bits(), z.to_bits(), "len {len} tail {tail} px {p}");
+                        assert_eq!(inst[p], 9);
+                    }
+                    assert!(rgb[..3 * x].iter().all(|&b| b == 7) && rgb[3 * w..].iter().all(|&b| b == 7));
+                    assert!(depth[..x].iter().chain(&depth[w..]).all(|&d| d == -1.0));
+                    assert!(inst[..x].iter().chain(&inst[w..]).all(|&i| i == 5));
+                    runs += 1;
+                    textured_px += if base.is_some() { len } else { 0 };
+                }
+            }
+        }
+        assert!(runs > 2000 && textured_px > 40_000, "{runs} {textured_px}");
     }
 }

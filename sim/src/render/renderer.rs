@@ -395,9 +395,9 @@ impl Renderer {
     ///
     /// `world_from_camera` maps the camera OPTICAL frame (x right, y down, z forward) to the world
     /// (Z up). Every pixel of the band gets sRGB colour, depth (z-distance in metres; `0.0` where
-    /// nothing is hit closer than `far_m`) and instance id (`0` = background); a
-    /// [`RgbdTarget::depth_only`] target gets depth (and ids if it has the buffer) with the same bits
-    /// and no shading work. Errors if the camera
+    /// nothing is hit closer than `far_m`) and, if the target has the buffer, instance id (`0` =
+    /// background; [`RgbdTarget::without_instance`] has none); a [`RgbdTarget::depth_only`] target
+    /// gets depth (and ids if it has the buffer) with the same bits and no shading work. Errors if the camera
     /// spec is invalid, the pose is not finite, or the camera does not fit the target.
     pub fn render(
         &self,

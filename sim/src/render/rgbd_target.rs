@@ -141,7 +141,7 @@ impl<'a> RgbdTarget<'a> {
         let Range { start, end } = self.columns.clone();
         if !(start..=end).contains(&x_px) {
             return Err(SimError::OutOfRange(format!(
-                "split column {x_px} is outside the target's columns [{start}, {end})"
+                "split column {x_px} is outside the target's column range [{start}, {end}]"
             )));
         }
         let part = |columns: Range<u32>| RgbdTarget {

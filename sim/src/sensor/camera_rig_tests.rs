@@ -502,7 +502,7 @@ fn a_split_target_renders_only_inside_its_columns() {
     ));
     let (w, h) = (rig.layout().width_px(), rig.layout().height_px());
     let n = (w * h) as usize;
-    let (mut rgb, mut depth) = (vec![0u8; 3 * n], vec![0f32; n]);
+    let (mut rgb, mut depth) = (vec![7u8; 3 * n], vec![-1f32; n]);
     let target = RgbdTarget::without_instance(&mut rgb, &mut depth, w, h).unwrap();
     assert!(!target.has_instance() && target.has_rgb() && target.columns() == (0..w));
     let (mut left, right) = target.split_at_column(400).unwrap();
@@ -524,6 +524,16 @@ fn a_split_target_renders_only_inside_its_columns() {
     assert!(left.reborrow().split_at_column(401).is_err());
     let (a, b) = left.split_at_column(0).unwrap();
     assert_eq!((a.columns(), b.columns()), (0..0, 0..400));
+    // the good render wrote panel 0's columns (background: depth 0), the failed one nothing
+    for y in 0..h as usize {
+        let row = y * w as usize;
+        assert!(depth[row..row + 320].iter().all(|&d| d == 0.0), "row {y}");
+        assert!(depth[row + 320..row + w as usize].iter().all(|&d| d == -1.0), "row {y}");
+        assert!(
+            rgb[3 * (row + 320)..3 * (row + w as usize)].iter().all(|&b| b == 7),
+            "row {y}"
+        );
+    }
     // a rig's panel targets need a target of the stitched size
     let (mut r2, mut d2) = (vec![0u8; 3 * 320 * 256], vec![0f32; 320 * 256]);
     let mut small = RgbdTarget::without_instance(&mut r2, &mut d2, 320, 256).unwrap();
