@@ -79,12 +79,14 @@ def run(contenders: list[tuple[str, str, str | None]], n: int, windows: int, ste
                 if not line.strip():
                     raise RuntimeError(f"worker {contenders[i][0]} ({contenders[i][1]}) died (exit {p.wait()})")
                 rates[i].append(float(line))
+    except BaseException:
+        for p in procs:
+            p.kill()
+        raise
     finally:
         for p in procs:
             if p.stdin is not None and not p.stdin.closed:
                 p.stdin.close()
-            if p.poll() is None and rates and len(rates[0]) < windows:
-                p.kill()
             p.wait()
     return rates
 

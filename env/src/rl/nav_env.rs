@@ -380,21 +380,21 @@ impl NavEnv {
             // the instance ids are not part of the observation
             RgbdTarget::without_instance(&mut *out.rgb, &mut *out.depth_m, w, h)?
         };
-        let render = |i: usize, panel: &mut RgbdTarget| {
-            RENDER_SCRATCH
-                .with_borrow_mut(|scratch| rig.render_panel(i, &house.renderer, &world_from_base, panel, scratch))
-        };
         if rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1 {
             // On a pool (a vector env's, or any caller's), panels are tasks of their own: a
             // batch's last env step no longer leaves the other workers idle for a whole env step
             // (same bits).
             rig.panel_targets(&mut target)?
                 .into_par_iter()
-                .try_for_each(|(i, mut panel)| render(i, &mut panel))?;
+                .enumerate()
+                .try_for_each(|(i, mut panel)| {
+                    RENDER_SCRATCH.with_borrow_mut(|scratch| {
+                        rig.render_panel(i, &house.renderer, &world_from_base, &mut panel, scratch)
+                    })
+                })?;
         } else {
-            for (i, mut panel) in rig.panel_targets(&mut target)? {
-                render(i, &mut panel)?;
-            }
+            RENDER_SCRATCH
+                .with_borrow_mut(|scratch| rig.render_into(&house.renderer, &world_from_base, &mut target, scratch))?;
         }
         self.resolved
             .depth_noise

@@ -542,7 +542,7 @@ pub(crate) mod avx2 {
         if let Some(base) = s.tex {
             // Long textured runs: the texel gathers of 4 (then 2) blocks are issued before any
             // block is shaded, so their latency overlaps (in-process A/B on generated houses:
-            // renders 4-6% faster). The same operations per pixel, so the same bits.
+            // renders 3-5% faster). The same operations per pixel, so the same bits.
             while x + 32 <= e && x + 34 <= w {
                 let blocks = [0, 8, 16, 24].map(|o| fetch(base, x + o));
                 for (o, (zv, t)) in [0, 8, 16, 24].into_iter().zip(blocks) {

@@ -397,8 +397,8 @@ impl Renderer {
     /// (Z up). Every pixel of the band gets sRGB colour, depth (z-distance in metres; `0.0` where
     /// nothing is hit closer than `far_m`) and, if the target has the buffer, instance id (`0` =
     /// background; [`RgbdTarget::without_instance`] has none); a [`RgbdTarget::depth_only`] target
-    /// gets depth (and ids if it has the buffer) with the same bits and no shading work. Errors if the camera
-    /// spec is invalid, the pose is not finite, or the camera does not fit the target.
+    /// gets depth (and ids if it has the buffer) with the same bits and no shading work. Errors if
+    /// the camera spec is invalid, the pose is not finite, or the camera does not fit the target.
     pub fn render(
         &self,
         camera: &CameraSpec,

@@ -269,44 +269,23 @@ impl CameraRig {
         target: &mut RgbdTarget,
         scratch: &mut RenderScratch,
     ) -> Result<()> {
-        if !world_from_base.is_finite() {
-            return Err(SimError::config("world_from_base", "must be finite"));
-        }
-        self.check_target(target)?;
-        for (i, cam) in self.cameras.iter().enumerate() {
-            target.set_x_offset(self.layout.panel_x_offset_px(i));
-            let world_from_camera = *world_from_base * *cam.base_from_camera();
-            renderer.render(cam.spec(), &world_from_camera, target, scratch)?;
-        }
-        Ok(())
+        (0..self.cameras.len()).try_for_each(|i| self.render_panel(i, renderer, world_from_base, target, scratch))
     }
 
-    /// `target` (sized for the stitched view) split into one target per panel, as `(panel, target)`
-    /// from left to right, each target owning its panel's columns (up to the next panel's): render
-    /// them with [`CameraRig::render_panel`], on different threads if wanted; the bits equal
-    /// [`CameraRig::render_into`]'s. Errors on a target of the wrong size.
-    pub fn panel_targets<'t>(&self, target: &'t mut RgbdTarget) -> Result<Vec<(usize, RgbdTarget<'t>)>> {
+    /// `target` (sized for the stitched view) split into one target per panel, in panel order (the
+    /// layout's panels are contiguous from column 0, left to right), each owning its panel's
+    /// columns: render them with [`CameraRig::render_panel`], on different threads if wanted; the
+    /// bits equal [`CameraRig::render_into`]'s. Errors on a target of the wrong size.
+    pub fn panel_targets<'t>(&self, target: &'t mut RgbdTarget) -> Result<Vec<RgbdTarget<'t>>> {
         self.check_target(target)?;
-        let mut order: Vec<usize> = (0..self.cameras.len()).collect();
-        order.sort_by_key(|&i| self.layout.panel_x_offset_px(i));
-        let mut panels = Vec::with_capacity(order.len());
+        let mut panels = Vec::with_capacity(self.cameras.len());
         let mut rest = target.reborrow();
-        for (k, &i) in order.iter().enumerate() {
-            let x = self.layout.panel_x_offset_px(i);
-            // the columns left of the first panel (none in the built-in layouts) are nobody's
-            let (_, tail) = rest.split_at_column(x)?;
-            match order.get(k + 1) {
-                Some(&next) => {
-                    let (panel, after) = tail.split_at_column(self.layout.panel_x_offset_px(next))?;
-                    panels.push((i, panel));
-                    rest = after;
-                }
-                None => {
-                    panels.push((i, tail));
-                    break;
-                }
-            }
+        for i in 1..self.cameras.len() {
+            let (panel, tail) = rest.split_at_column(self.layout.panel_x_offset_px(i))?;
+            panels.push(panel);
+            rest = tail;
         }
+        panels.push(rest);
         Ok(panels)
     }
 

@@ -425,14 +425,22 @@ fn render_writes_each_panel_into_its_band() {
         .is_err());
 }
 
+/// The renderer of generated house `seed`, the `groundingvln` rig, and an agent pose at the centre
+/// of its first room facing `heading_rad`.
+fn generated_house_view(seed: u64, heading_rad: f32) -> (Renderer, CameraRig, Pose) {
+    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
+    let scene = gen.generate(seed).unwrap();
+    let c = scene.rooms[0].rects[0].center_m();
+    (
+        Renderer::new(&scene),
+        CameraRig::preset("groundingvln").unwrap(),
+        agent_pose(c[0], c[1], heading_rad),
+    )
+}
+
 #[test]
 fn render_depth_writes_the_full_renders_depth_and_ids_and_nothing_else() {
-    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
-    let scene = gen.generate(2).unwrap();
-    let renderer = Renderer::new(&scene);
-    let rig = CameraRig::preset("groundingvln").unwrap();
-    let c = scene.rooms[0].rects[0].center_m();
-    let pose = agent_pose(c[0], c[1], 0.7);
+    let (renderer, rig, pose) = generated_house_view(2, 0.7);
     let mut scratch = RenderScratch::default();
     let mut full = Observation::for_rig(&rig);
     rig.render(&renderer, &pose, &mut full, &mut scratch).unwrap();
@@ -463,12 +471,7 @@ fn render_depth_writes_the_full_renders_depth_and_ids_and_nothing_else() {
 
 #[test]
 fn panels_rendered_on_their_own_threads_equal_the_sequential_render() {
-    let gen = gvln_scenes::HouseGenerator::new(gvln_scenes::HouseSpec::default()).unwrap();
-    let scene = gen.generate(5).unwrap();
-    let renderer = Renderer::new(&scene);
-    let rig = CameraRig::preset("groundingvln").unwrap();
-    let c = scene.rooms[0].rects[0].center_m();
-    let pose = agent_pose(c[0], c[1], -1.1);
+    let (renderer, rig, pose) = generated_house_view(5, -1.1);
     let mut full = Observation::for_rig(&rig);
     rig.render(&renderer, &pose, &mut full, &mut RenderScratch::default())
         .unwrap();
@@ -477,9 +480,10 @@ fn panels_rendered_on_their_own_threads_equal_the_sequential_render() {
     let mut depth = vec![-1f32; full.depth_m.len()];
     let mut target = RgbdTarget::without_instance(&mut rgb, &mut depth, w, h).unwrap();
     let panels = rig.panel_targets(&mut target).unwrap();
-    assert_eq!(panels.iter().map(|p| p.0).collect::<Vec<_>>(), [0, 1, 2]);
+    let columns: Vec<_> = panels.iter().map(|p| p.columns()).collect();
+    assert_eq!(columns, [0..320, 320..640, 640..960]);
     std::thread::scope(|s| {
-        for (i, mut panel) in panels {
+        for (i, mut panel) in panels.into_iter().enumerate() {
             let (rig, renderer) = (&rig, &renderer);
             s.spawn(move || {
                 rig.render_panel(i, renderer, &pose, &mut panel, &mut RenderScratch::default())
