@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.logger import configure
 
 import gvln
 from gvln.sb3 import GvlnSB3VecEnv
@@ -59,9 +60,11 @@ def test_sb3_vec_env_same_step_reset() -> None:
     assert len(gt) == 1 and isinstance(gt[0], list) and gt[0][-1] == 0 and all(type(a) is int for a in gt[0])
 
 
-def test_ppo_smoke_point_nav() -> None:
+def test_ppo_smoke_point_nav(tmp_path: Path) -> None:
     venv = GvlnSB3VecEnv("point_nav", num_envs=4, num_threads=2, **POINT_KW)
     model = PPO("MultiInputPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu", verbose=0)
+    # Without a logger of its own, `learn` makes an empty SB3-<time> directory in the system temp dir every run.
+    model.set_logger(configure(str(tmp_path / "sb3"), []))
     model.learn(total_timesteps=2048)
     assert model.num_timesteps >= 2048
 
