@@ -309,26 +309,28 @@ pub fn segment_entities(
 ) -> Result<Vec<EntityObservation>> {
     let lut = scene.instance_lookup();
     let w = obs.width_px as usize;
+    // Structure covers most of a frame: decide per id first and collect only the pixels of the others.
+    let object = |id: usize| &scene.objects[lut[id] as usize - 1];
+    let wanted: Vec<bool> = (0..lut.len())
+        .map(|id| {
+            id != 0 && lut[id] != 0 && {
+                let o = object(id);
+                !(category::STRUCTURE.contains(&o.category.as_str())
+                    || o.category.trim().is_empty()
+                    || o.category.contains('|'))
+            }
+        })
+        .collect();
     let mut masks: Vec<Vec<u32>> = vec![Vec::new(); lut.len()];
     for (i, &id) in obs.instance.iter().enumerate() {
         let id = id as usize;
-        if id != 0 && id < lut.len() && lut[id] != 0 {
+        if wanted.get(id).copied().unwrap_or(false) {
             masks[id].push(i as u32);
         }
     }
     let mut cands: Vec<(usize, u16)> = Vec::new();
     for (id, m) in masks.iter().enumerate() {
-        if m.len() < min_mask_px as usize {
-            continue;
-        }
-        let o = &scene.objects[lut[id] as usize - 1];
-        if category::STRUCTURE.contains(&o.category.as_str())
-            || o.category.trim().is_empty()
-            || o.category.contains('|')
-        {
-            continue;
-        }
-        if relevant(o) {
+        if m.len() >= min_mask_px as usize && wanted[id] && relevant(object(id)) {
             cands.push((m.len(), id as u16));
         }
     }

@@ -470,7 +470,10 @@ impl Replay {
         // pixels only, and in full before each decision.
         env.depth_only = true;
         if cfg.strided_depth {
-            env.enable_strided_depth(StridedDepth::new(rig, cfg.executor.pixel_stride)?)?;
+            // Only the integration reads these frames, and it skips depths beyond its range.
+            env.enable_strided_depth(
+                StridedDepth::new(rig, cfg.executor.pixel_stride)?.within_range(cfg.executor.max_range_m)?,
+            )?;
         }
         let mut exec = Executor::new(
             cfg.executor.clone(),

@@ -83,6 +83,30 @@ impl StridedDepth {
         })
     }
 
+    /// Renders only surfaces nearer than about `max_range_m` (camera z; the panels' far plane moves
+    /// to `1.01 max_range_m` unless it is nearer already): for an integration that skips depths beyond
+    /// `max_range_m` anyway, as [`crate::executor::Executor::integrate`] does beyond its
+    /// `max_range_m`. Every sampled depth up to `max_range_m` keeps its bits (the depth test keeps the
+    /// nearest surface, and nothing nearer than the far plane is culled); farther ones become 0 (no
+    /// hit) or keep their value, so the integrated map is the same, and the geometry beyond the range
+    /// is never drawn. Errors unless `max_range_m` is finite and beyond every panel's near plane.
+    pub fn within_range(mut self, max_range_m: f32) -> Result<Self> {
+        for p in &mut self.panels {
+            let far_m = (1.01 * max_range_m).min(p.spec.far_m);
+            if !(max_range_m.is_finite() && far_m > p.spec.near_m) {
+                return Err(EnvError::Config {
+                    field: "max_range_m".into(),
+                    reason: format!(
+                        "must be finite and beyond the cameras' near plane ({} m), found {max_range_m}",
+                        p.spec.near_m
+                    ),
+                });
+            }
+            p.spec.far_m = far_m;
+        }
+        Ok(self)
+    }
+
     /// The stride, pixels.
     pub fn stride(&self) -> u32 {
         self.stride
@@ -175,6 +199,47 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Cut at a range, every sampled depth up to the range has the uncut render's bits; beyond it a
+    /// pixel is 0 or unchanged; some pixels are beyond it (the test can fail).
+    #[test]
+    fn a_range_cut_keeps_every_depth_within_the_range() {
+        let scene = HouseGenerator::new(HouseSpec::default()).unwrap().generate(3).unwrap();
+        let renderer = Renderer::new(&scene);
+        let rig = CameraRig::preset("groundingvln").unwrap();
+        let mut scratch = RenderScratch::default();
+        let start = scene.rooms[0].rects[0].center_m();
+        let range_m = 2.5;
+        let (mut within, mut cut) = (0, 0);
+        for yaw in [0.0f32, 1.3, 2.9, -2.0] {
+            let pose = gvln_sim::robot::PlanarPose::new(start[0], start[1], yaw).world_from_base();
+            let mut a = Observation::for_rig(&rig);
+            let mut b = Observation::for_rig(&rig);
+            StridedDepth::new(&rig, 3)
+                .unwrap()
+                .render(&renderer, &rig, &pose, &mut a, &mut scratch)
+                .unwrap();
+            StridedDepth::new(&rig, 3)
+                .unwrap()
+                .within_range(range_m)
+                .unwrap()
+                .render(&renderer, &rig, &pose, &mut b, &mut scratch)
+                .unwrap();
+            for (&full, &near) in a.depth_m.iter().zip(&b.depth_m) {
+                if full > 0.0 && full <= range_m {
+                    assert_eq!(full.to_bits(), near.to_bits(), "{full} became {near}");
+                    within += 1;
+                } else {
+                    assert!(near == 0.0 || near == full, "{full} became {near}");
+                    cut += usize::from(near == 0.0 && full > 0.0);
+                }
+            }
+        }
+        assert!(within > 1000 && cut > 1000, "{within} pixels within, {cut} cut");
+        let sd = StridedDepth::new(&rig, 3).unwrap();
+        assert!(sd.clone().within_range(f32::NAN).is_err());
+        assert!(sd.within_range(0.001).is_err());
     }
 
     #[test]
