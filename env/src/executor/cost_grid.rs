@@ -84,8 +84,9 @@ impl CostGrid {
             let dy = (j - g.1 as i64).unsigned_abs() as f32;
             ((dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)) * 1000.0) as u32
         };
-        // The unpadded index orders the heap's ties in grid_astar; the padded index is monotone in it.
-        let unpadded = |k: usize| ((k / pw - 1) * w + k % pw - 1) as u32;
+        // grid_astar's heap orders (f, cost, unpadded index); the padded index orders cells the same
+        // way, and one u128 compares in two instructions.
+        let key = |f: u32, c: u32, k: usize| (f as u128) << 64 | (c as u128) << 32 | k as u128;
         let pw_i = pw as isize;
         // grid_astar's neighbour order: W, E, S, N, SW, NW, SE, NE ((di, dj) with j the row).
         let moves: [(isize, isize, u32); 8] = [
@@ -105,9 +106,9 @@ impl CostGrid {
         let sk = self.padded(s.0, s.1);
         let gk = self.padded(g.0, g.1);
         cost[sk] = 0;
-        heap.push(Reverse((octile(sk), 0u32, unpadded(sk), sk as u32)));
-        while let Some(Reverse((_, c, _, k))) = heap.pop() {
-            let k = k as usize;
+        heap.push(Reverse(key(octile(sk), 0, sk)));
+        while let Some(Reverse(e)) = heap.pop() {
+            let (c, k) = ((e >> 32) as u32, e as u32 as usize);
             if c > cost[k] {
                 continue;
             }
@@ -139,7 +140,7 @@ impl CostGrid {
                 if nc < cost[nk] {
                     cost[nk] = nc;
                     parent[nk] = k as u32;
-                    heap.push(Reverse((nc + octile(nk), nc, unpadded(nk), nk as u32)));
+                    heap.push(Reverse(key(nc + octile(nk), nc, nk)));
                 }
             }
         }
@@ -159,6 +160,50 @@ mod tests {
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^ (z >> 31)
+    }
+
+    /// The cheapest cost from `s` to `g` by plain Dijkstra over 8-connected moves without corner
+    /// cutting (straight 1000, diagonal 1414, times the entered cell's unit / 1000).
+    fn dijkstra(w: usize, h: usize, units: &[u32], s: (usize, usize), g: (usize, usize)) -> Option<u32> {
+        let open = |i: i64, j: i64| {
+            i >= 0 && j >= 0 && i < w as i64 && j < h as i64 && units[j as usize * w + i as usize] != u32::MAX
+        };
+        if s != g && !open(g.0 as i64, g.1 as i64) {
+            return None;
+        }
+        let mut best = vec![u32::MAX; w * h];
+        let mut heap = BinaryHeap::new();
+        best[s.1 * w + s.0] = 0;
+        heap.push(Reverse((0u32, s.0 as i64, s.1 as i64)));
+        while let Some(Reverse((c, i, j))) = heap.pop() {
+            if c > best[j as usize * w + i as usize] {
+                continue;
+            }
+            for (di, dj) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
+                let (a, b) = (i + di, j + dj);
+                if !open(a, b) || (di != 0 && dj != 0 && !(open(a, j) && open(i, b))) {
+                    continue;
+                }
+                let step = if di != 0 && dj != 0 { 1414 } else { 1000 };
+                let k = b as usize * w + a as usize;
+                let nc = c + step * units[k] / 1000;
+                if nc < best[k] {
+                    best[k] = nc;
+                    heap.push(Reverse((nc, a, b)));
+                }
+            }
+        }
+        let c = best[g.1 * w + g.0];
+        (c != u32::MAX).then_some(c)
     }
 
     /// On random grids with walls, unknown (dearer) cells and costs that make many ties, the search
@@ -199,7 +244,16 @@ mod tests {
                 )
             };
             let want = grid_astar(w, h, s, g, passable, unit);
-            assert_eq!(grid.search(s, g), want, "case {case}: {w}x{h}, {s:?} -> {g:?}");
+            let got = grid.search(s, g);
+            assert_eq!(got, want, "case {case}: {w}x{h}, {s:?} -> {g:?}");
+            // An independent truth for the cost: Dijkstra over the same moves. The octile heuristic in
+            // milli-cells overestimates a diagonal by 0.2 milli (1414.2 against a step of 1414), so A*
+            // may miss the optimum by that much per diagonal.
+            match (got.as_ref().map(|x| x.1), dijkstra(w, h, &units, s, g)) {
+                (None, None) => {}
+                (Some(c), Some(d)) => assert!(d <= c && c as f64 <= d as f64 * 1.0002, "case {case}: {c} vs {d}"),
+                (c, d) => panic!("case {case}: A* {c:?}, Dijkstra {d:?}"),
+            }
             found += usize::from(want.is_some());
         }
         // Both outcomes are exercised.

@@ -607,12 +607,11 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     if let Some((z0, _)) = &heights {
         carried[idx(s.0, s.1)] = *z0;
     }
-    heap.push(Reverse((
-        (octile(s.0, s.1) * 1000.0) as u32,
-        0u32,
-        idx(s.0, s.1) as u32,
-    )));
-    while let Some(Reverse((_, c, k))) = heap.pop() {
+    // (f, cost, index) packed in one u128: the same order as the tuple, compared in two instructions.
+    let key = |f: u32, c: u32, k: usize| (f as u128) << 64 | (c as u128) << 32 | k as u128;
+    heap.push(Reverse(key((octile(s.0, s.1) * 1000.0) as u32, 0, idx(s.0, s.1))));
+    while let Some(Reverse(e)) = heap.pop() {
+        let (c, k) = ((e >> 32) as u32, e as u32);
         let k = k as usize;
         if c > cost[k] {
             continue;
@@ -667,7 +666,7 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
                 if heights.is_some() {
                     carried[nk] = entered;
                 }
-                heap.push(Reverse((nc + (octile(a, b) * 1000.0) as u32, nc, nk as u32)));
+                heap.push(Reverse(key(nc + (octile(a, b) * 1000.0) as u32, nc, nk)));
             }
         }
     }
