@@ -12,7 +12,7 @@
 //! Episodes are processed in fixed chunks (in parallel inside a chunk, on the current rayon pool) and written
 //! in episode order, so every output byte is the same for any thread count.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -29,6 +29,7 @@ use super::sharegpt_writer::SharegptWriter;
 use super::swift_writer::SwiftWriter;
 use super::teacher::{Teacher, TeacherStatus};
 use super::{DataEngine, DataEngineConfig, ReplayedEpisode};
+use crate::episode::EpisodeSet;
 use crate::gear::{GearConfig, GoalMap, SupportParams, MAP_H, MAP_W};
 use crate::protocol::{Action, GroundingKind};
 use crate::task::{EpisodeGenerator, Split};
@@ -237,90 +238,20 @@ impl DatasetBuilder {
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let done_count = AtomicUsize::new(0);
         let gear_on = cfg.formats.gear;
-        // Replays run on every pool thread without a barrier; the writes below happen in episode order
-        // on whichever thread frees the next episode (DataEngine::for_each_episode).
-        let sink = |i: usize, r: Result<Done>| -> Result<()> {
-            let ep = &set.episodes[i];
-            let d = r?;
-            stats.export_cpu_s += d.export_s;
-            let ex = d.export;
-            stats.anchors_labelled += ex.anchors;
-            stats.frames_rendered += ex.frames_rendered;
-            for r in &ex.engine_drops {
-                *stats.engine_drops.entry(r.as_str().to_owned()).or_default() += 1;
-            }
-            for (_, f) in &ex.filtered {
-                *stats.filter_drops.entry(f.reason.as_str().to_owned()).or_default() += 1;
-                if f.reason == FilterReason::TeacherStatus {
-                    *stats.teacher_status.entry("failed".to_owned()).or_default() += 1;
-                    if stats.teacher_errors.len() < 5 && !stats.teacher_errors.contains(&f.message) {
-                        stats.teacher_errors.push(f.message.clone());
-                    }
-                }
-            }
-            if let Some(drop) = ex.episode_drop {
-                *stats.episode_drops.entry(drop.as_str().to_owned()).or_default() += 1;
-                if drop == EpisodeDrop::ReplayError && stats.replay_errors.len() < 5 {
-                    let msg = ex.error.clone().unwrap_or_default();
-                    stats.replay_errors.push(format!("{}: {msg}", ep.episode_id));
-                }
-                return Ok(());
-            }
-            stats.episodes_exported += 1;
-            per_episode.push(ex.samples.len());
-            stats.image_bytes += d.image_bytes;
-            stats.images += ex.images.len();
-            stats.images_reused += ex.images_reused;
-            for s in &ex.samples {
-                stats.samples += 1;
-                *stats.action_mix.entry(s.decision.action.name().to_owned()).or_default() += 1;
-                if matches!(s.decision.action, Action::Turn { target: Some(_), .. }) {
-                    stats.turns_with_target += 1;
-                }
-                *stats.anchor_kinds.entry(s.anchor_kind.as_str().to_owned()).or_default() += 1;
-                let obj = s
-                    .decision
-                    .groundings
+        for chunk in set.episodes.chunks(cfg.chunk_episodes) {
+            let sub = EpisodeSet {
+                episodes: chunk.to_vec(),
+                word_list: Vec::new(),
+                ground_truth: chunk
                     .iter()
-                    .filter(|g| g.kind == GroundingKind::Obj)
-                    .count();
-                let prev = s
-                    .decision
-                    .groundings
-                    .iter()
-                    .filter(|g| g.kind == GroundingKind::PrevObj)
-                    .count();
-                stats.obj_tags += obj;
-                stats.prev_obj_tags += prev;
-                groundings.push(obj + prev);
-                marks.push(s.memory_marks);
-                hist.push(s.history.len());
-                ctx.push(s.context_images.len());
-                let status = match &s.teacher {
-                    TeacherStatus::Template => "template",
-                    TeacherStatus::Rewritten { .. } => "rewritten",
-                    TeacherStatus::Failed { .. } => "failed",
-                };
-                *stats.teacher_status.entry(status.to_owned()).or_default() += 1;
-                let line = serde_json::to_string(s).map_err(|e| io(&samples_path, e))?;
-                writeln!(index, "{line}").map_err(|e| io(&samples_path, e))?;
-                if let Some(w) = sharegpt.as_mut() {
-                    w.push(s)?;
-                }
-                if let Some(w) = swift.as_mut() {
-                    w.push(s)?;
-                }
-            }
-            if let Some(w) = gear.as_mut() {
-                w.push_episode(&d.gear)?;
-            }
-            Ok(())
-        };
-        self.engine.for_each_episode(
-            &set,
-            cfg.seed,
-            cfg.chunk_episodes,
-            |replay| {
+                    .filter_map(|e| {
+                        set.ground_truth
+                            .get(&e.episode_id)
+                            .map(|g| (e.episode_id.clone(), g.clone()))
+                    })
+                    .collect::<BTreeMap<_, _>>(),
+            };
+            let results = self.engine.map_episodes(&sub, cfg.seed, |replay| {
                 let t = Instant::now();
                 let r = self.episode(&exporter, replay, out, &index_of, gear_on).map(|mut d| {
                     d.export_s = t.elapsed().as_secs_f64();
@@ -331,9 +262,83 @@ impl DatasetBuilder {
                     p(n);
                 }
                 r
-            },
-            sink,
-        )?;
+            })?;
+            for (ep, r) in chunk.iter().zip(results) {
+                let d = r?;
+                stats.export_cpu_s += d.export_s;
+                let ex = d.export;
+                stats.anchors_labelled += ex.anchors;
+                stats.frames_rendered += ex.frames_rendered;
+                for r in &ex.engine_drops {
+                    *stats.engine_drops.entry(r.as_str().to_owned()).or_default() += 1;
+                }
+                for (_, f) in &ex.filtered {
+                    *stats.filter_drops.entry(f.reason.as_str().to_owned()).or_default() += 1;
+                    if f.reason == FilterReason::TeacherStatus {
+                        *stats.teacher_status.entry("failed".to_owned()).or_default() += 1;
+                        if stats.teacher_errors.len() < 5 && !stats.teacher_errors.contains(&f.message) {
+                            stats.teacher_errors.push(f.message.clone());
+                        }
+                    }
+                }
+                if let Some(drop) = ex.episode_drop {
+                    *stats.episode_drops.entry(drop.as_str().to_owned()).or_default() += 1;
+                    if drop == EpisodeDrop::ReplayError && stats.replay_errors.len() < 5 {
+                        let msg = ex.error.clone().unwrap_or_default();
+                        stats.replay_errors.push(format!("{}: {msg}", ep.episode_id));
+                    }
+                    continue;
+                }
+                stats.episodes_exported += 1;
+                per_episode.push(ex.samples.len());
+                stats.image_bytes += d.image_bytes;
+                stats.images += ex.images.len();
+                stats.images_reused += ex.images_reused;
+                for s in &ex.samples {
+                    stats.samples += 1;
+                    *stats.action_mix.entry(s.decision.action.name().to_owned()).or_default() += 1;
+                    if matches!(s.decision.action, Action::Turn { target: Some(_), .. }) {
+                        stats.turns_with_target += 1;
+                    }
+                    *stats.anchor_kinds.entry(s.anchor_kind.as_str().to_owned()).or_default() += 1;
+                    let obj = s
+                        .decision
+                        .groundings
+                        .iter()
+                        .filter(|g| g.kind == GroundingKind::Obj)
+                        .count();
+                    let prev = s
+                        .decision
+                        .groundings
+                        .iter()
+                        .filter(|g| g.kind == GroundingKind::PrevObj)
+                        .count();
+                    stats.obj_tags += obj;
+                    stats.prev_obj_tags += prev;
+                    groundings.push(obj + prev);
+                    marks.push(s.memory_marks);
+                    hist.push(s.history.len());
+                    ctx.push(s.context_images.len());
+                    let status = match &s.teacher {
+                        TeacherStatus::Template => "template",
+                        TeacherStatus::Rewritten { .. } => "rewritten",
+                        TeacherStatus::Failed { .. } => "failed",
+                    };
+                    *stats.teacher_status.entry(status.to_owned()).or_default() += 1;
+                    let line = serde_json::to_string(s).map_err(|e| io(&samples_path, e))?;
+                    writeln!(index, "{line}").map_err(|e| io(&samples_path, e))?;
+                    if let Some(w) = sharegpt.as_mut() {
+                        w.push(s)?;
+                    }
+                    if let Some(w) = swift.as_mut() {
+                        w.push(s)?;
+                    }
+                }
+                if let Some(w) = gear.as_mut() {
+                    w.push_episode(&d.gear)?;
+                }
+            }
+        }
         index.flush().map_err(|e| io(&samples_path, e))?;
         if let Some(w) = sharegpt {
             w.finish()?;

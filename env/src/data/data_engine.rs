@@ -8,8 +8,6 @@
 //! thread count or the order episodes are processed in.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Mutex, MutexGuard};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -395,157 +393,46 @@ impl DataEngine {
         R: Send,
         F: Fn(Result<ReplayedEpisode>) -> R + Sync,
     {
-        let groups = house_groups(set, 0..set.episodes.len());
+        let mut by_house: BTreeMap<Option<u64>, Vec<usize>> = BTreeMap::new();
+        for (i, ep) in set.episodes.iter().enumerate() {
+            by_house.entry(ep.house_seed).or_default().push(i);
+        }
+        let groups: Vec<(Option<u64>, Vec<usize>)> = by_house.into_iter().collect();
         let mut done: Vec<(usize, R)> = groups
             .par_iter()
-            .flat_map_iter(|(house_seed, idx)| self.replay_group(set, seed, *house_seed, idx, &f))
+            .flat_map_iter(|(house_seed, idx)| {
+                let mut out = Vec::with_capacity(idx.len());
+                let house = house_seed
+                    .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
+                    .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
+                match house {
+                    Err(e) => {
+                        let msg = e.to_string();
+                        for &i in idx {
+                            out.push((i, f(Err(EnvError::Invalid(msg.clone())))));
+                        }
+                    }
+                    Ok(mut house) => {
+                        let renderer = Renderer::new(&house.scene);
+                        for &i in idx {
+                            let ep = &set.episodes[i];
+                            let r = match set.ground_truth.get(&ep.episode_id) {
+                                Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
+                                None => Err(EnvError::Invalid(format!(
+                                    "episode {}: no ground truth in the set",
+                                    ep.episode_id
+                                ))),
+                            };
+                            out.push((i, f(r)));
+                        }
+                    }
+                }
+                out
+            })
             .collect();
         done.sort_by_key(|(i, _)| *i);
         Ok(done.into_iter().map(|(_, r)| r).collect())
     }
-
-    /// [`DataEngine::map_episodes`] streamed into `sink`, which receives every episode's result in the
-    /// set's order (`sink(index, result)`; its first `Err` stops the run and is returned).
-    ///
-    /// The work units are the house groups of consecutive `chunk_episodes`-episode chunks, taken in
-    /// order by every thread of the current rayon pool. Whichever thread completes the next result
-    /// in order runs `sink` while the others go on replaying, so there is no barrier between chunks
-    /// and no thread waits for the writes. A result is held only until the episodes before it are
-    /// done (about one unit per thread), so memory stays bounded by the chunk size. The calls and
-    /// their order are the same for any thread count.
-    pub fn for_each_episode<R, F, S>(
-        &self,
-        set: &EpisodeSet,
-        seed: u64,
-        chunk_episodes: usize,
-        f: F,
-        sink: S,
-    ) -> Result<()>
-    where
-        R: Send,
-        F: Fn(Result<ReplayedEpisode>) -> R + Sync,
-        S: FnMut(usize, R) -> Result<()> + Send,
-    {
-        if chunk_episodes == 0 {
-            return Err(EnvError::Config {
-                field: "chunk_episodes".into(),
-                reason: "must be > 0".into(),
-            });
-        }
-        let n = set.episodes.len();
-        let units: Vec<(Option<u64>, Vec<usize>)> = (0..n)
-            .step_by(chunk_episodes)
-            .flat_map(|a| house_groups(set, a..(a + chunk_episodes).min(n)))
-            .collect();
-        let next_unit = AtomicUsize::new(0);
-        let stop = AtomicBool::new(false);
-        // (the next index the sink expects, finished results after it)
-        let ready: Mutex<(usize, BTreeMap<usize, R>)> = Mutex::new((0, BTreeMap::new()));
-        let sink: Mutex<(S, Option<EnvError>)> = Mutex::new((sink, None));
-        // Hands the sink every result that is next in order. A thread that finds the sink busy
-        // leaves its results to the thread inside, or to the next drain.
-        let drain = |wait: bool| {
-            let guard = if wait { Some(lock(&sink)) } else { sink.try_lock().ok() };
-            let Some(mut guard) = guard else { return };
-            let (sink, failed) = &mut *guard;
-            while failed.is_none() {
-                let next = {
-                    let mut r = lock(&ready);
-                    let i = r.0;
-                    match r.1.remove(&i) {
-                        Some(x) => {
-                            r.0 += 1;
-                            Some((i, x))
-                        }
-                        None => None,
-                    }
-                };
-                let Some((i, x)) = next else { break };
-                if let Err(e) = sink(i, x) {
-                    *failed = Some(e);
-                    stop.store(true, Ordering::Relaxed);
-                }
-            }
-        };
-        let worker = || {
-            while !stop.load(Ordering::Relaxed) {
-                let Some((house_seed, idx)) = units.get(next_unit.fetch_add(1, Ordering::Relaxed)) else {
-                    break;
-                };
-                let out = self.replay_group(set, seed, *house_seed, idx, &f);
-                lock(&ready).1.extend(out);
-                drain(false);
-            }
-        };
-        rayon::scope(|s| {
-            for _ in 0..rayon::current_num_threads() {
-                s.spawn(|_| worker());
-            }
-        });
-        drain(true);
-        let (_, failed) = sink.into_inner().unwrap_or_else(|e| e.into_inner());
-        match failed {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
-    }
-
-    /// Replays the episodes `idx` of `set` (all on the house `house_seed`, built once) in order,
-    /// mapping each through `f`; a house that cannot be built fails each of them.
-    fn replay_group<R, F>(
-        &self,
-        set: &EpisodeSet,
-        seed: u64,
-        house_seed: Option<u64>,
-        idx: &[usize],
-        f: &F,
-    ) -> Vec<(usize, R)>
-    where
-        F: Fn(Result<ReplayedEpisode>) -> R,
-    {
-        let mut out = Vec::with_capacity(idx.len());
-        let house = house_seed
-            .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
-            .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
-        match house {
-            Err(e) => {
-                let msg = e.to_string();
-                for &i in idx {
-                    out.push((i, f(Err(EnvError::Invalid(msg.clone())))));
-                }
-            }
-            Ok(mut house) => {
-                let renderer = Renderer::new(&house.scene);
-                for &i in idx {
-                    let ep = &set.episodes[i];
-                    let r = match set.ground_truth.get(&ep.episode_id) {
-                        Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
-                        None => Err(EnvError::Invalid(format!(
-                            "episode {}: no ground truth in the set",
-                            ep.episode_id
-                        ))),
-                    };
-                    out.push((i, f(r)));
-                }
-            }
-        }
-        out
-    }
-}
-
-/// The episodes `range` of `set` grouped by house, in house-seed order (episodes in set order).
-fn house_groups(set: &EpisodeSet, range: std::ops::Range<usize>) -> Vec<(Option<u64>, Vec<usize>)> {
-    let mut by_house: BTreeMap<Option<u64>, Vec<usize>> = BTreeMap::new();
-    for i in range {
-        by_house.entry(set.episodes[i].house_seed).or_default().push(i);
-    }
-    by_house.into_iter().collect()
-}
-
-/// A mutex's guard, also after a panic elsewhere poisoned it (the data it guards stays consistent:
-/// every update is a single insert, remove or counter step).
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Whether a checklist item names a turn rather than a landmark.

@@ -11,7 +11,6 @@ use gvln_sim::world::World;
 
 use super::*;
 use crate::episode::{EpisodeSet, InstructionStyle};
-use crate::error::EnvError;
 use crate::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
 
 /// A few short episodes (generated once per test binary).
@@ -426,77 +425,4 @@ fn frames_rendered_are_the_kept_frames_and_the_dropped_move_candidates() {
         );
         assert_eq!(r.frames.len(), r.frame_steps.len());
     }
-}
-
-/// `for_each_episode` hands the sink every episode once, in the set's order, for any chunk size and
-/// thread count (one unit per chunk here: episodes without a house fail before any replay, so the
-/// units finish in a scrambled order on several threads); the sink's first error stops the run and
-/// is returned, and a zero chunk size is a config error.
-#[test]
-fn for_each_episode_streams_in_order_and_stops_at_the_first_sink_error() {
-    let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
-    let mut set = episodes().clone();
-    let proto = set.episodes[0].clone();
-    set.episodes = (0..40)
-        .map(|k| {
-            let mut e = proto.clone();
-            e.episode_id = format!("x{k}");
-            e.house_seed = None;
-            e
-        })
-        .collect();
-    for threads in [1, 2, 3] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        for chunk in [1, 3, 64] {
-            let mut seen = Vec::new();
-            pool.install(|| {
-                engine.for_each_episode(
-                    &set,
-                    3,
-                    chunk,
-                    |r| {
-                        // Uneven work so that later units often finish first.
-                        std::thread::sleep(std::time::Duration::from_micros(300 * (7 - (seen_len_hint() % 7))));
-                        r.err().map(|e| e.to_string())
-                    },
-                    |i, msg| {
-                        assert!(msg.is_some_and(|m| m.contains("house_seed")), "episode {i}");
-                        seen.push(i);
-                        Ok(())
-                    },
-                )
-            })
-            .unwrap();
-            assert_eq!(seen, (0..40).collect::<Vec<_>>(), "threads {threads}, chunk {chunk}");
-        }
-        let mut calls = 0;
-        let err = pool
-            .install(|| {
-                engine.for_each_episode(
-                    &set,
-                    3,
-                    1,
-                    |_| (),
-                    |i, ()| {
-                        calls += 1;
-                        if i == 5 {
-                            Err(EnvError::Invalid("sink full".into()))
-                        } else {
-                            Ok(())
-                        }
-                    },
-                )
-            })
-            .unwrap_err();
-        assert!(err.to_string().contains("sink full"), "{err}");
-        assert_eq!(calls, 6, "the sink ran after its error");
-    }
-    let zero = engine.for_each_episode(&set, 3, 0, |_| (), |_, ()| Ok(()));
-    assert!(zero.unwrap_err().to_string().contains("chunk_episodes"));
-}
-
-/// A varying number from a global counter: staggers the work of the ordering test's units.
-fn seen_len_hint() -> u64 {
-    static N: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    N.fetch_add(3, std::sync::atomic::Ordering::Relaxed)
 }

@@ -30,8 +30,6 @@ use std::collections::BinaryHeap;
 
 use gvln_sim::math::Vec3;
 
-use super::cost_grid::CostGrid;
-
 /// State of one map cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CellState {
@@ -505,8 +503,7 @@ impl LocalMap {
             }
         };
         let (cells, _) = match &self.elevation {
-            // The same search as grid_astar with every cell's answer evaluated once (cost_grid docs).
-            None => CostGrid::from_fn(w, h, passable, step_milli).search(s, g)?,
+            None => grid_astar(w, h, s, g, passable, step_milli)?,
             Some(e) => {
                 // The state: the last support height on the path and the unknown run since it
                 // inside the cameras' blind disc round the start. A support cell is entered

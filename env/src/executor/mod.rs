@@ -3,11 +3,9 @@
 //!
 //! * [`Executor`] with [`ExecutorConfig`] and [`PoseSource`]; [`ExecutorCommand`] in,
 //!   [`ExecutedMotion`] (distance, signed heading change, collisions, steps, [`StopReason`]) out.
-//! * [`LocalMap`]: the occupancy grid accumulated from every observed depth frame, and its A*
-//!   (planar maps search a `CostGrid` of per-cell costs evaluated once).
+//! * [`LocalMap`]: the occupancy grid accumulated from every observed depth frame, and its A*.
 //! * [`SimEnv`]: the simulated robot (true pose, physics, rendering with depth noise, step log).
 //! * [`StridedDepth`]: depth at the executor's sampled pixels only (the data engine's replay).
-mod cost_grid;
 #[allow(clippy::module_inception)]
 mod executor;
 mod local_map;
