@@ -674,6 +674,130 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
 mod tests {
     use super::*;
 
+    /// splitmix64: a seeded stream for random grids.
+    fn next(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// The cheapest cost from `s` to `g` by plain Dijkstra over 8-connected moves without corner
+    /// cutting (straight 1000, diagonal 1414, times the entered cell's unit / 1000).
+    fn dijkstra(w: usize, h: usize, units: &[u32], s: (usize, usize), g: (usize, usize)) -> Option<u32> {
+        let open = |i: i64, j: i64| {
+            i >= 0 && j >= 0 && i < w as i64 && j < h as i64 && units[j as usize * w + i as usize] != u32::MAX
+        };
+        if s != g && !open(g.0 as i64, g.1 as i64) {
+            return None;
+        }
+        let mut best = vec![u32::MAX; w * h];
+        let mut heap = BinaryHeap::new();
+        best[s.1 * w + s.0] = 0;
+        heap.push(Reverse((0u32, s.0 as i64, s.1 as i64)));
+        while let Some(Reverse((c, i, j))) = heap.pop() {
+            if c > best[j as usize * w + i as usize] {
+                continue;
+            }
+            for (di, dj) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
+                let (a, b) = (i + di, j + dj);
+                if !open(a, b) || (di != 0 && dj != 0 && !(open(a, j) && open(i, b))) {
+                    continue;
+                }
+                let step = if di != 0 && dj != 0 { 1414 } else { 1000 };
+                let k = b as usize * w + a as usize;
+                let nc = c + step * units[k] / 1000;
+                if nc < best[k] {
+                    best[k] = nc;
+                    heap.push(Reverse((nc, a, b)));
+                }
+            }
+        }
+        let c = best[g.1 * w + g.0];
+        (c != u32::MAX).then_some(c)
+    }
+
+    /// On random grids with walls and dearer (unknown) cells, grid_astar finds a path exactly when
+    /// Dijkstra does (a blocked goal and start == goal included), at Dijkstra's cost up to the
+    /// heuristic's rounding, and its path is connected, legal and costs what it reports.
+    #[test]
+    fn grid_astar_agrees_with_dijkstra_on_random_grids() {
+        let mut rng = 7u64;
+        let mut found = 0;
+        for case in 0..400 {
+            let w = 1 + (next(&mut rng) % 40) as usize;
+            let h = 1 + (next(&mut rng) % 40) as usize;
+            let wall_pct = next(&mut rng) % 45;
+            let units: Vec<u32> = (0..w * h)
+                .map(|_| {
+                    let r = next(&mut rng) % 100;
+                    if r < wall_pct {
+                        u32::MAX
+                    } else if r % 3 == 0 {
+                        2000 + (case % 3) as u32 * 500
+                    } else {
+                        1000
+                    }
+                })
+                .collect();
+            let passable = |i: usize, j: usize| units[j * w + i] != u32::MAX;
+            let unit = |i: usize, j: usize| units[j * w + i];
+            let s = (
+                (next(&mut rng) % w as u64) as usize,
+                (next(&mut rng) % h as u64) as usize,
+            );
+            let g = if case % 10 == 0 {
+                s
+            } else {
+                (
+                    (next(&mut rng) % w as u64) as usize,
+                    (next(&mut rng) % h as u64) as usize,
+                )
+            };
+            let got = grid_astar(w, h, s, g, passable, unit);
+            if let Some((path, c)) = &got {
+                assert_eq!((path[0], *path.last().unwrap()), (s, g), "case {case}");
+                let mut sum = 0;
+                for p in path.windows(2) {
+                    let (a, b) = (p[0], p[1]);
+                    let (di, dj) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+                    assert!(
+                        di <= 1 && dj <= 1 && di + dj > 0 && passable(b.0, b.1),
+                        "case {case}: {a:?} -> {b:?}"
+                    );
+                    let diagonal = di == 1 && dj == 1;
+                    assert!(
+                        !diagonal || (passable(a.0, b.1) && passable(b.0, a.1)),
+                        "case {case}: corner cut"
+                    );
+                    sum += if diagonal { 1414 } else { 1000 } * unit(b.0, b.1) / 1000;
+                }
+                assert_eq!(sum, *c, "case {case}: reported cost");
+            }
+            // An independent truth for the cost: Dijkstra over the same moves. The octile heuristic in
+            // milli-cells overestimates a diagonal by 0.2 milli (1414.2 against a step of 1414), so A*
+            // may miss the optimum by that much per diagonal.
+            match (got.as_ref().map(|x| x.1), dijkstra(w, h, &units, s, g)) {
+                (None, None) => {}
+                (Some(c), Some(d)) => assert!(d <= c && c as f64 <= d as f64 * 1.0002, "case {case}: {c} vs {d}"),
+                (c, d) => panic!("case {case}: A* {c:?}, Dijkstra {d:?}"),
+            }
+            found += usize::from(got.is_some());
+        }
+        // Both outcomes are exercised.
+        assert!(found > 100 && found < 400, "{found} of 400 reachable");
+    }
+
     /// The libm-free floor equals `floor() as i64` on edge cases and a dense sweep of the range the
     /// map bins (cells of 5 cm within ±200 m, and beyond).
     #[test]
