@@ -541,6 +541,9 @@ impl LocalMap {
     }
 }
 
+/// A*'s moves `(di, dj)`: the four straight ones, then the diagonals.
+const MOVES_8: [(i64, i64); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)];
+
 /// The executor's A* over an 8-connected `w x h` grid (row-major cells `(i, j)`), shared with the
 /// planner bench ([`crate::planner`]). `passable(i, j)` says whether a cell may be entered (the
 /// start cell itself is never checked); a diagonal step also needs both cells beside it passable
@@ -608,8 +611,7 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     let key = |f: u32, c: u32, k: usize| (f as u128) << 64 | (c as u128) << 32 | k as u128;
     heap.push(Reverse(key((octile(s.0, s.1) * 1000.0) as u32, 0, idx(s.0, s.1))));
     while let Some(Reverse(e)) = heap.pop() {
-        let (c, k) = ((e >> 32) as u32, e as u32);
-        let k = k as usize;
+        let (c, k) = ((e >> 32) as u32, e as u32 as usize);
         if c > cost[k] {
             continue;
         }
@@ -624,16 +626,7 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
             path.reverse();
             return Some((path, c));
         }
-        for (di, dj) in [
-            (-1i64, 0i64),
-            (1, 0),
-            (0, -1),
-            (0, 1),
-            (-1, -1),
-            (-1, 1),
-            (1, -1),
-            (1, 1),
-        ] {
+        for (di, dj) in MOVES_8 {
             let (a, b) = (i as i64 + di, j as i64 + dj);
             if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
                 continue;
@@ -700,16 +693,7 @@ mod tests {
             if c > best[j as usize * w + i as usize] {
                 continue;
             }
-            for (di, dj) in [
-                (-1i64, 0i64),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ] {
+            for (di, dj) in MOVES_8 {
                 let (a, b) = (i + di, j + dj);
                 if !open(a, b) || (di != 0 && dj != 0 && !(open(a, j) && open(i, b))) {
                     continue;
