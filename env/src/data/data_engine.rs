@@ -397,37 +397,63 @@ impl DataEngine {
         for (i, ep) in set.episodes.iter().enumerate() {
             by_house.entry(ep.house_seed).or_default().push(i);
         }
-        let groups: Vec<(Option<u64>, Vec<usize>)> = by_house.into_iter().collect();
-        let mut done: Vec<(usize, R)> = groups
-            .par_iter()
-            .flat_map_iter(|(house_seed, idx)| {
-                let mut out = Vec::with_capacity(idx.len());
-                let house = house_seed
-                    .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
-                    .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
-                match house {
-                    Err(e) => {
-                        let msg = e.to_string();
-                        for &i in idx {
-                            out.push((i, f(Err(EnvError::Invalid(msg.clone())))));
-                        }
-                    }
-                    Ok(mut house) => {
-                        let renderer = Renderer::new(&house.scene);
-                        for &i in idx {
-                            let ep = &set.episodes[i];
-                            let r = match set.ground_truth.get(&ep.episode_id) {
-                                Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
-                                None => Err(EnvError::Invalid(format!(
-                                    "episode {}: no ground truth in the set",
-                                    ep.episode_id
-                                ))),
-                            };
-                            out.push((i, f(r)));
-                        }
+        let mut groups: Vec<(Option<u64>, Vec<usize>)> = by_house.into_iter().collect();
+        // Longest first, pulled one at a time by every worker (LPT scheduling): a house's episodes run
+        // in order on one worker, so a chunk ends with the cheapest houses instead of whichever one
+        // rayon's halving left last. Cost estimate: the episodes' oracle actions (one low-level step
+        // each); stable, so ties keep house order. Each house's output is the same whoever runs it.
+        let cost = |idx: &[usize]| -> usize {
+            idx.iter()
+                .map(|&i| {
+                    set.ground_truth
+                        .get(&set.episodes[i].episode_id)
+                        .map_or(1, |g| g.actions.len().max(1))
+                })
+                .sum()
+        };
+        groups.sort_by_key(|(_, idx)| std::cmp::Reverse(cost(idx)));
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let run_group = |(house_seed, idx): &(Option<u64>, Vec<usize>)| {
+            let mut out = Vec::with_capacity(idx.len());
+            let house = house_seed
+                .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
+                .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
+            match house {
+                Err(e) => {
+                    let msg = e.to_string();
+                    for &i in idx {
+                        out.push((i, f(Err(EnvError::Invalid(msg.clone())))));
                     }
                 }
-                out
+                Ok(mut house) => {
+                    let renderer = Renderer::new(&house.scene);
+                    for &i in idx {
+                        let ep = &set.episodes[i];
+                        let r = match set.ground_truth.get(&ep.episode_id) {
+                            Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
+                            None => Err(EnvError::Invalid(format!(
+                                "episode {}: no ground truth in the set",
+                                ep.episode_id
+                            ))),
+                        };
+                        out.push((i, f(r)));
+                    }
+                }
+            }
+            out
+        };
+        let workers = rayon::current_num_threads().min(groups.len()).max(1);
+        let mut done: Vec<(usize, R)> = (0..workers)
+            .into_par_iter()
+            .with_max_len(1)
+            .flat_map_iter(|_| {
+                let mut mine = Vec::new();
+                loop {
+                    let g = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(group) = groups.get(g) else { break };
+                    mine.extend(run_group(group));
+                }
+                mine
             })
             .collect();
         done.sort_by_key(|(i, _)| *i);

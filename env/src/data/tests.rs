@@ -243,6 +243,40 @@ fn deterministic_across_thread_counts() {
     assert_eq!(digest(&one), digest(&shared_replays()[..2]));
 }
 
+/// `map_episodes` hands every episode's result back at its place in the set, whatever order the
+/// workers ran the houses in: episodes of two houses interleaved, no ground truth (so each result is
+/// the error naming its episode, without a replay), on 1 and 3 threads.
+#[test]
+fn map_episodes_returns_results_in_set_order_across_houses() {
+    let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
+    let base = episodes();
+    let (a, b): (Vec<_>, Vec<_>) = base
+        .episodes
+        .iter()
+        .partition(|e| e.house_seed == base.episodes[0].house_seed);
+    assert!(
+        a.len() >= 2 && b.len() >= 2,
+        "the test set has two houses of two episodes"
+    );
+    let mut set = base.clone();
+    set.episodes = vec![b[0].clone(), a[0].clone(), b[1].clone(), a[1].clone()];
+    set.ground_truth.clear();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let got = pool
+            .install(|| engine.map_episodes(&set, 3, |r| r.err().map(|e| e.to_string()).unwrap_or_default()))
+            .unwrap();
+        assert_eq!(got.len(), set.episodes.len());
+        for (msg, ep) in got.iter().zip(&set.episodes) {
+            assert!(
+                msg.contains(&format!("episode {}:", ep.episode_id)),
+                "{threads} threads: {msg:?} is not episode {}'s",
+                ep.episode_id
+            );
+        }
+    }
+}
+
 /// Every record converts to a GEAR anchor carrying its frame, pose and labels; GEAR's own
 /// execution-aware map (support surface from the depth, route projection on the reference path) keeps
 /// most MOVE labels (gold cell navigable with Q >= 0.8): the geometry-owned targets agree with an
