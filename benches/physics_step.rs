@@ -90,7 +90,7 @@ fn median(xs: &[f64]) -> f64 {
 fn main() {
     // `cargo bench` passes `--bench`; ignore arguments.
     let root = env!("CARGO_MANIFEST_DIR");
-    let house = std::env::var("BOX_HOUSE").unwrap_or_else(|_| format!("{root}/../shared/peers/box_house.json"));
+    let house = std::env::var("BOX_HOUSE").unwrap_or_else(|_| format!("{root}/scenes/data/box_house.json"));
     let results =
         std::env::var("GVLN_PEER_RESULTS").unwrap_or_else(|_| format!("{root}/benches/peers/physics/results"));
     let (runs, steps) = (env_usize("RUNS", 5), env_usize("STEPS", 36000));

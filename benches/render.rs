@@ -202,7 +202,7 @@ fn comparable(work: &str) -> bool {
 }
 
 fn main() {
-    let bh_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/peers/box_house.json");
+    let bh_path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/data/box_house.json");
     let bh = gvln_scenes::BoxHouse::load(bh_path).expect("peer box house");
     let scene = bh.to_scene();
     let r = Renderer::new(&scene);

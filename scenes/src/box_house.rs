@@ -235,7 +235,7 @@ mod tests {
     use super::*;
 
     fn peer_file() -> Option<String> {
-        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/peers/box_house.json");
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/data/box_house.json");
         std::fs::read_to_string(p).ok()
     }
 

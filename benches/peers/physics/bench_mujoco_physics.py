@@ -84,7 +84,7 @@ def run(m, d, rb, steps, validate=False):
 
 
 def main():
-    scene = json.load(open(os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../../shared/peers/box_house.json"))))
+    scene = json.load(open(os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../scenes/data/box_house.json"))))
     rb = scene["robot"]
     m = mujoco.MjModel.from_xml_string(mjcf(scene))
     d = mujoco.MjData(m)

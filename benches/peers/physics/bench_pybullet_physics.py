@@ -92,7 +92,7 @@ def run(robot, rb, steps, validate=False):
 
 
 def main():
-    scene = json.load(open(os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../../shared/peers/box_house.json"))))
+    scene = json.load(open(os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../scenes/data/box_house.json"))))
     rb = scene["robot"]
     p.connect(p.DIRECT)
     p.setGravity(0, 0, -9.81)

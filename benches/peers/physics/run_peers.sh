@@ -14,7 +14,7 @@ set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../../.." && pwd)"
 VENV="${VENV:-$HERE/.venv-peers}"
-export BOX_HOUSE="${BOX_HOUSE:-$ROOT/../shared/peers/box_house.json}"
+export BOX_HOUSE="${BOX_HOUSE:-$ROOT/scenes/data/box_house.json}"
 export GVLN_PEER_RESULTS="${GVLN_PEER_RESULTS:-$HERE/results}"
 export PEER_RESULTS_DIR="$GVLN_PEER_RESULTS"
 

@@ -23,7 +23,7 @@ import numpy as np
 import pybullet as p
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-BOX_HOUSE = os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../../shared/peers/box_house.json"))
+BOX_HOUSE = os.environ.get("BOX_HOUSE", os.path.join(HERE, "../../../scenes/data/box_house.json"))
 OUT_DIR = os.environ.get("PEER_RESULTS_DIR", os.path.join(HERE, "results"))
 PITCH_DOWN_DEG = float(os.environ.get("PITCH_DOWN_DEG", 0.0))
 RUNS, FRAMES, WARMUP = int(os.environ.get("RUNS", 5)), int(os.environ.get("FRAMES", 100)), 10

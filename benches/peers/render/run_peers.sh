@@ -26,7 +26,7 @@ set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../../.." && pwd)"
 VENV="${VENV:-$HERE/../.venv-peers}"
-export BOX_HOUSE="${BOX_HOUSE:-$ROOT/../shared/peers/box_house.json}"
+export BOX_HOUSE="${BOX_HOUSE:-$ROOT/scenes/data/box_house.json}"
 export PEER_RESULTS_DIR="${PEER_RESULTS_DIR:-$HERE/results}"
 export PITCH_DOWN_DEG="${PITCH_DOWN_DEG:-0}"
 if [ -n "${QUICK:-}" ]; then

@@ -475,7 +475,7 @@ fn sampling_is_seeded_and_in_component() {
 }
 
 fn peer_box_house() -> Option<Scene> {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/peers/box_house.json");
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json");
     if !std::path::Path::new(p).exists() {
         eprintln!("skipping: {p} not found");
         return None;
