@@ -227,11 +227,8 @@ fn parry_parts(scene: &Scene) -> Vec<(Box<dyn ParryShape>, Pose, u16)> {
 }
 
 fn box_house() -> (Scene, gvln_scenes::BoxHouse) {
-    let bh = gvln_scenes::BoxHouse::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scenes/data/box_house.json"
-    ))
-    .unwrap();
+    let bh =
+        gvln_scenes::BoxHouse::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json")).unwrap();
     (bh.to_scene(), bh)
 }
 
