@@ -234,14 +234,14 @@ impl BoxHouse {
 mod tests {
     use super::*;
 
-    fn peer_file() -> Option<String> {
+    fn peer_file() -> String {
         let p = concat!(env!("CARGO_MANIFEST_DIR"), "/data/box_house.json");
-        std::fs::read_to_string(p).ok()
+        std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{p}: {e}"))
     }
 
     #[test]
     fn peer_box_house_loads_as_a_valid_scene() {
-        let Some(text) = peer_file() else { return };
+        let text = peer_file();
         assert!(BoxHouse::looks_like(&text));
         let bh = BoxHouse::from_json(&text).unwrap();
         let scene = bh.to_scene();

@@ -474,18 +474,16 @@ fn sampling_is_seeded_and_in_component() {
     assert_eq!(g.sample_navigable(&mut rng, Some(99)), None);
 }
 
-fn peer_box_house() -> Option<Scene> {
+fn peer_box_house() -> Scene {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json");
-    if !std::path::Path::new(p).exists() {
-        eprintln!("skipping: {p} not found");
-        return None;
-    }
-    Some(gvln_scenes::BoxHouse::load(p).unwrap().to_scene())
+    gvln_scenes::BoxHouse::load(p)
+        .unwrap_or_else(|e| panic!("{p}: {e}"))
+        .to_scene()
 }
 
 #[test]
 fn box_house_rooms_are_connected_and_area_is_plausible() {
-    let Some(s) = peer_box_house() else { return };
+    let s = peer_box_house();
     let r = 0.18;
     let g = NavGrid::build(&s, &cfg(r)).unwrap();
     let big = g.largest_component().unwrap();

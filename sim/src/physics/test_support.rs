@@ -75,7 +75,7 @@ pub fn object(id: u16, cat: &str, collides: bool, center: [f32; 3], shape: Shape
     }
 }
 
-/// The peer box house file (it lives in shared/, beside the repository, in CI too).
+/// The peer box house (the repository's copy of shared/peers/box_house.json).
 pub fn peer_box_house() -> gvln_scenes::BoxHouse {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json");
     gvln_scenes::BoxHouse::load(p).unwrap_or_else(|e| panic!("{p}: {e}"))
