@@ -411,7 +411,7 @@ impl DataEngine {
                 })
                 .sum()
         };
-        groups.sort_by_key(|(_, idx)| std::cmp::Reverse(cost(idx)));
+        groups.sort_by_cached_key(|(_, idx)| std::cmp::Reverse(cost(idx)));
         let next = std::sync::atomic::AtomicUsize::new(0);
         let run_group = |(house_seed, idx): &(Option<u64>, Vec<usize>)| {
             let mut out = Vec::with_capacity(idx.len());

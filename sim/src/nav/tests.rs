@@ -475,10 +475,7 @@ fn sampling_is_seeded_and_in_component() {
 }
 
 fn peer_box_house() -> Scene {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json");
-    gvln_scenes::BoxHouse::load(p)
-        .unwrap_or_else(|e| panic!("{p}: {e}"))
-        .to_scene()
+    crate::physics::test_support::peer_box_house().to_scene()
 }
 
 #[test]

@@ -227,8 +227,7 @@ fn parry_parts(scene: &Scene) -> Vec<(Box<dyn ParryShape>, Pose, u16)> {
 }
 
 fn box_house() -> (Scene, gvln_scenes::BoxHouse) {
-    let bh =
-        gvln_scenes::BoxHouse::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json")).unwrap();
+    let bh = crate::physics::test_support::peer_box_house();
     (bh.to_scene(), bh)
 }
 

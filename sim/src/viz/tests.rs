@@ -142,8 +142,7 @@ fn overlay_episode(map: &mut TopDownMap, grid: &crate::nav::NavGrid, a: [f32; 2]
 
 #[test]
 fn box_house_map_shows_structure_and_overlays() {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/data/box_house.json");
-    let bh = gvln_scenes::BoxHouse::load(p).unwrap_or_else(|e| panic!("{p}: {e}"));
+    let bh = crate::physics::test_support::peer_box_house();
     let scene = bh.to_scene();
     let grid = crate::nav::NavGrid::build(&scene, &crate::nav::NavGridConfig::for_agent(0.18, 1.2)).unwrap();
     let mut map = TopDownMap::new(&scene, Some(&grid), &TopDownMapConfig::default()).unwrap();
