@@ -571,6 +571,68 @@ pub fn grid_astar(
     )
 }
 
+/// Whether `goal` can be reached from `start` over passable cells by A*'s moves, decided by two
+/// breadth-first floods, one from each end, taking turns cell by cell: they meet (connected) or
+/// one runs out of cells (not), so an unreachable goal costs about twice the smaller of the two
+/// regions instead of the whole region round the start. 4-connected floods decide 8-connected
+/// reachability exactly, because a diagonal move needs both cells beside it passable (no corner
+/// cutting), and those two straight moves reach the same cell. The start cell itself is never
+/// checked, as in [`astar_core`]; the goal is passable (checked by the caller) unless it is the
+/// start. A search carrying a state only removes moves, so `false` means it fails too.
+fn connected(
+    w: usize,
+    h: usize,
+    start: (usize, usize),
+    goal: (usize, usize),
+    passable: impl Fn(usize, usize) -> bool,
+) -> bool {
+    if start == goal {
+        return true;
+    }
+    const FROM_START: u8 = 1;
+    const FROM_GOAL: u8 = 2;
+    let mut mark = vec![0u8; w * h];
+    let (ks, kg) = (start.1 * w + start.0, goal.1 * w + goal.0);
+    mark[ks] = FROM_START;
+    mark[kg] = FROM_GOAL;
+    // queues as vectors with a read position: cells are only appended
+    let mut queues = [(vec![ks as u32], 0usize), (vec![kg as u32], 0usize)];
+    loop {
+        for (side, (queue, head)) in queues.iter_mut().enumerate() {
+            let (own, other) = if side == 0 {
+                (FROM_START, FROM_GOAL)
+            } else {
+                (FROM_GOAL, FROM_START)
+            };
+            let Some(&k) = queue.get(*head) else {
+                // this end's whole region is explored without meeting the other
+                return false;
+            };
+            *head += 1;
+            let k = k as usize;
+            let (i, j) = (k % w, k / w);
+            let mut visit = |a: usize, b: usize| {
+                let n = b * w + a;
+                match mark[n] {
+                    0 if passable(a, b) => {
+                        mark[n] = own;
+                        queue.push(n as u32);
+                        false
+                    }
+                    m => m == other,
+                }
+            };
+            if (i > 0 && visit(i - 1, j))
+                || (i + 1 < w && visit(i + 1, j))
+                || (j > 0 && visit(i, j - 1))
+                || (j + 1 < h && visit(i, j + 1))
+            {
+                return true;
+            }
+        }
+    }
+}
+
 /// [`grid_astar`], optionally carrying a state along the search: with `Some((s0, enter))` the start
 /// holds `s0` and a move from cell `(i, j)` holding `s` into cell `(a, b)` is allowed only when
 /// `enter(s, [i, j, a, b])` is `Some(s')`, the state the new cell then holds (the cheapest arrival
@@ -586,6 +648,11 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
 ) -> Option<(Vec<(usize, usize)>, u32)> {
     let (s, g) = (start, goal);
     if s.0 >= w || s.1 >= h || g.0 >= w || g.1 >= h || (s != g && !passable(g.0, g.1)) {
+        return None;
+    }
+    // A failing search pops every cell it can reach (95% of the data engine's A* pops went to
+    // the 16% of searches that fail); the flood proves most failures in a fraction of that.
+    if !connected(w, h, s, g, &passable) {
         return None;
     }
     let idx = |i: usize, j: usize| j * w + i;
@@ -780,6 +847,68 @@ mod tests {
         }
         // Both outcomes are exercised.
         assert!(found > 100 && found < 400, "{found} of 400 reachable");
+    }
+
+    /// The two-ended flood agrees with Dijkstra's 8-connected, no-corner-cutting reachability on
+    /// random grids (both outcomes, regions of every size), and an impassable start still
+    /// leaves by its passable neighbours.
+    #[test]
+    fn connected_equals_dijkstra_reachability() {
+        let mut rng = 11u64;
+        let (mut yes, mut no) = (0, 0);
+        for case in 0..600 {
+            let w = 1 + (next(&mut rng) % 30) as usize;
+            let h = 1 + (next(&mut rng) % 30) as usize;
+            let wall_pct = 20 + next(&mut rng) % 40;
+            let units: Vec<u32> = (0..w * h)
+                .map(|_| {
+                    if next(&mut rng) % 100 < wall_pct {
+                        u32::MAX
+                    } else {
+                        1000
+                    }
+                })
+                .collect();
+            let passable = |i: usize, j: usize| units[j * w + i] != u32::MAX;
+            let cell = |rng: &mut u64| ((next(rng) % w as u64) as usize, (next(rng) % h as u64) as usize);
+            let (s, g) = (cell(&mut rng), cell(&mut rng));
+            if s != g && !passable(g.0, g.1) {
+                continue;
+            }
+            let want = dijkstra(w, h, &units, s, g).is_some();
+            assert_eq!(
+                connected(w, h, s, g, passable),
+                want,
+                "case {case}: {w}x{h} {s:?} -> {g:?}"
+            );
+            if want {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+        }
+        assert!(yes > 50 && no > 50, "{yes} connected, {no} not");
+    }
+
+    /// Two regions touching only at a corner are not connected (A* may not cut the corner
+    /// between two blocked cells), while an open cell beside the corner joins them.
+    #[test]
+    fn connected_refuses_a_corner_gap() {
+        // 0 = open, 1 = wall; the left-top and right-bottom open blocks meet only diagonally
+        let rows = ["0011", "0011", "1100", "1100"];
+        let mut open: Vec<bool> = rows.iter().flat_map(|r| r.bytes().map(|b| b == b'0')).collect();
+        let (w, h) = (4, 4);
+        fn at(o: &[bool]) -> impl Fn(usize, usize) -> bool + '_ {
+            move |i, j| o[j * 4 + i]
+        }
+        assert!(!connected(w, h, (0, 0), (3, 3), at(&open)));
+        assert!(grid_astar(w, h, (0, 0), (3, 3), at(&open), |_, _| 1000).is_none());
+        open[2 * w + 1] = true; // (1, 2)
+        assert!(connected(w, h, (0, 0), (3, 3), at(&open)));
+        assert!(grid_astar(w, h, (0, 0), (3, 3), at(&open), |_, _| 1000).is_some());
+        // the start itself is never checked, as in the search
+        let walled_start = |i: usize, j: usize| (i, j) != (0, 0);
+        assert!(connected(3, 3, (0, 0), (2, 2), walled_start));
     }
 
     /// The libm-free floor equals `floor() as i64` on edge cases and a dense sweep of the range the
