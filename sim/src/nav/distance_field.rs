@@ -10,6 +10,10 @@ use crate::error::{Result, SimError};
 
 /// Cells within this many cell sides of the goal (and in straight view of it) start exact.
 const INIT_RADIUS_CELLS: f64 = 2.5;
+/// [`DistanceField::shortest_path`] tests whether it may stop once the march is this many cell
+/// sides past the start's value (the front's lower bound trails the accepted values by about a
+/// cell).
+pub(super) const EARLY_STOP_MARGIN_CELLS: Real = 4.0;
 
 /// Geodesic distances (metres) from every navigable cell centre to one goal point.
 #[derive(Clone, Debug)]
@@ -38,68 +42,60 @@ impl DistanceField {
     /// Errors when the goal is not finite, off the grid, or in a non-navigable cell (snap it first
     /// with [`NavGrid::snap`]).
     pub fn from_goal(grid: &NavGrid, goal_xy: [f32; 2]) -> Result<DistanceField> {
-        if !(goal_xy[0].is_finite() && goal_xy[1].is_finite()) {
-            return Err(SimError::OutOfRange(format!("goal {goal_xy:?} is not finite")));
-        }
-        let Some((gi, gj)) = grid.cell_of(goal_xy) else {
-            return Err(SimError::OutOfRange(format!(
-                "goal {goal_xy:?} is off the navigation grid"
-            )));
-        };
-        if !grid.is_cell_navigable(gi, gj) {
-            return Err(SimError::OutOfRange(format!(
-                "goal {goal_xy:?} is in a non-navigable cell ({gi}, {gj}); snap it with NavGrid::snap first"
-            )));
-        }
-        let (w, h) = (grid.width(), grid.height());
-        let cell = grid.cell_m() as f64;
-        let g = [goal_xy[0] as f64, goal_xy[1] as f64];
-        let mut fm = Marcher::new(grid);
+        let mut fm = Marcher::seeded(grid, goal_xy)?;
+        while fm.accept_next().is_some() {}
+        Ok(fm.into_field(grid, goal_xy))
+    }
 
-        // Exact start: cells near the goal in straight view of it get their Euclidean distance.
-        let r = INIT_RADIUS_CELLS.ceil() as i64;
-        let mut seeds = Vec::new();
-        for dj in -r..=r {
-            for di in -r..=r {
-                let (i, j) = (gi as i64 + di, gj as i64 + dj);
-                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || !grid.is_cell_navigable(i as usize, j as usize) {
-                    continue;
+    /// [`NavGrid::shortest_path`]: the same path as `from_goal(grid, goal_xy)?.path_from(grid,
+    /// start_xy)`, bit for bit, with the march stopped once no cell left can change it.
+    ///
+    /// Every value the march will still accept is at least `lb`, the smallest accepted value
+    /// next to a cell not yet accepted: each solve is at least the smaller of the accepted
+    /// neighbours it uses ([`Marcher::solve`]), so by induction over the acceptance order no
+    /// later cell goes below the frontier it grows from. The descent from the start only steps
+    /// to neighbours strictly below the current cell, so once the start is accepted and `lb`
+    /// exceeds its value, the cells not yet accepted (left infinite) can never be chosen, and the
+    /// descent reads exactly the values of the full field. A leg of a few metres marches a few
+    /// metres round its goal instead of the whole house.
+    pub(crate) fn shortest_path(grid: &NavGrid, start_xy: [f32; 2], goal_xy: [f32; 2]) -> Option<Vec<[f32; 2]>> {
+        Self::shortest_path_with_margin(grid, start_xy, goal_xy, EARLY_STOP_MARGIN_CELLS).0
+    }
+
+    /// [`DistanceField::shortest_path`], first testing the stop `margin_cells` cell sides past the
+    /// start's value (then twice as far each time the test fails); also whether the march
+    /// stopped early.
+    pub(super) fn shortest_path_with_margin(
+        grid: &NavGrid,
+        start_xy: [f32; 2],
+        goal_xy: [f32; 2],
+        margin_cells: Real,
+    ) -> (Option<Vec<[f32; 2]>>, bool) {
+        let Ok(mut fm) = Marcher::seeded(grid, goal_xy) else {
+            return (None, false);
+        };
+        let Some((si, sj)) = grid.cell_of(start_xy) else {
+            return (None, false);
+        };
+        let ks = fm.index(si, sj);
+        let mut margin_m = margin_cells * fm.cell;
+        let mut check_above = Real::INFINITY;
+        let mut early = false;
+        while let Some(v) = fm.accept_next() {
+            if check_above.is_infinite() && fm.known[ks].is_finite() {
+                check_above = fm.known[ks] + margin_m;
+            }
+            if v > check_above {
+                if fm.frontier_min() > fm.known[ks] {
+                    early = true;
+                    break;
                 }
-                let c = grid.cell_center(i as usize, j as usize);
-                let d = (c[0] as f64 - g[0]).hypot(c[1] as f64 - g[1]);
-                let in_reach = d <= INIT_RADIUS_CELLS * cell || (di, dj) == (0, 0);
-                if in_reach && grid.segment_clear(goal_xy, c) {
-                    let k = fm.index(i as usize, j as usize);
-                    fm.known[k] = d as Real;
-                    seeds.push(k);
-                }
+                // a cell behind the front is still open: look again farther out
+                margin_m *= 2.0;
+                check_above = v + margin_m;
             }
         }
-        for &k in &seeds {
-            fm.relax_neighbours(k);
-        }
-        while let Some(std::cmp::Reverse(key)) = fm.heap.pop() {
-            let k = (key & 0xffff_ffff) as usize;
-            // Stale entries (the cell was accepted, or improved and pushed again) are skipped.
-            if fm.known[k].is_finite() || (key >> 32) as u32 != fm.trial[k].to_bits() {
-                continue;
-            }
-            fm.known[k] = fm.trial[k];
-            fm.relax_neighbours(k);
-        }
-        let mut dist_m = Vec::with_capacity(w * h);
-        for j in 0..h {
-            let row = fm.index(0, j);
-            dist_m.extend_from_slice(&fm.known[row..row + w]);
-        }
-        Ok(DistanceField {
-            width: w,
-            height: h,
-            cell_m: grid.cell_m(),
-            origin_m: grid.origin_m(),
-            goal_m: goal_xy,
-            dist_m,
-        })
+        (fm.into_field(grid, goal_xy).path_from(grid, start_xy), early)
     }
 
     /// The goal point, world metres.
@@ -260,6 +256,8 @@ struct Marcher {
     known: Vec<Real>,
     trial: Vec<Real>,
     heap: BinaryHeap<Trial>,
+    /// Padded indices of the accepted cells, in acceptance order.
+    accepted: Vec<u32>,
 }
 
 const PAD: usize = 2;
@@ -282,11 +280,107 @@ impl Marcher {
             known: vec![Real::INFINITY; n],
             trial: vec![Real::INFINITY; n],
             heap: BinaryHeap::new(),
+            accepted: Vec::new(),
         }
     }
 
     fn index(&self, i: usize, j: usize) -> usize {
         (j + PAD) * self.stride + i + PAD
+    }
+
+    /// A marcher with the cells near `goal_xy` in straight view of it accepted at their exact
+    /// Euclidean distance and their neighbours' trials pushed. Errors when the goal is not
+    /// finite, off the grid, or in a non-navigable cell.
+    fn seeded(grid: &NavGrid, goal_xy: [f32; 2]) -> Result<Marcher> {
+        if !(goal_xy[0].is_finite() && goal_xy[1].is_finite()) {
+            return Err(SimError::OutOfRange(format!("goal {goal_xy:?} is not finite")));
+        }
+        let Some((gi, gj)) = grid.cell_of(goal_xy) else {
+            return Err(SimError::OutOfRange(format!(
+                "goal {goal_xy:?} is off the navigation grid"
+            )));
+        };
+        if !grid.is_cell_navigable(gi, gj) {
+            return Err(SimError::OutOfRange(format!(
+                "goal {goal_xy:?} is in a non-navigable cell ({gi}, {gj}); snap it with NavGrid::snap first"
+            )));
+        }
+        let (w, h) = (grid.width(), grid.height());
+        let cell = grid.cell_m() as f64;
+        let g = [goal_xy[0] as f64, goal_xy[1] as f64];
+        let mut fm = Marcher::new(grid);
+        let r = INIT_RADIUS_CELLS.ceil() as i64;
+        let mut seeds = Vec::new();
+        for dj in -r..=r {
+            for di in -r..=r {
+                let (i, j) = (gi as i64 + di, gj as i64 + dj);
+                if i < 0 || j < 0 || i >= w as i64 || j >= h as i64 || !grid.is_cell_navigable(i as usize, j as usize) {
+                    continue;
+                }
+                let c = grid.cell_center(i as usize, j as usize);
+                let d = (c[0] as f64 - g[0]).hypot(c[1] as f64 - g[1]);
+                let in_reach = d <= INIT_RADIUS_CELLS * cell || (di, dj) == (0, 0);
+                if in_reach && grid.segment_clear(goal_xy, c) {
+                    let k = fm.index(i as usize, j as usize);
+                    fm.known[k] = d as Real;
+                    seeds.push(k);
+                }
+            }
+        }
+        fm.accepted.extend(seeds.iter().map(|&k| k as u32));
+        for &k in &seeds {
+            fm.relax_neighbours(k);
+        }
+        Ok(fm)
+    }
+
+    /// Accept the next cell (the smallest trial; stale entries skipped) and relax its
+    /// neighbours; its value, or `None` when the march is done.
+    fn accept_next(&mut self) -> Option<Real> {
+        while let Some(std::cmp::Reverse(key)) = self.heap.pop() {
+            let k = (key & 0xffff_ffff) as usize;
+            // Stale entries (the cell was accepted, or improved and pushed again) are skipped.
+            if self.known[k].is_finite() || (key >> 32) as u32 != self.trial[k].to_bits() {
+                continue;
+            }
+            self.known[k] = self.trial[k];
+            self.accepted.push(k as u32);
+            self.relax_neighbours(k);
+            return Some(self.known[k]);
+        }
+        None
+    }
+
+    /// The smallest accepted value with a navigable 4-neighbour not yet accepted (infinity when
+    /// there is none): no cell accepted later gets a smaller value.
+    fn frontier_min(&self) -> Real {
+        let mut lb = Real::INFINITY;
+        for &k in &self.accepted {
+            let k = k as usize;
+            let open = |n: usize| self.nav[n] && !self.known[n].is_finite();
+            if self.known[k] < lb && (open(k + 1) || open(k - 1) || open(k + self.stride) || open(k - self.stride)) {
+                lb = self.known[k];
+            }
+        }
+        lb
+    }
+
+    /// The accepted values as a field (cells not accepted: infinity).
+    fn into_field(self, grid: &NavGrid, goal_xy: [f32; 2]) -> DistanceField {
+        let (w, h) = (grid.width(), grid.height());
+        let mut dist_m = Vec::with_capacity(w * h);
+        for j in 0..h {
+            let row = self.index(0, j);
+            dist_m.extend_from_slice(&self.known[row..row + w]);
+        }
+        DistanceField {
+            width: w,
+            height: h,
+            cell_m: grid.cell_m(),
+            origin_m: grid.origin_m(),
+            goal_m: goal_xy,
+            dist_m,
+        }
     }
 
     fn relax_neighbours(&mut self, k: usize) {
@@ -325,6 +419,10 @@ impl Marcher {
     }
 
     /// Solve the discrete eikonal equation |∇T| = 1 at cell `k` from its accepted neighbours.
+    ///
+    /// Every branch returns at least the smaller of the axis values it uses (`t1 + h/√α` with
+    /// `β >= t1`, a root `>= max(tx, ty)`, or `min(tx, ty) + h`): the early stop of
+    /// [`DistanceField::shortest_path`] relies on it.
     fn solve(&self, k: usize) -> Real {
         let h2 = self.cell * self.cell;
         let two = |(ax, bx): (Real, Real), (ay, by): (Real, Real), lo: Real| -> Option<Real> {
@@ -348,5 +446,56 @@ impl Marcher {
             (Some((_, (a, b))), None) | (None, Some((_, (a, b)))) => b + self.cell / a.sqrt(),
             (None, None) => Real::INFINITY,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::NavGridConfig;
+
+    /// The lower bound the early stop relies on holds: after any prefix of the march, no cell
+    /// accepted later gets a value below `frontier_min`, on generated houses from many goals.
+    #[test]
+    fn no_later_cell_goes_below_the_frontier_min() {
+        let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
+        let cfg = NavGridConfig {
+            agent_radius_m: 0.15,
+            ..NavGridConfig::default()
+        };
+        let mut checks = 0;
+        for seed in 0..3u64 {
+            let g = NavGrid::build(&gen.generate(seed).unwrap(), &cfg).unwrap();
+            let nav: Vec<(usize, usize)> = (0..g.height())
+                .flat_map(|j| (0..g.width()).map(move |i| (i, j)))
+                .filter(|&(i, j)| g.is_cell_navigable(i, j))
+                .collect();
+            for n in 0..6 {
+                let (gi, gj) = nav[(n * 7919 + seed as usize * 104_729) % nav.len()];
+                let mut fm = Marcher::seeded(&g, g.cell_center(gi, gj)).unwrap();
+                // (bound, acceptances when taken); every 500 acceptances
+                let mut bounds = Vec::new();
+                let mut values = Vec::new();
+                while let Some(v) = fm.accept_next() {
+                    values.push(v);
+                    if values.len() % 500 == 0 {
+                        bounds.push((fm.frontier_min(), values.len()));
+                    }
+                }
+                for (lb, at) in bounds {
+                    let later = values[at..].iter().copied().fold(Real::INFINITY, Real::min);
+                    assert!(
+                        later >= lb,
+                        "seed {seed}: {later} accepted after a frontier min of {lb}"
+                    );
+                    // the bound is tight, not vacuous: the front's next value is within a cell or two
+                    if let Some(&next) = values.get(at) {
+                        assert!(lb.is_finite() && next - lb <= 3.0 * g.cell_m(), "{lb} vs next {next}");
+                        checks += 1;
+                    }
+                }
+            }
+        }
+        assert!(checks > 100, "{checks} checks");
     }
 }

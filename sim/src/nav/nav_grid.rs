@@ -624,7 +624,7 @@ impl NavGrid {
     /// point `a` and last point `b`; `None` when either end is not navigable or they are not
     /// connected. See [`DistanceField::path_from`].
     pub fn shortest_path(&self, a: [f32; 2], b: [f32; 2]) -> Option<Vec<[f32; 2]>> {
-        DistanceField::from_goal(self, b).ok()?.path_from(self, a)
+        DistanceField::shortest_path(self, a, b)
     }
 }
 

@@ -256,6 +256,50 @@ fn paths_around_many_obstacles_stay_on_navigable_cells() {
     assert_eq!(found, 20);
 }
 
+/// The early-stopped march gives the full field's path bit for bit, on generated houses and
+/// cluttered rooms, for pairs in any component (unreachable goals included), with the default
+/// margin and with none (the stop test then fails more often and looks again farther out).
+#[test]
+fn early_stopped_shortest_path_equals_the_full_fields() {
+    use rand::Rng;
+    let gen = gvln_scenes::gen::HouseGenerator::new(gvln_scenes::gen::HouseSpec::default()).unwrap();
+    let mut scenes: Vec<Scene> = (0..3u64).map(|seed| gen.generate(seed).unwrap()).collect();
+    scenes.push(cluttered(5));
+    let mut rng = Pcg64Mcg::seed_from_u64(21);
+    let (mut early, mut full, mut none) = (0, 0, 0);
+    for s in &scenes {
+        let g = NavGrid::build(s, &cfg(0.15)).unwrap();
+        for k in 0..40 {
+            let a = g.sample_navigable(&mut rng, None).unwrap();
+            let b = if k % 4 == 0 {
+                // a short leg, as the replay's dense route asks for
+                let p = [a[0] + rng.random_range(-2.0..2.0), a[1] + rng.random_range(-2.0..2.0)];
+                if !g.is_navigable(p) {
+                    continue;
+                }
+                p
+            } else {
+                g.sample_navigable(&mut rng, None).unwrap()
+            };
+            let want = DistanceField::from_goal(&g, b).ok().and_then(|f| f.path_from(&g, a));
+            let bits = |p: &Option<Vec<[f32; 2]>>| {
+                p.as_ref()
+                    .map(|v| v.iter().map(|q| q.map(f32::to_bits)).collect::<Vec<_>>())
+            };
+            for margin in [0.0, distance_field::EARLY_STOP_MARGIN_CELLS] {
+                let (got, stopped) = DistanceField::shortest_path_with_margin(&g, a, b, margin);
+                assert_eq!(bits(&got), bits(&want), "{a:?} -> {b:?}, margin {margin}");
+                early += usize::from(stopped);
+                full += usize::from(!stopped && want.is_some());
+            }
+            none += usize::from(want.is_none());
+            assert_eq!(bits(&g.shortest_path(a, b)), bits(&want));
+        }
+    }
+    eprintln!("{early} early stops, {full} full marches with a path, {none} unreachable");
+    assert!(early > 100 && none > 0, "{early} early stops, {none} unreachable pairs");
+}
+
 #[test]
 fn sealed_room_is_unreachable() {
     let mut s = open_floor(10.0, 10.0);
