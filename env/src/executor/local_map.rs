@@ -541,6 +541,9 @@ impl LocalMap {
     }
 }
 
+/// Pops after which [`astar_core`] checks that the goal is reachable at all ([`connected`]).
+const FLOOD_AFTER_POPS: usize = 2048;
+
 /// A*'s moves `(di, dj)`: the four straight ones, then the diagonals.
 const MOVES_8: [(i64, i64); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)];
 
@@ -650,11 +653,6 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     if s.0 >= w || s.1 >= h || g.0 >= w || g.1 >= h || (s != g && !passable(g.0, g.1)) {
         return None;
     }
-    // A failing search pops every cell it can reach (95% of the data engine's A* pops went to
-    // the 16% of searches that fail); the flood proves most failures in a fraction of that.
-    if !connected(w, h, s, g, &passable) {
-        return None;
-    }
     let idx = |i: usize, j: usize| j * w + i;
     let octile = |i: usize, j: usize| {
         let dx = (i as i64 - g.0 as i64).unsigned_abs() as f32;
@@ -677,10 +675,19 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     // (f, cost, index) packed in one u128: the same order as the tuple, compared in two instructions.
     let key = |f: u32, c: u32, k: usize| (f as u128) << 64 | (c as u128) << 32 | k as u128;
     heap.push(Reverse(key((octile(s.0, s.1) * 1000.0) as u32, 0, idx(s.0, s.1))));
+    let mut pops = 0usize;
     while let Some(Reverse(e)) = heap.pop() {
         let (c, k) = ((e >> 32) as u32, e as u32 as usize);
         if c > cost[k] {
             continue;
+        }
+        // A failing search pops every cell it can reach (95% of the data engine's A* pops went
+        // to the 16% of searches that fail). A search still going after FLOOD_AFTER_POPS first
+        // asks the floods, which prove most failures in a fraction of that; short searches,
+        // most of them, never pay for the floods. The search itself is not changed by asking.
+        pops += 1;
+        if pops == FLOOD_AFTER_POPS && !connected(w, h, s, g, &passable) {
+            return None;
         }
         let (i, j) = (k % w, k / w);
         if (i, j) == g {
@@ -783,11 +790,57 @@ mod tests {
     /// heuristic's rounding, and its path is connected, legal and costs what it reports.
     #[test]
     fn grid_astar_agrees_with_dijkstra_on_random_grids() {
-        let mut rng = 7u64;
+        let found = check_astar_against_dijkstra(7, 400, 40);
+        // Both outcomes are exercised.
+        assert!(found > 100 && found < 400, "{found} of 400 reachable");
+    }
+
+    /// The same on grids large enough that failing searches run past [`FLOOD_AFTER_POPS`] and
+    /// end by the floods' verdict.
+    #[test]
+    fn grid_astar_agrees_with_dijkstra_on_large_grids() {
+        let found = check_astar_against_dijkstra(8, 40, 150);
+        assert!(found > 8 && found < 32, "{found} of 40 reachable");
+    }
+
+    /// A serpentine corridor makes a reachable search pop far more than [`FLOOD_AFTER_POPS`]
+    /// cells: it asks the floods and goes on to Dijkstra's cost; with the last gap closed the
+    /// goal is sealed off and the search fails.
+    #[test]
+    fn long_searches_go_on_after_asking_and_sealed_goals_fail() {
+        let (w, h) = (101usize, 101usize);
+        // walls on every 4th row with one gap, alternately at the right and the left end
+        let mut units = vec![1000u32; w * h];
+        for j in (2..h).step_by(4) {
+            let gap = if (j / 4) % 2 == 0 { w - 2 } else { 1 };
+            for i in (0..w).filter(|&i| i != gap) {
+                units[j * w + i] = u32::MAX;
+            }
+        }
+        let (s, g) = ((0, 0), (0, h - 1));
+        let run =
+            |units: &Vec<u32>| grid_astar(w, h, s, g, |i, j| units[j * w + i] != u32::MAX, |i, j| units[j * w + i]);
+        let (path, c) = run(&units).expect("the corridor connects the ends");
+        assert!(path.len() > FLOOD_AFTER_POPS, "{} cells on the path", path.len());
+        let d = dijkstra(w, h, &units, s, g).unwrap();
+        assert!(d <= c && c as f64 <= d as f64 * 1.0002, "{c} vs {d}");
+        // close the last row's gap: the goal's corridor is cut off
+        let last = (2..h).step_by(4).last().unwrap();
+        for i in 0..w {
+            units[last * w + i] = u32::MAX;
+        }
+        assert_eq!(run(&units), None);
+        assert_eq!(dijkstra(w, h, &units, s, g), None);
+    }
+
+    /// [`grid_astar`] on `cases` random grids of sides up to `max_side` against Dijkstra; the
+    /// number of reachable cases.
+    fn check_astar_against_dijkstra(seed: u64, cases: usize, max_side: u64) -> usize {
+        let mut rng = seed;
         let mut found = 0;
-        for case in 0..400 {
-            let w = 1 + (next(&mut rng) % 40) as usize;
-            let h = 1 + (next(&mut rng) % 40) as usize;
+        for case in 0..cases {
+            let w = 1 + (next(&mut rng) % max_side) as usize;
+            let h = 1 + (next(&mut rng) % max_side) as usize;
             let wall_pct = next(&mut rng) % 45;
             let units: Vec<u32> = (0..w * h)
                 .map(|_| {
@@ -845,8 +898,7 @@ mod tests {
             }
             found += usize::from(got.is_some());
         }
-        // Both outcomes are exercised.
-        assert!(found > 100 && found < 400, "{found} of 400 reachable");
+        found
     }
 
     /// The two-ended flood agrees with Dijkstra's 8-connected, no-corner-cutting reachability on
