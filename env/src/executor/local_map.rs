@@ -532,7 +532,16 @@ impl LocalMap {
                         Some((z, unknown_m + step))
                     }
                 };
-                astar_core(w, h, s, g, passable, step_milli, Some(((start_z_m, 0.0), enter)))?
+                astar_core(
+                    w,
+                    h,
+                    s,
+                    g,
+                    passable,
+                    step_milli,
+                    Some(((start_z_m, 0.0), enter)),
+                    FLOOD_AFTER_POPS,
+                )?
             }
         };
         let mut path: Vec<[f32; 2]> = cells.iter().map(|&(i, j)| self.cell_center(i, j)).collect();
@@ -541,8 +550,10 @@ impl LocalMap {
     }
 }
 
-/// Pops after which [`astar_core`] checks that the goal is reachable at all ([`connected`]).
+/// Pops after which [`astar_core`] starts the [`GoalFlood`] that finds an unreachable goal early.
 const FLOOD_AFTER_POPS: usize = 2048;
+/// Pops per cell the [`GoalFlood`] expands.
+const FLOOD_EVERY_POPS: usize = 4;
 
 /// A*'s moves `(di, dj)`: the four straight ones, then the diagonals.
 const MOVES_8: [(i64, i64); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)];
@@ -571,17 +582,79 @@ pub fn grid_astar(
         passable,
         unit_milli,
         None::<((), fn((), [usize; 4]) -> Option<()>)>,
+        FLOOD_AFTER_POPS,
     )
 }
 
-/// Whether `goal` can be reached from `start` over passable cells by A*'s moves, decided by two
-/// breadth-first floods, one from each end, taking turns cell by cell: they meet (connected) or
-/// one runs out of cells (not), so an unreachable goal costs about twice the smaller of the two
-/// regions instead of the whole region round the start. 4-connected floods decide 8-connected
-/// reachability exactly, because a diagonal move needs both cells beside it passable (no corner
-/// cutting), and those two straight moves reach the same cell. The start cell itself is never
-/// checked, as in [`astar_core`]; the goal is passable (checked by the caller) unless it is the
-/// start. A search carrying a state only removes moves, so `false` means it fails too.
+/// A breadth-first flood over passable cells from the goal of a search, deciding whether the
+/// search can reach the goal at all: it meets a cell the search has reached (connected), or runs
+/// out of cells (not), so an unreachable goal costs the goal's region instead of the whole
+/// region round the start. A 4-connected flood decides 8-connected reachability exactly, because
+/// a diagonal move needs both cells beside it passable (no corner cutting), and those two
+/// straight moves reach the same cell. The start cell itself is never checked, as in
+/// [`astar_core`]; the goal is passable (checked by the caller). A search carrying a state only
+/// removes moves, so "not connected" means it fails too. Resumable: [`astar_core`] advances it a
+/// cell every [`FLOOD_EVERY_POPS`] pops.
+struct GoalFlood {
+    w: usize,
+    h: usize,
+    reached: Vec<bool>,
+    /// The cells reached in order, and the next one to expand.
+    queue: Vec<u32>,
+    head: usize,
+}
+
+impl GoalFlood {
+    fn new(w: usize, h: usize, goal: (usize, usize)) -> GoalFlood {
+        let kg = goal.1 * w + goal.0;
+        let mut reached = vec![false; w * h];
+        reached[kg] = true;
+        GoalFlood {
+            w,
+            h,
+            reached,
+            queue: vec![kg as u32],
+            head: 0,
+        }
+    }
+
+    /// Expand one cell: `Some(true)` when it touches a cell `searched` says the search has
+    /// reached, `Some(false)` when nothing is left to expand, `None` while undecided.
+    fn step(&mut self, passable: impl Fn(usize, usize) -> bool, searched: impl Fn(usize) -> bool) -> Option<bool> {
+        let (w, h) = (self.w, self.h);
+        let Some(&k) = self.queue.get(self.head) else {
+            // the goal's whole region explored without meeting the search: not connected
+            return Some(false);
+        };
+        self.head += 1;
+        let k = k as usize;
+        let (i, j) = (k % w, k / w);
+        let (reached, queue) = (&mut self.reached, &mut self.queue);
+        let mut visit = |a: usize, b: usize| {
+            let n = b * w + a;
+            if searched(n) {
+                return true;
+            }
+            if !reached[n] && passable(a, b) {
+                reached[n] = true;
+                queue.push(n as u32);
+            }
+            false
+        };
+        if (i > 0 && visit(i - 1, j))
+            || (i + 1 < w && visit(i + 1, j))
+            || (j > 0 && visit(i, j - 1))
+            || (j + 1 < h && visit(i, j + 1))
+        {
+            return Some(true);
+        }
+        None
+    }
+}
+
+/// Whether `goal` can be reached from `start` by A*'s moves over passable cells ([`GoalFlood`]
+/// run to its verdict against a search that has reached only the start).
+#[cfg(test)]
 fn connected(
     w: usize,
     h: usize,
@@ -592,54 +665,21 @@ fn connected(
     if start == goal {
         return true;
     }
-    const FROM_START: u8 = 1;
-    const FROM_GOAL: u8 = 2;
-    let mut mark = vec![0u8; w * h];
-    let (ks, kg) = (start.1 * w + start.0, goal.1 * w + goal.0);
-    mark[ks] = FROM_START;
-    mark[kg] = FROM_GOAL;
-    // queues as vectors with a read position: cells are only appended
-    let mut queues = [(vec![ks as u32], 0usize), (vec![kg as u32], 0usize)];
+    let ks = start.1 * w + start.0;
+    let mut flood = GoalFlood::new(w, h, goal);
     loop {
-        for (side, (queue, head)) in queues.iter_mut().enumerate() {
-            let (own, other) = if side == 0 {
-                (FROM_START, FROM_GOAL)
-            } else {
-                (FROM_GOAL, FROM_START)
-            };
-            let Some(&k) = queue.get(*head) else {
-                // this end's whole region is explored without meeting the other
-                return false;
-            };
-            *head += 1;
-            let k = k as usize;
-            let (i, j) = (k % w, k / w);
-            let mut visit = |a: usize, b: usize| {
-                let n = b * w + a;
-                match mark[n] {
-                    0 if passable(a, b) => {
-                        mark[n] = own;
-                        queue.push(n as u32);
-                        false
-                    }
-                    m => m == other,
-                }
-            };
-            if (i > 0 && visit(i - 1, j))
-                || (i + 1 < w && visit(i + 1, j))
-                || (j > 0 && visit(i, j - 1))
-                || (j + 1 < h && visit(i, j + 1))
-            {
-                return true;
-            }
+        if let Some(verdict) = flood.step(&passable, |n| n == ks) {
+            return verdict;
         }
     }
 }
 
-/// [`grid_astar`], optionally carrying a state along the search: with `Some((s0, enter))` the start
+/// [`grid_astar`], optionally carrying a state along the search (starting the [`GoalFlood`] after
+/// `flood_after_pops` pops): with `Some((s0, enter))` the start
 /// holds `s0` and a move from cell `(i, j)` holding `s` into cell `(a, b)` is allowed only when
 /// `enter(s, [i, j, a, b])` is `Some(s')`, the state the new cell then holds (the cheapest arrival
 /// fixes a cell's state: a greedy approximation of a search over (cell, state) pairs).
+#[allow(clippy::too_many_arguments)]
 fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     w: usize,
     h: usize,
@@ -648,6 +688,7 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     passable: impl Fn(usize, usize) -> bool,
     unit_milli: impl Fn(usize, usize) -> u32,
     heights: Option<(S, E)>,
+    flood_after_pops: usize,
 ) -> Option<(Vec<(usize, usize)>, u32)> {
     let (s, g) = (start, goal);
     if s.0 >= w || s.1 >= h || g.0 >= w || g.1 >= h || (s != g && !passable(g.0, g.1)) {
@@ -675,19 +716,31 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
     // (f, cost, index) packed in one u128: the same order as the tuple, compared in two instructions.
     let key = |f: u32, c: u32, k: usize| (f as u128) << 64 | (c as u128) << 32 | k as u128;
     heap.push(Reverse(key((octile(s.0, s.1) * 1000.0) as u32, 0, idx(s.0, s.1))));
+    // A failing search pops every cell it can reach (95% of the data engine's A* pops went to
+    // the 16% of searches that fail, mostly towards a goal boxed into a small region). Past
+    // `flood_after_pops`, every FLOOD_EVERY_POPS pops also advance a flood from the goal by a
+    // cell, which ends such failures long before; short searches, most of them, never pay for
+    // it, and long reachable ones pay a cell per FLOOD_EVERY_POPS pops until it meets the
+    // search. The flood never changes the search.
     let mut pops = 0usize;
+    let mut flood: Option<GoalFlood> = None;
+    let mut decided = s == g;
     while let Some(Reverse(e)) = heap.pop() {
         let (c, k) = ((e >> 32) as u32, e as u32 as usize);
         if c > cost[k] {
             continue;
         }
-        // A failing search pops every cell it can reach (95% of the data engine's A* pops went
-        // to the 16% of searches that fail). A search still going after FLOOD_AFTER_POPS first
-        // asks the floods, which prove most failures in a fraction of that; short searches,
-        // most of them, never pay for the floods. The search itself is not changed by asking.
         pops += 1;
-        if pops == FLOOD_AFTER_POPS && !connected(w, h, s, g, &passable) {
-            return None;
+        if !decided && pops > flood_after_pops && pops % FLOOD_EVERY_POPS == 0 {
+            let searched = |n: usize| cost[n] != u32::MAX;
+            match flood
+                .get_or_insert_with(|| GoalFlood::new(w, h, g))
+                .step(&passable, searched)
+            {
+                Some(false) => return None,
+                Some(true) => decided = true,
+                None => {}
+            }
         }
         let (i, j) = (k % w, k / w);
         if (i, j) == g {
@@ -790,21 +843,26 @@ mod tests {
     /// heuristic's rounding, and its path is connected, legal and costs what it reports.
     #[test]
     fn grid_astar_agrees_with_dijkstra_on_random_grids() {
-        let found = check_astar_against_dijkstra(7, 400, 40);
+        // the goal flood from the first pop as well, so it decides many searches both ways
+        assert_eq!(
+            check_astar_against_dijkstra(7, 400, 40, 0),
+            check_astar_against_dijkstra(7, 400, 40, FLOOD_AFTER_POPS)
+        );
+        let found = check_astar_against_dijkstra(7, 400, 40, FLOOD_AFTER_POPS);
         // Both outcomes are exercised.
         assert!(found > 100 && found < 400, "{found} of 400 reachable");
     }
 
     /// The same on grids large enough that failing searches run past [`FLOOD_AFTER_POPS`] and
-    /// end by the floods' verdict.
+    /// end by the goal flood's verdict.
     #[test]
     fn grid_astar_agrees_with_dijkstra_on_large_grids() {
-        let found = check_astar_against_dijkstra(8, 40, 150);
+        let found = check_astar_against_dijkstra(8, 40, 150, FLOOD_AFTER_POPS);
         assert!(found > 8 && found < 32, "{found} of 40 reachable");
     }
 
     /// A serpentine corridor makes a reachable search pop far more than [`FLOOD_AFTER_POPS`]
-    /// cells: it asks the floods and goes on to Dijkstra's cost; with the last gap closed the
+    /// cells: it runs the goal flood alongside and goes on to Dijkstra's cost; with the last gap closed the
     /// goal is sealed off and the search fails.
     #[test]
     fn long_searches_go_on_after_asking_and_sealed_goals_fail() {
@@ -825,7 +883,7 @@ mod tests {
         let d = dijkstra(w, h, &units, s, g).unwrap();
         assert!(d <= c && c as f64 <= d as f64 * 1.0002, "{c} vs {d}");
         // close the last row's gap: the goal's corridor is cut off
-        let last = (2..h).step_by(4).last().unwrap();
+        let last = (2..h).step_by(4).next_back().unwrap();
         for i in 0..w {
             units[last * w + i] = u32::MAX;
         }
@@ -833,9 +891,9 @@ mod tests {
         assert_eq!(dijkstra(w, h, &units, s, g), None);
     }
 
-    /// [`grid_astar`] on `cases` random grids of sides up to `max_side` against Dijkstra; the
-    /// number of reachable cases.
-    fn check_astar_against_dijkstra(seed: u64, cases: usize, max_side: u64) -> usize {
+    /// [`grid_astar`] (the goal flood after `flood_after` pops) on `cases` random grids of sides up to
+    /// `max_side` against Dijkstra; the number of reachable cases.
+    fn check_astar_against_dijkstra(seed: u64, cases: usize, max_side: u64, flood_after: usize) -> usize {
         let mut rng = seed;
         let mut found = 0;
         for case in 0..cases {
@@ -868,7 +926,8 @@ mod tests {
                     (next(&mut rng) % h as u64) as usize,
                 )
             };
-            let got = grid_astar(w, h, s, g, passable, unit);
+            let none = None::<((), fn((), [usize; 4]) -> Option<()>)>;
+            let got = astar_core(w, h, s, g, passable, unit, none, flood_after);
             if let Some((path, c)) = &got {
                 assert_eq!((path[0], *path.last().unwrap()), (s, g), "case {case}");
                 let mut sum = 0;
@@ -901,7 +960,7 @@ mod tests {
         found
     }
 
-    /// The two-ended flood agrees with Dijkstra's 8-connected, no-corner-cutting reachability on
+    /// The goal flood agrees with Dijkstra's 8-connected, no-corner-cutting reachability on
     /// random grids (both outcomes, regions of every size), and an impassable start still
     /// leaves by its passable neighbours.
     #[test]
