@@ -843,12 +843,9 @@ mod tests {
     /// heuristic's rounding, and its path is connected, legal and costs what it reports.
     #[test]
     fn grid_astar_agrees_with_dijkstra_on_random_grids() {
-        // the goal flood from the first pop as well, so it decides many searches both ways
-        assert_eq!(
-            check_astar_against_dijkstra(7, 400, 40, 0),
-            check_astar_against_dijkstra(7, 400, 40, FLOOD_AFTER_POPS)
-        );
         let found = check_astar_against_dijkstra(7, 400, 40, FLOOD_AFTER_POPS);
+        // the goal flood from the first pop as well, so it decides many searches both ways
+        assert_eq!(check_astar_against_dijkstra(7, 400, 40, 0), found);
         // Both outcomes are exercised.
         assert!(found > 100 && found < 400, "{found} of 400 reachable");
     }
@@ -862,10 +859,10 @@ mod tests {
     }
 
     /// A serpentine corridor makes a reachable search pop far more than [`FLOOD_AFTER_POPS`]
-    /// cells: it runs the goal flood alongside and goes on to Dijkstra's cost; with the last gap closed the
-    /// goal is sealed off and the search fails.
+    /// cells: the goal flood runs beside it and it goes on to Dijkstra's cost; with the last gap
+    /// closed the goal is sealed off and the search fails.
     #[test]
-    fn long_searches_go_on_after_asking_and_sealed_goals_fail() {
+    fn long_searches_run_beside_the_goal_flood_and_sealed_goals_fail() {
         let (w, h) = (101usize, 101usize);
         // walls on every 4th row with one gap, alternately at the right and the left end
         let mut units = vec![1000u32; w * h];

@@ -256,8 +256,6 @@ struct Marcher {
     known: Vec<Real>,
     trial: Vec<Real>,
     heap: BinaryHeap<Trial>,
-    /// Padded indices of the accepted cells, in acceptance order.
-    accepted: Vec<u32>,
 }
 
 const PAD: usize = 2;
@@ -280,7 +278,6 @@ impl Marcher {
             known: vec![Real::INFINITY; n],
             trial: vec![Real::INFINITY; n],
             heap: BinaryHeap::new(),
-            accepted: Vec::new(),
         }
     }
 
@@ -327,7 +324,6 @@ impl Marcher {
                 }
             }
         }
-        fm.accepted.extend(seeds.iter().map(|&k| k as u32));
         for &k in &seeds {
             fm.relax_neighbours(k);
         }
@@ -344,7 +340,6 @@ impl Marcher {
                 continue;
             }
             self.known[k] = self.trial[k];
-            self.accepted.push(k as u32);
             self.relax_neighbours(k);
             return Some(self.known[k]);
         }
@@ -352,14 +347,16 @@ impl Marcher {
     }
 
     /// The smallest accepted value with a navigable 4-neighbour not yet accepted (infinity when
-    /// there is none): no cell accepted later gets a smaller value.
+    /// there is none): no cell accepted later gets a smaller value. One pass over the grid; the
+    /// early stop asks once or a few times per path.
     fn frontier_min(&self) -> Real {
+        let open = |n: usize| self.nav[n] && !self.known[n].is_finite();
         let mut lb = Real::INFINITY;
-        for &k in &self.accepted {
-            let k = k as usize;
-            let open = |n: usize| self.nav[n] && !self.known[n].is_finite();
-            if self.known[k] < lb && (open(k + 1) || open(k - 1) || open(k + self.stride) || open(k - self.stride)) {
-                lb = self.known[k];
+        // the padding (two blocked cells on every side) is never accepted and keeps k ± stride in bounds
+        for k in PAD * self.stride..self.known.len() - PAD * self.stride {
+            let v = self.known[k];
+            if v < lb && (open(k + 1) || open(k - 1) || open(k + self.stride) || open(k - self.stride)) {
+                lb = v;
             }
         }
         lb
