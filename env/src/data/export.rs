@@ -25,6 +25,7 @@ use super::anchor_record::AnchorRecord;
 use super::data_engine::hash_str;
 use super::filters::{FilterFailure, SampleFilter};
 use super::image_dedup::ImageDedup;
+use super::png_encoder::PngEncoder;
 use super::replayed_episode::{DropReason, ReplayedEpisode};
 use super::sample::Sample;
 use super::teacher::{apply_teacher, Teacher, TeacherRequest};
@@ -145,8 +146,19 @@ fn mix(a: u64, b: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// PNG bytes of an RGB8 image (the fastest compression: the export is bound by encoding).
+/// PNG bytes of an RGB8 image: `png`'s file with `Compression::Fastest` (the export is bound by
+/// encoding), written by [`PngEncoder`] when it reproduces that stream and by `png` otherwise.
 pub fn encode_png(width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Vec<u8>> {
+    if let Some(enc) = PngEncoder::shared() {
+        if let Some(bytes) = enc.encode(width_px, height_px, rgb)? {
+            return Ok(bytes);
+        }
+    }
+    encode_png_with_png(width_px, height_px, rgb)
+}
+
+/// [`encode_png`] through the `png` crate itself (the reference [`PngEncoder`] reproduces).
+pub fn encode_png_with_png(width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Vec<u8>> {
     let bad = |e: png::EncodingError| EnvError::Invalid(format!("png encoding: {e}"));
     let mut out = Vec::with_capacity(rgb.len() / 4);
     {

@@ -20,6 +20,7 @@ mod filters;
 mod gear_rl_set;
 mod image_dedup;
 mod labels;
+mod png_encoder;
 mod replay;
 mod replayed_episode;
 mod route_resampler;
@@ -42,8 +43,8 @@ pub use entity_tracker::{
     mask_iou, segment_entities, EntityObservation, EntityTracker, TrackerOutput, TrackerParams, UNTRACKED,
 };
 pub use export::{
-    encode_png, render_memory, safe_id, verbal_facts, EpisodeDrop, EpisodeExport, EpisodeExporter, GearCandidate,
-    ImageFile, MEMORY_MARK_RGB,
+    encode_png, encode_png_with_png, render_memory, safe_id, verbal_facts, EpisodeDrop, EpisodeExport, EpisodeExporter,
+    GearCandidate, ImageFile, MEMORY_MARK_RGB,
 };
 pub use filters::{leak_phrase, visible_front_target, FilterFailure, FilterReason, SampleFilter, LEAK_PHRASES};
 pub use gear_rl_set::{
@@ -52,6 +53,7 @@ pub use gear_rl_set::{
 };
 pub use image_dedup::ImageDedup;
 pub use labels::{LabelAssembler, PixelTarget};
+pub use png_encoder::PngEncoder;
 pub use replay::Replay;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};
 pub use route_resampler::{ResampledRoute, RouteResampler};

@@ -460,3 +460,24 @@ fn frames_rendered_are_the_kept_frames_and_the_dropped_move_candidates() {
         assert_eq!(r.frames.len(), r.frame_steps.len());
     }
 }
+
+/// The data engine's PNG files are `png`'s own (`Compression::Fastest`) for the replays' real
+/// renders, every kept frame of the shared replays, through the fast writer (not its fallback).
+#[test]
+fn exported_pngs_of_renders_are_the_png_crates_files() {
+    let enc = super::PngEncoder::new().unwrap();
+    let mut n = 0;
+    for r in shared_replays() {
+        for o in &r.frames {
+            let want = super::encode_png_with_png(o.width_px, o.height_px, &o.rgb).unwrap();
+            let got = enc.encode(o.width_px, o.height_px, &o.rgb).unwrap();
+            assert!(
+                got.as_ref() == Some(&want),
+                "episode {}: a frame's file differs",
+                r.episode.episode_id
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "only {n} frames");
+}
