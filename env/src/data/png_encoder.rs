@@ -397,30 +397,42 @@ impl PngEncoder {
     /// One `write_data` call of fdeflate. It reads 8-byte words; a run of zero bytes starts at a
     /// whole-zero word or at the zero bytes that end a word, takes in the following zero words and the
     /// zero bytes that begin the next non-zero word; every other byte (and the last `len % 8` bytes)
-    /// is a literal.
+    /// is a literal. Most words of a filtered render are zero (74% in the data build's panoramas), so
+    /// the loop visits only the non-zero ones, found from a bit mask, instead of branching on every word
+    /// (those branches mispredict wherever zero and non-zero words alternate).
     fn row(&self, out: &mut Vec<u8>, bits: &mut Bits, data: &[u8]) {
         // at most 12 bits per literal, and a run's codes take fewer bits than its bytes' literals
         reserve(out, bits.pos, data.len() * 12 / 8 + 64);
         let buf = out.as_mut_slice();
         let mut b = *bits;
+        let whole = data.len() / 8;
+        let word_at = |k: usize| -> [u8; 8] { data[8 * k..8 * k + 8].try_into().expect("8-byte word") };
         let mut run = 0u32;
-        let mut words = data.chunks_exact(8);
-        for word in &mut words {
-            let word: &[u8; 8] = word.try_into().expect("8-byte chunk");
-            let v = u64::from_le_bytes(*word);
-            if v == 0 {
-                run += 8;
-                continue;
+        let mut next = 0usize;
+        for block in (0..whole).step_by(64) {
+            let mut nonzero = 0u64;
+            for i in 0..(whole - block).min(64) {
+                nonzero |= u64::from(u64::from_le_bytes(word_at(block + i)) != 0) << i;
             }
-            let (head, tail) = (v.trailing_zeros() / 8, v.leading_zeros() / 8);
-            // a pending run takes in the word's leading zeros; without one they are literals
-            let first = if run > 0 { head } else { 0 };
-            self.zero_run(&mut b, buf, run + first);
-            self.word_literals(&mut b, buf, word, first, tail);
-            run = tail;
+            while nonzero != 0 {
+                let k = block + nonzero.trailing_zeros() as usize;
+                nonzero &= nonzero - 1;
+                // the zero words since the last non-zero one extend the pending run
+                run += 8 * (k - next) as u32;
+                let word = word_at(k);
+                let v = u64::from_le_bytes(word);
+                let (head, tail) = (v.trailing_zeros() / 8, v.leading_zeros() / 8);
+                // a pending run takes in the word's leading zeros; without one they are literals
+                let first = if run > 0 { head } else { 0 };
+                self.zero_run(&mut b, buf, run + first);
+                self.word_literals(&mut b, buf, &word, first, tail);
+                run = tail;
+                next = k + 1;
+            }
         }
+        run += 8 * (whole - next) as u32;
         self.zero_run(&mut b, buf, run);
-        let rest = words.remainder();
+        let rest = &data[8 * whole..];
         let mut last = [0u8; 8];
         last[..rest.len()].copy_from_slice(rest);
         self.word_literals(&mut b, buf, &last, 0, 8 - rest.len() as u32);
@@ -548,7 +560,8 @@ mod tests {
             (state >> 24) as u8
         };
         let mut out = Vec::new();
-        for (w, h) in [(960u32, 256u32), (1, 1), (2, 3), (7, 5), (333, 9), (86, 40)] {
+        // 341 px: a row of 1,024 bytes, 128 whole words (two full 64-word blocks, no remainder)
+        for (w, h) in [(960u32, 256u32), (1, 1), (2, 3), (7, 5), (333, 9), (86, 40), (341, 20)] {
             let n = (3 * w * h) as usize;
             // flat bands (long zero runs after the Up filter), gradients, noise, sparse dots, and zero
             // runs of every length ending at every offset of a word
@@ -588,7 +601,7 @@ mod tests {
             }
             assert!(encode_png(w, h, &rgb).unwrap() == want, "{w}x{h} through encode_png");
         }
-        assert!(fast >= 6, "only {fast} images took the fast path");
+        assert!(fast >= 8, "only {fast} images took the fast path");
     }
 
     /// Wrong buffer sizes and empty images are errors naming the sizes.
