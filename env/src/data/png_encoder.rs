@@ -3,8 +3,11 @@
 //! literal bytes and runs of zero bytes), in a fraction of its time.
 //!
 //! Why it exists: PNG encoding was about a sixth of a data build's CPU (BENCHMARKS.md, data engine).
-//! fdeflate's compressor pushes every 64 bits through `io::Write` and branches on every flush; this
-//! writes the same code words through a branch-free bit writer into a reserved buffer.
+//! fdeflate's compressor pushes every 64 bits through `io::Write` and branches on every 8-byte word,
+//! and those branches mispredict: 74% of the words of a filtered panorama are zero, scattered among the
+//! rest. This writes the same code words through a register bit writer into a reserved buffer, visits
+//! only the non-zero words (from a bit mask), and takes any zero run of up to 258 bytes from one table
+//! entry.
 //!
 //! Nothing of fdeflate's code is restated here. The literal/length and distance codes are read from
 //! the dynamic-block header fdeflate writes (RFC 1951 §3.2.7) and rebuilt as canonical codes
@@ -440,7 +443,8 @@ impl PngEncoder {
     }
 
     /// The PNG file of an RGB8 image, `None` when its compressed stream would exceed the stored size
-    /// (the caller then uses `png`, which stores such images). Errors on a buffer of the wrong size.
+    /// or one IDAT chunk (the caller then uses `png`, which stores or splits such images). Errors on a
+    /// buffer of the wrong size.
     pub fn encode(&self, width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Option<Vec<u8>>> {
         let row_len = 3 * width_px as usize;
         if width_px == 0 || height_px == 0 || rgb.len() != row_len * height_px as usize {
@@ -481,7 +485,10 @@ impl PngEncoder {
         self.end(&mut out, bits, &adler);
         let stored_len = (row_len + 1) * height_px as usize;
         let idat_len = out.len() - idat_at - 8;
-        if idat_len > fdeflate::StoredOnlyCompressor::<()>::compressed_size(stored_len) {
+        // png stores what fdeflate would grow, and splits IDAT data beyond 2^31 - 1 bytes
+        if idat_len > fdeflate::StoredOnlyCompressor::<()>::compressed_size(stored_len)
+            || idat_len > (u32::MAX >> 1) as usize
+        {
             return Ok(None);
         }
         out[idat_at..idat_at + 4].copy_from_slice(&(idat_len as u32).to_be_bytes());
