@@ -70,9 +70,8 @@ impl BitReader<'_> {
         Some(v)
     }
 
-    /// Decodes one symbol of the canonical code with `lengths` (codes are packed MSB-first).
-    fn symbol(&mut self, lengths: &[u8]) -> Option<usize> {
-        let codes = canonical_codes(lengths)?;
+    /// Decodes one symbol of the canonical code with `lengths` and `codes` (packed MSB-first).
+    fn symbol(&mut self, lengths: &[u8], codes: &[u32]) -> Option<usize> {
         let (mut code, mut len) = (0u32, 0u8);
         while len < 16 {
             code = code << 1 | self.bits(1)?;
@@ -208,10 +207,11 @@ impl PngEncoder {
         for &s in &CL_ORDER[..hclen] {
             cl[s] = read(3)? as u8;
         }
+        let cl_codes = canonical_codes(&cl).ok_or_else(|| bad("oversubscribed code-length code"))?;
         let mut lengths: Vec<u8> = Vec::with_capacity(hlit + hdist);
         while lengths.len() < hlit + hdist {
             let s = r
-                .symbol(&cl)
+                .symbol(&cl, &cl_codes)
                 .ok_or_else(|| bad("invalid code-length code in fdeflate's header"))?;
             let mut read = |n: usize| r.bits(n).ok_or_else(|| bad("fdeflate's header ends early"));
             match s {
