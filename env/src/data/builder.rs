@@ -12,7 +12,7 @@
 //! Episodes are processed in fixed chunks (in parallel inside a chunk, on the current rayon pool) and written
 //! in episode order, so every output byte is the same for any thread count.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -29,7 +29,6 @@ use super::sharegpt_writer::SharegptWriter;
 use super::swift_writer::SwiftWriter;
 use super::teacher::{Teacher, TeacherStatus};
 use super::{DataEngine, DataEngineConfig, ReplayedEpisode};
-use crate::episode::EpisodeSet;
 use crate::gear::{GearConfig, GoalMap, SupportParams, MAP_H, MAP_W};
 use crate::protocol::{Action, GroundingKind};
 use crate::task::{EpisodeGenerator, Split};
@@ -116,7 +115,8 @@ pub struct BuildConfig {
     pub formats: ExportFormats,
     /// Target size of the GEAR RL set, rows (about; see `gear_rl_set.rs`).
     pub gear_rows: usize,
-    /// Episodes per processing chunk (bounds memory; does not change the output).
+    /// Episodes per scheduling window of [`DataEngine::stream_episodes`] (bounds the results that wait
+    /// for an earlier episode's; does not change the output).
     pub chunk_episodes: usize,
     /// The data engine's settings.
     pub engine: DataEngineConfig,
@@ -238,33 +238,23 @@ impl DatasetBuilder {
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let done_count = AtomicUsize::new(0);
         let gear_on = cfg.formats.gear;
-        for chunk in set.episodes.chunks(cfg.chunk_episodes) {
-            let sub = EpisodeSet {
-                episodes: chunk.to_vec(),
-                word_list: Vec::new(),
-                ground_truth: chunk
-                    .iter()
-                    .filter_map(|e| {
-                        set.ground_truth
-                            .get(&e.episode_id)
-                            .map(|g| (e.episode_id.clone(), g.clone()))
-                    })
-                    .collect::<BTreeMap<_, _>>(),
-            };
-            let results = self.engine.map_episodes(&sub, cfg.seed, |replay| {
-                let t = Instant::now();
-                let r = self.episode(&exporter, replay, out, &index_of, gear_on).map(|mut d| {
-                    d.export_s = t.elapsed().as_secs_f64();
-                    d
-                });
-                let n = done_count.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(p) = progress {
-                    p(n);
-                }
-                r
-            })?;
-            for (ep, r) in chunk.iter().zip(results) {
+        let episode = |replay| {
+            let t = Instant::now();
+            let r = self.episode(&exporter, replay, out, &index_of, gear_on).map(|mut d| {
+                d.export_s = t.elapsed().as_secs_f64();
+                d
+            });
+            let n = done_count.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = progress {
+                p(n);
+            }
+            r
+        };
+        // Files are written in episode order on the stream's own thread while the workers replay.
+        self.engine
+            .stream_episodes(&set, cfg.seed, cfg.chunk_episodes, episode, |i, r: Result<Done>| {
                 let d = r?;
+                let ep = &set.episodes[i];
                 stats.export_cpu_s += d.export_s;
                 let ex = d.export;
                 stats.anchors_labelled += ex.anchors;
@@ -287,7 +277,7 @@ impl DatasetBuilder {
                         let msg = ex.error.clone().unwrap_or_default();
                         stats.replay_errors.push(format!("{}: {msg}", ep.episode_id));
                     }
-                    continue;
+                    return Ok(());
                 }
                 stats.episodes_exported += 1;
                 per_episode.push(ex.samples.len());
@@ -337,8 +327,8 @@ impl DatasetBuilder {
                 if let Some(w) = gear.as_mut() {
                     w.push_episode(&d.gear)?;
                 }
-            }
-        }
+                Ok(())
+            })?;
         index.flush().map_err(|e| io(&samples_path, e))?;
         if let Some(w) = sharegpt {
             w.finish()?;

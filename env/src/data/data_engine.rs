@@ -8,6 +8,8 @@
 //! thread count or the order episodes are processed in.
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -393,15 +395,109 @@ impl DataEngine {
         R: Send,
         F: Fn(Result<ReplayedEpisode>) -> R + Sync,
     {
-        let mut by_house: BTreeMap<Option<u64>, Vec<usize>> = BTreeMap::new();
-        for (i, ep) in set.episodes.iter().enumerate() {
-            by_house.entry(ep.house_seed).or_default().push(i);
+        let mut out = Vec::with_capacity(set.episodes.len());
+        self.stream_episodes(set, seed, set.episodes.len().max(1), f, |_, r| {
+            out.push(r);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// [`DataEngine::map_episodes`] without collecting: `sink` receives `(index in the set, f(replay))`
+    /// in the set's order on a thread of its own, while the pool's workers go on replaying, so
+    /// serial work on the results (writing files) overlaps the replays instead of leaving workers
+    /// idle. Episodes are scheduled in windows of `window` episodes (> 0): the houses of a window
+    /// longest first, all of a window's houses before the next window's, so at most about two
+    /// windows' results wait for an earlier one. The first error `sink` returns stops the workers
+    /// (episodes already started finish) and is returned; `sink` is not called again after it.
+    /// What `sink` sees does not depend on the thread count.
+    pub fn stream_episodes<R, F, S>(&self, set: &EpisodeSet, seed: u64, window: usize, f: F, mut sink: S) -> Result<()>
+    where
+        R: Send,
+        F: Fn(Result<ReplayedEpisode>) -> R + Sync,
+        S: FnMut(usize, R) -> Result<()> + Send,
+    {
+        if window == 0 {
+            return Err(EnvError::Config {
+                field: "window".into(),
+                reason: "must be > 0".into(),
+            });
         }
-        let mut groups: Vec<(Option<u64>, Vec<usize>)> = by_house.into_iter().collect();
-        // Longest first, pulled one at a time by every worker (LPT scheduling): a house's episodes run
-        // in order on one worker, so a chunk ends with the cheapest houses instead of whichever one
-        // rayon's halving left last. Cost estimate: the episodes' oracle actions (one low-level step
-        // each); stable, so ties keep house order. Each house's output is the same whoever runs it.
+        let groups = self.schedule(set, window);
+        let next = AtomicUsize::new(0);
+        let abort = AtomicBool::new(false);
+        let run_group = |(house_seed, idx): &(Option<u64>, Vec<usize>), tx: &mpsc::Sender<(usize, R)>| {
+            let house = house_seed
+                .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
+                .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
+            match house {
+                Err(e) => {
+                    let msg = e.to_string();
+                    for &i in idx {
+                        // a closed channel means the sink failed: nothing more is wanted
+                        let _ = tx.send((i, f(Err(EnvError::Invalid(msg.clone())))));
+                    }
+                }
+                Ok(mut house) => {
+                    let renderer = Renderer::new(&house.scene);
+                    for &i in idx {
+                        if abort.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let ep = &set.episodes[i];
+                        let r = match set.ground_truth.get(&ep.episode_id) {
+                            Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
+                            None => Err(EnvError::Invalid(format!(
+                                "episode {}: no ground truth in the set",
+                                ep.episode_id
+                            ))),
+                        };
+                        let _ = tx.send((i, f(r)));
+                    }
+                }
+            }
+        };
+        let workers = rayon::current_num_threads().min(groups.len()).max(1);
+        std::thread::scope(|scope| {
+            let (tx, rx) = mpsc::channel::<(usize, R)>();
+            let abort = &abort;
+            let writer = scope.spawn(move || -> Result<()> {
+                // results that arrived before an earlier episode's
+                let mut pending: BTreeMap<usize, R> = BTreeMap::new();
+                let mut want = 0usize;
+                for (i, r) in rx {
+                    pending.insert(i, r);
+                    while let Some(r) = pending.remove(&want) {
+                        if let Err(e) = sink(want, r) {
+                            abort.store(true, Ordering::Relaxed);
+                            return Err(e);
+                        }
+                        want += 1;
+                    }
+                }
+                Ok(())
+            });
+            (0..workers)
+                .into_par_iter()
+                .with_max_len(1)
+                .for_each_with(tx, |tx, _| loop {
+                    if abort.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let g = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(group) = groups.get(g) else { break };
+                    run_group(group, tx);
+                });
+            writer.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        })
+    }
+
+    /// The order houses are replayed in: window after window of `window` episodes; in a window each
+    /// house's episodes (in set order) form one group, the groups longest first, pulled one at a
+    /// time by every worker (LPT scheduling), so a window ends with the cheapest houses. Cost
+    /// estimate: the episodes' oracle actions (one low-level step each); stable, so ties keep house
+    /// order. Each house's output is the same whoever runs it.
+    fn schedule(&self, set: &EpisodeSet, window: usize) -> Vec<(Option<u64>, Vec<usize>)> {
         let cost = |idx: &[usize]| -> usize {
             idx.iter()
                 .map(|&i| {
@@ -411,53 +507,17 @@ impl DataEngine {
                 })
                 .sum()
         };
-        groups.sort_by_cached_key(|(_, idx)| std::cmp::Reverse(cost(idx)));
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let run_group = |(house_seed, idx): &(Option<u64>, Vec<usize>)| {
-            let mut out = Vec::with_capacity(idx.len());
-            let house = house_seed
-                .ok_or_else(|| EnvError::Invalid("episode without a house_seed".into()))
-                .and_then(|s| HouseContext::build(&self.cfg.episodes.house, &self.cfg.agent, s));
-            match house {
-                Err(e) => {
-                    let msg = e.to_string();
-                    for &i in idx {
-                        out.push((i, f(Err(EnvError::Invalid(msg.clone())))));
-                    }
-                }
-                Ok(mut house) => {
-                    let renderer = Renderer::new(&house.scene);
-                    for &i in idx {
-                        let ep = &set.episodes[i];
-                        let r = match set.ground_truth.get(&ep.episode_id) {
-                            Some(gt) => self.replay(&mut house, &renderer, ep, gt, seed),
-                            None => Err(EnvError::Invalid(format!(
-                                "episode {}: no ground truth in the set",
-                                ep.episode_id
-                            ))),
-                        };
-                        out.push((i, f(r)));
-                    }
-                }
+        let mut all = Vec::new();
+        for start in (0..set.episodes.len()).step_by(window) {
+            let mut by_house: BTreeMap<Option<u64>, Vec<usize>> = BTreeMap::new();
+            for i in start..(start + window).min(set.episodes.len()) {
+                by_house.entry(set.episodes[i].house_seed).or_default().push(i);
             }
-            out
-        };
-        let workers = rayon::current_num_threads().min(groups.len()).max(1);
-        let mut done: Vec<(usize, R)> = (0..workers)
-            .into_par_iter()
-            .with_max_len(1)
-            .flat_map_iter(|_| {
-                let mut mine = Vec::new();
-                loop {
-                    let g = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(group) = groups.get(g) else { break };
-                    mine.extend(run_group(group));
-                }
-                mine
-            })
-            .collect();
-        done.sort_by_key(|(i, _)| *i);
-        Ok(done.into_iter().map(|(_, r)| r).collect())
+            let mut groups: Vec<(Option<u64>, Vec<usize>)> = by_house.into_iter().collect();
+            groups.sort_by_cached_key(|(_, idx)| std::cmp::Reverse(cost(idx)));
+            all.extend(groups);
+        }
+        all
     }
 }
 

@@ -11,6 +11,7 @@ use gvln_sim::world::World;
 
 use super::*;
 use crate::episode::{EpisodeSet, InstructionStyle};
+use crate::error::{EnvError, Result};
 use crate::task::{EpisodeGenConfig, EpisodeGenerator, HouseContext, Split};
 
 /// A few short episodes (generated once per test binary).
@@ -275,6 +276,60 @@ fn map_episodes_returns_results_in_set_order_across_houses() {
             );
         }
     }
+}
+
+/// `stream_episodes` hands the sink every episode once, in set order, for windows smaller than a
+/// house's episodes and on 1 and 3 threads; a sink error stops the stream, is returned, and the sink
+/// is not called again; a zero window is a config error. No ground truth: each result is the error
+/// naming its episode, without a replay.
+#[test]
+fn stream_episodes_feeds_the_sink_in_set_order_and_stops_at_its_error() {
+    let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
+    let base = episodes();
+    let mut set = base.clone();
+    // episodes of the two houses interleaved, so a window holds both houses
+    let (a, b): (Vec<_>, Vec<_>) = base
+        .episodes
+        .iter()
+        .partition(|e| e.house_seed == base.episodes[0].house_seed);
+    set.episodes = vec![b[0].clone(), a[0].clone(), b[1].clone(), a[1].clone()];
+    set.ground_truth.clear();
+    let name = |r: Result<ReplayedEpisode>| r.err().map(|e| e.to_string()).unwrap_or_default();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        for window in [1, 3, 4, 100] {
+            let mut seen = Vec::new();
+            pool.install(|| {
+                engine.stream_episodes(&set, 3, window, name, |i, msg| {
+                    seen.push((i, msg));
+                    Ok(())
+                })
+            })
+            .unwrap();
+            let order: Vec<usize> = seen.iter().map(|s| s.0).collect();
+            assert_eq!(order, vec![0, 1, 2, 3], "{threads} threads, window {window}");
+            for ((_, msg), ep) in seen.iter().zip(&set.episodes) {
+                assert!(msg.contains(&format!("episode {}:", ep.episode_id)), "{msg:?}");
+            }
+        }
+        let mut calls = Vec::new();
+        let err = pool
+            .install(|| {
+                engine.stream_episodes(&set, 3, 2, name, |i, _| {
+                    calls.push(i);
+                    if i == 1 {
+                        Err(EnvError::Invalid("disk full".into()))
+                    } else {
+                        Ok(())
+                    }
+                })
+            })
+            .unwrap_err();
+        assert!(err.to_string().contains("disk full"), "{err}");
+        assert_eq!(calls, vec![0, 1], "{threads} threads");
+    }
+    let err = engine.stream_episodes(&set, 3, 0, name, |_, _| Ok(())).unwrap_err();
+    assert!(err.to_string().contains("window"), "{err}");
 }
 
 /// Every record converts to a GEAR anchor carrying its frame, pose and labels; GEAR's own
