@@ -409,8 +409,9 @@ impl DataEngine {
     /// idle. Episodes are scheduled in windows of `window` episodes (> 0): the houses of a window
     /// longest first, all of a window's houses before the next window's, so at most about two
     /// windows' results wait for an earlier one. The first error `sink` returns stops the workers
-    /// (episodes already started finish) and is returned; `sink` is not called again after it.
-    /// What `sink` sees does not depend on the thread count.
+    /// (episodes already started finish) and is returned; `sink` is not called again after it. A
+    /// panic in `sink` stops the workers the same way and is resumed on the caller. What `sink` sees
+    /// does not depend on the thread count.
     pub fn stream_episodes<R, F, S>(&self, set: &EpisodeSet, seed: u64, window: usize, f: F, mut sink: S) -> Result<()>
     where
         R: Send,
@@ -462,19 +463,27 @@ impl DataEngine {
             let (tx, rx) = mpsc::channel::<(usize, R)>();
             let abort = &abort;
             let writer = scope.spawn(move || -> Result<()> {
+                // stops the workers however the writer ends early: an error or a panic in `sink`
+                struct StopWorkers<'a>(&'a AtomicBool, bool);
+                impl Drop for StopWorkers<'_> {
+                    fn drop(&mut self) {
+                        if !self.1 {
+                            self.0.store(true, Ordering::Relaxed);
+                        }
+                    }
+                }
+                let mut guard = StopWorkers(abort, false);
                 // results that arrived before an earlier episode's
                 let mut pending: BTreeMap<usize, R> = BTreeMap::new();
                 let mut want = 0usize;
                 for (i, r) in rx {
                     pending.insert(i, r);
                     while let Some(r) = pending.remove(&want) {
-                        if let Err(e) = sink(want, r) {
-                            abort.store(true, Ordering::Relaxed);
-                            return Err(e);
-                        }
+                        sink(want, r)?;
                         want += 1;
                     }
                 }
+                guard.1 = true;
                 Ok(())
             });
             (0..workers)

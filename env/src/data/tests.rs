@@ -280,8 +280,8 @@ fn map_episodes_returns_results_in_set_order_across_houses() {
 
 /// `stream_episodes` hands the sink every episode once, in set order, for windows smaller than a
 /// house's episodes and on 1 and 3 threads; a sink error stops the stream, is returned, and the sink
-/// is not called again; a zero window is a config error. No ground truth: each result is the error
-/// naming its episode, without a replay.
+/// is not called again; a zero window is a config error; a panic in the sink reaches the caller. No
+/// ground truth: each result is the error naming its episode, without a replay.
 #[test]
 fn stream_episodes_feeds_the_sink_in_set_order_and_stops_at_its_error() {
     let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
@@ -330,6 +330,12 @@ fn stream_episodes_feeds_the_sink_in_set_order_and_stops_at_its_error() {
     }
     let err = engine.stream_episodes(&set, 3, 0, name, |_, _| Ok(())).unwrap_err();
     assert!(err.to_string().contains("window"), "{err}");
+    // a panicking sink reaches the caller (no hang waiting for the workers)
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        engine.stream_episodes(&set, 3, 1, name, |_, _| -> Result<()> { panic!("a bug in the sink") })
+    }));
+    let payload = caught.expect_err("the sink's panic propagates");
+    assert_eq!(payload.downcast_ref::<&str>(), Some(&"a bug in the sink"));
 }
 
 /// Every record converts to a GEAR anchor carrying its frame, pose and labels; GEAR's own
