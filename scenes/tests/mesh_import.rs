@@ -74,11 +74,11 @@ fn own_glb_export_round_trips_ids_labels_rooms_materials_and_triangles() {
 /// A minimal GLB container around a JSON document and a binary chunk.
 fn glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
     let mut js = serde_json::to_vec(json).unwrap();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + js.len() + 8 + bin.len();

@@ -731,7 +731,7 @@ fn astar_core<S: Copy + Default, E: Fn(S, [usize; 4]) -> Option<S>>(
             continue;
         }
         pops += 1;
-        if !decided && pops > flood_after_pops && pops % FLOOD_EVERY_POPS == 0 {
+        if !decided && pops > flood_after_pops && pops.is_multiple_of(FLOOD_EVERY_POPS) {
             let searched = |n: usize| cost[n] != u32::MAX;
             match flood
                 .get_or_insert_with(|| GoalFlood::new(w, h, g))
@@ -902,7 +902,7 @@ mod tests {
                     let r = next(&mut rng) % 100;
                     if r < wall_pct {
                         u32::MAX
-                    } else if r % 3 == 0 {
+                    } else if r.is_multiple_of(3) {
                         2000 + (case % 3) as u32 * 500
                     } else {
                         1000

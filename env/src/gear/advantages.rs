@@ -31,7 +31,7 @@ pub fn group_weight(group: &[GroupSample], sigma: f64, cfg: &GearConfig) -> f64 
 /// finite.
 pub fn advantages(samples: &[GroupSample], cfg: &GearConfig) -> Result<Vec<f64>> {
     let g = cfg.group_size;
-    if g == 0 || samples.len() % g != 0 {
+    if g == 0 || !samples.len().is_multiple_of(g) {
         return Err(EnvError::Invalid(format!(
             "advantages: {} samples is not a whole number of groups of G = {g}",
             samples.len()

@@ -44,7 +44,7 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
     let mut meshes: Vec<Value> = Vec::new();
     let mut nodes: Vec<Value> = Vec::new();
     let mut push_view = |bin: &mut Vec<u8>, bytes: &[u8], target: u32| -> usize {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let off = bin.len();
@@ -137,7 +137,7 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
             nodes.push(json!({"name": label, "mesh": meshes.len() - 1, "extras": extras}));
         }
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut materials: Vec<Value> = mesh
@@ -181,7 +181,7 @@ pub fn to_glb(scene: &Scene) -> Vec<u8> {
         "not a glTF root"
     );
     let mut js = text.into_bytes();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let has_bin = !bin.is_empty();

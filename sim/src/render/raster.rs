@@ -640,6 +640,79 @@ pub(crate) mod avx2 {
     }
 }
 
+/// Whether the AVX-512 fill kernel can run on this CPU.
+pub(crate) fn avx512_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f") && avx2_available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512 {
+    use super::{avx2::row_spans8, OcclusionTiles, TriSetup};
+    use std::arch::x86_64::*;
+
+    /// [`super::avx2::raster`] 16 pixels at a time: the same spans and the same per-pixel
+    /// arithmetic, so the same bits. Each block starts at its span position, and only the pixels
+    /// that pass the depth test are loaded and stored (mask registers, which AVX-512 stores honour
+    /// without the microcoded cost of AVX2's `vmaskmovps`). Against the AVX2 kernel on Zen 5, in
+    /// the same process, frames took 0.93-0.94 of the time (stitched RGB-D) and 0.87 (107x86
+    /// depth); aligned blocks written back whole, as the AVX2 kernel does, 0.92-0.94 either way.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F and AVX2; the buffers must extend 16 elements past the last row.
+    #[target_feature(enable = "avx512f,avx2")]
+    pub(crate) unsafe fn raster(s: &TriSetup, inv_z: &mut [f32], tri: &mut [u32], tiles: Option<&mut OcclusionTiles>) {
+        assert!(s.y1 * s.w + s.w + 16 <= inv_z.len() && inv_z.len() == tri.len() && (s.x1 as usize) < s.w);
+        let lanes = _mm512_setr_ps(
+            0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5, 8.5, 9.5, 10.5, 11.5, 12.5, 13.5, 14.5, 15.5,
+        );
+        let pa = _mm512_set1_ps(s.plane[0]);
+        let id = _mm512_set1_epi32(s.tri as i32);
+        if let Some(t) = tiles {
+            t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
+        }
+        let mut spans = ([0i32; 8], [0i32; 8]);
+        for y in s.y0..=s.y1 {
+            let k = (y - s.y0) & 7;
+            if k == 0 {
+                spans = row_spans8(s, y);
+            }
+            let (start, end) = (spans.0[k], spans.1[k]);
+            if start >= end {
+                continue;
+            }
+            let py = y as f32 + 0.5;
+            let zr = _mm512_set1_ps(s.plane[1] * py + s.plane[2]);
+            let row = y * s.w;
+            let (gs, ge) = (row + start as usize, row + end as usize);
+            let mut g = gs;
+            while g < ge {
+                // lanes of [g, ge) in this block
+                let span: __mmask16 = ((1u32 << (ge - g).min(16)) - 1) as u16;
+                // column of lane 0 (exact integer, possibly negative): px = x + 0.5 exactly
+                let col = _mm512_set1_ps((g as isize - row as isize) as f32);
+                let iz = _mm512_add_ps(_mm512_mul_ps(pa, _mm512_add_ps(col, lanes)), zr);
+                let p = inv_z.as_mut_ptr().add(g);
+                let q = tri.as_mut_ptr().add(g) as *mut i32;
+                let (old, old_t) = (_mm512_maskz_loadu_ps(span, p), _mm512_maskz_loadu_epi32(span, q));
+                // ties go to the lower id, signed so the background (u32::MAX = -1) never loses
+                let gt = _mm512_mask_cmp_ps_mask::<_CMP_GT_OQ>(span, iz, old);
+                let eq = _mm512_mask_cmp_ps_mask::<_CMP_EQ_OQ>(span, iz, old);
+                let m = gt | _mm512_mask_cmpgt_epi32_mask(eq, old_t, id);
+                _mm512_mask_storeu_ps(p, m, iz);
+                _mm512_mask_storeu_epi32(q, m, id);
+                g += 16;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -728,6 +801,7 @@ mod tests {
         let mut scalar = want.clone();
         let mut simd = want.clone();
         let mut tiny = want.clone();
+        let mut wide = want.clone();
         let tris = triangles(&mut rng, w as f32, h as f32);
         for (t, v) in tris.iter().enumerate() {
             // planes with equal depths across triangles, so ties are decided by id
@@ -763,6 +837,20 @@ mod tests {
                 // SAFETY: AVX2 was detected; the buffers have PAD spare elements.
                 unsafe { avx2::raster(&s, &mut simd.0, &mut simd.1, None) };
             }
+            #[cfg(target_arch = "x86_64")]
+            if avx512_available() {
+                // SAFETY: AVX-512F was detected; the buffers have PAD (16) spare elements.
+                unsafe { avx512::raster(&s, &mut wide.0, &mut wide.1, None) };
+            }
+        }
+        if avx512_available() {
+            assert_eq!(wide.1, want.1, "AVX-512");
+            assert!(
+                wide.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "AVX-512"
+            );
+        } else {
+            eprintln!("no AVX-512F on this CPU: its kernel not compared");
         }
         assert_eq!(tiny.1, want.1);
         assert!(tiny.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits()));

@@ -199,6 +199,8 @@ pub struct Renderer {
     mesh_textures: Vec<MeshTexture>,
     textures: &'static [u8],
     simd: bool,
+    /// Fill with the AVX-512 kernel (only with `simd`, where the CPU has AVX-512F).
+    avx512: bool,
     occlusion: bool,
     /// Solid wall leaves for the plan-view culling (empty for a bare mesh).
     plan: PlanOccluders,
@@ -345,6 +347,7 @@ impl Renderer {
             mesh_textures: mesh.textures,
             textures: shading::textures(),
             simd: raster::avx2_available(),
+            avx512: raster::avx512_available(),
             occlusion: true,
             plan: PlanOccluders::default(),
             plan_min_px: PLAN_CULLING_MIN_PX,
@@ -378,6 +381,7 @@ impl Renderer {
     /// bit-identical images; the switch exists for tests and benchmarks of the scalar fallback.
     pub fn with_simd(mut self, enabled: bool) -> Renderer {
         self.simd = enabled && raster::avx2_available();
+        self.avx512 = self.simd && raster::avx512_available();
         self
     }
 
@@ -801,7 +805,12 @@ impl Renderer {
         if self.simd {
             // SAFETY: AVX2 was detected; the buffers extend PAD elements past the last row.
             let tiles = self.occlusion.then_some(&mut scratch.tiles);
-            unsafe { raster::avx2::raster(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles) };
+            if self.avx512 {
+                // SAFETY: AVX-512F was detected; the buffers extend PAD (16) elements past the last row.
+                unsafe { raster::avx512::raster(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles) };
+            } else {
+                unsafe { raster::avx2::raster(&setup, &mut scratch.inv_z, &mut scratch.tri, tiles) };
+            }
             return;
         }
         let tiles = self.occlusion.then_some(&mut scratch.tiles);
