@@ -9,8 +9,9 @@
 //! OUT/images/<episode>/    NNN_raw.png, NNN_memory.png, NNN_clean.png, ctx_SSSSS.png
 //! OUT/stats.json           BuildStats
 //! ```
-//! Episodes are processed in fixed chunks (in parallel inside a chunk, on the current rayon pool) and written
-//! in episode order, so every output byte is the same for any thread count.
+//! Episodes are replayed in parallel on the current rayon pool, houses scheduled in fixed windows of
+//! episodes, and written in episode order by a thread of their own ([`DataEngine::stream_episodes`]), so
+//! every output byte is the same for any thread count.
 
 use std::collections::HashMap;
 use std::fs::File;
