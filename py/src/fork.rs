@@ -1,6 +1,6 @@
 //! Fork safety. A rayon pool's worker threads do not survive `fork()`: a child that inherited a
 //! batch would wait forever on threads that do not exist. `gvln/__init__.py` registers
-//! [`after_fork_in_child`] with `os.register_at_fork(after_in_child=...)`; it bumps a process-wide
+//! [`_after_fork_in_child`] with `os.register_at_fork(after_in_child=...)`; it bumps a process-wide
 //! generation, and every batch compares its [`PoolGuard`] with it before using its pool, rebuilding
 //! the pool (and leaking the dead one, whose locks may be held by threads that vanished) when it
 //! changed.

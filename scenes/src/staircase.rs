@@ -23,7 +23,7 @@ use crate::scene::Rect;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Staircase {
-    /// Index into [`Scene::storeys`] of the storey at the foot.
+    /// Index into [`crate::Scene::storeys`] of the storey at the foot.
     pub from_storey: u32,
     /// The flights, bottom first.
     pub flights: Vec<Flight>,

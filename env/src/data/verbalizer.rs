@@ -11,7 +11,7 @@
 //! The motion sentence is [`motion_sentence`] of the recorded motion, so the P_motion grammar
 //! ([`crate::protocol::claim_from_think`]) reads it back and [`crate::protocol::motion_consistent`] accepts it.
 //! Phrasing varies by template, chosen with a [`Pcg64Mcg`] seeded by the caller; the facts, the tags and the
-//! JSON never vary. Future Planning states the action with the vocabulary [`planned_action`] reads (MOVE:
+//! JSON never vary. Future Planning states the action with the vocabulary [`planned_actions`] reads (MOVE:
 //! walk / head / move / go / proceed; TURN: "turn left|right|around"; STOP: "stop") and never names
 //! another action, so action–reasoning agreement holds by construction.
 
@@ -73,7 +73,7 @@ pub struct VerbalFacts {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Verbalizer;
 
-/// What Future Planning says the agent will do ([`planned_action`]).
+/// What Future Planning says the agent will do ([`planned_actions`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PlannedAction {
     /// Walk to a pixel goal.

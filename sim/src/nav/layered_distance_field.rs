@@ -205,7 +205,7 @@ impl LayeredDistanceField {
     /// `[x, y, z]` (z = feet height on the floor, tread or landing there): steepest descent over
     /// the nodes, then pulled taut where the agent walks the straight segment
     /// ([`LayeredNavGrid::segment_clear`]). The first point is the start (snapped to a node
-    /// within [`SNAP_CELLS`] cells when it is off the standable cells, the start itself kept
+    /// at most `SNAP_CELLS` cells away when it is off the standable cells, the start itself kept
     /// first), the last the goal. `None` when the start has no reachable node near it.
     pub fn path_from(&self, start_xy: [f32; 2], start_z_m: f32) -> Option<Vec<[f32; 3]>> {
         let grid = &*self.grid;
