@@ -412,20 +412,8 @@ pub(crate) mod avx2 {
         let pa = _mm256_set1_ps(s.plane[0]);
         let id = _mm256_set1_epi32(s.tri as i32);
         let all = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
-        if let Some(t) = tiles {
-            t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
-        }
-        let mut spans = ([0i32; 8], [0i32; 8]);
-        for y in s.y0..=s.y1 {
-            let k = (y - s.y0) & 7;
-            if k == 0 {
-                spans = row_spans8(s, y);
-            }
-            let (start, end) = (spans.0[k], spans.1[k]);
-            if start >= end {
-                continue;
-            }
-            let (xs, xe) = (start as usize, end as usize - 1);
+        for_each_span(s, tiles, |y, start, end| {
+            let (xs, xe) = (start, end - 1);
             let py = y as f32 + 0.5;
             let zr = _mm256_set1_ps(s.plane[1] * py + s.plane[2]);
             let row = y * s.w;
@@ -456,6 +444,35 @@ pub(crate) mod avx2 {
                 mask = all;
                 col = _mm256_add_ps(col, eight);
                 g += 8;
+            }
+        });
+    }
+
+    /// Marks the triangle's box in `tiles`, then calls `f(y, start, end)` for every row `y` of the
+    /// triangle whose exact span (columns `start..end`, from [`row_spans8`]) is not empty: the row
+    /// loop the AVX2 and AVX-512 fill kernels share.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[inline(always)]
+    pub(crate) unsafe fn for_each_span(
+        s: &TriSetup,
+        tiles: Option<&mut OcclusionTiles>,
+        mut f: impl FnMut(usize, usize, usize),
+    ) {
+        if let Some(t) = tiles {
+            t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
+        }
+        let mut spans = ([0i32; 8], [0i32; 8]);
+        for y in s.y0..=s.y1 {
+            let k = (y - s.y0) & 7;
+            if k == 0 {
+                // SAFETY: the caller guarantees AVX2.
+                spans = unsafe { row_spans8(s, y) };
+            }
+            let (start, end) = (spans.0[k], spans.1[k]);
+            if start < end {
+                f(y, start as usize, end as usize);
             }
         }
     }
@@ -654,7 +671,7 @@ pub(crate) fn avx512_available() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx512 {
-    use super::{avx2::row_spans8, OcclusionTiles, TriSetup};
+    use super::{avx2::for_each_span, OcclusionTiles, TriSetup};
     use std::arch::x86_64::*;
 
     /// [`super::avx2::raster`] 16 pixels at a time: the same spans and the same per-pixel
@@ -674,23 +691,11 @@ pub(crate) mod avx512 {
         );
         let pa = _mm512_set1_ps(s.plane[0]);
         let id = _mm512_set1_epi32(s.tri as i32);
-        if let Some(t) = tiles {
-            t.mark_box((s.x0 as usize, s.x1 as usize), (s.y0, s.y1));
-        }
-        let mut spans = ([0i32; 8], [0i32; 8]);
-        for y in s.y0..=s.y1 {
-            let k = (y - s.y0) & 7;
-            if k == 0 {
-                spans = row_spans8(s, y);
-            }
-            let (start, end) = (spans.0[k], spans.1[k]);
-            if start >= end {
-                continue;
-            }
+        for_each_span(s, tiles, |y, start, end| {
             let py = y as f32 + 0.5;
             let zr = _mm512_set1_ps(s.plane[1] * py + s.plane[2]);
             let row = y * s.w;
-            let (gs, ge) = (row + start as usize, row + end as usize);
+            let (gs, ge) = (row + start, row + end);
             let mut g = gs;
             while g < ge {
                 // lanes of [g, ge) in this block
@@ -709,7 +714,7 @@ pub(crate) mod avx512 {
                 _mm512_mask_storeu_epi32(q, m, id);
                 g += 16;
             }
-        }
+        });
     }
 }
 
