@@ -847,6 +847,14 @@ mod tests {
                 // SAFETY: AVX-512F was detected; the buffers have PAD (16) spare elements.
                 unsafe { avx512::raster(&s, &mut wide.0, &mut wide.1, None) };
             }
+            // after every triangle, not only at the end: a tie decided wrongly is mostly covered
+            // later by a nearer triangle, so the final buffers alone would not show it
+            let same = |got: &(Vec<f32>, Vec<u32>)| {
+                got.1 == want.1 && got.0.iter().zip(&want.0).all(|(a, b)| a.to_bits() == b.to_bits())
+            };
+            assert!(same(&scalar) && same(&tiny), "triangle {t}: scalar or tiny kernel");
+            assert!(!avx2_available() || same(&simd), "triangle {t}: AVX2 kernel");
+            assert!(!avx512_available() || same(&wide), "triangle {t}: AVX-512 kernel");
         }
         if avx512_available() {
             assert_eq!(wide.1, want.1, "AVX-512");
