@@ -10,6 +10,10 @@
 //! `RENDER_BENCH_ONLY` = one resolution, e.g. `320x240`; `RENDER_BENCH_CASE` = only cases whose name
 //! contains it; `RENDER_BENCH_ONE_THREAD=1` skips the two-thread runs, so that two builds can run
 //! side by side on the two cores, under the same host conditions, for an A/B comparison).
+//!
+//! Last, the fill kernels against each other (`RENDER_BENCH_CASE=fill` runs only this): the AVX-512
+//! kernel and its peer, the AVX2 kernel (the same bits), taking turns every window on the generated
+//! houses, for the stitched view and for the data engine's 107x86 depth panels.
 
 use std::time::Instant;
 
@@ -360,5 +364,61 @@ fn main() {
                 println!("        vs {label:<90} {med:>8.1}  ratio x{:.1}", one / med);
             }
         }
+    }
+    if case.as_ref().is_none_or(|c| "fill kernels".contains(c.as_str())) {
+        fill_kernels(&houses, &house_poses);
+    }
+}
+
+/// The AVX-512 fill kernel against the AVX2 one in the same run: windows of every pose, the two
+/// taking turns (order reversed every window), one thread; the median per-window time ratio.
+fn fill_kernels(houses: &[gvln_scenes::Scene], poses: &[(usize, Vec3, f32)]) {
+    let build = |wide: bool| -> Vec<Renderer> { houses.iter().map(|h| Renderer::new(h).with_avx512(wide)).collect() };
+    let (avx2, avx512) = (build(false), build(true));
+    if !avx512[0].avx512() {
+        println!("fill kernels: no AVX-512F on this CPU, nothing to compare");
+        return;
+    }
+    // the replay's strided depth panel: a stride-3 groundingvln camera, far plane just past 5 m
+    let panel = Rig {
+        cams: vec![(
+            CameraSpec::from_hfov(107, 86, 60f32.to_radians(), 0.05, 5.05).unwrap(),
+            0,
+            0.0,
+        )],
+        width: 107,
+        height: 86,
+        pitch_down: 15f32.to_radians(),
+        depth_only: true,
+    };
+    for (name, rig) in [("stitched 3x320x256", Rig::stitched(15.0)), ("107x86 depth", panel)] {
+        let mut b = Buffers::new(&rig);
+        let mut window = |rs: &[Renderer]| {
+            let t = Instant::now();
+            for &(h, e, y) in poses {
+                b.observe(&rs[h], &rig, e, y);
+            }
+            t.elapsed().as_secs_f64()
+        };
+        window(&avx512);
+        let mut ratios = Vec::new();
+        for k in 0..12 {
+            let (a, w) = if k % 2 == 0 {
+                let a = window(&avx2);
+                (a, window(&avx512))
+            } else {
+                let w = window(&avx512);
+                (window(&avx2), w)
+            };
+            ratios.push(w / a);
+        }
+        ratios.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        println!(
+            "fill kernels, {name}, {} poses x 12 windows: AVX-512 / AVX2 (peer) time per window, median {:.3} (range {:.3}-{:.3})",
+            poses.len(),
+            ratios[ratios.len() / 2],
+            ratios[0],
+            ratios[ratios.len() - 1]
+        );
     }
 }

@@ -377,6 +377,19 @@ impl Renderer {
         self.occlusion
     }
 
+    /// Fill with the AVX-512 kernel where the CPU has AVX-512F (`true`, the default, which needs
+    /// [`Renderer::with_simd`] on) or with the AVX2 one: both give the same bits; the switch exists
+    /// for tests and for the render bench's kernel comparison.
+    pub fn with_avx512(mut self, enabled: bool) -> Renderer {
+        self.avx512 = enabled && self.simd && raster::avx512_available();
+        self
+    }
+
+    /// Whether the AVX-512 fill kernel is in use.
+    pub fn avx512(&self) -> bool {
+        self.avx512
+    }
+
     /// Use (`true`, the default where the CPU has AVX2) or avoid the SIMD kernels. Both give
     /// bit-identical images; the switch exists for tests and benchmarks of the scalar fallback.
     pub fn with_simd(mut self, enabled: bool) -> Renderer {

@@ -430,8 +430,10 @@ fn renderer_is_send_and_sync() {
 fn simd_and_scalar_kernels_give_identical_images() {
     let (scene, bh) = box_house();
     let fast = Renderer::new(&scene);
+    // the AVX2 fill kernel too where the default is the AVX-512 one
+    let avx2 = Renderer::new(&scene).with_avx512(false);
     let slow = Renderer::new(&scene).with_simd(false);
-    assert!(!slow.simd());
+    assert!(!slow.simd() && !avx2.avx512());
     if !fast.simd() {
         eprintln!("no AVX2 on this CPU: only the scalar kernels run");
     }
@@ -439,11 +441,13 @@ fn simd_and_scalar_kernels_give_identical_images() {
     for (w, h) in [(61u32, 37u32), (128, 96)] {
         let cam = CameraSpec::from_hfov(w, h, 1.6, 0.05, 20.0).unwrap();
         for pose in box_house_poses(&bh, 0.25).iter().step_by(4) {
-            let a = render_image(&fast, &cam, pose);
             let b = render_image(&slow, &cam, pose);
-            assert_eq!(a.id, b.id);
-            assert_eq!(a.rgb, b.rgb);
-            assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+            for r in [&fast, &avx2] {
+                let a = render_image(r, &cam, pose);
+                assert_eq!(a.id, b.id);
+                assert_eq!(a.rgb, b.rgb);
+                assert!(a.depth.iter().zip(&b.depth).all(|(x, y)| x.to_bits() == y.to_bits()));
+            }
         }
     }
 }
