@@ -20,6 +20,8 @@
 //!   obstacle, its goal keeps the point's height, and arrival also needs the feet within the climb
 //!   of that height. One storey: all of this is off and everything is bit for bit planar.
 
+use std::sync::Mutex;
+
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -303,33 +305,7 @@ impl Executor {
     ) -> Result<Self> {
         cfg.validate()?;
         agent.validate()?;
-        let l = rig.layout();
-        let mut rays = Vec::new();
-        for row in (0..l.height_px()).step_by(cfg.pixel_stride as usize) {
-            for col in (0..l.width_px()).step_by(cfg.pixel_stride as usize) {
-                let px = l.panel_pixel_from_stitched(col, row)?;
-                let r = rig.ray_in_base(px.centre())?;
-                rays.push((
-                    row as usize * l.width_px() as usize + col as usize,
-                    r.origin_m,
-                    r.direction,
-                ));
-            }
-        }
-        let blind_radius_m = rays
-            .iter()
-            .filter(|(_, o, d)| d.z < -1e-6 && o.z > 0.0)
-            .map(|(_, o, d)| {
-                let t = -o.z / d.z;
-                (o.x + t * d.x).hypot(o.y + t * d.y)
-            })
-            .fold(f32::INFINITY, f32::min);
-        // A rig that never looks down sees no floor: no slope credit at all.
-        let blind_radius_m = if blind_radius_m.is_finite() {
-            blind_radius_m
-        } else {
-            0.0
-        };
+        let (rays, blind_radius_m) = strided_rays(rig, cfg.pixel_stride)?;
         let odometry = match cfg.pose {
             PoseSource::Gt => None,
             PoseSource::NoisyOdometry => Some(cfg.odometry_noise.start(&mut Pcg64Mcg::seed_from_u64(seed))?),
@@ -339,7 +315,7 @@ impl Executor {
             cfg,
             agent: agent.clone(),
             rig: rig.clone(),
-            rays: RayBatch::new(rays),
+            rays,
             odometry,
             estimate: start,
             estimate_z_m: 0.0,
@@ -720,4 +696,113 @@ fn lookahead(path: &[[f32; 2]], ahead_m: f32) -> [f32; 2] {
         left -= seg;
     }
     *path.last().expect("a path has at least one point")
+}
+/// The rays of every `stride`-th stitched row and column of `rig` (base frame) and the blind radius
+/// they give (the nearest floor point any of them sees; 0 for a rig that never looks down).
+///
+/// A data build or an evaluation makes an executor per episode, all with the same rig, and the
+/// rays took about 1.5 ms to compute per executor (27,520 pixels of the default rig at stride 3),
+/// so the last few (rig, stride) pairs are kept process-wide and cloned: the same values, computed
+/// once.
+fn strided_rays(rig: &CameraRig, stride: u32) -> Result<(RayBatch, f32)> {
+    type Entry = (CameraRig, u32, RayBatch, f32);
+    static CACHE: Mutex<Vec<Entry>> = Mutex::new(Vec::new());
+    // a panic elsewhere while the lock was held leaves entries that are still whole
+    let lock = || CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, _, rays, blind)) = lock().iter().find(|(r, s, _, _)| *s == stride && r == rig) {
+        return Ok((rays.clone(), *blind));
+    }
+    let l = rig.layout();
+    let mut rays = Vec::new();
+    for row in (0..l.height_px()).step_by(stride as usize) {
+        for col in (0..l.width_px()).step_by(stride as usize) {
+            let px = l.panel_pixel_from_stitched(col, row)?;
+            let r = rig.ray_in_base(px.centre())?;
+            rays.push((
+                row as usize * l.width_px() as usize + col as usize,
+                r.origin_m,
+                r.direction,
+            ));
+        }
+    }
+    let blind_radius_m = rays
+        .iter()
+        .filter(|(_, o, d)| d.z < -1e-6 && o.z > 0.0)
+        .map(|(_, o, d)| {
+            let t = -o.z / d.z;
+            (o.x + t * d.x).hypot(o.y + t * d.y)
+        })
+        .fold(f32::INFINITY, f32::min);
+    // A rig that never looks down sees no floor: no slope credit at all.
+    let blind_radius_m = if blind_radius_m.is_finite() {
+        blind_radius_m
+    } else {
+        0.0
+    };
+    let rays = RayBatch::new(rays);
+    let mut cache = lock();
+    if cache.len() >= 4 {
+        cache.remove(0);
+    }
+    cache.push((rig.clone(), stride, rays.clone(), blind_radius_m));
+    Ok((rays, blind_radius_m))
+}
+
+#[cfg(test)]
+mod strided_rays_tests {
+    use super::*;
+    use gvln_sim::sensor::CAMERA_RIG_PRESETS;
+
+    /// Rays of 3 rigs x 4 strides, asked for twice in opposite orders (the cache holds 4, so both
+    /// hits and evictions happen): every batch has exactly the pixels of every `stride`-th stitched
+    /// row and column, each ray is that pixel's `ray_in_base`, and the blind radius is the same
+    /// both times.
+    #[test]
+    fn cached_rays_belong_to_their_rig_and_stride() {
+        let mut keys = Vec::new();
+        for name in CAMERA_RIG_PRESETS {
+            for stride in [1u32, 2, 3, 5] {
+                keys.push((name, stride));
+            }
+        }
+        let mut first = std::collections::BTreeMap::new();
+        for pass in 0..2 {
+            let order: Vec<_> = if pass == 0 {
+                keys.clone()
+            } else {
+                keys.iter().rev().copied().collect()
+            };
+            for (name, stride) in order {
+                let rig = CameraRig::preset(name).unwrap();
+                let (rays, blind) = strided_rays(&rig, stride).unwrap();
+                let l = rig.layout();
+                let (w, h) = (l.width_px(), l.height_px());
+                assert_eq!(
+                    rays.len() as u32,
+                    w.div_ceil(stride) * h.div_ceil(stride),
+                    "{name} {stride}"
+                );
+                let mut k = 0;
+                for row in (0..h).step_by(stride as usize) {
+                    for col in (0..w).step_by(stride as usize) {
+                        let (i, o, d) = rays.ray(k);
+                        assert_eq!(i, (row * w + col) as usize);
+                        if k % 97 == 0 {
+                            let want = rig
+                                .ray_in_base(l.panel_pixel_from_stitched(col, row).unwrap().centre())
+                                .unwrap();
+                            assert_eq!(
+                                (o, d),
+                                (want.origin_m, want.direction),
+                                "{name} {stride} ({col}, {row})"
+                            );
+                        }
+                        k += 1;
+                    }
+                }
+                let b = *first.entry((name, stride)).or_insert(blind.to_bits());
+                assert_eq!(b, blind.to_bits(), "{name} {stride}");
+            }
+        }
+    }
 }

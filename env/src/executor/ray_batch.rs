@@ -118,6 +118,16 @@ impl RayBatch {
         self
     }
 
+    /// Ray `k`: (stitched index, origin, direction).
+    #[cfg(test)]
+    pub(crate) fn ray(&self, k: usize) -> (usize, Vec3, Vec3) {
+        (
+            self.index[k],
+            Vec3::new(self.ox[k], self.oy[k], self.oz[k]),
+            Vec3::new(self.dx[k], self.dy[k], self.dz[k]),
+        )
+    }
+
     /// Number of rays.
     pub(crate) fn len(&self) -> usize {
         self.index.len()

@@ -20,7 +20,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use gvln_sim::math::{Pose, Rot3, Vec3};
-use gvln_sim::sensor::npy::{write_npy, NpyElement};
+use gvln_sim::sensor::npy::{write_npy, write_npy_concat, NpyElement};
 use gvln_sim::sensor::{CameraRig, Observation, CAMERA_RIG_PRESETS};
 use serde::{Deserialize, Serialize};
 
@@ -326,7 +326,7 @@ impl GearSetWriter {
         put(&self.dir, &files.valid, &map.valid_mask(), &[MAP_H, MAP_W])?;
         put(&self.dir, &files.nav, &map.nav_mask(), &[MAP_H, MAP_W])?;
         if let Some(c) = &files.context {
-            put(&self.dir, c, &context_rgb.concat(), &[context_rgb.len(), h, w, 3])?;
+            write_npy_concat(self.dir.join(c), context_rgb, &[context_rgb.len(), h, w, 3])?;
         }
 
         let cfg = GearConfig::default();

@@ -15,6 +15,27 @@ pub trait NpyElement: Copy {
     const DESCR: &'static str;
     /// Append this value's little-endian bytes.
     fn put_le(self, out: &mut Vec<u8>);
+    /// Append the little-endian bytes of every value of `data` (one pass over a pre-sized buffer
+    /// where the compiler makes it a block copy, not a length check per element).
+    fn extend_le(data: &[Self], out: &mut Vec<u8>) {
+        for &v in data {
+            v.put_le(out);
+        }
+    }
+}
+
+/// [`NpyElement::extend_le`] for a fixed-width type from its `to_le_bytes`.
+macro_rules! extend_le_via {
+    ($t:ty) => {
+        fn extend_le(data: &[Self], out: &mut Vec<u8>) {
+            const N: usize = std::mem::size_of::<$t>();
+            let start = out.len();
+            out.resize(start + N * data.len(), 0);
+            for (dst, v) in out[start..].chunks_exact_mut(N).zip(data) {
+                dst.copy_from_slice(&v.to_le_bytes());
+            }
+        }
+    };
 }
 
 impl NpyElement for f32 {
@@ -22,6 +43,7 @@ impl NpyElement for f32 {
     fn put_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.to_le_bytes());
     }
+    extend_le_via!(f32);
 }
 
 impl NpyElement for u16 {
@@ -29,6 +51,7 @@ impl NpyElement for u16 {
     fn put_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.to_le_bytes());
     }
+    extend_le_via!(u16);
 }
 
 impl NpyElement for u8 {
@@ -36,16 +59,19 @@ impl NpyElement for u8 {
     fn put_le(self, out: &mut Vec<u8>) {
         out.push(self);
     }
+    fn extend_le(data: &[Self], out: &mut Vec<u8>) {
+        out.extend_from_slice(data);
+    }
 }
 
-/// The `.npy` bytes of `data` with `shape` (C order). Errors if the shape's product is not
-/// `data.len()`.
-pub fn npy_bytes<T: NpyElement>(data: &[T], shape: &[usize]) -> Result<Vec<u8>> {
+/// The `.npy` header (magic, version, length, padded dict) of `len` elements of `T` with `shape`
+/// (C order). Errors if the shape's product is not `len`.
+fn npy_header<T: NpyElement>(len: usize, shape: &[usize]) -> Result<Vec<u8>> {
     let n = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
-    if n != Some(data.len()) {
+    if n != Some(len) {
         return Err(SimError::config(
             "shape",
-            format!("{shape:?} does not hold {} elements", data.len()),
+            format!("{shape:?} does not hold {len} elements"),
         ));
     }
     let dims = match shape {
@@ -62,24 +88,52 @@ pub fn npy_bytes<T: NpyElement>(data: &[T], shape: &[usize]) -> Result<Vec<u8>> 
     header.push('\n');
     let header_len = u16::try_from(header.len())
         .map_err(|_| SimError::config("shape", "too many dimensions for an npy v1.0 header"))?;
-    let mut out = Vec::with_capacity(10 + header.len() + std::mem::size_of_val(data));
+    let mut out = Vec::with_capacity(10 + header.len());
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&header_len.to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    for &v in data {
-        v.put_le(&mut out);
-    }
+    Ok(out)
+}
+
+/// The `.npy` bytes of `data` with `shape` (C order). Errors if the shape's product is not
+/// `data.len()`.
+pub fn npy_bytes<T: NpyElement>(data: &[T], shape: &[usize]) -> Result<Vec<u8>> {
+    let mut out = npy_header::<T>(data.len(), shape)?;
+    out.reserve(std::mem::size_of_val(data));
+    T::extend_le(data, &mut out);
     Ok(out)
 }
 
 /// Write `data` with `shape` to `path` as `.npy` (see the module docs).
 pub fn write_npy<T: NpyElement>(path: impl AsRef<Path>, data: &[T], shape: &[usize]) -> Result<()> {
+    write_npy_concat(path, &[data], shape)
+}
+
+/// Write the concatenation of `parts` with `shape` to `path` as `.npy`, the same file as
+/// [`write_npy`] of the joined array. The data goes out in blocks of about 256 KiB through one
+/// reused buffer: no copy of the whole array (megabytes for a few RGB frames) is made.
+pub fn write_npy_concat<T: NpyElement>(path: impl AsRef<Path>, parts: &[&[T]], shape: &[usize]) -> Result<()> {
+    use std::io::Write;
+    const BLOCK_BYTES: usize = 256 * 1024;
     let path = path.as_ref();
-    let bytes = npy_bytes(data, shape)?;
-    std::fs::write(path, bytes).map_err(|e| SimError::Io {
+    let io = |e: std::io::Error| SimError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
-    })
+    };
+    let len = parts.iter().map(|p| p.len()).sum();
+    let mut buf = npy_header::<T>(len, shape)?;
+    let mut file = std::fs::File::create(path).map_err(io)?;
+    let per_block = (BLOCK_BYTES / std::mem::size_of::<T>().max(1)).max(1);
+    for part in parts {
+        for block in part.chunks(per_block) {
+            T::extend_le(block, &mut buf);
+            if buf.len() >= BLOCK_BYTES {
+                file.write_all(&buf).map_err(io)?;
+                buf.clear();
+            }
+        }
+    }
+    file.write_all(&buf).map_err(io)
 }
 
 #[cfg(test)]
@@ -133,6 +187,45 @@ mod tests {
         let (descr, _, shape, _) = parse(&npy_bytes(&rgb, &[2, 2, 3]).unwrap());
         assert_eq!((descr.as_str(), shape), ("|u1", vec![2, 2, 3]));
         assert!(npy_bytes(&rgb, &[5, 2]).unwrap_err().to_string().contains("shape"));
+    }
+
+    /// Parts written across several 256 KiB blocks (and an empty part) give the file of the joined
+    /// array: its header parses to the whole shape and the data is every element's little-endian
+    /// bytes, built here element by element.
+    #[test]
+    fn concatenated_parts_write_the_joined_array() {
+        let dir = std::env::temp_dir().join(format!("gvln_npy_concat_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let depth: Vec<f32> = (0..300_001).map(|i| (i as f32).sqrt() - 7.0).collect();
+        let (a, rest) = depth.split_at(70_003);
+        let (b, c) = rest.split_at(150_000);
+        let f = dir.join("depth.npy");
+        write_npy_concat(&f, &[a, &[], b, c], &[300_001]).unwrap();
+        let bytes = std::fs::read(&f).unwrap();
+        let (descr, _, shape, off) = parse(&bytes);
+        assert_eq!((descr.as_str(), shape), ("<f4", vec![300_001]));
+        let mut want = Vec::new();
+        for v in &depth {
+            want.extend_from_slice(&v.to_le_bytes());
+        }
+        assert!(bytes[off..] == want[..], "data bytes differ");
+        assert_eq!(bytes, npy_bytes(&depth, &[300_001]).unwrap());
+
+        let frames: Vec<Vec<u8>> = (0..3)
+            .map(|k| (0..200_000).map(|i| (i * 7 + k) as u8).collect())
+            .collect();
+        let parts: Vec<&[u8]> = frames.iter().map(|v| v.as_slice()).collect();
+        let g = dir.join("rgb.npy");
+        write_npy_concat(&g, &parts, &[3, 200, 1000]).unwrap();
+        let bytes = std::fs::read(&g).unwrap();
+        let (descr, _, shape, off) = parse(&bytes);
+        assert_eq!((descr.as_str(), shape), ("|u1", vec![3, 200, 1000]));
+        assert!(bytes[off..] == frames.concat()[..]);
+
+        let ids: Vec<u16> = (0..5).collect();
+        let err = write_npy_concat(dir.join("bad.npy"), &[&ids[..], &ids[..]], &[5]).unwrap_err();
+        assert!(err.to_string().contains("does not hold 10 elements"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// If a Python with numpy is available (system `python3` or the peer venv), numpy itself
