@@ -438,6 +438,7 @@ impl DatasetBuilder {
             rows.sort_by_key(|(i, _)| *i);
             gear = rows.into_iter().map(|(_, r)| r).collect();
         }
+        self.engine.recycle_frames(replay.frames);
         Ok(Done {
             export_s: 0.0,
             export,

@@ -25,7 +25,8 @@ use super::entity_tracker::segment_entities;
 use super::replay::closest_approaches;
 use super::{
     AnchorCandidate, AnchorFacts, AnchorKind, AnchorRecord, AnchorSelector, DataEngineConfig, DropReason,
-    EntityTracker, LabelAssembler, PixelTarget, Replay, ReplayCommand, ReplayedEpisode, RouteResampler, TrackerParams,
+    EntityTracker, LabelAssembler, ObservationPool, PixelTarget, Replay, ReplayCommand, ReplayedEpisode,
+    RouteResampler, TrackerParams,
 };
 use crate::episode::{Episode, EpisodeSet, GroundTruth};
 use crate::error::{EnvError, Result};
@@ -53,6 +54,8 @@ use crate::task::{mix, EpisodeGenerator, HouseContext, Split};
 #[derive(Clone, Debug)]
 pub struct DataEngine {
     cfg: DataEngineConfig,
+    /// Frames of finished episodes, rendered into again ([`DataEngine::recycle_frames`]).
+    pub(crate) pool: ObservationPool,
 }
 
 /// FNV-1a of a string (stable across runs and platforms), for per-episode seeds.
@@ -67,7 +70,10 @@ impl DataEngine {
     pub fn new(cfg: DataEngineConfig) -> Result<Self> {
         cfg.validate()?;
         gvln_sim::sensor::CameraRig::preset(&cfg.rig)?;
-        Ok(DataEngine { cfg })
+        Ok(DataEngine {
+            cfg,
+            pool: ObservationPool::new(),
+        })
     }
 
     /// The configuration.
@@ -159,7 +165,7 @@ impl DataEngine {
             &turns,
             terminal_tolerance_m,
         );
-        let mut frames = FrameCache::new(renderer, &rig, &poses);
+        let mut frames = FrameCache::new(renderer, &rig, &poses, &self.pool);
         // Backward pass (each MOVE window ends at the next RETAINED anchor), gap filling of the retained
         // gaps, and a second pass over the union.
         let first = label_pass(&cands, &labels, &mut frames, &mut dropped)?;
@@ -240,9 +246,14 @@ impl DataEngine {
         for &s in &keep {
             let mut o = frames.take(s)?;
             if anchor_steps.binary_search(&s).is_err() {
-                // Context frames are images only: drop depth and instance ids (about 1.5 MB each).
-                o.depth_m = Vec::new();
-                o.instance = Vec::new();
+                // Context frames are images only: their depth and instance ids (about 1.5 MB) go
+                // back to the pool for the next render.
+                self.pool.give([Observation {
+                    rgb: Vec::new(),
+                    depth_m: std::mem::take(&mut o.depth_m),
+                    instance: std::mem::take(&mut o.instance),
+                    ..o
+                }]);
             }
             kept_frames.push(o);
         }
@@ -332,6 +343,8 @@ impl DataEngine {
         dropped.sort_by_key(|d| (d.0, d.1.as_str()));
         dropped.dedup();
         let frames_rendered = frames.rendered;
+        // frames rendered for labelling only
+        self.pool.give(std::mem::take(&mut frames.frames).into_values());
         Ok(ReplayedEpisode {
             episode: episode.clone(),
             route_m: route.points.clone(),
@@ -352,6 +365,13 @@ impl DataEngine {
             stopping_radius_m,
             terminal_tolerance_m,
         })
+    }
+
+    /// Hands an exported episode's frames back (`ReplayedEpisode::frames`): later replays render into
+    /// them instead of allocating zeroed frames (the same bits; [`ObservationPool`]). Optional; a
+    /// caller that keeps its frames simply does not call this.
+    pub fn recycle_frames(&self, frames: Vec<Observation>) {
+        self.pool.give(frames);
     }
 
     /// Replay one episode, building its house first (slow per call; the batch functions build each
@@ -598,6 +618,7 @@ fn label_pass(
 
 /// Frames rendered at replay steps on demand (no depth noise), each once.
 struct FrameCache<'r> {
+    pool: &'r ObservationPool,
     renderer: &'r Renderer,
     rig: &'r CameraRig,
     poses: &'r [PlanarPose],
@@ -608,8 +629,9 @@ struct FrameCache<'r> {
 }
 
 impl<'r> FrameCache<'r> {
-    fn new(renderer: &'r Renderer, rig: &'r CameraRig, poses: &'r [PlanarPose]) -> Self {
+    fn new(renderer: &'r Renderer, rig: &'r CameraRig, poses: &'r [PlanarPose], pool: &'r ObservationPool) -> Self {
         FrameCache {
+            pool,
             renderer,
             rig,
             poses,
@@ -621,7 +643,7 @@ impl<'r> FrameCache<'r> {
 
     fn get(&mut self, step: usize) -> Result<&Observation> {
         if !self.frames.contains_key(&step) {
-            let mut obs = Observation::for_rig(self.rig);
+            let mut obs = self.pool.take(self.rig);
             self.rig.render(
                 self.renderer,
                 &self.poses[step].world_from_base(),

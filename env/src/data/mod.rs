@@ -20,6 +20,7 @@ mod filters;
 mod gear_rl_set;
 mod image_dedup;
 mod labels;
+mod observation_pool;
 mod png_encoder;
 mod replay;
 mod replayed_episode;
@@ -53,6 +54,7 @@ pub use gear_rl_set::{
 };
 pub use image_dedup::ImageDedup;
 pub use labels::{LabelAssembler, PixelTarget};
+pub use observation_pool::ObservationPool;
 pub use png_encoder::PngEncoder;
 pub use replay::Replay;
 pub use replayed_episode::{DropReason, ReplayCommand, ReplayedEpisode};

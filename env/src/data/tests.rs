@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use gvln_sim::render::Renderer;
 use gvln_sim::robot::PrimitiveAction;
-use gvln_sim::sensor::CameraRig;
+use gvln_sim::sensor::{CameraRig, Observation};
 use gvln_sim::world::World;
 
 use super::*;
@@ -242,6 +242,44 @@ fn deterministic_across_thread_counts() {
     };
     let one = replays(DataEngineConfig::default(), 2, 1);
     assert_eq!(digest(&one), digest(&shared_replays()[..2]));
+}
+
+/// Frames handed back to the engine are rendered into without clearing: a replay whose every frame
+/// comes from spares full of garbage (colour 0xab, depth NaN, ids 0xffff) gives the same frames and the
+/// same anchors as one on fresh frames, so every pixel of every buffer is written.
+#[test]
+fn recycled_frames_render_the_same_bits() {
+    let engine = DataEngine::new(DataEngineConfig::default()).unwrap();
+    let mut set = episodes().clone();
+    set.episodes.truncate(1);
+    let fresh = engine.map_episodes(&set, 1, |r| r.unwrap()).unwrap().remove(0);
+    assert!(!fresh.frames.is_empty());
+    // the first replay returned its labelling-only frames and context buffers: drop those spares
+    let _ = std::mem::take(&mut *engine.pool.free_for_tests());
+    let rig = CameraRig::preset(&DataEngineConfig::default().rig).unwrap();
+    let garbage: Vec<Observation> = (0..ObservationPool::CAPACITY)
+        .map(|_| {
+            let mut o = Observation::for_rig(&rig);
+            o.rgb.fill(0xab);
+            o.depth_m.fill(f32::NAN);
+            o.instance.fill(0xffff);
+            o
+        })
+        .collect();
+    engine.recycle_frames(garbage);
+    let again = engine.map_episodes(&set, 1, |r| r.unwrap()).unwrap().remove(0);
+    assert!(
+        engine.pool.len() < ObservationPool::CAPACITY,
+        "the replay took no spare frame"
+    );
+    assert_eq!(again.frames.len(), fresh.frames.len());
+    for (k, (a, b)) in again.frames.iter().zip(&fresh.frames).enumerate() {
+        assert!(a == b, "frame {k} differs from the fresh render");
+    }
+    assert_eq!(
+        serde_json::to_string(&again.anchors).unwrap(),
+        serde_json::to_string(&fresh.anchors).unwrap()
+    );
 }
 
 /// `map_episodes` hands every episode's result back at its place in the set, whatever order the
