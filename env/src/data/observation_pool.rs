@@ -1,10 +1,12 @@
 //! [`ObservationPool`]: stitched frames handed back after an episode's export and rendered into again.
 //!
 //! A data build renders about 22 full frames per episode (2.2 MB each with the default rig), keeps them
-//! for the export, then drops them. Allocating every frame zeroed cost calloc's memset (4.5% of a build's
-//! instructions, callgrind of 20 episodes) and the kernel's page faults on fresh pages. A render writes
-//! every pixel of all three buffers (the panels tile the stitched width and the resolve covers each row),
-//! so a recycled frame needs no clearing and renders to the same bits as a new one.
+//! for the export, then drops them. Allocating every frame zeroed cost a memset per buffer (1.2% of a
+//! build's CPU time in `perf`) and the kernel's page faults on fresh pages (the build's system time halved
+//! without them). A render writes every pixel of all three buffers (the panels tile the stitched width and
+//! the resolve covers each row), so a recycled frame needs no clearing and renders to the same bits as a
+//! new one. The pool holds at most [`ObservationPool::CAPACITY`] frames, about 140 MB with the default
+//! rig.
 
 use std::sync::Mutex;
 
