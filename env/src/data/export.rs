@@ -314,23 +314,23 @@ impl EpisodeExporter<'_> {
                 &format!("{dir}/{:03}_raw.png", record.index),
                 w,
                 h,
-                &obs.rgb,
+                obs.rgb.as_slice(),
                 &mut images,
             )?;
-            let clean_path = dedup.file(
-                &format!("{dir}/{:03}_clean.png", record.index),
-                w,
-                h,
-                clean_rgb.as_deref().unwrap_or(&memory_rgb),
-                &mut images,
-            )?;
-            let memory_path = dedup.file(
-                &format!("{dir}/{:03}_memory.png", record.index),
-                w,
-                h,
-                &memory_rgb,
-                &mut images,
-            )?;
+            let clean_name = format!("{dir}/{:03}_clean.png", record.index);
+            let memory_name = format!("{dir}/{:03}_memory.png", record.index);
+            let (clean_path, memory_path) = match clean_rgb {
+                Some(clean) => {
+                    let c = dedup.file(&clean_name, w, h, clean, &mut images)?;
+                    (c, dedup.file(&memory_name, w, h, memory_rgb, &mut images)?)
+                }
+                // no mark drawn: the memory rendering is the clean variant's pixels
+                None => {
+                    let c = dedup.file(&clean_name, w, h, memory_rgb, &mut images)?;
+                    let m = dedup.same_as(&c);
+                    (c, m)
+                }
+            };
             let mut context_images = Vec::new();
             for &f in record.context_frames.iter().rev().take(MAX_CONTEXT_IMAGES).rev() {
                 let fo = frame_of(f)?;
@@ -339,7 +339,7 @@ impl EpisodeExporter<'_> {
                     &format!("{dir}/ctx_{step:05}.png"),
                     fo.width_px,
                     fo.height_px,
-                    &fo.rgb,
+                    fo.rgb.as_slice(),
                     &mut images,
                 )?;
                 context_images.push(p);
