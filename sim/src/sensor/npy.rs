@@ -13,15 +13,9 @@ use crate::error::{Result, SimError};
 pub trait NpyElement: Copy {
     /// NumPy dtype string (`<f4`, `<u2`, `|u1`).
     const DESCR: &'static str;
-    /// Append this value's little-endian bytes.
-    fn put_le(self, out: &mut Vec<u8>);
     /// Append the little-endian bytes of every value of `data` (one pass over a pre-sized buffer
     /// where the compiler makes it a block copy, not a length check per element).
-    fn extend_le(data: &[Self], out: &mut Vec<u8>) {
-        for &v in data {
-            v.put_le(out);
-        }
-    }
+    fn extend_le(data: &[Self], out: &mut Vec<u8>);
 }
 
 /// [`NpyElement::extend_le`] for a fixed-width type from its `to_le_bytes`.
@@ -40,25 +34,16 @@ macro_rules! extend_le_via {
 
 impl NpyElement for f32 {
     const DESCR: &'static str = "<f4";
-    fn put_le(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
     extend_le_via!(f32);
 }
 
 impl NpyElement for u16 {
     const DESCR: &'static str = "<u2";
-    fn put_le(self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.to_le_bytes());
-    }
     extend_le_via!(u16);
 }
 
 impl NpyElement for u8 {
     const DESCR: &'static str = "|u1";
-    fn put_le(self, out: &mut Vec<u8>) {
-        out.push(self);
-    }
     fn extend_le(data: &[Self], out: &mut Vec<u8>) {
         out.extend_from_slice(data);
     }
