@@ -709,7 +709,8 @@ fn strided_rays(rig: &CameraRig, stride: u32) -> Result<(RayBatch, f32)> {
     static CACHE: Mutex<Vec<Entry>> = Mutex::new(Vec::new());
     // a panic elsewhere while the lock was held leaves entries that are still whole
     let lock = || CACHE.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, _, rays, blind)) = lock().iter().find(|(r, s, _, _)| *s == stride && r == rig) {
+    let same = |e: &&Entry| e.1 == stride && e.0 == *rig;
+    if let Some((_, _, rays, blind)) = lock().iter().find(same) {
         return Ok((rays.clone(), *blind));
     }
     let l = rig.layout();
@@ -741,10 +742,13 @@ fn strided_rays(rig: &CameraRig, stride: u32) -> Result<(RayBatch, f32)> {
     };
     let rays = RayBatch::new(rays);
     let mut cache = lock();
-    if cache.len() >= 4 {
-        cache.remove(0);
+    // another thread may have computed the same batch meanwhile: keep one entry per key
+    if !cache.iter().any(|e| same(&e)) {
+        if cache.len() >= 4 {
+            cache.remove(0);
+        }
+        cache.push((rig.clone(), stride, rays.clone(), blind_radius_m));
     }
-    cache.push((rig.clone(), stride, rays.clone(), blind_radius_m));
     Ok((rays, blind_radius_m))
 }
 
