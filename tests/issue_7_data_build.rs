@@ -229,7 +229,7 @@ fn output_is_identical_for_one_and_two_threads() {
 }
 
 /// A teacher that cannot be reached filters every sample; the build says why (stats.json and the
-/// report name the teacher's error) instead of a bare "0 exported".
+/// report name the teacher's error) instead of a bare "0 exported", and exits with status 1.
 #[test]
 fn an_unreachable_teacher_is_reported() {
     // a port nothing listens on: connection refused
@@ -248,6 +248,10 @@ fn an_unreachable_teacher_is_reported() {
     let errors = stats["teacher_errors"].as_array().unwrap();
     assert!(!errors.is_empty() && errors.len() <= 5, "{stats}");
     assert!(text.contains("teacher error:"), "{text}");
+    // an empty export is a failed build: a script must not go on to train on it
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("exported no samples from 2 episodes"), "{text}");
+    assert!(text.contains("(no samples, so none per sample)"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -354,6 +358,23 @@ fn corrupted_copies_fail_the_audit() {
         std::fs::write(&p, format!("{v}\n{rest}")).unwrap();
     });
     assert!(t.contains("leaves the export directory"), "{t}");
+    for (key, outside) in [
+        ("raw_image", "/etc/hostname"),
+        ("clean_image", "../elsewhere/0_clean.png"),
+    ] {
+        let t = edit(&format!("{key}-outside"), &|d| {
+            let p = d.join("samples.jsonl");
+            let text = std::fs::read_to_string(&p).unwrap();
+            let mut v: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+            v[key] = outside.into();
+            let rest: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+            std::fs::write(&p, format!("{v}\n{rest}")).unwrap();
+        });
+        assert!(
+            t.contains(&format!("{key} path {outside:?} leaves the export directory")),
+            "{t}"
+        );
+    }
     let t = edit("resized-image", &|d| {
         // a valid PNG of another size in place of the first row's image
         let rows: Vec<serde_json::Value> =

@@ -36,7 +36,7 @@ pub struct BuildArgs {
     #[arg(long, default_value = "train")]
     pub split: String,
     /// Number of episodes.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub episodes: usize,
     /// Output directory (must be new or empty).
     #[arg(long)]
@@ -119,6 +119,15 @@ fn build(args: BuildArgs) -> Result<()> {
     bar.finish_and_clear();
     print!("{}", stats.table());
     println!("wrote {} (statistics in stats.json)", args.out.display());
+    // An empty export is a failed build (e.g. every teacher call failed): scripts must not go on
+    // to train on it. The directory stays, with stats.json saying why.
+    if stats.samples == 0 {
+        eprintln!(
+            "data build exported no samples from {} episodes (see the drop reasons and teacher errors above)",
+            stats.episodes
+        );
+        return Err(ExitCode(1).into());
+    }
     Ok(())
 }
 

@@ -196,8 +196,17 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
     for (i, s) in samples.iter().enumerate() {
         if let Some(s) = s {
             check_row(SAMPLES_FILE, i, &s.messages(), &s.images());
-            variants.push(s.raw_image.clone());
-            variants.push(s.clean_image.clone());
+            for (key, p) in [("raw_image", &s.raw_image), ("clean_image", &s.clean_image)] {
+                if leaves_dir(p) {
+                    report_push(
+                        SAMPLES_FILE,
+                        Some(i),
+                        format!("{key} path {p:?} leaves the export directory"),
+                    );
+                } else {
+                    variants.push(p.clone());
+                }
+            }
         }
     }
     let formats: [(&str, bool); 2] = [(SHAREGPT_FILE, true), (SWIFT_FILE, false)];
@@ -362,7 +371,7 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
     }
 
     // Images: each distinct file decoded once, in parallel.
-    images.extend(variants.into_iter().filter(|p| !leaves_dir(p)));
+    images.extend(variants);
     let list: Vec<String> = images.into_iter().collect();
     report.images = list.len();
     let decoded: Vec<(&String, PngSize)> = list.par_iter().map(|p| (p, decode_png(&dir.join(p)))).collect();

@@ -139,13 +139,16 @@ impl BuildStats {
             self.images_reused
         ));
         out.push_str(&format!(
-            "  anchors per exported episode: mean {:.2} (min {}, max {}); labelled by the replays: {}; frames rendered: {} ({:.2} per sample)\n",
+            "  anchors per exported episode: mean {:.2} (min {}, max {}); labelled by the replays: {}; frames rendered: {} ({} per sample)\n",
             self.anchors_per_episode.mean,
             self.anchors_per_episode.min,
             self.anchors_per_episode.max,
             self.anchors_labelled,
             self.frames_rendered,
-            self.frames_rendered as f64 / self.samples.max(1) as f64
+            match self.samples {
+                0 => "no samples, so none".to_owned(),
+                n => format!("{:.2}", self.frames_rendered as f64 / n as f64),
+            }
         ));
         out.push_str(&format!(
             "  action mix: MOVE {m} ({:.1}%), TURN {t} ({:.1}%, {} with a target), STOP {s} ({:.1}%)\n",

@@ -116,7 +116,7 @@ pub struct GearRlSummary {
     pub by_action: [usize; 3],
     /// Achieved shares, MOVE / TURN / STOP.
     pub mix: [f64; 3],
-    /// The GEAR set's own summary.
+    /// The GEAR set's own summary; its `dir` is relative to the export (`gear`).
     pub gear_set: GearSetSummary,
 }
 
@@ -239,7 +239,10 @@ impl GearRlSetWriter {
     /// Finishes both files.
     pub fn finish(mut self) -> Result<GearRlSummary> {
         self.prompts.flush().map_err(|e| io(&self.prompts_path, e))?;
-        let gear_set = self.set.finish()?;
+        let mut gear_set = self.set.finish()?;
+        // relative to the export, like every path in it: stats.json then reads the same wherever
+        // the export was written (and however `--out` was spelled)
+        gear_set.dir = GEAR_DIR.into();
         let rows: usize = self.counts.iter().sum();
         let mix = self
             .counts

@@ -92,7 +92,8 @@ impl EpisodeSet {
     }
 
     /// Checks every episode ([`Episode::validate`]), unique episode ids, tokens inside the word
-    /// list, and finite ground-truth locations. Errors name the episode index and field.
+    /// list, non-empty finite ground-truth locations, and, when the set has any ground truth, an
+    /// entry for every episode. Errors name the episode index and field.
     pub fn validate(&self) -> Result<()> {
         let mut ids = HashSet::with_capacity(self.episodes.len());
         for (i, e) in self.episodes.iter().enumerate() {
@@ -120,6 +121,21 @@ impl EpisodeSet {
         }
         for (id, g) in &self.ground_truth {
             g.validate(&format!("ground truth `{id}`"))?;
+        }
+        // Ground truth that misses an episode would silently score its nDTW against the sparse
+        // reference path (the fallback meant for a set without any ground truth).
+        if !self.ground_truth.is_empty() {
+            if let Some((i, e)) = self
+                .episodes
+                .iter()
+                .enumerate()
+                .find(|(_, e)| !self.ground_truth.contains_key(&e.episode_id))
+            {
+                return Err(EnvError::Invalid(format!(
+                    "episodes[{i}] (`{}`) has no ground truth, though the set has some (a `_gt` file covers every episode)",
+                    e.episode_id
+                )));
+            }
         }
         Ok(())
     }

@@ -25,8 +25,14 @@ pub struct GroundTruth {
 }
 
 impl GroundTruth {
-    /// Checks that every location is finite; `what` prefixes the error (e.g. the episode id).
+    /// Checks that there is at least one location and every one is finite; `what` prefixes the error
+    /// (e.g. the episode id).
     pub fn validate(&self, what: &str) -> crate::Result<()> {
+        if self.locations_m.is_empty() {
+            return Err(crate::EnvError::Invalid(format!(
+                "{what}: `locations` is empty (the reference trajectory needs at least its start)"
+            )));
+        }
         for (i, p) in self.locations_m.iter().enumerate() {
             if !p.iter().all(|v| v.is_finite()) {
                 return Err(crate::EnvError::Invalid(format!(

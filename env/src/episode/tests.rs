@@ -204,6 +204,13 @@ fn sample_set() -> EpisodeSet {
             actions: vec![1, 0],
         },
     );
+    set.ground_truth.insert(
+        "ep-2".into(),
+        GroundTruth {
+            locations_m: vec![[0.0, 0.0, 0.0]],
+            actions: vec![],
+        },
+    );
     set
 }
 
@@ -472,4 +479,33 @@ fn save_rejects_invalid_sets() {
     let mut bad = sample_set();
     bad.ground_truth.get_mut("ep-1").unwrap().locations_m[0][2] = f32::INFINITY;
     assert!(bad.save(&dir, "val_unseen").unwrap_err().to_string().contains("ep-1"));
+    let mut bad = sample_set();
+    bad.ground_truth.get_mut("ep-2").unwrap().locations_m.clear();
+    let m = bad.save(&dir, "val_unseen").unwrap_err().to_string();
+    assert!(m.contains("ep-2") && m.contains("`locations` is empty"), "{m}");
+}
+
+/// A `_gt` file that misses an episode, or holds an empty trajectory, is refused on load: nDTW would
+/// otherwise fall back to the sparse reference path for that episode alone, without a word.
+#[test]
+fn ground_truth_files_cover_every_episode() {
+    let dir = tmp_dir("gt-cover");
+    let (ep, gt) = sample_set().save(&dir, "val_unseen").unwrap();
+    assert_eq!(EpisodeSet::load(&ep, Some(&gt)).unwrap().ground_truth.len(), 2);
+    let full = read_gz_json(&gt);
+    let mut partial = full.clone();
+    partial.as_object_mut().unwrap().remove("ep-2");
+    write_gz(&gt, &partial.to_string());
+    let m = EpisodeSet::load(&ep, Some(&gt)).unwrap_err().to_string();
+    assert!(m.contains("episodes[1] (`ep-2`) has no ground truth"), "{m}");
+    let mut empty = full.clone();
+    empty["ep-1"]["locations"] = serde_json::json!([]);
+    write_gz(&gt, &empty.to_string());
+    let m = EpisodeSet::load(&ep, Some(&gt)).unwrap_err().to_string();
+    assert!(
+        m.contains("ground truth `ep-1`") && m.contains("`locations` is empty"),
+        "{m}"
+    );
+    // no ground truth at all is still a valid set (nDTW then uses every episode's reference path)
+    assert!(EpisodeSet::load(&ep, None).unwrap().ground_truth.is_empty());
 }
