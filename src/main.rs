@@ -34,6 +34,13 @@ enum Command {
 }
 
 fn main() {
+    // Rust ignores SIGPIPE, so `println!` to a closed pipe (`gvln house ... | head`) panics. Unix
+    // tools die of the signal instead, quietly; so does gvln.
+    #[cfg(unix)]
+    // SAFETY: called before any other thread exists; SIG_DFL is a valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Data(a) => commands::data::run(a),
@@ -46,10 +53,11 @@ fn main() {
         Command::Render(a) => commands::render::run(a),
     };
     if let Err(e) = result {
+        // A requested exit status is not an error: the command has already said why.
+        if let Some(code) = e.downcast_ref::<commands::ExitCode>() {
+            std::process::exit(code.0);
+        }
         eprintln!("error: {e:#}");
-        std::process::exit(match e.downcast_ref::<commands::ExitCode>() {
-            Some(code) => code.0,
-            None => 2,
-        });
+        std::process::exit(2);
     }
 }

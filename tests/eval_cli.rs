@@ -147,6 +147,44 @@ fn bad_arguments_are_clear_errors() {
         ),
         // flags that would otherwise be ignored
         (vec!["eval", "--threads", "0"], "at least 1"),
+        // a mistyped thread count fails at once instead of creating threads for minutes
+        (vec!["eval", "--threads", "100000"], "at most 1024"),
+        (vec!["eval", "--episodes", "0"], "at least 1"),
+        (vec!["eval", "--episodes", "-1"], "at least 1"),
+        (vec!["data", "build", "--episodes", "0", "--out", "x"], "at least 1"),
+        (
+            vec!["episodes", "--count", "0", "--out", "x/val_unseen.json.gz"],
+            "at least 1",
+        ),
+        (vec!["planners", "--houses", "0"], "at least 1"),
+        (
+            vec!["episodes", "--count", "1", "--out", "x/test.json.gz"],
+            "must be named val_unseen.json.gz",
+        ),
+        (vec!["eval", "--policy", "shortest-path", "--video", "v"], "--video"),
+        (vec!["eval", "--depth-noise", "none,none"], "twice"),
+        (vec!["eval", "--cross-floor-fraction", "0.7"], "--storeys 2"),
+        (vec!["episodes", "--cross-floor-fraction", "0.7"], "--storeys 2"),
+        (vec!["render", "--mesh-up", "z"], "mesh file"),
+        (vec!["planners", "--plot-cases", "0"], "--plots"),
+        // negative values reach the value checks instead of clap's "unexpected argument"
+        (
+            vec!["render", "--rig", "vlm_ce", "--pitch-deg", "-30"],
+            "--pitch-deg applies",
+        ),
+        (vec!["render", "--pose", "-1,2,0"], "outside the scene's bounds"),
+        (
+            vec!["drive", "--start", "-40,2,0", "--actions", "F"],
+            "outside the scene's bounds",
+        ),
+        // above the roof every camera sees nothing
+        (vec!["render", "--z-m", "1e30"], "the eye is outside the scene"),
+        (vec!["render", "--z-m", "-5"], "the eye is outside the scene"),
+        // outputs are checked before the run, not after it
+        (
+            vec!["eval", "--json", "/proc/gvln-x.json", "--episodes", "1"],
+            "cannot write",
+        ),
         (
             vec!["eval", "--policy", "shortest-path", "--endpoint", "http://x"],
             "--policy http",

@@ -130,6 +130,8 @@ impl BoxHouse {
 
     /// Checks what serde cannot: finite, positive sizes; colours in [0, 1]; known kinds; box ids
     /// unique and below 65535 (instance id = id + 1 must fit 16 bits and not be the background's 0);
+    /// a usable camera (positive height and near plane, far beyond near, field of view in (0, 180)
+    /// degrees) and robot (positive sizes, step and period; finite start, speed and yaw rates);
     /// finite camera poses; and that the boxes make a valid [`Scene`]. The error names the field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: String, reason: String| Err(SceneError::Invalid { field, reason });
@@ -144,6 +146,45 @@ impl BoxHouse {
             return bad(
                 "wall_height".into(),
                 format!("must be finite and > 0, found {}", self.wall_height),
+            );
+        }
+        let positive = |field: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bad(field.into(), format!("must be finite and > 0, found {v}"))
+            }
+        };
+        let c = &self.camera;
+        positive("camera.height", c.height.into())?;
+        positive("camera.near", c.near.into())?;
+        if !(c.hfov_deg.is_finite() && c.hfov_deg > 0.0 && c.hfov_deg < 180.0) {
+            return bad(
+                "camera.hfov_deg".into(),
+                format!("must be in (0, 180) degrees, found {}", c.hfov_deg),
+            );
+        }
+        if !(c.far.is_finite() && c.far > c.near) {
+            return bad(
+                "camera.far".into(),
+                format!("must be finite and beyond camera.near ({}), found {}", c.near, c.far),
+            );
+        }
+        let r = &self.robot;
+        positive("robot.radius", r.radius.into())?;
+        positive("robot.height", r.height.into())?;
+        positive("robot.dt", r.dt)?;
+        positive("robot.yaw_rate_period_s", r.yaw_rate_period_s)?;
+        if !r.v.is_finite() {
+            return bad("robot.v".into(), format!("must be finite, found {}", r.v));
+        }
+        if !finite(&[r.start.x, r.start.y, r.start.yaw]) {
+            return bad("robot.start".into(), format!("must be finite, found {:?}", r.start));
+        }
+        if r.yaw_rates.is_empty() || !finite(&r.yaw_rates) {
+            return bad(
+                "robot.yaw_rates".into(),
+                format!("must be a non-empty list of finite rates, found {:?}", r.yaw_rates),
             );
         }
         if self.boxes.is_empty() {
@@ -296,6 +337,31 @@ mod tests {
         }
         let err = BoxHouse::from_json(&file(good, "[2,-2]")).unwrap_err().to_string();
         assert!(err.contains("`footprint`"), "{err}");
+        // the camera and robot the peer scripts read are checked as strictly as the boxes
+        let base = file(good, "[2,2]");
+        for (from, to, field) in [
+            ("\"hfov_deg\":90", "\"hfov_deg\":0", "camera.hfov_deg"),
+            ("\"hfov_deg\":90", "\"hfov_deg\":-90", "camera.hfov_deg"),
+            ("\"hfov_deg\":90", "\"hfov_deg\":180", "camera.hfov_deg"),
+            ("\"near\":0.05", "\"near\":-1", "camera.near"),
+            ("\"far\":20", "\"far\":0.01", "camera.far"),
+            ("\"height\":1.25", "\"height\":0", "camera.height"),
+            ("\"radius\":0.18", "\"radius\":-1", "robot.radius"),
+            ("\"height\":1.2,", "\"height\":0,", "robot.height"),
+            ("\"dt\":0.0166", "\"dt\":0", "robot.dt"),
+            (
+                "\"yaw_rate_period_s\":2",
+                "\"yaw_rate_period_s\":-2",
+                "robot.yaw_rate_period_s",
+            ),
+            ("\"yaw_rates\":[1]", "\"yaw_rates\":[]", "robot.yaw_rates"),
+        ] {
+            assert!(base.contains(from), "{from}");
+            let err = BoxHouse::from_json(&base.replacen(from, to, 1))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(&format!("`{field}`")), "{to}: {err}");
+        }
         // a truncated peer file is reported against the peer format, not ours
         let cut = &file(good, "[2,2]")[..60];
         assert!(BoxHouse::looks_like(cut));

@@ -25,7 +25,7 @@ pub struct DriveArgs {
     #[arg(long, default_value = "FFFFFFFFLLLLLLFFFFFFFFRRRRRRFFFFFFFF")]
     pub actions: String,
     /// Start pose `x,y,yaw_deg` (default: a navigable point drawn from the seed).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub start: Option<String>,
     /// Agent preset (r2r_ce, rxr_ce).
     #[arg(long, default_value = "r2r_ce")]

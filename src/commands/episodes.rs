@@ -20,7 +20,7 @@ pub struct EpisodesArgs {
     #[arg(long, default_value = "r2r")]
     pub style: String,
     /// Number of episodes.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub count: usize,
     /// Sampling seed.
     #[arg(long, default_value_t = 0)]
@@ -32,9 +32,10 @@ pub struct EpisodesArgs {
     /// start and end on different floors (docs/storeys.md).
     #[arg(long, default_value_t = 1)]
     pub storeys: u32,
-    /// Share of cross-floor episodes on two-storey houses, in [0, 1].
-    #[arg(long, default_value_t = 0.5)]
-    pub cross_floor_fraction: f64,
+    /// Share of cross-floor episodes on two-storey houses, in [0, 1] (default 0.5; only with
+    /// --storeys 2).
+    #[arg(long)]
+    pub cross_floor_fraction: Option<f64>,
     /// Output file `DIR/{split}.json.gz`; the ground truth goes beside it as `{split}_gt.json.gz`.
     #[arg(long, default_value = "out/episodes/val_unseen.json.gz")]
     pub out: PathBuf,
@@ -53,18 +54,18 @@ pub fn parse_style(s: &str) -> Result<InstructionStyle> {
 pub fn run(args: EpisodesArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
     let style = parse_style(&args.style)?;
+    if args.cross_floor_fraction.is_some() && args.storeys != 2 {
+        bail!("--cross-floor-fraction applies to two-storey houses (--storeys 2)");
+    }
     let cfg = EpisodeGenConfig {
         agent: AgentConfig::preset(&args.agent)?,
         house: HouseSpec {
             storeys: args.storeys,
             ..HouseSpec::default()
         },
-        cross_floor_fraction: args.cross_floor_fraction,
+        cross_floor_fraction: args.cross_floor_fraction.unwrap_or(0.5),
         ..Default::default()
     };
-    let t0 = std::time::Instant::now();
-    let set = EpisodeGenerator::new(cfg)?.generate(split, args.count, style, args.seed)?;
-    let secs = t0.elapsed().as_secs_f64();
     let name = args
         .out
         .file_name()
@@ -73,12 +74,22 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
     let Some(stem) = name.strip_suffix(".json.gz") else {
         bail!("--out {} must end in .json.gz (VLN-CE's format)", args.out.display());
     };
+    // VLN-CE finds a split's file by name ({split}/{split}.json.gz), and the file's episodes carry it
+    if stem != split.to_string() {
+        bail!(
+            "--out {} must be named {split}.json.gz for --split {split} (VLN-CE reads the split from the file name)",
+            args.out.display()
+        );
+    }
     let dir = args
         .out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let t0 = std::time::Instant::now();
+    let set = EpisodeGenerator::new(cfg)?.generate(split, args.count, style, args.seed)?;
+    let secs = t0.elapsed().as_secs_f64();
     let (ep_path, gt_path) = set.save(dir, stem)?;
     let words: usize = set
         .episodes

@@ -19,7 +19,7 @@ use gvln_sim::sensor::DepthNoise;
 use gvln_sim::viz::{Marker, TopDownMap, TopDownMapConfig};
 
 use super::episodes::parse_style;
-use super::util::{ensure_dir, write_file, ExitCode};
+use super::util::{check_writable, ensure_dir, write_file, ExitCode};
 
 /// Arguments of `gvln eval`.
 #[derive(Args, Debug)]
@@ -33,7 +33,7 @@ pub struct EvalArgs {
     #[arg(long, default_value = "val_unseen")]
     pub split: String,
     /// Number of episodes.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub episodes: usize,
     /// Evaluate an existing episode file (ours or VLN-CE's; `_gt.json.gz` is read beside it).
     #[arg(long, conflicts_with_all = ["split", "episodes", "style"])]
@@ -68,7 +68,7 @@ pub struct EvalArgs {
     pub rig: String,
     /// Pitch of the groundingvln cameras, degrees down (default 15; going down stairs needs
     /// about 35, docs/storeys.md).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rig_pitch_deg: Option<f32>,
     /// Depth noise model for the policy's observations and the executor's depth: none, d435. A
     /// comma-separated list (`none,d435`) runs every condition on the same episodes and prints a
@@ -109,9 +109,10 @@ pub struct EvalArgs {
     /// episode file made with `gvln episodes --storeys 2`.
     #[arg(long, default_value_t = 1)]
     pub storeys: u32,
-    /// Share of cross-floor episodes generated on two-storey houses, in [0, 1].
-    #[arg(long, default_value_t = 0.5)]
-    pub cross_floor_fraction: f64,
+    /// Share of cross-floor episodes generated on two-storey houses, in [0, 1] (default 0.5;
+    /// only with --storeys 2).
+    #[arg(long)]
+    pub cross_floor_fraction: Option<f64>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -157,7 +158,27 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let pose = PoseSource::parse(&args.pose)?;
     let mut conditions: Vec<(String, DepthNoise)> = Vec::new();
     for name in args.depth_noise.split(',').map(str::trim) {
+        // the summary JSON keys its conditions by name, so a repeat would vanish from it
+        if conditions.iter().any(|(n, _)| n == name) {
+            bail!("--depth-noise lists {name:?} twice");
+        }
         conditions.push((name.to_string(), DepthNoise::preset(name)?));
+    }
+    if args.video.is_some() && matches!(policy, ChosenPolicy::Builtin(_)) {
+        bail!(
+            "--video draws a decision policy's views and pixel goals: use it with --policy pixel-oracle or http, not {}",
+            args.policy
+        );
+    }
+    // outputs are checked now, not after the whole evaluation
+    for path in [&args.json, &args.episodes_out].into_iter().flatten() {
+        check_writable(path)?;
+    }
+    for dir in [&args.plots, &args.video].into_iter().flatten() {
+        ensure_dir(dir)?;
+    }
+    if args.cross_floor_fraction.is_some() && (args.storeys != 2 || args.episodes_file.is_some()) {
+        bail!("--cross-floor-fraction applies to episodes generated on two-storey houses (--storeys 2, no --episodes-file)");
     }
     if args.max_sr_drop.is_some() && conditions.len() < 2 {
         bail!("--max-sr-drop needs at least two --depth-noise conditions (e.g. --depth-noise none,d435)");
@@ -187,7 +208,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             let gen = EpisodeGenerator::new(EpisodeGenConfig {
                 agent: agent.clone(),
                 house: house.clone(),
-                cross_floor_fraction: args.cross_floor_fraction,
+                cross_floor_fraction: args.cross_floor_fraction.unwrap_or(0.5),
                 ..Default::default()
             })?;
             gen.generate(split, args.episodes, parse_style(&args.style)?, args.seed)?

@@ -71,6 +71,7 @@ pub fn run(args: GearArgs) -> Result<()> {
 /// reference waypoints, as the oracle walks it.
 fn map(args: GearMapArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
+    ensure_dir(&args.out)?;
     let gen_cfg = EpisodeGenConfig::default();
     let count = args
         .episode

@@ -14,16 +14,16 @@ use gvln_sim::robot::AgentConfig;
 use gvln_sim::sensor::DepthNoise;
 use gvln_sim::viz::{Marker, TopDownMap, TopDownMapConfig};
 
-use super::util::{ensure_dir, write_file};
+use super::util::{check_writable, ensure_dir, write_file};
 
 /// Arguments of `gvln planners`.
 #[derive(Args, Debug)]
 pub struct PlannersArgs {
     /// Houses (from the split's range).
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub houses: usize,
     /// Start/goal pairs per house (pair k aims at easy / medium / hard for k mod 3).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub pairs: usize,
     /// Planners, comma-separated: astar, theta_star, dstar_lite, oracle.
     #[arg(long, default_value = "astar,theta_star,dstar_lite,oracle")]
@@ -58,9 +58,10 @@ pub struct PlannersArgs {
     /// Draw every planner's path of the chosen cases on the top-down map into this directory.
     #[arg(long)]
     pub plots: Option<PathBuf>,
-    /// Cases to draw with --plots (indices, comma-separated).
-    #[arg(long, default_value = "0,1,2,3")]
-    pub plot_cases: String,
+    /// Cases to draw with --plots (indices, comma-separated; default the first four, or every
+    /// case of a smaller run).
+    #[arg(long, requires = "plots")]
+    pub plot_cases: Option<String>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -83,8 +84,12 @@ pub fn run(args: PlannersArgs) -> Result<()> {
         .split(',')
         .map(|s| BuiltinPlanner::parse(s.trim()))
         .collect::<gvln_env::Result<_>>()?;
+    let n_cases = args.houses.saturating_mul(args.pairs);
+    let default_cases = (0..n_cases.min(4)).map(|c| c.to_string()).collect::<Vec<_>>().join(",");
     let plot_cases: Vec<usize> = args
         .plot_cases
+        .as_deref()
+        .unwrap_or(&default_cases)
         .split(',')
         .filter(|s| !s.trim().is_empty())
         .map(|s| {
@@ -108,9 +113,14 @@ pub fn run(args: PlannersArgs) -> Result<()> {
         max_steps: args.max_steps,
         ..Default::default()
     };
-    let n_cases = cfg.houses * cfg.pairs;
     if let Some(&bad) = plot_cases.iter().find(|&&c| c >= n_cases && args.plots.is_some()) {
         bail!("--plot-cases {bad} is out of range: the run has {n_cases} cases (0..{n_cases})");
+    }
+    if let Some(path) = &args.json {
+        check_writable(path)?;
+    }
+    if let Some(dir) = &args.plots {
+        ensure_dir(dir)?;
     }
     let bench = PlannerBench::new(cfg)?;
     let pool = rayon::ThreadPoolBuilder::new()

@@ -30,25 +30,26 @@ pub struct RenderArgs {
     /// (.glb, .gltf, .obj; a map.png of its navigable area is written too).
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// Up axis of a mesh file: y (glTF, Habitat/HM3D scans) or z.
-    #[arg(long, default_value = "y")]
-    pub mesh_up: String,
-    /// Shift a mesh file's world z by this many metres (the agent walks on z = 0).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub mesh_offset_z_m: f32,
+    /// Up axis of a mesh file: y (glTF, Habitat/HM3D scans; the default) or z.
+    #[arg(long)]
+    pub mesh_up: Option<String>,
+    /// Shift a mesh file's world z by this many metres (the agent walks on z = 0; default 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub mesh_offset_z_m: Option<f32>,
     /// Agent pose `x,y,yaw_deg` (default: a navigable point drawn from the seed, or the box
     /// house's first camera pose).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub pose: Option<String>,
     /// Height of the agent's feet, metres (a multi-storey house's upper floor or a stair tread;
-    /// the rig's mount height is added to it).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub z_m: f32,
+    /// the rig's mount height is added to it). Default 0, or for the box house's first camera
+    /// pose its eye height `z` less the rig's first camera's mount height.
+    #[arg(long, allow_hyphen_values = true)]
+    pub z_m: Option<f32>,
     /// Camera rig preset: groundingvln, vlm_ce, r2r_ce (not with --width: a single camera).
     #[arg(long, default_value = "groundingvln", conflicts_with = "width")]
     pub rig: String,
     /// Camera pitch, degrees down (groundingvln default 15; single-camera default 0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub pitch_deg: Option<f32>,
     /// A single camera of this width instead of a rig (with --height and --hfov-deg).
     #[arg(long, requires_all = ["height", "hfov_deg"])]
@@ -120,16 +121,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let rig = rig_of(&args)?;
     let noise = DepthNoise::preset(&args.depth_noise)?;
     let mesh_file = args.scene.as_ref().filter(|p| gvln_scenes::import::is_mesh_file(p));
+    if mesh_file.is_none() && (args.mesh_up.is_some() || args.mesh_offset_z_m.is_some()) {
+        anyhow::bail!("--mesh-up and --mesh-offset-z-m apply to a mesh file (--scene X.glb, .gltf, .obj) only");
+    }
     let (scene, box_pose) = match &args.scene {
         Some(path) if mesh_file.is_some() => {
-            let up_axis = match args.mesh_up.to_ascii_lowercase().as_str() {
+            let up_axis = match args.mesh_up.as_deref().unwrap_or("y").to_ascii_lowercase().as_str() {
                 "y" => UpAxis::Y,
                 "z" => UpAxis::Z,
                 other => anyhow::bail!("--mesh-up must be y or z, found {other:?}"),
             };
+            let offset_z_m = args.mesh_offset_z_m.unwrap_or(0.0);
+            anyhow::ensure!(
+                offset_z_m.is_finite(),
+                "--mesh-offset-z-m must be finite, found {offset_z_m}"
+            );
             let options = ImportOptions {
                 up_axis,
-                offset_m: [0.0, 0.0, args.mesh_offset_z_m],
+                offset_m: [0.0, 0.0, offset_z_m],
                 ..Default::default()
             };
             (gvln_scenes::import_scene_file(path, &options)?, None)
@@ -138,7 +147,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
             if BoxHouse::looks_like(&text) {
                 let bh = BoxHouse::from_json(&text)?;
-                let pose = bh.camera_poses.first().map(|p| PlanarPose::new(p.x, p.y, p.yaw_rad()));
+                let pose = bh.camera_poses.first().copied();
                 (bh.to_scene(), pose)
             } else {
                 (Scene::from_json(&text)?, None)
@@ -146,21 +155,34 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
         None => (HouseGenerator::new(HouseSpec::default())?.generate(args.seed)?, None),
     };
-    let pose = match (&args.pose, box_pose) {
+    let (pose, z_m) = match (&args.pose, box_pose) {
         (Some(s), _) => {
             let (x, y, yaw) = parse_pose(s)?;
             check_in_bounds(&scene, x, y)?;
-            PlanarPose::new(x, y, yaw)
+            (PlanarPose::new(x, y, yaw), args.z_m.unwrap_or(0.0))
         }
-        (None, Some(p)) => p,
-        (None, None) => default_pose(&scene, args.seed)?,
+        (None, Some(p)) => {
+            check_in_bounds(&scene, p.x, p.y).context("the box house's camera_poses[0]")?;
+            // the file gives the eye height; the rig adds its own mount height to the feet
+            let eye_m = rig.cameras()[0].mount().height_m;
+            (PlanarPose::new(p.x, p.y, p.yaw_rad()), args.z_m.unwrap_or(p.z - eye_m))
+        }
+        (None, None) => (default_pose(&scene, args.seed)?, args.z_m.unwrap_or(0.0)),
     };
     let renderer = Renderer::new(&scene);
     let mut obs = Observation::for_rig(&rig);
-    anyhow::ensure!(args.z_m.is_finite(), "--z-m must be finite, found {}", args.z_m);
+    anyhow::ensure!(z_m.is_finite(), "--z-m must be finite, found {z_m}");
     let mut world_from_base = pose.world_from_base();
-    world_from_base.translation.z += args.z_m;
+    world_from_base.translation.z += z_m;
     rig.render(&renderer, &world_from_base, &mut obs, &mut RenderScratch::default())?;
+    // Every camera seeing nothing at all (no surface before the far plane) means the eye is
+    // outside the scene: above its roof or below its floor (--z-m), not a view anyone wants.
+    anyhow::ensure!(
+        obs.depth_m.iter().any(|d| *d > 0.0),
+        "no surface is visible from ({}, {}) m at feet height {z_m} m: the eye is outside the scene",
+        pose.x_m,
+        pose.y_m
+    );
     noise.apply_to_observation(&rig, &mut obs, &mut Pcg64Mcg::seed_from_u64(args.seed))?;
     let (w, h) = (obs.width_px, obs.height_px);
     ensure_dir(&args.out)?;

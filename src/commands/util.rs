@@ -50,6 +50,25 @@ pub fn check_in_bounds(scene: &gvln_scenes::Scene, x: f32, y: f32) -> Result<()>
     Ok(())
 }
 
+/// Errors unless `path` can be written, checked before a long run rather than after it: opens it
+/// for appending (creating the parent directories), which changes nothing in an existing file, and
+/// removes it again if it did not exist.
+pub fn check_writable(path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        ensure_dir(dir)?;
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if !existed {
+        std::fs::remove_file(path).with_context(|| format!("cannot remove {}", path.display()))?;
+    }
+    Ok(())
+}
+
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
