@@ -322,3 +322,23 @@ fn gear_map_draws_the_reward_map_over_the_stitched_view() {
     assert_eq!((info.width, info.height), (960, 256), "the stitched groundingvln view");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// An episode file with no episodes is an error naming the file, not an empty summary.
+#[test]
+fn an_empty_episode_file_is_refused() {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("gvln-empty-episodes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("val_unseen.json.gz");
+    let mut gz = flate2::write::GzEncoder::new(std::fs::File::create(&path).unwrap(), flate2::Compression::fast());
+    gz.write_all(br#"{"episodes": []}"#).unwrap();
+    gz.finish().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_gvln"))
+        .args(["eval", "--episodes-file", path.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("has no episodes to evaluate"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

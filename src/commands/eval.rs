@@ -195,6 +195,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let set = match &args.episodes_file {
         Some(path) => {
             let (set, gt) = EpisodeSet::load_with_gt_beside(path)?;
+            if set.episodes.is_empty() {
+                bail!("{} has no episodes to evaluate", path.display());
+            }
             if gt.is_none() {
                 eprintln!(
                     "note: no ground truth beside {} (*_gt.json.gz): nDTW and SDTW use the episodes' reference paths",
