@@ -144,6 +144,32 @@ def _ground_truth_episode(env: Any, seed: int) -> dict[str, Any]:
     return dict(info)
 
 
+def test_single_env_does_not_step_past_the_episode_end(point_kw: dict[str, Any]) -> None:
+    # the batch underneath autoresets on the next step; a single env must say so instead of
+    # dropping the action and starting a new episode without reset()
+    env = gvln.PointNavEnv(**point_kw)
+    _, info = env.reset(seed=0)
+    _, _, term, _, _ = env.step(0)
+    assert term
+    with pytest.raises(gvln.InvalidInputError, match=r"call reset\(\) before step\(\)"):
+        env.step(1)
+    _, again = env.reset(seed=0)
+    assert again["episode_id"] == info["episode_id"]
+    env.step(1)
+
+
+def test_point_nav_vector_render_is_rgb_frames(point_kw: dict[str, Any]) -> None:
+    venv = gymnasium.make_vec("gvln/PointNav-v0", num_envs=2, render_mode="rgb_array", **point_kw)
+    venv.reset(seed=0)
+    frames = venv.render()
+    single = gvln.PointNavEnv(render_mode="rgb_array", **point_kw)
+    single.reset(seed=0)
+    assert frames is not None and len(frames) == 2
+    assert frames[0].dtype == np.uint8 and frames[0].shape == (64, 64, 3)
+    assert np.array_equal(frames[0], single.render())
+    venv.close()
+
+
 def test_oracle_episode_reward_and_success(nav_kw: dict[str, Any]) -> None:
     env = gvln.PointNavEnv(**{k: v for k, v in nav_kw.items() if k not in ("rig", "vocab_houses")})
     assert _ground_truth_episode(env, seed=4)["spl"] > 0

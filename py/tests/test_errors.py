@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import gvln
+import gvln.gear
 
 
 def test_tree() -> None:
@@ -30,11 +31,16 @@ def test_tree() -> None:
         ({"max_episode_steps": -1}, "max_episode_steps"),
         ({"no_such_field": 1}, "no_such_field"),
         ({"reward": {"success_bonus": "big"}}, "reward.success_bonus"),
+        # sizes that would abort on an allocation or stall construction for hours are bounded
+        ({"max_instruction_tokens": 10**12, "rig": "r2r_ce"}, r"max_instruction_tokens.*1\.\.=8192"),
+        ({"episodes_per_house": 10**6}, r"episodes_per_house.*1\.\.=10000"),
+        ({"vocab_houses": 10**9}, "vocab_houses"),
     ],
 )
 def test_config_errors(kw: dict[str, Any], field: str) -> None:
+    cls = gvln.NavEnv if "max_instruction_tokens" in kw else gvln.PointNavEnv
     with pytest.raises(gvln.ConfigError, match=field):
-        gvln.PointNavEnv(**kw)
+        cls(**kw)
 
 
 def test_action_errors(point_kw: dict[str, Any]) -> None:
@@ -115,3 +121,27 @@ def test_a_policy_returning_a_non_action_is_named(returned: Any, shown: str) -> 
 
     with pytest.raises(gvln.InvalidInputError, match=f"the policy returned {re.escape(shown)}, expected an int action"):
         gvln.evaluate(policy, episodes=1, rig="r2r_ce")
+
+
+def test_out_of_range_integers_are_config_errors(point_kw: dict[str, Any]) -> None:
+    # the core's unsigned ints would otherwise surface as builtin OverflowErrors
+    env = gvln.PointNavEnv(**point_kw)
+    with pytest.raises(gvln.ConfigError, match=r"seed = 1180591620717411303424 is outside \[0, 2\*\*64\)"):
+        env.reset(seed=2**70)
+    vec = gvln.PointNavVectorEnv(num_envs=4, **point_kw)
+    with pytest.raises(gvln.ConfigError, match=r"seed\[3\] = -4"):
+        vec.reset(seed=[1, 2, 3, -4])
+    with pytest.raises(gvln.ConfigError, match="num_threads"):
+        gvln.PointNavVectorEnv(num_envs=2, num_threads=-1, **point_kw)
+    with pytest.raises(gvln.ConfigError, match=r"num_threads must be an int in 0\.\.=1024"):
+        gvln.PointNavVectorEnv(num_envs=2, num_threads=100000, **point_kw)
+    with pytest.raises(gvln.ConfigError, match="episodes = -1"):
+        gvln.evaluate("random", episodes=-1)
+    with pytest.raises(gvln.ConfigError, match="group_size = -1"):
+        gvln.gear.advantages([1.0, 2.0], -1)
+    from gvln.sb3 import GvlnSB3VecEnv
+
+    venv = GvlnSB3VecEnv("point_nav", num_envs=2, **point_kw)
+    venv.seed(-1)
+    with pytest.raises(gvln.ConfigError, match="seed of env 0"):
+        venv.reset()

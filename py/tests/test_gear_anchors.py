@@ -176,6 +176,20 @@ def test_export_prompts_show_the_exported_current_image(live: _core.GearAnchorSe
     ga = gvln.gear.GearAnchors(1, gear_set_dir=root / "gear")
     shown = ga.reset()[0]["images"][-1]
     assert np.array_equal(shown, memory) and not np.array_equal(shown, live.image(0))
+    # image_urls: the row's image part becomes that PNG file, byte for byte, as a data URL
+    import base64
+
+    urls = gvln.gear.GearAnchors(1, gear_set_dir=root / "gear", image_urls=True).reset()[0]["messages"]
+    part = urls[0]["content"][0]
+    assert part["type"] == "image_url", part
+    prefix = "data:image/png;base64,"
+    assert part["image_url"]["url"].startswith(prefix)
+    assert base64.b64decode(part["image_url"]["url"][len(prefix) :]) == (root / "memory.png").read_bytes()
+    # a row whose image parts and files disagree is refused, not paired up wrongly
+    row["images"] = ["memory.png", "memory.png"]
+    (root / "gear_prompts.jsonl").write_text(json.dumps(row) + "\n")
+    with pytest.raises(gvln.InvalidInputError, match="1 image parts but its row lists 2"):
+        gvln.gear.GearAnchors(1, gear_set_dir=root / "gear", image_urls=True).reset()
     with pytest.raises(gvln.GvlnError, match="missing.png"):
         _core.read_png(str(root / "missing.png"))
 
@@ -195,5 +209,26 @@ def test_errors_name_the_problem(live: _core.GearAnchorSet, tmp_path: Path) -> N
         gvln.gear.GearAnchors(2, anchors=live).step([["a"]])
     with pytest.raises(gvln.ConfigError, match="exactly one"):
         gvln.gear.GearAnchors(2)
+    # env config only means something for live anchors; elsewhere it would be dropped silently
+    with pytest.raises(gvln.ConfigError, match=r"\['bogus'\] configure the envs of live_anchors"):
+        gvln.gear.GearAnchors(2, anchors=live, bogus=1)
+    # one completion per anchor has no group: its advantage would be 0 whatever it scored
+    with pytest.raises(gvln.InvalidInputError, match="at least 2 completions"):
+        gvln.gear.GearAnchors(2, anchors=live).step([["a"], ["b"]])
     with pytest.raises(gvln.GvlnError):
         _core.GearAnchorSet.open(str(tmp_path / "missing"))
+
+
+def test_callers_cannot_change_the_cached_prompts(live: _core.GearAnchorSet) -> None:
+    # a GRPO loop appends the model's reply to the prompt messages; the next batch must not see it
+    ga = gvln.gear.GearAnchors(1, anchors=live)
+    first = ga.reset()[0]
+    n = len(first["messages"])
+    first["messages"].append({"role": "assistant", "content": "x"})
+    first["messages"][0]["content"] = "changed"
+    again = ga.reset()[0]
+    assert len(again["messages"]) == n and again["messages"][0]["content"] != "changed"
+    # the images are shared, so they are read-only rather than copied on every call
+    with pytest.raises(ValueError, match="read-only"):
+        again["images"][-1][:] = 0
+    assert np.array_equal(ga.reset()[0]["images"][-1], live.image(again["anchor_index"]))

@@ -128,5 +128,16 @@ def test_bad_actions_raise_the_right_errors() -> None:
         venv.step({"kind": np.array([1, 1]), "direction": np.array([0, 0]), "point": np.zeros((2, 3), np.int64)})
     with pytest.raises(gvln.ShapeError, match="dtype float64"):
         venv.step({"kind": np.array([1.0, 1.0]), "direction": np.array([0, 0]), "point": np.zeros((2, 2), np.int64)})
+    # a cast would run kind 1.9 as TURN and a NaN point as a huge integer: floats are refused
+    with pytest.raises(gvln.ShapeError, match=r"actions\[0\]\['kind'\] must be integers, found dtype float64"):
+        venv.step([act(1) | {"kind": 1.9}, act(1)])
+    with pytest.raises(gvln.ShapeError, match="point must be integers"):
+        env.step({"kind": 0, "direction": 0, "point": np.array([np.nan, 500.0])})
+    with pytest.raises(gvln.ShapeError, match=r"unknown keys \['bogus'\]"):
+        env.step(act(0) | {"bogus": 1})
+    with pytest.raises(gvln.ShapeError, match=r"actions\[1\] has unknown keys \['bogus'\]"):
+        venv.step([act(1), act(1) | {"bogus": 1}])
+    with pytest.raises(gvln.ShapeError, match=r"lacks \['direction'\]"):
+        venv.step({"kind": np.array([1, 1]), "point": np.zeros((2, 2), np.int64)})
     with pytest.raises(gvln.ConfigError, match="executor.cell_m"):
         gvln.PixelGoalEnv(executor={"cell_m": 0.0}, **KW)

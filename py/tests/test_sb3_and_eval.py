@@ -60,6 +60,24 @@ def test_sb3_vec_env_same_step_reset() -> None:
     assert len(gt) == 1 and isinstance(gt[0], list) and gt[0][-1] == 0 and all(type(a) is int for a in gt[0])
 
 
+def test_sb3_vec_env_refuses_bad_actions() -> None:
+    venv = GvlnSB3VecEnv("point_nav", num_envs=2, **POINT_KW)
+    venv.reset()
+    # a cast would turn 0.9 into STOP
+    with pytest.raises(gvln.ShapeError, match="dtype float64"):
+        venv.step_async(np.array([0.9, 0.9]))
+    with pytest.raises(gvln.ShapeError, match=r"shape \(3,\), expected \(2,\)"):
+        venv.step_async(np.array([1, 2, 3]))
+    # a failed step leaves no actions behind for the next step_wait
+    venv.step_async(np.array([1, 9]))
+    with pytest.raises(gvln.InvalidInputError):
+        venv.step_wait()
+    with pytest.raises(gvln.InvalidInputError, match="step_wait without step_async"):
+        venv.step_wait()
+    obs, rew, dones, infos = venv.step(np.array([1, 1], dtype=np.int32))
+    assert rew.shape == (2,) and not dones.any()
+
+
 def test_ppo_smoke_point_nav(tmp_path: Path) -> None:
     venv = GvlnSB3VecEnv("point_nav", num_envs=4, num_threads=2, **POINT_KW)
     model = PPO("MultiInputPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu", verbose=0)

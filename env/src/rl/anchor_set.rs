@@ -194,7 +194,7 @@ impl AnchorSet {
         Ok(self.get(i)?.score(text, &self.gear, &self.tolerances))
     }
 
-    /// Score `completions[k]` (G outputs each, the same G for every group) at anchor
+    /// Score `completions[k]` (G >= 2 outputs each, the same G for every group) at anchor
     /// `indices[k]`, in parallel on the current rayon pool, and compute the group-relative
     /// advantages with the set's ε_A, τ_var and w_wrong.
     pub fn score_groups(&self, indices: &[usize], completions: &[Vec<String>]) -> Result<GroupScores> {
@@ -206,8 +206,12 @@ impl AnchorSet {
             )));
         }
         let g = completions.first().map_or(0, |c| c.len());
-        if g == 0 {
-            return Err(EnvError::Invalid("every group needs at least one completion".into()));
+        // one completion has no group to be relative to: its advantage would be 0 whatever it
+        // scored (gear::advantages refuses group_size 1 for the same reason)
+        if g < 2 {
+            return Err(EnvError::Invalid(format!(
+                "every group needs at least 2 completions (G >= 2: GEAR's advantages compare a group's outputs), group 0 has {g}"
+            )));
         }
         if let Some(k) = completions.iter().position(|c| c.len() != g) {
             return Err(EnvError::Invalid(format!(

@@ -296,8 +296,13 @@ fn group_advantages_match_hand_worked_values() {
     assert_eq!(s.scores[1].invalid_reason.as_ref().unwrap().code, "missing_think");
     assert!(set.score_groups(&[0], &[vec!["a".into()], vec!["b".into()]]).is_err());
     assert!(set.score_groups(&[0, 1], &[vec!["a".into()], vec![]]).is_err());
+    let m = set
+        .score_groups(&[0, 1], &[vec!["a".into()], vec!["b".into()]])
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("at least 2 completions"), "{m}");
     assert!(set
-        .score_groups(&[7], &[vec!["a".into()]])
+        .score_groups(&[7], &[vec!["a".into(), "b".into()]])
         .unwrap_err()
         .to_string()
         .contains("7"));

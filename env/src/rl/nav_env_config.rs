@@ -42,6 +42,10 @@ impl Default for RewardConfig {
     }
 }
 
+/// Most instruction tokens an observation may hold ([`NavEnvConfig::max_instruction_tokens`];
+/// RxR-CE's longest instructions are about 400 words).
+pub const MAX_INSTRUCTION_TOKENS: usize = 8192;
+
 /// Configuration of [`crate::rl::NavEnv`] and [`crate::rl::PointNavEnv`]. Plain data: check it with
 /// [`NavEnvConfig::validate`]; derived values live in [`ResolvedNavConfig`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -203,8 +207,13 @@ impl NavEnvConfig {
             }
         }
         let max_instruction_tokens = self.max_instruction_tokens.unwrap_or(default_tokens);
-        if max_instruction_tokens == 0 {
-            return Err(config_err("max_instruction_tokens", "must be > 0".into()));
+        // every env keeps a buffer of this many ids per observation: bounded so that a typo fails
+        // here rather than aborting the process on the allocation
+        if !(1..=MAX_INSTRUCTION_TOKENS).contains(&max_instruction_tokens) {
+            return Err(config_err(
+                "max_instruction_tokens",
+                format!("must be in 1..={MAX_INSTRUCTION_TOKENS}, found {max_instruction_tokens}"),
+            ));
         }
         if self.house_cache_size == 0 {
             return Err(config_err("house_cache_size", "must be >= 1".into()));
@@ -230,6 +239,16 @@ impl NavEnvConfig {
             EnvError::Config { field, reason } if field == "goal_radius_m" => config_err("success_distance_m", reason),
             e => e,
         })?;
+        // the vocabulary is built from these houses' episodes up front
+        if self.vocab_houses as u64 > gen.train_houses {
+            return Err(config_err(
+                "vocab_houses",
+                format!(
+                    "must be in 1..={} (the training houses), found {}",
+                    gen.train_houses, self.vocab_houses
+                ),
+            ));
+        }
         let in_split = match split {
             Split::Train | Split::ValSeen => gen.train_houses,
             Split::ValUnseen => gen.val_unseen_houses,

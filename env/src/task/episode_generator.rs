@@ -35,6 +35,10 @@ use crate::route::polyline;
 use crate::task::route_analysis::{room_at_height, route_facts, route_facts_3d};
 use crate::task::Split;
 
+/// Most episodes one house may hold ([`EpisodeGenConfig::episodes_per_house`]); R2R averages
+/// about 230 per scan.
+pub const MAX_EPISODES_PER_HOUSE: usize = 10_000;
+
 /// How episodes are generated. Defaults follow R2R-CE where it has a number.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -108,8 +112,16 @@ impl EpisodeGenConfig {
         if self.train_houses == 0 || self.val_unseen_houses == 0 || self.test_houses == 0 {
             return bad("train_houses/val_unseen_houses/test_houses", "must all be > 0".into());
         }
-        if self.episodes_per_house == 0 {
-            return bad("episodes_per_house", "must be > 0".into());
+        // a house's episodes are generated together when it is first visited: an absurd count
+        // would stall the first reset for hours instead of failing here
+        if !(1..=MAX_EPISODES_PER_HOUSE).contains(&self.episodes_per_house) {
+            return bad(
+                "episodes_per_house",
+                format!(
+                    "must be in 1..={MAX_EPISODES_PER_HOUSE}, found {}",
+                    self.episodes_per_house
+                ),
+            );
         }
         if !(self.min_geodesic_m.is_finite() && self.min_geodesic_m > 0.0 && self.max_geodesic_m > self.min_geodesic_m)
         {

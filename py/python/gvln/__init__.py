@@ -38,6 +38,8 @@ from gvln.envs import (
     PixelGoalVectorEnv,
     PointNavEnv,
     PointNavVectorEnv,
+    _num_threads,
+    _seed_value,
 )
 
 __all__ = [
@@ -97,6 +99,12 @@ def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
     of the generated set: a shard), ``on_episode`` (called with each episode record dict as its
     house finishes), ``return_episodes`` (return ``(summary, records)``, records in set order).
     """
+    # the core takes these as unsigned ints: a negative one would be a bare OverflowError
+    for key in ("episodes", "seed"):
+        if key in kwargs:
+            _seed_value(kwargs[key], key)
+    if "num_threads" in kwargs:
+        kwargs["num_threads"] = _num_threads(kwargs["num_threads"])
     if isinstance(policy, str):
         return _evaluate(None, policy_name=policy, **kwargs)
     return _evaluate(policy, **kwargs)

@@ -69,16 +69,62 @@ def _obs_views(core: _core.VecEnv, views: dict[str, np.ndarray]) -> dict[str, np
     return {"depth": views["depth"].reshape(n, -1), "goal": views["goal"]}
 
 
+#: Seeds are unsigned 64-bit in the core.
+_SEED_END = 2**64
+#: Most worker threads a pool takes (as ``--threads`` on the command line).
+MAX_THREADS = 1024
+
+
+def _seed_value(x: Any, what: str = "seed") -> int:
+    """``x`` as a core seed: an int (numpy integers included) in [0, 2**64); else a ``ConfigError``
+    naming it (a negative or huge int would otherwise surface as a builtin ``OverflowError``)."""
+    if isinstance(x, bool) or not isinstance(x, int | np.integer):
+        raise _core.ConfigError(f"{what} must be an int, found {x!r}")
+    v = int(x)
+    if not 0 <= v < _SEED_END:
+        raise _core.ConfigError(f"{what} = {v} is outside [0, 2**64)")
+    return v
+
+
+def _num_threads(x: Any) -> int:
+    """``num_threads``: 0 (all cores) to :data:`MAX_THREADS`; else a ``ConfigError``."""
+    if isinstance(x, bool) or not isinstance(x, int | np.integer) or not 0 <= int(x) <= MAX_THREADS:
+        raise _core.ConfigError(f"num_threads must be an int in 0..={MAX_THREADS} (0 = all cores), found {x!r}")
+    return int(x)
+
+
+def _seed_list(seed: Any, n: int) -> list[int] | None:
+    """The per-env seeds of a vector reset: None, ``seed + i`` for an int, or a list of n seeds."""
+    if seed is None:
+        return None
+    if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+        return [_seed_value(int(seed) + i, f"seed + {i}") for i in range(n)]
+    return [_seed_value(s, f"seed[{i}]") for i, s in enumerate(seed)]
+
+
 def _first_seed(seed: Any) -> int | None:
     """The seed gymnasium's ``reset`` bookkeeping gets: None, an int (numpy integers included) or the
     first of a list; anything else is a ``ConfigError`` naming it."""
     if seed is None:
         return None
     if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-        return int(seed)
+        return _seed_value(seed)
     if isinstance(seed, list | tuple | np.ndarray) and len(seed) > 0:
-        return int(seed[0])
+        return _seed_value(seed[0], "seed[0]")
     raise _core.ConfigError(f"seed must be an int, a list of ints or None, found {seed!r}")
+
+
+def _depth_frame(depth: np.ndarray, max_depth_m: float) -> np.ndarray:
+    """An ``rgb_array`` frame (uint8 HxWx3, grey) of a depth image: black near, white at the range."""
+    gray = (255.0 * np.clip(depth / max_depth_m, 0.0, 1.0)).astype(np.uint8)
+    return np.repeat(gray[..., None], 3, axis=2)
+
+
+def _check_not_over(episode_over: bool) -> None:
+    # the batch underneath autoresets on the next step (gymnasium's NEXT_STEP); a single env must
+    # not: that step's action would be dropped and a new episode begun without a reset()
+    if episode_over:
+        raise _core.InvalidInputError("the episode has ended (terminated or truncated): call reset() before step()")
 
 
 def _check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:
@@ -101,7 +147,7 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
         self.action_space = spaces.Discrete(4)  # type: ignore[assignment]
         self.vocabulary: list[str] | None = self._core.vocabulary
         self._actions = np.zeros(1, dtype=np.int64)
-        self._has_reset = False
+        self._episode_over = False
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
@@ -120,15 +166,17 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
         super().reset(seed=seed)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
-        self._core.reset(None, None if seed is None else [int(seed)])
-        self._has_reset = True
+        self._core.reset(None, None if seed is None else [_seed_value(seed)])
+        self._episode_over = False
         return self._observation(), self._info()
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        _check_not_over(self._episode_over)
         a = np.asarray(action)
         self._core.step(a.reshape(1) if a.ndim == 0 else a)
         v = self._views
         terminated, truncated = bool(v["terminated"][0]), bool(v["truncated"][0])
+        self._episode_over = terminated or truncated
         info = self._info()
         if terminated or truncated:
             info["success"] = bool(v["success"][0])
@@ -143,9 +191,7 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
             return None
         if self._core.has_rgb:
             return np.array(self._views["rgb"][0])
-        depth = self._views["depth"][0, ..., 0]
-        gray = (255.0 * np.clip(depth / self._core.max_depth_m, 0.0, 1.0)).astype(np.uint8)
-        return np.repeat(gray[..., None], 3, axis=2)
+        return _depth_frame(self._views["depth"][0, ..., 0], self._core.max_depth_m)
 
     def ground_truth_actions(self) -> list[int]:
         """The oracle's primitive actions for the current episode (ends with STOP)."""
@@ -211,7 +257,8 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
         self.copy = copy
         self.render_mode = render_mode
         self.info_level = info_level
-        self._core = _core.VecEnv(self._kind, self.num_envs, num_threads, 0, config_json(self._kind, config))
+        threads = _num_threads(num_threads)
+        self._core = _core.VecEnv(self._kind, self.num_envs, threads, 0, config_json(self._kind, config))
         self._views = self._core.views()
         self._obs = _obs_views(self._core, self._views)
         self.single_observation_space = _single_spaces(self._core)
@@ -260,13 +307,7 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
         mask = options.pop("reset_mask", None)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; only 'reset_mask' is supported")
-        seeds: list[int] | None
-        if seed is None:
-            seeds = None
-        elif isinstance(seed, int | np.integer):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = [int(s) for s in seed]
+        seeds = _seed_list(seed, self.num_envs)
         flags = self._core.reset(mask, seeds)
         return self._observation(), self._infos(*flags)
 
@@ -286,7 +327,7 @@ class GvlnVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
             return None
         if self._core.has_rgb:
             return tuple(np.array(x) for x in self._views["rgb"])
-        return tuple(np.array(x[..., 0]) for x in self._views["depth"])
+        return tuple(_depth_frame(x[..., 0], self._core.max_depth_m) for x in self._views["depth"])
 
     def close_extras(self, **kwargs: Any) -> None:
         pass
@@ -360,20 +401,53 @@ def grounded_action_space() -> spaces.Text:
     return spaces.Text(GROUNDED_MAX_TEXT, min_length=0, charset=GROUNDED_CHARSET)
 
 
+_PIXEL_KEYS = ("kind", "direction", "point")
+
+
+def _check_pixel_keys(action: dict[str, Any], where: str) -> None:
+    unknown = set(action) - set(_PIXEL_KEYS)
+    if unknown:
+        raise _core.ShapeError(
+            f"{where} has unknown keys {sorted(unknown)}; a PixelGoal action has kind, direction, point"
+        )
+
+
+def _int_part(x: Any, what: str) -> np.ndarray:
+    """``x`` as int64, refusing floats (a cast would turn kind 1.9 into TURN and NaN into a huge int)."""
+    a = np.asarray(x)
+    if a.dtype.kind not in "iu":
+        raise _core.ShapeError(f"{what} must be integers, found dtype {a.dtype}: {x!r}")
+    return a.astype(np.int64, copy=False)
+
+
 def _pixel_parts(actions: Any, n: int) -> tuple[Any, Any, Any]:
     """``(kind, direction, point)`` arrays of a batched Dict action, or of a list of n dicts."""
     if isinstance(actions, dict):
-        return actions["kind"], actions["direction"], actions["point"]
+        _check_pixel_keys(actions, "the action dict")
+        missing = set(_PIXEL_KEYS) - set(actions)
+        if missing:
+            raise _core.ShapeError(f"the batched action dict lacks {sorted(missing)}")
+        return tuple(_int_part(actions[k], k) for k in _PIXEL_KEYS)  # type: ignore[return-value]
     seq = list(actions)
     if len(seq) != n or not all(isinstance(a, dict) for a in seq):
         raise _core.ShapeError(
             f"actions must be a dict of batched arrays (kind, direction, point) or a list of {n} dicts"
         )
-    return (
-        np.array([int(a["kind"]) for a in seq], dtype=np.int64),
-        np.array([int(a.get("direction", 0)) for a in seq], dtype=np.int64),
-        np.array([np.asarray(a.get("point", (0, 0))).reshape(2) for a in seq], dtype=np.int64),
-    )
+    for i, a in enumerate(seq):
+        _check_pixel_keys(a, f"actions[{i}]")
+        if "kind" not in a:
+            raise _core.ShapeError(f"actions[{i}] lacks 'kind'")
+    kind = np.zeros(n, dtype=np.int64)
+    direction = np.zeros(n, dtype=np.int64)
+    point = np.zeros((n, 2), dtype=np.int64)
+    for i, a in enumerate(seq):
+        kind[i] = _int_part(a["kind"], f"actions[{i}]['kind']")
+        direction[i] = _int_part(a.get("direction", 0), f"actions[{i}]['direction']")
+        p = _int_part(a.get("point", (0, 0)), f"actions[{i}]['point']")
+        if p.shape != (2,):
+            raise _core.ShapeError(f"actions[{i}]['point'] has shape {p.shape}, expected (2,)")
+        point[i] = p
+    return kind, direction, point
 
 
 def _texts(actions: Any, n: int) -> list[str]:
@@ -398,6 +472,7 @@ class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
         self._obs = {k: self._views[k][0] for k in ("rgb", "depth", "instruction")}
         self.observation_space = _decision_obs_space(self._core)  # type: ignore[assignment]
         self.vocabulary: list[str] = self._core.vocabulary
+        self._episode_over = False
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._obs.items()} if self.copy else dict(self._obs)
@@ -416,16 +491,19 @@ class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
         super().reset(seed=seed)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
-        self._core.reset(None, None if seed is None else [int(seed)])
+        self._core.reset(None, None if seed is None else [_seed_value(seed)])
+        self._episode_over = False
         return self._observation(), self._info()
 
     def _step_core(self, action: Any) -> None:
         raise NotImplementedError
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        _check_not_over(self._episode_over)
         self._step_core(action)
         v = self._views
         terminated, truncated = bool(v["terminated"][0]), bool(v["truncated"][0])
+        self._episode_over = terminated or truncated
         info = self._info()
         info["decision"] = self._core.decision_info(0)
         if self._kind == "grounded":
@@ -467,15 +545,16 @@ class PixelGoalEnv(_DecisionEnvBase):
     def _step_core(self, action: Any) -> None:
         if not isinstance(action, dict):
             raise _core.ShapeError(f"a PixelGoal action is a dict with kind, direction, point; got {type(action)}")
-        missing = {"kind", "direction", "point"} - set(action)
+        missing = set(_PIXEL_KEYS) - set(action)
         if missing:
             raise _core.ShapeError(f"the action dict lacks {sorted(missing)}")
-        point = np.asarray(action["point"])
+        _check_pixel_keys(action, "the action dict")
+        point = _int_part(action["point"], "point")
         if point.shape != (2,):
             raise _core.ShapeError(f"point has shape {point.shape}, expected (2,)")
         self._core.step_pixel(
-            np.asarray([action["kind"]]).reshape(1),
-            np.asarray([action["direction"]]).reshape(1),
+            _int_part(action["kind"], "kind").reshape(1),
+            _int_part(action["direction"], "direction").reshape(1),
             point.reshape(1, 2),
         )
 
@@ -542,7 +621,7 @@ class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
         self.copy = copy
         self.render_mode = render_mode
         self._core = _core.DecisionVecEnv(
-            self._kind, self.num_envs, num_threads, 0, decision_config_json(self._kind, config)
+            self._kind, self.num_envs, _num_threads(num_threads), 0, decision_config_json(self._kind, config)
         )
         self._views = self._core.views()
         self._obs = {k: self._views[k] for k in ("rgb", "depth", "instruction")}
@@ -601,13 +680,7 @@ class DecisionVectorEnv(VectorEnv[dict[str, np.ndarray], Any, np.ndarray]):
         mask = options.pop("reset_mask", None)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; only 'reset_mask' is supported")
-        seeds: list[int] | None
-        if seed is None:
-            seeds = None
-        elif isinstance(seed, int | np.integer):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = [int(s) for s in seed]
+        seeds = _seed_list(seed, self.num_envs)
         self._core.reset(mask, seeds)
         return self._observation(), self._infos(stepped=False)
 

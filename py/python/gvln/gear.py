@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+import base64
+import copy
 import json
 import os
 import threading
@@ -174,6 +176,8 @@ def advantages(
     every output of a group is invalid or std < ``tau_var``, ``w_wrong`` when no decision of the
     group is correct, else 1; ``valid`` / ``correct`` default to all True. A 2-D ``[N, G]`` input
     keeps its shape."""
+    if isinstance(groups, bool) or not isinstance(groups, int | np.integer) or groups < 2:
+        raise _core.ConfigError(f"group_size = {groups!r} must be an int >= 2 (a group needs a spread)")
     r = np.asarray(rewards, dtype=np.float64)
     shape = r.shape
     if r.ndim == 2 and r.shape[1] != groups:
@@ -186,6 +190,22 @@ def advantages(
     c = [True] * n if correct is None else [bool(x) for x in np.asarray(correct).reshape(-1)]
     a = _core.gear_advantages(flat, v, c, int(groups), eps_a=eps_a, tau_var=tau_var, w_wrong=w_wrong)
     return np.asarray(a).reshape(shape)
+
+
+def _with_image_urls(messages: list[dict[str, Any]], files: list[Path], anchor_id: str) -> list[dict[str, Any]]:
+    """``messages`` with their ``{"type": "image"}`` parts, in order, replaced by PNG data URLs of
+    ``files`` (the export's own PNGs: no re-encoding); the counts must agree."""
+    lists = [m["content"] for m in messages if isinstance(m.get("content"), list)]
+    parts = [c for content in lists for c in content if c.get("type") == "image"]
+    if len(parts) != len(files):
+        raise _core.InvalidInputError(
+            f"anchor {anchor_id!r}: its prompt has {len(parts)} image parts but its row lists {len(files)} images"
+        )
+    for part, f in zip(parts, files, strict=True):
+        url = "data:image/png;base64," + base64.b64encode(f.read_bytes()).decode("ascii")
+        part.clear()
+        part.update({"type": "image_url", "image_url": {"url": url}})
+    return messages
 
 
 class GearAnchors:
@@ -204,7 +224,8 @@ class GearAnchors:
     placeholders), ``images`` the stitched RGB arrays (uint8 HxWx3) in the messages' order: up to 3
     context images of earlier decision steps, then the current view. GEAR-set anchors
     carry their prompt in the export's ``gear_prompts.jsonl`` (read when present), else only the
-    image.
+    image. Each call returns fresh ``messages`` (append the model's reply freely); the image arrays
+    are shared between calls and read-only.
     """
 
     def __init__(
@@ -222,6 +243,12 @@ class GearAnchors:
         given = [x is not None for x in (gear_set_dir, anchors, live_anchors)]
         if sum(given) != 1:
             raise _core.ConfigError("give exactly one of gear_set_dir, anchors and live_anchors")
+        if config and live_anchors is None:
+            # a set on disk or in memory is already built: these would be silently ignored
+            raise _core.ConfigError(
+                f"keyword arguments {sorted(config)} configure the envs of live_anchors; "
+                "with gear_set_dir or anchors they have nothing to configure"
+            )
         if num_envs < 1:
             raise _core.ConfigError(f"num_envs must be >= 1, found {num_envs}")
         from gvln.envs import decision_config_json
@@ -267,8 +294,15 @@ class GearAnchors:
 
     def _prompt(self, i: int) -> dict[str, Any]:
         p = self._prompts.get(i)
-        if p is not None:
-            return p
+        if p is None:
+            p = self._build_prompt(i)
+            for im in p["images"]:
+                im.flags.writeable = False
+            self._prompts[i] = p
+        # the cache must not see a caller's edits (a trainer appends its reply to the messages)
+        return {**p, "messages": copy.deepcopy(p["messages"]), "images": list(p["images"])}
+
+    def _build_prompt(self, i: int) -> dict[str, Any]:
         aid = self.ids[i]
         image = self.set.image(i)
         row = self._prompt_rows.get(aid)
@@ -278,7 +312,9 @@ class GearAnchors:
             # the raw frame in rgb.npy: the policy sees what the SFT and RL rows show
             image = _core.read_png(str(self._prompt_root / files[-1]))
         if row is not None:
-            messages = row.get("prompt", [])
+            messages = copy.deepcopy(row.get("prompt", []))
+            if self.image_urls and files and self._prompt_root is not None:
+                messages = _with_image_urls(messages, [self._prompt_root / f for f in files], aid)
         else:
             try:
                 messages = json.loads(self.set.prompt_json(i))
@@ -290,9 +326,7 @@ class GearAnchors:
                 if isinstance(content, list):
                     m["content"] = [{"type": "image"} if c.get("type") == "image_url" else c for c in content]
         images = [*self.set.context_images(i), image]
-        p = {"anchor_id": aid, "anchor_index": i, "messages": messages, "images": images}
-        self._prompts[i] = p
-        return p
+        return {"anchor_id": aid, "anchor_index": i, "messages": messages, "images": images}
 
     def prompts(self) -> list[dict[str, Any]]:
         """The prompts of the anchors the sub-envs hold now."""

@@ -12,7 +12,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from gvln import _core
-from gvln.envs import _obs_views, _single_spaces, config_json
+from gvln.envs import _num_threads, _obs_views, _seed_value, _single_spaces, config_json
 
 #: Per-env methods of the Rust batch that ``env_method`` forwards with the env index.
 _PER_ENV_METHODS = ("ground_truth_actions", "episode_info", "episode_metrics")
@@ -26,7 +26,7 @@ class GvlnSB3VecEnv(VecEnv):
 
     def __init__(self, kind: str = "point_nav", num_envs: int = 1, *, num_threads: int = 0, **config: Any) -> None:
         self.render_mode: str | None = None
-        self._core = _core.VecEnv(kind, int(num_envs), num_threads, 0, config_json(kind, config))
+        self._core = _core.VecEnv(kind, int(num_envs), _num_threads(num_threads), 0, config_json(kind, config))
         self._views = self._core.views()
         self._obs = _obs_views(self._core, self._views)
         self._actions: np.ndarray | None = None
@@ -42,7 +42,11 @@ class GvlnSB3VecEnv(VecEnv):
         if given:
             self._reset_options()
             raise _core.ConfigError(f"unknown reset options {given}; GvlnSB3VecEnv takes none")
-        seeds = None if all(s is None for s in self._seeds) else [int(s or 0) for s in self._seeds]
+        seeds = (
+            None
+            if all(s is None for s in self._seeds)
+            else [_seed_value(s or 0, f"seed of env {i}") for i, s in enumerate(self._seeds)]
+        )
         self._core.reset(None, seeds)
         self._reset_seeds()
         self._reset_options()
@@ -50,13 +54,19 @@ class GvlnSB3VecEnv(VecEnv):
         return self._obs_copy()
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions).reshape(self.num_envs).astype(np.int64, copy=False)
+        a = np.asarray(actions)
+        # a cast would turn 0.9 into STOP: float actions are refused, as the gymnasium envs do
+        if a.dtype.kind not in "iu":
+            raise _core.ShapeError(f"actions must be integers (Discrete(4)), found dtype {a.dtype}")
+        if a.size != self.num_envs:
+            raise _core.ShapeError(f"actions has shape {a.shape}, expected ({self.num_envs},): one per env")
+        self._actions = a.reshape(self.num_envs).astype(np.int64, copy=False)
 
     def step_wait(self) -> VecEnvStepReturn:
-        if self._actions is None:
+        actions, self._actions = self._actions, None
+        if actions is None:
             raise _core.InvalidInputError("step_wait without step_async")
-        self._core.step(self._actions)
-        self._actions = None
+        self._core.step(actions)
         v = self._views
         rewards = v["rewards"].astype(np.float32)
         terminated, truncated = v["terminated"].copy(), v["truncated"].copy()
