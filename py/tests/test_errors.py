@@ -145,3 +145,13 @@ def test_out_of_range_integers_are_config_errors(point_kw: dict[str, Any]) -> No
     venv.seed(-1)
     with pytest.raises(gvln.ConfigError, match="seed of env 0"):
         venv.reset()
+
+
+def test_non_finite_config_values_name_their_field() -> None:
+    with pytest.raises(gvln.ConfigError, match=r"nav\.success_distance_m must be finite, found nan"):
+        gvln.PointNavEnv(success_distance_m=float("nan"))
+    with pytest.raises(gvln.ConfigError, match=r"executor\.cell_m must be finite, found inf"):
+        gvln.PixelGoalEnv(executor={"cell_m": float("inf")}, houses=2)
+    # checked before the first episode runs, not after it
+    with pytest.raises(gvln.ConfigError, match="on_episode must be callable"):
+        gvln.evaluate("random", episodes=1, on_episode=5)

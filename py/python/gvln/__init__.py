@@ -103,6 +103,8 @@ def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
     for key in ("episodes", "seed"):
         if key in kwargs:
             _seed_value(kwargs[key], key)
+    if kwargs.get("on_episode") is not None and not callable(kwargs["on_episode"]):
+        raise _core.ConfigError(f"on_episode must be callable, found {kwargs['on_episode']!r}")
     if "num_threads" in kwargs:
         kwargs["num_threads"] = _num_threads(kwargs["num_threads"])
     if isinstance(policy, str):

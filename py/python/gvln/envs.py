@@ -25,14 +25,32 @@ MAX_GOAL_DISTANCE_M = 1000.0
 _POINT_NAV_CAMERA_KEYS = ("depth_width_px", "depth_height_px", "depth_hfov_rad", "depth_far_m")
 
 
+def _check_finite(value: Any, path: str) -> None:
+    """A ``ConfigError`` naming the first NaN or infinite float in a config (JSON has no such
+    numbers, so the core would only report a column of the text)."""
+    if isinstance(value, float | np.floating) and not np.isfinite(value):
+        raise _core.ConfigError(f"{path} must be finite, found {value}")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            _check_finite(v, f"{path}[{i}]")
+
+
+def _to_json(doc: dict[str, Any]) -> str:
+    _check_finite(doc, "")
+    return json.dumps(doc)
+
+
 def config_json(kind: str, config: dict[str, Any]) -> str:
     """The JSON config of the Rust env from keyword arguments (``NavEnvConfig`` fields; for
     ``point_nav`` also the depth camera fields)."""
     if kind == "point_nav":
         top = {k: config[k] for k in _POINT_NAV_CAMERA_KEYS if k in config}
         nav = {k: v for k, v in config.items() if k not in _POINT_NAV_CAMERA_KEYS}
-        return json.dumps({**top, "nav": nav})
-    return json.dumps(config)
+        return _to_json({**top, "nav": nav})
+    return _to_json(config)
 
 
 def _single_spaces(core: _core.VecEnv) -> spaces.Dict:
@@ -369,7 +387,7 @@ def decision_config_json(kind: str, config: dict[str, Any]) -> str:
     sections = _DECISION_SECTIONS if kind == "grounded" else ("executor",)
     top = {k: config[k] for k in sections if k in config}
     nav = {k: v for k, v in config.items() if k not in sections}
-    return json.dumps({**top, "nav": nav})
+    return _to_json({**top, "nav": nav})
 
 
 def _decision_obs_space(core: _core.DecisionVecEnv) -> spaces.Dict:
