@@ -349,7 +349,64 @@ fn bad_files_are_clear_errors_never_panics() {
     assert!(e.contains("no triangles"), "{e}");
     std::fs::write(&obj, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     assert!(import_obj(&obj, &ImportOptions::default()).is_err());
+    // files that are devices would be read without end: refused before any reader opens them
+    std::fs::write(&obj, "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("MTL"), "{e}");
+    let gltf_path = dir.join("zero.gltf");
+    let mut zero = doc.clone();
+    zero["buffers"] = serde_json::json!([{"byteLength": 48, "uri": "/dev/zero"}]);
+    std::fs::write(&gltf_path, serde_json::to_vec(&zero).unwrap()).unwrap();
+    let e = import_reason(import_gltf(&gltf_path, &ImportOptions::default()));
+    assert!(
+        e.contains("buffer 0 URI \"/dev/zero\"") && e.contains("not a regular file"),
+        "{e}"
+    );
+    // an indices accessor the reader cannot reach is an error, not a triangle soup
+    let mut unreadable = doc.clone();
+    unreadable["accessors"][1]["byteOffset"] = 1_000_000.into();
+    let e = import_reason(import_gltf_slice(&glb(&unreadable, &bin), &ImportOptions::default()));
+    assert!(e.contains("indices (accessor 1) cannot be read"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A node listed under two parents would be read once per path (2^40 times for 40 such nodes):
+/// glTF nodes must form a tree, and a file whose nodes do not is refused at once.
+#[test]
+fn node_graphs_that_are_not_trees_are_refused() {
+    let mut bin = Vec::new();
+    for x in [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    let mut nodes: Vec<serde_json::Value> = (0..40)
+        .map(|k| serde_json::json!({"children": [k + 1, k + 1]}))
+        .collect();
+    nodes.push(serde_json::json!({"mesh": 0}));
+    let doc = |nodes: &[serde_json::Value], roots: &[usize]| {
+        serde_json::json!({
+            "asset": {"version": "2.0"}, "scenes": [{"nodes": roots}], "nodes": nodes,
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                           "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}],
+            "buffers": [{"byteLength": 36}]
+        })
+    };
+    let e = import_reason(import_gltf_slice(
+        &glb(&doc(&nodes, &[0]), &bin),
+        &ImportOptions::default(),
+    ));
+    assert!(e.contains("node 1 has more than one parent"), "{e}");
+    // a root that is also somebody's child
+    let chain = [serde_json::json!({"children": [1]}), serde_json::json!({"mesh": 0})];
+    let e = import_reason(import_gltf_slice(
+        &glb(&doc(&chain, &[0, 1]), &bin),
+        &ImportOptions::default(),
+    ));
+    assert!(e.contains("scene root node 1 is also another node's child"), "{e}");
+    // the same chain as a tree imports
+    let s = import_gltf_slice(&glb(&doc(&chain, &[0]), &bin), &ImportOptions::default());
+    assert!(s.is_ok() || !import_reason(s).contains("parent"));
 }
 
 /// A 2x1 PNG: left texel red, right texel blue (sRGB).
@@ -560,4 +617,44 @@ fn hm3d_semantic_files_label_objects_by_vertex_colour() {
         assert!(e.contains(want), "{bad:?}: {e}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A reader panic (here the gltf crate's `unreachable!` on float indices) is an import error, and
+/// its "thread panicked at" text is not printed: the test runs the import in a child process (this
+/// test binary again) and reads what it wrote to stderr.
+#[test]
+fn reader_panics_are_errors_without_a_panic_message() {
+    let mut bin = Vec::new();
+    for x in [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 2.0] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "SCALAR"}
+        ],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 12}],
+        "buffers": [{"byteLength": 48}]
+    });
+    if std::env::var_os("GVLN_CHILD_IMPORT").is_some() {
+        let e = import_reason(import_gltf_slice(&glb(&doc, &bin), &ImportOptions::default()));
+        eprintln!("child error: {e}");
+        return;
+    }
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "reader_panics_are_errors_without_a_panic_message",
+            "--nocapture",
+        ])
+        .env("GVLN_CHILD_IMPORT", "1")
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("child error: malformed file (the reader failed:"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }

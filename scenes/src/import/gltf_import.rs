@@ -49,6 +49,8 @@ fn import_bytes(
     guarded(shown, || {
         let gltf::Gltf { document, blob } =
             gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("not a valid glTF/GLB file: {e}")))?;
+        check_uris(&document, base).map_err(err)?;
+        let parents = check_tree(&document).map_err(err)?;
         let buffers =
             gltf::import_buffers(&document, base, blob).map_err(|e| err(format!("cannot load its buffers: {e}")))?;
         let images = if document.textures().next().is_some() {
@@ -61,21 +63,20 @@ fn import_bytes(
         let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
             Some(s) => s.nodes().collect(),
             // no scene at all: every node that is nobody's child is a root
-            None => {
-                let mut child = vec![false; document.nodes().count()];
-                for n in document.nodes() {
-                    for c in n.children() {
-                        child[c.index()] = true;
-                    }
-                }
-                document.nodes().filter(|n| !child[n.index()]).collect()
-            }
+            None => document.nodes().filter(|n| parents[n.index()] == 0).collect(),
         };
+        if let Some(r) = roots.iter().find(|r| parents[r.index()] > 0) {
+            return Err(err(format!(
+                "scene root node {} is also another node's child",
+                r.index()
+            )));
+        }
         let mut stack: Vec<(gltf::Node, [[f32; 4]; 4], usize)> = roots.into_iter().map(|n| (n, IDENTITY, 0)).collect();
         let mut visited = 0usize;
         while let Some((node, parent, depth)) = stack.pop() {
             visited += 1;
-            if depth > 256 || visited > 1 << 22 {
+            // a forest (check_tree) visits each node at most once per root listing it
+            if depth > 256 || visited > parents.len() {
                 return Err(err("node hierarchy too deep or cyclic".into()));
             }
             let m = mul(&parent, &node.transform().matrix());
@@ -96,6 +97,59 @@ fn import_bytes(
         let name = options.name.clone().or(facts.name.clone()).unwrap_or(stem);
         build_scene(shown, objects.into_iter().map(|(_, o)| o).collect(), facts, name)
     })
+}
+
+/// The number of parents of every node; an error unless the nodes form a forest, as the glTF
+/// spec requires. A node listed under two parents (or twice under one) would be read once per
+/// path: a 2 KB file of 40 such nodes reaches its mesh 2^40 times.
+fn check_tree(document: &gltf::Document) -> std::result::Result<Vec<u32>, String> {
+    let mut parents = vec![0u32; document.nodes().count()];
+    for n in document.nodes() {
+        for c in n.children() {
+            parents[c.index()] += 1;
+            if parents[c.index()] > 1 {
+                return Err(format!(
+                    "node {} has more than one parent (node {} is one): glTF nodes must form a tree",
+                    c.index(),
+                    n.index()
+                ));
+            }
+        }
+    }
+    Ok(parents)
+}
+
+/// Errors unless every external buffer and image URI names a regular file: a device such as
+/// `/dev/zero` would be read without end.
+fn check_uris(document: &gltf::Document, base: Option<&Path>) -> std::result::Result<(), String> {
+    let external = |uri: &str| !uri.starts_with("data:");
+    let check = |what: String, uri: &str| -> std::result::Result<(), String> {
+        let decoded = urlencoding::decode(uri).map_err(|e| format!("{what} URI {uri:?} is not valid UTF-8: {e}"))?;
+        let path = match base {
+            Some(b) => b.join(decoded.as_ref()),
+            None => Path::new(decoded.as_ref()).to_path_buf(),
+        };
+        match std::fs::metadata(&path) {
+            Ok(m) if m.is_file() => Ok(()),
+            Ok(_) => Err(format!("{what} URI {uri:?} ({}) is not a regular file", path.display())),
+            Err(e) => Err(format!("{what} URI {uri:?} ({}): {e}", path.display())),
+        }
+    };
+    for b in document.buffers() {
+        if let gltf::buffer::Source::Uri(uri) = b.source() {
+            if external(uri) {
+                check(format!("buffer {}", b.index()), uri)?;
+            }
+        }
+    }
+    for im in document.images() {
+        if let gltf::image::Source::Uri { uri, .. } = im.source() {
+            if external(uri) {
+                check(format!("image {}", im.index()), uri)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 const IDENTITY: [[f32; 4]; 4] = [
@@ -233,9 +287,18 @@ fn read_node(
         };
         let positions_m: Vec<[f32; 3]> = pos.map(|p| options.to_world(apply(m, p))).collect();
         let n = positions_m.len();
-        let idx: Vec<u32> = match reader.read_indices() {
-            Some(i) => i.into_u32().collect(),
-            None => (0..n as u32).collect(),
+        let idx: Vec<u32> = match (reader.read_indices(), prim.indices()) {
+            (Some(i), _) => i.into_u32().collect(),
+            // the reader gives None for an accessor whose data it cannot reach, too: reading the
+            // primitive as a triangle soup instead would scramble it
+            (None, Some(a)) => {
+                return Err(err(format!(
+                    "{}: its indices (accessor {}) cannot be read from the buffers",
+                    what(),
+                    a.index()
+                )))
+            }
+            (None, None) => (0..n as u32).collect(),
         };
         if let Some(bad) = idx.iter().find(|&&i| i as usize >= n) {
             return Err(err(format!("{}: index {bad} out of range ({n} vertices)", what())));

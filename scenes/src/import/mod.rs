@@ -198,9 +198,29 @@ pub(crate) fn build_scene(
     Ok(scene)
 }
 
-/// Run a third-party reader, turning a panic inside it into an import error.
+thread_local! {
+    /// Whether this thread is inside [`guarded`], whose panics are reported as import errors.
+    static IN_GUARD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run a third-party reader, turning a panic inside it into an import error. The panic's own
+/// message ("thread panicked at ...") is not printed: the error carries it.
 pub(crate) fn guarded<T>(path: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        // panics elsewhere (other threads, or this one outside a reader) still go to the hook
+        // that was installed before
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_GUARD.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let outer = IN_GUARD.with(|g| g.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    IN_GUARD.with(|g| g.set(outer));
+    result.unwrap_or_else(|p| {
         let what = p
             .downcast_ref::<&str>()
             .map(|s| s.to_string())

@@ -32,7 +32,19 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             ignore_points: true,
             ignore_lines: true,
         };
-        let (models, materials) = tobj::load_obj(path, &load).map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
+        // tobj's own loader opens whatever `mtllib` names; a device such as /dev/zero would be
+        // read without end, so only regular files are handed to it
+        let load_mtl = |mtl: &Path| {
+            let full = base.join(mtl);
+            if !full.is_file() {
+                return Err(tobj::LoadError::OpenFileFailed);
+            }
+            tobj::load_mtl(&full)
+        };
+        let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &load, load_mtl)
+            .map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
         let names_mtl = std::fs::read_to_string(path)
             .map(|t| t.lines().any(|l| l.trim_start().starts_with("mtllib")))
             .unwrap_or(false);
@@ -41,7 +53,6 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             Err(e) if names_mtl => return Err(err(format!("cannot load its MTL file: {e}"))),
             Err(_) => Vec::new(),
         };
-        let base = path.parent().unwrap_or(Path::new("."));
         let mut textures: Vec<Option<MeshTexture>> = Vec::with_capacity(materials.len());
         for m in &materials {
             textures.push(match &m.diffuse_texture {
@@ -138,6 +149,9 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
 }
 
 fn load_texture(path: &Path) -> std::result::Result<MeshTexture, String> {
+    if !path.is_file() {
+        return Err(format!("{} is not a regular file", path.display()));
+    }
     let img = image::open(path).map_err(|e| e.to_string())?.to_rgba8();
     let (w, h) = (img.width(), img.height());
     MeshTexture::new(w, h, img.into_raw()).map_err(|e| e.to_string())

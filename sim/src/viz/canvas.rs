@@ -230,9 +230,19 @@ impl Canvas {
     /// pixels.
     pub fn draw_text(&mut self, x: i64, y: i64, text: &str, scale: u32, rgb: [u8; 3]) {
         let s = scale.max(1) as i64;
+        if y >= self.height as i64 || y + GLYPH_H as i64 * s <= 0 {
+            return;
+        }
         for (n, ch) in text.chars().enumerate() {
-            let g = glyph(ch);
             let gx = x + n as i64 * ADVANCE as i64 * s;
+            // glyphs right of the canvas are never seen: stop there (a label can be megabytes)
+            if gx >= self.width as i64 {
+                break;
+            }
+            if gx + GLYPH_W as i64 * s <= 0 {
+                continue;
+            }
+            let g = glyph(ch);
             for (col, bits) in g.iter().enumerate().take(GLYPH_W as usize) {
                 for row in 0..GLYPH_H as i64 {
                     if bits >> row & 1 == 1 {

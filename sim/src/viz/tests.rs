@@ -200,3 +200,28 @@ fn generated_house_map() {
         }
     }
 }
+
+/// Text is clipped to the canvas: glyphs past its right edge are not drawn (so a megabyte label
+/// costs no more than the ones that fit), and what is drawn is the same as for the visible prefix,
+/// also for text starting left of the canvas.
+#[test]
+fn text_beyond_the_canvas_is_clipped_not_drawn() {
+    let draw = |x: i64, text: &str| {
+        let mut c = Canvas::new(40, 12, [0, 0, 0]);
+        c.draw_text(x, 2, text, 1, [255, 255, 255]);
+        c.data().to_vec()
+    };
+    let long = format!("ABCDEFGHIJ{}", "W".repeat(4_000_000));
+    let clipped = draw(1, &long);
+    assert_eq!(clipped, draw(1, "ABCDEFGHIJ"), "only the first glyphs fit in 40 px");
+    assert!(clipped.contains(&255), "something is drawn");
+    // starting off the left edge: the glyphs that reach into the canvas are drawn, as before
+    assert_eq!(draw(-20, &long), draw(-20, "ABCDEFGHIJ"));
+    // entirely above or below: nothing
+    let mut c = Canvas::new(40, 12, [0, 0, 0]);
+    c.draw_text(0, 40, &long, 1, [255, 255, 255]);
+    assert!(c.data().iter().all(|&v| v == 0));
+    // a glyph cut by the right edge keeps its visible columns
+    assert_eq!(draw(36, "A"), draw(36, "AB"));
+    assert!(draw(36, "A").contains(&255));
+}
