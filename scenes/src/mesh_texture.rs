@@ -1,6 +1,8 @@
 //! [`MeshTexture`]: a mesh part's decoded base-colour texture (sRGB RGBA8), sampled per pixel by
 //! the renderer through the mesh's UVs.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SceneError};
@@ -19,17 +21,18 @@ pub struct MeshTexture {
     pub width_px: u32,
     /// Rows.
     pub height_px: u32,
-    /// `4 * width_px * height_px` bytes, RGBA per texel, sRGB colour.
-    pub rgba: Vec<u8>,
+    /// `4 * width_px * height_px` bytes, RGBA per texel, sRGB colour. Shared: the parts of a mesh
+    /// file that use one image hold one decoded copy of it (a clone is a reference count).
+    pub rgba: Arc<[u8]>,
 }
 
 impl MeshTexture {
     /// A texture from its size and RGBA bytes; an error unless the sizes agree and are non-zero.
-    pub fn new(width_px: u32, height_px: u32, rgba: Vec<u8>) -> Result<MeshTexture> {
+    pub fn new(width_px: u32, height_px: u32, rgba: impl Into<Arc<[u8]>>) -> Result<MeshTexture> {
         let t = MeshTexture {
             width_px,
             height_px,
-            rgba,
+            rgba: rgba.into(),
         };
         t.validate("texture")?;
         Ok(t)

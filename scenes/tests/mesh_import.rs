@@ -486,6 +486,14 @@ fn textures_are_kept_with_their_uvs() {
     // the scene survives JSON with its texture
     let back: Scene = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
     assert_eq!(back.meshes, s.meshes);
+    // parts that use one image share one decoded copy (88 KB of PNG decoded once per part was 3 GB)
+    let mut twice = doc.clone();
+    twice["nodes"] = serde_json::json!([{"name": "poster", "mesh": 0}, {"name": "poster", "mesh": 0}]);
+    twice["scenes"] = serde_json::json!([{"nodes": [0, 1]}]);
+    let s2 = import_gltf_slice(&glb(&twice, &bin), &ImportOptions::default()).unwrap();
+    let textures: Vec<&gvln_scenes::MeshTexture> = s2.meshes.iter().filter_map(|m| m.texture.as_ref()).collect();
+    assert_eq!(textures.len(), 2);
+    assert!(std::sync::Arc::ptr_eq(&textures[0].rgba, &textures[1].rgba));
 
     let dir = temp_dir("tex");
     std::fs::write(dir.join("poster.png"), &png).unwrap();
@@ -499,6 +507,14 @@ fn textures_are_kept_with_their_uvs() {
     };
     let m = &s.meshes[mesh as usize];
     assert_eq!(m.texture.as_ref(), Some(&red_blue));
+    let two = format!(
+        "{obj}o again\nv 0 0 1\nv 1 0 1\nv 0 1 1\nvt 0.1 0.9\nvt 0.2 0.9\nvt 0.3 0.9\nusemtl paper\nf 7/7 8/8 9/9\n"
+    );
+    std::fs::write(dir.join("two.obj"), two).unwrap();
+    let s2 = import_obj(dir.join("two.obj"), &ImportOptions::default()).unwrap();
+    let textures: Vec<&gvln_scenes::MeshTexture> = s2.meshes.iter().filter_map(|m| m.texture.as_ref()).collect();
+    assert_eq!(textures.len(), 2, "two objects, one material");
+    assert!(std::sync::Arc::ptr_eq(&textures[0].rgba, &textures[1].rgba));
     // by position (file y is world z): vt (0.1, 0.9) at x = 0 becomes (0.1, 0.1), vt (0.6, 0.1) at x = 2 (0.6, 0.9)
     for (p, uv) in m.positions_m.iter().zip(&m.uvs) {
         let want = match (p[0] as i32, p[2] as i32) {

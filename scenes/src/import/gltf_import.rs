@@ -194,7 +194,7 @@ fn to_texture(d: &gltf::image::Data) -> Option<MeshTexture> {
     }
     // 16-bit channels are little-endian: the high byte is the second
     let byte = |px: &[u8], c: usize| px[c * bytes_per + bytes_per - 1];
-    let rgba = d
+    let rgba: Vec<u8> = d
         .pixels
         .chunks_exact(stride)
         .take(w * h)

@@ -754,7 +754,7 @@ fn mesh_parts_take_vertex_colours_and_cull_back_faces_unless_double_sided() {
 
 /// An 8x8 texture whose texel (i, j) has red 16 + 28 i, green 16 + 28 j: every texel distinct.
 fn palette_texture() -> gvln_scenes::MeshTexture {
-    let rgba = (0..64u32)
+    let rgba: Vec<u8> = (0..64u32)
         .flat_map(|k| [(16 + 28 * (k % 8)) as u8, (16 + 28 * (k / 8)) as u8, 200, 255])
         .collect();
     gvln_scenes::MeshTexture::new(8, 8, rgba).unwrap()
