@@ -180,6 +180,11 @@ fn bad_arguments_are_clear_errors() {
         // above the roof every camera sees nothing
         (vec!["render", "--z-m", "1e30"], "the eye is outside the scene"),
         (vec!["render", "--z-m", "-5"], "the eye is outside the scene"),
+        // the OS error once, not twice (it was both the message and its source)
+        (
+            vec!["render", "--scene", "/nonexistent/x.glb"],
+            "x.glb: No such file or directory (os error 2)\n",
+        ),
         // outputs are checked before the run, not after it
         (
             vec!["eval", "--json", "/proc/gvln-x.json", "--episodes", "1"],

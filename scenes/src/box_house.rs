@@ -231,7 +231,7 @@ impl BoxHouse {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.display().to_string(),
-            source,
+            error: source,
         })?;
         Self::from_json(&text)
     }

@@ -54,13 +54,14 @@ pub enum SceneError {
         reason: String,
     },
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    // The OS error is part of the message, not also a `source()`: error chains (anyhow's `{:#}`)
+    // would print it twice.
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: String,
         /// The OS error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 

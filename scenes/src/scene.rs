@@ -434,7 +434,7 @@ impl Scene {
         }
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.display().to_string(),
-            source,
+            error: source,
         })?;
         if crate::box_house::BoxHouse::looks_like(&text) {
             return Ok(crate::box_house::BoxHouse::from_json(&text)?.to_scene());
@@ -447,7 +447,7 @@ impl Scene {
         let path = path.as_ref();
         std::fs::write(path, self.to_json()).map_err(|source| SceneError::Io {
             path: path.display().to_string(),
-            source,
+            error: source,
         })
     }
 

@@ -349,6 +349,14 @@ fn bad_files_are_clear_errors_never_panics() {
     assert!(e.contains("no triangles"), "{e}");
     std::fs::write(&obj, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     assert!(import_obj(&obj, &ImportOptions::default()).is_err());
+    // one bad vertex among good ones is named, and so is a stray far one (it would otherwise
+    // surface as a navigation grid too large for its cell size)
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e39 0 -2\nf 1 2 3\nf 2 3 4\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("vertex 3 is not finite"), "{e}");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e30 0 -2\nf 1 2 3\nf 2 3 4\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("more than 1000 m"), "{e}");
     // files that are devices would be read without end: refused before any reader opens them
     std::fs::write(&obj, "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let e = import_reason(import_obj(&obj, &ImportOptions::default()));

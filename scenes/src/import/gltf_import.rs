@@ -24,7 +24,7 @@ pub fn import_gltf(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sc
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
         path: shown.clone(),
-        source,
+        error: source,
     })?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
     import_bytes(&bytes, path.parent(), &shown, stem, options)

@@ -94,6 +94,10 @@ pub(crate) fn category_from_name(name: &str) -> Option<String> {
     Some(base.trim().to_lowercase())
 }
 
+/// Largest horizontal extent of an imported scene, metres: building scans span tens of metres,
+/// and the navigation grid (5 cm cells, at most 2^26 of them) covers about 400 m at most.
+pub const MAX_EXTENT_M: f32 = 1000.0;
+
 /// Assemble and validate the scene: ids, mesh parts, bounds.
 pub(crate) fn build_scene(
     path: &str,
@@ -136,6 +140,17 @@ pub(crate) fn build_scene(
         };
         let mut parts = Vec::new();
         for (m, material) in o.meshes {
+            if let Some((v, p)) = m
+                .positions_m
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+            {
+                return Err(err(format!(
+                    "object {k} ({:?}): vertex {v} is not finite ({p:?} m in the world frame)",
+                    o.category
+                )));
+            }
             let index = scene.meshes.len() as u32;
             let Some(part) = m.part(index, material) else { continue };
             if let Some((a, b)) = m.bounds_m() {
@@ -176,6 +191,14 @@ pub(crate) fn build_scene(
     }
     if !lo.iter().chain(&hi).all(|v| v.is_finite()) {
         return Err(err("no finite vertex".into()));
+    }
+    // a stray far vertex would otherwise surface as a navigation grid too large for its cell size
+    let (w, d) = (hi[0] - lo[0], hi[1] - lo[1]);
+    if w.max(d) > MAX_EXTENT_M {
+        return Err(err(format!(
+            "the geometry spans {w:.0} x {d:.0} m (x {} to {}, y {} to {} m in the world frame), more than {MAX_EXTENT_M} m: a vertex far from the rest, or the wrong unit or --mesh-up?",
+            lo[0], hi[0], lo[1], hi[1]
+        )));
     }
     scene.bounds_m = facts.bounds_m.unwrap_or_else(|| {
         // a hair of margin so geometry on the bounds still has grid cells around it
