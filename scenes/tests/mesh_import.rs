@@ -357,6 +357,55 @@ fn bad_files_are_clear_errors_never_panics() {
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e30 0 -2\nf 1 2 3\nf 2 3 4\n").unwrap();
     let e = import_reason(import_obj(&obj, &ImportOptions::default()));
     assert!(e.contains("more than 1000 m"), "{e}");
+    // colours outside [0, 1] are errors naming the material or vertex, not clamped
+    std::fs::write(dir.join("hot.mtl"), "newmtl hot\nKd 1e30 -5 0.5\n").unwrap();
+    std::fs::write(&obj, "mtllib hot.mtl\nusemtl hot\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(
+        e.contains("material \"hot\": Kd") && e.contains("outside [0, 1]"),
+        "{e}"
+    );
+    std::fs::write(&obj, "v 0 0 0 5 -1 0\nv 1 0 0 0 0 0\nv 0 1 0 0 0 0\nf 1 2 3\n").unwrap();
+    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    assert!(e.contains("vertex colour of vertex 0"), "{e}");
+    let mut hot = doc.clone();
+    hot["materials"] =
+        serde_json::json!([{"name": "hot", "pbrMetallicRoughness": {"baseColorFactor": [5.0, -1.0, 1.0, 1.0]}}]);
+    hot["meshes"][0]["primitives"][0]["material"] = 0.into();
+    // (without the out-of-range index of `doc`: a triangle soup of its three vertices)
+    hot["meshes"][0]["primitives"][0].as_object_mut().unwrap().remove("indices");
+    let e = import_reason(import_gltf_slice(&glb(&hot, &bin), &ImportOptions::default()));
+    assert!(e.contains("material \"hot\" has baseColorFactor"), "{e}");
+    // accessors of the wrong type are refused instead of read as floats (or panicking the reader)
+    for (k, field, value, needle) in [
+        (
+            1,
+            "componentType",
+            serde_json::json!(5126),
+            "indices (accessor 1) are F32",
+        ),
+        (
+            0,
+            "type",
+            serde_json::json!("VEC2"),
+            "POSITION (accessor 0) is F32 Vec2",
+        ),
+        (
+            0,
+            "componentType",
+            serde_json::json!(5121),
+            "POSITION (accessor 0) is U8",
+        ),
+    ] {
+        let mut bad = doc.clone();
+        bad["accessors"][k][field] = value;
+        let e = import_reason(import_gltf_slice(&glb(&bad, &bin), &ImportOptions::default()));
+        assert!(e.contains(needle), "{field}: {e}");
+    }
+    let mut past = doc.clone();
+    past["accessors"][0]["byteOffset"] = 1_000_000.into();
+    let e = import_reason(import_gltf_slice(&glb(&past, &bin), &ImportOptions::default()));
+    assert!(e.contains("POSITION (accessor 0) cannot be read"), "{e}");
     // files that are devices would be read without end: refused before any reader opens them
     std::fs::write(&obj, "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let e = import_reason(import_obj(&obj, &ImportOptions::default()));
@@ -643,7 +692,7 @@ fn hm3d_semantic_files_label_objects_by_vertex_colour() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A reader panic (here the gltf crate's `unreachable!` on float indices) is an import error, and
+/// A reader panic (here gltf-json's index out of bounds on a POSITION naming accessor 9) is an import error, and
 /// its "thread panicked at" text is not printed: the test runs the import in a child process (this
 /// test binary again) and reads what it wrote to stderr.
 #[test]
@@ -654,7 +703,7 @@ fn reader_panics_are_errors_without_a_panic_message() {
     }
     let doc = serde_json::json!({
         "asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 9}}]}],
         "accessors": [
             {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
             {"bufferView": 1, "componentType": 5126, "count": 3, "type": "SCALAR"}

@@ -99,6 +99,89 @@ fn import_bytes(
     })
 }
 
+/// Errors unless the primitive's accessors have the types the glTF spec gives them: POSITION
+/// float VEC3, indices an unsigned integer SCALAR, COLOR_0 VEC3/VEC4 float or normalized unsigned
+/// integers, each attribute as many elements as POSITION. The reader would otherwise read the
+/// bytes as the wrong type (or panic on them), and strides smaller than an element overlap.
+fn check_accessors(prim: &gltf::Primitive) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType, Dimensions};
+    let stride_ok = |a: &gltf::Accessor| match a.view().and_then(|v| v.stride()) {
+        Some(s) => s >= a.size(),
+        None => true,
+    };
+    let pos = prim.get(&gltf::Semantic::Positions);
+    if let Some(a) = &pos {
+        if a.data_type() != DataType::F32 || a.dimensions() != Dimensions::Vec3 {
+            return Err(format!(
+                "POSITION (accessor {}) is {:?} {:?}, not float VEC3",
+                a.index(),
+                a.data_type(),
+                a.dimensions()
+            ));
+        }
+    }
+    if let Some(a) = prim.indices() {
+        if !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+            || a.dimensions() != Dimensions::Scalar
+        {
+            return Err(format!(
+                "indices (accessor {}) are {:?} {:?}, not an unsigned integer SCALAR",
+                a.index(),
+                a.data_type(),
+                a.dimensions()
+            ));
+        }
+        if !stride_ok(&a) {
+            return Err(format!(
+                "indices (accessor {}) have a byte stride smaller than an element",
+                a.index()
+            ));
+        }
+    }
+    for (semantic, a) in prim.attributes() {
+        if !stride_ok(&a) {
+            return Err(format!(
+                "{semantic:?} (accessor {}) has a byte stride smaller than an element",
+                a.index()
+            ));
+        }
+        if let (Some(p), false) = (&pos, semantic == gltf::Semantic::Positions) {
+            if a.count() != p.count() {
+                return Err(format!(
+                    "{semantic:?} (accessor {}) has {} elements for {} positions",
+                    a.index(),
+                    a.count(),
+                    p.count()
+                ));
+            }
+        }
+        if semantic == gltf::Semantic::Colors(0) {
+            let float_or_norm = match a.data_type() {
+                DataType::F32 => true,
+                DataType::U8 | DataType::U16 => a.normalized(),
+                _ => false,
+            };
+            if !float_or_norm || !matches!(a.dimensions(), Dimensions::Vec3 | Dimensions::Vec4) {
+                return Err(format!(
+                    "COLOR_0 (accessor {}) is {:?} {:?}, not VEC3/VEC4 float or normalized u8/u16",
+                    a.index(),
+                    a.data_type(),
+                    a.dimensions()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `Err(the first value)` unless every value is finite and in [0, 1] (linear colour).
+pub(crate) fn check_unit(values: &[f32]) -> std::result::Result<(), f32> {
+    match values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+        Some(&v) => Err(v),
+        None => Ok(()),
+    }
+}
+
 /// The number of parents of every node; an error unless the nodes form a forest, as the glTF
 /// spec requires. A node listed under two parents (or twice under one) would be read once per
 /// path: a 2 KB file of 40 such nodes reaches its mesh 2^40 times.
@@ -281,9 +364,17 @@ fn read_node(
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
             continue;
         }
+        check_accessors(&prim).map_err(|m| err(format!("{}: {m}", what())))?;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let Some(pos) = reader.read_positions() else {
-            return Err(err(format!("{} has no POSITION attribute", what())));
+            return Err(err(match prim.get(&gltf::Semantic::Positions) {
+                Some(a) => format!(
+                    "{}: its POSITION (accessor {}) cannot be read from the buffers",
+                    what(),
+                    a.index()
+                ),
+                None => format!("{} has no POSITION attribute", what()),
+            }));
         };
         let positions_m: Vec<[f32; 3]> = pos.map(|p| options.to_world(apply(m, p))).collect();
         let n = positions_m.len();
@@ -329,9 +420,31 @@ fn read_node(
         let pbr = mat.pbr_metallic_roughness();
         let f = pbr.base_color_factor();
         let factor = [f[0], f[1], f[2]];
+        check_unit(&factor).map_err(|v| {
+            err(format!(
+                "{}: material {:?} has baseColorFactor {f:?}; colours are linear in [0, 1] (found {v})",
+                what(),
+                mat.name().unwrap_or("")
+            ))
+        })?;
         let material = Material::new(factor.map(linear_to_srgb_u8), pattern_from_name(mat.name()));
         // per-vertex linear colour: factor x COLOR_0; the texture multiplies it per pixel
         let vcol: Option<Vec<[f32; 3]>> = reader.read_colors(0).map(|c| c.into_rgb_f32().collect());
+        if let Some(vc) = &vcol {
+            if vc.len() != n {
+                return Err(err(format!(
+                    "{}: COLOR_0 has {} colours for {n} vertices",
+                    what(),
+                    vc.len()
+                )));
+            }
+            if let Some((v, c)) = vc.iter().enumerate().find(|(_, c)| check_unit(&c[..]).is_err()) {
+                return Err(err(format!(
+                    "{}: COLOR_0 of vertex {v} is {c:?}, outside [0, 1]",
+                    what()
+                )));
+            }
+        }
         let tex = pbr.base_color_texture().and_then(|info| {
             let img = info.texture().source().index();
             let t = textures.get(img)?.as_ref()?;

@@ -90,6 +90,20 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             }
             let mtl = mesh.material_id.and_then(|i| materials.get(i));
             let kd = mtl.and_then(|m| m.diffuse).unwrap_or([0.8, 0.8, 0.8]);
+            if let Err(v) = super::gltf_import::check_unit(&kd) {
+                return Err(err(format!(
+                    "material {:?}: Kd {kd:?} is outside [0, 1] (found {v})",
+                    mtl.map_or("", |m| m.name.as_str())
+                )));
+            }
+            if let Some(v) = mesh.vertex_color.iter().position(|c| !(0.0..=1.0).contains(c)) {
+                return Err(err(format!(
+                    "object {:?}: vertex colour of vertex {} is {:?}, outside [0, 1]",
+                    model.name,
+                    v / 3,
+                    mesh.vertex_color.get(v - v % 3..v - v % 3 + 3).unwrap_or(&[])
+                )));
+            }
             let material = Material::new(kd.map(linear_to_srgb_u8), Pattern::Plain);
             let tex = mesh.material_id.and_then(|i| textures.get(i)).and_then(|t| t.as_ref());
             let has_vc = mesh.vertex_color.len() == 3 * n && n > 0;
