@@ -373,7 +373,10 @@ fn bad_files_are_clear_errors_never_panics() {
         serde_json::json!([{"name": "hot", "pbrMetallicRoughness": {"baseColorFactor": [5.0, -1.0, 1.0, 1.0]}}]);
     hot["meshes"][0]["primitives"][0]["material"] = 0.into();
     // (without the out-of-range index of `doc`: a triangle soup of its three vertices)
-    hot["meshes"][0]["primitives"][0].as_object_mut().unwrap().remove("indices");
+    hot["meshes"][0]["primitives"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("indices");
     let e = import_reason(import_gltf_slice(&glb(&hot, &bin), &ImportOptions::default()));
     assert!(e.contains("material \"hot\" has baseColorFactor"), "{e}");
     // accessors of the wrong type are refused instead of read as floats (or panicking the reader)
