@@ -339,34 +339,31 @@ fn bad_files_are_clear_errors_never_panics() {
     let e = import_reason(import_scene_file(dir.join("scene.ply"), &ImportOptions::default()));
     assert!(e.contains("unknown mesh file extension"), "{e}");
     let obj = dir.join("bad.obj");
-    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
-    assert!(import_obj(&obj, &ImportOptions::default()).is_err());
-    std::fs::write(&obj, "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    // the import error of an OBJ file with this text
+    let obj_reason = |text: &str| {
+        std::fs::write(&obj, text).unwrap();
+        import_reason(import_obj(&obj, &ImportOptions::default()))
+    };
+    obj_reason("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    let e = obj_reason("mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(e.contains("MTL"), "{e}");
-    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("v 0 0 0\nv 1 0 0\n");
     assert!(e.contains("no triangles"), "{e}");
-    std::fs::write(&obj, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    assert!(import_obj(&obj, &ImportOptions::default()).is_err());
+    obj_reason("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     // one bad vertex among good ones is named, and so is a stray far one (it would otherwise
     // surface as a navigation grid too large for its cell size)
-    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e39 0 -2\nf 1 2 3\nf 2 3 4\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e39 0 -2\nf 1 2 3\nf 2 3 4\n");
     assert!(e.contains("vertex 3 is not finite"), "{e}");
-    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e30 0 -2\nf 1 2 3\nf 2 3 4\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e30 0 -2\nf 1 2 3\nf 2 3 4\n");
     assert!(e.contains("more than 1000 m"), "{e}");
     // colours outside [0, 1] are errors naming the material or vertex, not clamped
     std::fs::write(dir.join("hot.mtl"), "newmtl hot\nKd 1e30 -5 0.5\n").unwrap();
-    std::fs::write(&obj, "mtllib hot.mtl\nusemtl hot\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("mtllib hot.mtl\nusemtl hot\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(
         e.contains("material \"hot\": Kd") && e.contains("outside [0, 1]"),
         "{e}"
     );
-    std::fs::write(&obj, "v 0 0 0 5 -1 0\nv 1 0 0 0 0 0\nv 0 1 0 0 0 0\nf 1 2 3\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("v 0 0 0 5 -1 0\nv 1 0 0 0 0 0\nv 0 1 0 0 0 0\nf 1 2 3\n");
     assert!(e.contains("vertex colour of vertex 0"), "{e}");
     let mut hot = doc.clone();
     hot["materials"] =
@@ -410,8 +407,7 @@ fn bad_files_are_clear_errors_never_panics() {
     let e = import_reason(import_gltf_slice(&glb(&past, &bin), &ImportOptions::default()));
     assert!(e.contains("POSITION (accessor 0) cannot be read"), "{e}");
     // files that are devices would be read without end: refused before any reader opens them
-    std::fs::write(&obj, "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let e = import_reason(import_obj(&obj, &ImportOptions::default()));
+    let e = obj_reason("mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(e.contains("MTL"), "{e}");
     let gltf_path = dir.join("zero.gltf");
     let mut zero = doc.clone();

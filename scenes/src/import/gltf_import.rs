@@ -12,7 +12,9 @@ use std::path::Path;
 use gltf::mesh::Mode;
 use serde_json::Value;
 
-use super::{build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts};
+use super::{
+    build_scene, category_from_name, check_unit, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts,
+};
 use crate::error::{Result, SceneError};
 use crate::mesh_texture::MeshTexture;
 use crate::scene::{Material, Pattern, Scene};
@@ -172,14 +174,6 @@ fn check_accessors(prim: &gltf::Primitive) -> std::result::Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// `Err(the first value)` unless every value is finite and in [0, 1] (linear colour).
-pub(crate) fn check_unit(values: &[f32]) -> std::result::Result<(), f32> {
-    match values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
-        Some(&v) => Err(v),
-        None => Ok(()),
-    }
 }
 
 /// The number of parents of every node; an error unless the nodes form a forest, as the glTF

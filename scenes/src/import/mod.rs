@@ -256,6 +256,14 @@ pub(crate) fn guarded<T>(path: &str, f: impl FnOnce() -> Result<T>) -> Result<T>
     })
 }
 
+/// `Err(the first value)` unless every value is finite and in [0, 1] (linear colour).
+pub(crate) fn check_unit(values: &[f32]) -> std::result::Result<(), f32> {
+    match values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+        Some(&v) => Err(v),
+        None => Ok(()),
+    }
+}
+
 /// Linear [0, 1] to sRGB 8-bit.
 pub(crate) fn linear_to_srgb_u8(l: f32) -> u8 {
     let l = if l.is_nan() { 0.0 } else { l.clamp(0.0, 1.0) };

@@ -8,7 +8,9 @@
 
 use std::path::Path;
 
-use super::{build_scene, category_from_name, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts};
+use super::{
+    build_scene, category_from_name, check_unit, guarded, linear_to_srgb_u8, ImportOptions, PendingObject, SceneFacts,
+};
 use crate::error::{Result, SceneError};
 use crate::mesh_texture::MeshTexture;
 use crate::scene::{Material, Pattern, Scene};
@@ -90,18 +92,18 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             }
             let mtl = mesh.material_id.and_then(|i| materials.get(i));
             let kd = mtl.and_then(|m| m.diffuse).unwrap_or([0.8, 0.8, 0.8]);
-            if let Err(v) = super::gltf_import::check_unit(&kd) {
+            if let Err(v) = check_unit(&kd) {
                 return Err(err(format!(
                     "material {:?}: Kd {kd:?} is outside [0, 1] (found {v})",
                     mtl.map_or("", |m| m.name.as_str())
                 )));
             }
-            if let Some(v) = mesh.vertex_color.iter().position(|c| !(0.0..=1.0).contains(c)) {
+            if let Some(v) = mesh.vertex_color.chunks(3).position(|c| check_unit(c).is_err()) {
                 return Err(err(format!(
                     "object {:?}: vertex colour of vertex {} is {:?}, outside [0, 1]",
                     model.name,
-                    v / 3,
-                    mesh.vertex_color.get(v - v % 3..v - v % 3 + 3).unwrap_or(&[])
+                    v,
+                    &mesh.vertex_color[3 * v..(3 * v + 3).min(mesh.vertex_color.len())]
                 )));
             }
             let material = Material::new(kd.map(linear_to_srgb_u8), Pattern::Plain);
