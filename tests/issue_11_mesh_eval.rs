@@ -100,5 +100,11 @@ fn vlnce_episodes_on_mesh_scenes_score_like_on_the_generated_houses() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("mp3d/house"), "{err}");
+    // both places looked in are named, and the "invalid input" prefix is not repeated inside
+    assert!(
+        err.contains("nowhere/mp3d/house") && err.contains(": no file "),
+        "{err}"
+    );
+    assert_eq!(err.matches("invalid input").count(), 1, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

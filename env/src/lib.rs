@@ -17,6 +17,8 @@ pub mod protocol;
 pub mod rl;
 pub mod route;
 pub mod task;
+pub mod thread_pool;
 pub mod vlm;
 
 pub use error::{EnvError, Result};
+pub use thread_pool::{thread_pool, MAX_THREADS};

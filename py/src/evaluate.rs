@@ -619,13 +619,6 @@ fn records_to_py<'py>(py: Python<'py>, records: &[EpisodeRecord]) -> PyResult<Bo
         .cast_into::<PyList>()?)
 }
 
-fn thread_pool(num_threads: usize) -> gvln_env::Result<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(num_threads)
-        .build()
-        .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))
-}
-
 /// Evaluate `policy` on the generated episodes of `split` and return the summary dict of
 /// `gvln eval --json` (plus the per-episode records when `return_episodes`).
 #[pyfunction]
@@ -726,7 +719,7 @@ pub fn evaluate<'py>(
     let report = enter_engine(py, move || -> gvln_env::Result<EvalReport> {
         let set = args.episode_set()?;
         let evaluator = args.evaluator()?;
-        let pool = thread_pool(num_threads)?;
+        let pool = gvln_env::thread_pool(num_threads)?;
         let hook: Option<&GroupHook> = if streaming { Some(&on_group) } else { None };
         pool.install(|| run_streaming(chosen_ref, &evaluator, &set, hook))
     });
@@ -876,7 +869,7 @@ pub fn pixel_oracle_replies(
             inner: PixelOracleFactory::default(),
             log: Arc::new(Mutex::new(BTreeMap::new())),
         };
-        thread_pool(num_threads)?.install(|| evaluator.run_decisions(&set, &factory, None))?;
+        gvln_env::thread_pool(num_threads)?.install(|| evaluator.run_decisions(&set, &factory, None))?;
         let log = factory.log.lock().unwrap_or_else(|p| p.into_inner()).clone();
         Ok(log)
     })

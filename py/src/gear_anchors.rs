@@ -17,13 +17,6 @@ use crate::errors::{err, Kind};
 use crate::fork::PoolGuard;
 use crate::vec_env::parse_config;
 
-fn build_pool(num_threads: usize) -> Result<rayon::ThreadPool, EnvError> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(num_threads)
-        .build()
-        .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))
-}
-
 /// A set of GEAR anchors scored in Rust; see `gvln/_core.pyi`.
 #[pyclass(module = "gvln._core", name = "GearAnchorSet")]
 pub struct PyGearAnchorSet {
@@ -37,7 +30,7 @@ impl PyGearAnchorSet {
     fn pool(&mut self, py: Python<'_>) -> PyResult<&rayon::ThreadPool> {
         let (threads, pool) = (self.num_threads, &mut self.pool);
         self.guard.check(py, || {
-            std::mem::forget(std::mem::replace(pool, build_pool(threads)?));
+            std::mem::forget(std::mem::replace(pool, gvln_env::thread_pool(threads)?));
             Ok(())
         })?;
         Ok(&self.pool)
@@ -100,7 +93,7 @@ impl PyGearAnchorSet {
         let json = config_json.to_string();
         let (set, pool) = enter_engine(py, move || -> Result<_, EnvError> {
             let cfg: GroundedEnvConfig = parse_config(&json)?;
-            let pool = build_pool(num_threads)?;
+            let pool = gvln_env::thread_pool(num_threads)?;
             let set = pool.install(|| AnchorSet::from_live(&cfg, count, num_envs, seed))?;
             Ok((set, pool))
         })?;
@@ -120,7 +113,7 @@ impl PyGearAnchorSet {
         let json = gear_config_json.to_string();
         let (set, pool) = enter_engine(py, move || -> Result<_, EnvError> {
             let gear: GearConfig = parse_config(&json)?;
-            let pool = build_pool(num_threads)?;
+            let pool = gvln_env::thread_pool(num_threads)?;
             let set = pool.install(|| AnchorSet::open(&path, gear, Default::default()))?;
             Ok((set, pool))
         })?;

@@ -32,5 +32,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::episode_ids, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::pixel_oracle_replies, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_THREADS", gvln_env::MAX_THREADS)?;
     Ok(())
 }

@@ -195,10 +195,7 @@ pub fn bench_planners(
             ..Default::default()
         };
         let bench = PlannerBench::new(cfg)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(num_threads)
-            .build()
-            .map_err(|e| EnvError::Invalid(format!("thread pool: {e}")))?;
+        let pool = gvln_env::thread_pool(num_threads)?;
         let refs: Vec<&dyn PlannerFactory> = factories.iter().map(|f| f.as_ref() as &dyn PlannerFactory).collect();
         let report = pool.install(|| bench.run(&refs, None))?;
         serde_json::to_string(&report.to_json()).map_err(|e| EnvError::Invalid(e.to_string()))

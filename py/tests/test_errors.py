@@ -99,6 +99,24 @@ def test_evaluate_errors() -> None:
         gvln.evaluate("teleport", episodes=1)
     with pytest.raises(gvln.ConfigError, match="split"):
         gvln.evaluate("random", split="dev", episodes=1)
+    # a misspelt keyword is named, with the valid ones (was a bare TypeError from the core)
+    with pytest.raises(gvln.ConfigError, match=r"unknown keyword argument\(s\) episode, num_thread; valid: .*episodes"):
+        gvln.evaluate("random", episode=1, num_thread=1)
+
+
+def test_evaluate_keywords_are_the_cores() -> None:
+    # gvln.evaluate checks its keywords against a list of its own: it must be the core's
+    # signature, less the positional policy and the policy_name its string form sets
+    sig = gvln._core.evaluate.__text_signature__
+    names = {p.strip().split("=")[0] for p in sig.strip("()").split(",")} - {"*", "policy", "policy_name"}
+    assert names == set(gvln._EVALUATE_KWARGS), sig
+
+
+def test_thread_cap_is_the_cores() -> None:
+    assert gvln.envs.MAX_THREADS == gvln._core.MAX_THREADS == 1024
+    # the core refuses more itself, for callers of _core that skip the Python checks
+    with pytest.raises(gvln.ConfigError, match="num_threads.*at most 1024"):
+        gvln._core.evaluate(None, policy_name="random", episodes=1, num_threads=1025)
 
 
 def test_python_policy_exception_propagates() -> None:

@@ -128,6 +128,11 @@ def test_bad_actions_raise_the_right_errors() -> None:
     venv.reset(seed=0)
     with pytest.raises(gvln.ShapeError, match="2 str"):
         venv.step(["only one"])
+    # a lone surrogate cannot reach the parser: invalid input naming where, not a shape error
+    with pytest.raises(gvln.InvalidInputError, match=r"the action is not valid Unicode: .*'\\ud800' at index 7"):
+        env.step("<think>\ud800")
+    with pytest.raises(gvln.InvalidInputError, match=r"action 1 is not valid Unicode: .* at index 0"):
+        venv.step(["fine", "\udfff tail"])
     with pytest.raises(gvln.ConfigError, match="gear"):
         gvln.GroundedEnv(gear={"eps_a": -1.0}, **KW)
     with pytest.raises(gvln.ConfigError, match="no_such"):

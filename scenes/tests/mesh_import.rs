@@ -344,7 +344,42 @@ fn bad_files_are_clear_errors_never_panics() {
         std::fs::write(&obj, text).unwrap();
         import_reason(import_obj(&obj, &ImportOptions::default()))
     };
-    obj_reason("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    let e = obj_reason("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    assert!(
+        e.contains("face vertex index out of bounds") && !e.contains("line"),
+        "{e}"
+    );
+    // a line tobj cannot parse is named with its number and text (tobj gives neither)
+    for (text, want) in [
+        (
+            "v 0 0 0\nv 1 0 0\n\nv 0 x 0\nf 1 2 3\n",
+            "position parse error (line 4: `v 0 x 0`)",
+        ),
+        (
+            "v 0 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "scaling (w) by zero (line 1: `v 0 0 0 0`)",
+        ),
+        ("v 0 0 0\nv 1 0 0 1 1\nv 0 1 0\nf 1 2 3\n", "(line 2: `v 1 0 0 1 1`)"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nf 1 2 3\n",
+            "texcoord parse error (line 4: `vt 0.5`)",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0\nf 1 2 3\n",
+            "normal parse error (line 4: `vn 0 0`)",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1/2/3/4 2 3\n",
+            "face parse error (line 5: `f 1/2/3/4 2 3`)",
+        ),
+        (
+            "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 three\r\n",
+            "face parse error (line 4: `f 1 2 three`)",
+        ),
+    ] {
+        let e = obj_reason(text);
+        assert!(e.contains(want), "{text:?}: {e}");
+    }
     let e = obj_reason("mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert!(e.contains("MTL"), "{e}");
     let e = obj_reason("v 0 0 0\nv 1 0 0\n");

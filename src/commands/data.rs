@@ -100,9 +100,7 @@ fn build(args: BuildArgs) -> Result<()> {
         _ => bail!("a teacher needs both --teacher-endpoint URL and --teacher-model NAME"),
     };
     let builder = DatasetBuilder::new(cfg)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let pool = gvln_env::thread_pool(args.threads.unwrap_or(0))?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

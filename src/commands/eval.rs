@@ -217,9 +217,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             gen.generate(split, args.episodes, parse_style(&args.style)?, args.seed)?
         }
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let pool = gvln_env::thread_pool(args.threads.unwrap_or(0))?;
     let mut reports: Vec<(String, EvalReport, Evaluator)> = Vec::new();
     for (i, (name, noise)) in conditions.iter().enumerate() {
         let cfg = EvalConfig {

@@ -11,9 +11,7 @@ mod util;
 
 pub use util::ExitCode;
 
-/// Most worker threads `--threads` takes: the pool starts every thread up front, so a mistyped
-/// count (100000) would spend minutes creating threads instead of failing.
-pub const MAX_THREADS: usize = 1024;
+pub use gvln_env::MAX_THREADS;
 
 /// `--threads N`: 1..=[`MAX_THREADS`] (omit the flag for all cores; rayon would read 0 as "all"
 /// silently).

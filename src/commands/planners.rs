@@ -123,9 +123,7 @@ pub fn run(args: PlannersArgs) -> Result<()> {
         ensure_dir(dir)?;
     }
     let bench = PlannerBench::new(cfg)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let pool = gvln_env::thread_pool(args.threads.unwrap_or(0))?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

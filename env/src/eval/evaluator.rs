@@ -280,7 +280,7 @@ impl Evaluator {
                 let mut ctx = match ctx {
                     Ok(c) => c,
                     Err(e) => {
-                        let msg = format!("scene {seed}: {e}");
+                        let msg = format!("scene {seed}: {}", e.reason());
                         return idx.iter().map(|&i| (i, Err(EnvError::Invalid(msg.clone())))).collect();
                     }
                 };
@@ -321,7 +321,7 @@ impl Evaluator {
         };
         if !path.is_file() {
             return Err(EnvError::Invalid(format!(
-                "scene `{scene_id}` is neither {} nor {}",
+                "no file {} or {}",
                 dir.join(scene_id).display(),
                 path.display()
             )));

@@ -132,10 +132,7 @@ impl<E: BatchEnv> VecEnv<E> {
                 reason: format!("env {i} has a different observation spec than env 0"),
             });
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(num_threads)
-            .build()
-            .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))?;
+        let pool = crate::thread_pool(num_threads)?;
         let n = envs.len();
         let env_ids = envs.iter().map(|e| e.status().env_id as i64).collect();
         Ok(VecEnv {
@@ -187,10 +184,7 @@ impl<E: BatchEnv> VecEnv<E> {
     /// copy of the old pool has no worker threads (and whose locks may be held by threads that did
     /// not survive the fork). Call it only in such a child.
     pub fn rebuild_pool_after_fork(&mut self, num_threads: usize) -> Result<()> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(num_threads)
-            .build()
-            .map_err(|e| EnvError::Invalid(format!("cannot build the thread pool: {e}")))?;
+        let pool = crate::thread_pool(num_threads)?;
         std::mem::forget(std::mem::replace(&mut self.pool, pool));
         Ok(())
     }

@@ -39,7 +39,7 @@ from gvln.envs import (
     PointNavEnv,
     PointNavVectorEnv,
     _num_threads,
-    _seed_value,
+    _u64,
 )
 
 __all__ = [
@@ -64,6 +64,28 @@ __all__ = [
     "__version__",
     "evaluate",
 ]
+
+
+#: The keyword arguments of :func:`evaluate` (those of the core's ``evaluate`` but ``policy_name``,
+#: which the string form of ``policy`` sets).
+_EVALUATE_KWARGS = frozenset(
+    {
+        "split",
+        "episodes",
+        "seed",
+        "task",
+        "style",
+        "rig",
+        "depth_noise",
+        "num_threads",
+        "policy_kind",
+        "pose",
+        "episode_ids",
+        "return_episodes",
+        "on_episode",
+        "with_messages",
+    }
+)
 
 
 def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
@@ -99,10 +121,16 @@ def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
     of the generated set: a shard), ``on_episode`` (called with each episode record dict as its
     house finishes), ``return_episodes`` (return ``(summary, records)``, records in set order).
     """
+    unknown = sorted(set(kwargs) - _EVALUATE_KWARGS)
+    if unknown:
+        raise _core.ConfigError(
+            f"evaluate() got unknown keyword argument(s) {', '.join(unknown)}; "
+            f"valid: {', '.join(sorted(_EVALUATE_KWARGS))}"
+        )
     # the core takes these as unsigned ints: a negative one would be a bare OverflowError
     for key in ("episodes", "seed"):
         if key in kwargs:
-            _seed_value(kwargs[key], key)
+            _u64(kwargs[key], key)
     if kwargs.get("on_episode") is not None and not callable(kwargs["on_episode"]):
         raise _core.ConfigError(f"on_episode must be callable, found {kwargs['on_episode']!r}")
     if "num_threads" in kwargs:

@@ -16,6 +16,7 @@ __all__ = [
     "SimulationError",
     "VecEnv",
     "__version__",
+    "MAX_THREADS",
     "evaluate",
     "episode_ids",
     "pixel_oracle_replies",
@@ -30,6 +31,8 @@ __all__ = [
 ]
 
 __version__: str
+#: Most worker threads a pool takes (``num_threads``, ``--threads``); more is a ``ConfigError``.
+MAX_THREADS: int
 
 class GvlnError(Exception):
     """Root of every error raised by gvln."""

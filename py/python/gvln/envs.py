@@ -89,13 +89,14 @@ def _obs_views(core: _core.VecEnv, views: dict[str, np.ndarray]) -> dict[str, np
 
 #: Seeds are unsigned 64-bit in the core.
 _SEED_END = 2**64
-#: Most worker threads a pool takes (as ``--threads`` on the command line).
-MAX_THREADS = 1024
+#: Most worker threads a pool takes (as ``--threads`` on the command line; the core's constant).
+MAX_THREADS: int = _core.MAX_THREADS
 
 
-def _seed_value(x: Any, what: str = "seed") -> int:
-    """``x`` as a core seed: an int (numpy integers included) in [0, 2**64); else a ``ConfigError``
-    naming it (a negative or huge int would otherwise surface as a builtin ``OverflowError``)."""
+def _u64(x: Any, what: str = "seed") -> int:
+    """``x`` as a core unsigned 64-bit argument (a seed, a count): an int (numpy integers included)
+    in [0, 2**64); else a ``ConfigError`` naming it (a negative or huge int would otherwise surface
+    as a builtin ``OverflowError``)."""
     if isinstance(x, bool) or not isinstance(x, int | np.integer):
         raise _core.ConfigError(f"{what} must be an int, found {x!r}")
     v = int(x)
@@ -116,8 +117,8 @@ def _seed_list(seed: Any, n: int) -> list[int] | None:
     if seed is None:
         return None
     if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-        return [_seed_value(int(seed) + i, f"seed + {i}") for i in range(n)]
-    return [_seed_value(s, f"seed[{i}]") for i, s in enumerate(seed)]
+        return [_u64(int(seed) + i, f"seed + {i}") for i in range(n)]
+    return [_u64(s, f"seed[{i}]") for i, s in enumerate(seed)]
 
 
 def _first_seed(seed: Any) -> int | None:
@@ -126,9 +127,9 @@ def _first_seed(seed: Any) -> int | None:
     if seed is None:
         return None
     if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-        return _seed_value(seed)
+        return _u64(seed)
     if isinstance(seed, list | tuple | np.ndarray) and len(seed) > 0:
-        return _seed_value(seed[0], "seed[0]")
+        return _u64(seed[0], "seed[0]")
     raise _core.ConfigError(f"seed must be an int, a list of ints or None, found {seed!r}")
 
 
@@ -184,7 +185,7 @@ class _GvlnEnvBase(gymnasium.Env[dict[str, np.ndarray], np.int64]):
         super().reset(seed=seed)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
-        self._core.reset(None, None if seed is None else [_seed_value(seed)])
+        self._core.reset(None, None if seed is None else [_u64(seed)])
         self._episode_over = False
         return self._observation(), self._info()
 
@@ -468,13 +469,25 @@ def _pixel_parts(actions: Any, n: int) -> tuple[Any, Any, Any]:
     return kind, direction, point
 
 
+def _utf8(text: str, what: str) -> str:
+    """``text`` if it can cross into the core (valid Unicode); a lone surrogate, which no tokenizer
+    decodes to, is an ``InvalidInputError`` naming its position (not a shape error)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as e:
+        raise _core.InvalidInputError(
+            f"{what} is not valid Unicode: {e.reason} {text[e.start : e.end]!r} at index {e.start}"
+        ) from None
+    return text
+
+
 def _texts(actions: Any, n: int) -> list[str]:
     if isinstance(actions, str):
         actions = [actions]
     seq = list(actions)
     if len(seq) != n or not all(isinstance(t, str) for t in seq):
         raise _core.ShapeError(f"actions must be a sequence of {n} str (one model output per env)")
-    return seq
+    return [_utf8(t, f"action {i}") for i, t in enumerate(seq)]
 
 
 class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
@@ -509,7 +522,7 @@ class _DecisionEnvBase(gymnasium.Env[dict[str, np.ndarray], Any]):
         super().reset(seed=seed)
         if options:
             raise _core.ConfigError(f"unknown reset options {sorted(options)}; this env takes none")
-        self._core.reset(None, None if seed is None else [_seed_value(seed)])
+        self._core.reset(None, None if seed is None else [_u64(seed)])
         self._episode_over = False
         return self._observation(), self._info()
 
@@ -599,7 +612,7 @@ class GroundedEnv(_DecisionEnvBase):
     def _step_core(self, action: Any) -> None:
         if not isinstance(action, str):
             raise _core.ShapeError(f"a Grounded action is the model's text (str), got {type(action).__name__}")
-        self._core.step_text([action])
+        self._core.step_text([_utf8(action, "the action")])
 
     def prompt(self) -> list[dict[str, Any]]:
         """The OpenAI chat messages of the current decision (the stitched image as a PNG data URL)."""

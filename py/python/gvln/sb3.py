@@ -12,7 +12,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from gvln import _core
-from gvln.envs import _num_threads, _obs_views, _seed_value, _single_spaces, config_json
+from gvln.envs import _num_threads, _obs_views, _u64, _single_spaces, config_json
 
 #: Per-env methods of the Rust batch that ``env_method`` forwards with the env index.
 _PER_ENV_METHODS = ("ground_truth_actions", "episode_info", "episode_metrics")
@@ -45,7 +45,7 @@ class GvlnSB3VecEnv(VecEnv):
         seeds = (
             None
             if all(s is None for s in self._seeds)
-            else [_seed_value(s or 0, f"seed of env {i}") for i, s in enumerate(self._seeds)]
+            else [_u64(s or 0, f"seed of env {i}") for i, s in enumerate(self._seeds)]
         )
         self._core.reset(None, seeds)
         self._reset_seeds()

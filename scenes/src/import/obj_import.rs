@@ -46,7 +46,7 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             tobj::load_mtl(&full)
         };
         let (models, materials) = tobj::load_obj_buf(&mut std::io::BufReader::new(file), &load, load_mtl)
-            .map_err(|e| err(format!("not a valid OBJ file: {e}")))?;
+            .map_err(|e| err(format!("not a valid OBJ file: {e}{}", error_line(path, &e))))?;
         let names_mtl = std::fs::read_to_string(path)
             .map(|t| t.lines().any(|l| l.trim_start().starts_with("mtllib")))
             .unwrap_or(false);
@@ -162,6 +162,52 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             options.name.clone().unwrap_or(stem),
         )
     })
+}
+
+/// `" (line N: `text`)"` for the line of `path` that a per-line tobj parse error `e` comes from,
+/// found by tobj's own rules for that directive (the first line breaking them is where tobj
+/// stopped); `""` for errors that are not tied to one line (out-of-range indices are checked
+/// when an object ends).
+fn error_line(path: &Path, e: &tobj::LoadError) -> String {
+    use tobj::LoadError as E;
+    let Ok(bytes) = std::fs::read(path) else {
+        return String::new();
+    };
+    let text = String::from_utf8_lossy(&bytes);
+    let float = |w: &str| w.parse::<f32>().is_ok(); // tobj's `Float`
+                                                    // at least n leading floats (tobj reads exactly n, then looks at what follows)
+    let floats = |w: &[&str], n: usize| w.len() >= n && w[..n].iter().all(|x| float(x));
+    let bad = |words: &[&str]| -> Option<E> {
+        let (&first, rest) = words.split_first()?;
+        match first {
+            "v" if !floats(rest, 3) => Some(E::PositionParseError),
+            "v" => match &rest[3..] {
+                [] | [_, _, _] => None,
+                [w] if !float(w) => Some(E::PositionParseError),
+                [w] if w.parse::<f32>() == Ok(0.0) => Some(E::ScalingByZeroError),
+                [_] => None,
+                _ => Some(E::ColorParseError),
+            },
+            "vt" if !floats(rest, 2) => Some(E::TexcoordParseError),
+            "vn" if !floats(rest, 3) => Some(E::NormalParseError),
+            "f" | "l" => rest
+                .iter()
+                .any(|v| {
+                    let parts: Vec<&str> = v.split('/').collect();
+                    parts.len() > 3 || parts.iter().any(|p| !p.is_empty() && p.parse::<isize>().is_err())
+                })
+                .then_some(E::FaceParseError),
+            _ => None,
+        }
+    };
+    for (i, line) in text.lines().enumerate() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if bad(&words).as_ref() == Some(e) {
+            let shown: String = line.trim().chars().take(80).collect();
+            return format!(" (line {}: `{shown}`)", i + 1);
+        }
+    }
+    String::new()
 }
 
 fn load_texture(path: &Path) -> std::result::Result<MeshTexture, String> {
