@@ -148,10 +148,14 @@ pub struct AnchorFacts {
     pub remaining_subtasks: Vec<String>,
     /// Checklist of the current subtask (2-3 landmarks or turns; empty without subtasks).
     pub checklist: Vec<String>,
-    /// The next instruction landmark: the first checklist item of the current subtask that does not
-    /// name a turn (`left`, `right`, `turn`, `around`) while the subtask is unfinished
-    /// (`subtask_progress < 1`), else the first such item of the next subtask; `None` when neither has
-    /// one.
+    /// How many leading checklist items are done: all once the subtask is finished
+    /// (`subtask_progress` = 1); before that, every item up to the last turn item whose executed
+    /// turn (matched in order to the measured turn runs of the subtask, by sense) has ended.
+    #[serde(default)]
+    pub checklist_done: usize,
+    /// The next instruction landmark: the first checklist item after the done ones that does not
+    /// name a turn (`left`, `right`, `turn`, `around`), else the first such item of the next
+    /// subtask; `None` when neither has one.
     pub next_landmark: Option<String>,
     /// Fraction of the current subtask's executed stretch done at this anchor, in `[0, 1]`.
     pub subtask_progress: f32,

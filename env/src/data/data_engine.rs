@@ -26,10 +26,11 @@ use super::replay::closest_approaches;
 use super::{
     AnchorCandidate, AnchorFacts, AnchorKind, AnchorRecord, AnchorSelector, DataEngineConfig, DropReason,
     EntityTracker, LabelAssembler, ObservationPool, PixelTarget, Replay, ReplayCommand, ReplayedEpisode,
-    RouteResampler, TrackerParams,
+    RouteResampler, TrackerParams, TurnRun,
 };
 use crate::episode::{Episode, EpisodeSet, GroundTruth};
 use crate::error::{EnvError, Result};
+use crate::instruction::Turn;
 use crate::protocol::{nu, Action, MotionSummary, Target};
 use crate::task::{mix, EpisodeGenerator, HouseContext, Split};
 
@@ -289,8 +290,13 @@ impl DataEngine {
             } else {
                 1.0
             };
+            let checklist_done = if progress < 1.0 {
+                executed_checklist_items(&checklist, &turns, (seg_start, seg_end), c.step)
+            } else {
+                checklist.len()
+            };
             let landmark = |items: &[String]| items.iter().find(|t| !names_turn_word(t)).cloned();
-            let next_landmark = if progress < 1.0 { landmark(&checklist) } else { None }
+            let next_landmark = landmark(&checklist[checklist_done..])
                 .or_else(|| subtasks.get(k + 1).and_then(|s| landmark(&s.checklist)));
             let (target_distance_m, target_world_m) = match prov {
                 Provisional::Move(t) => (Some(t.distance_m), Some(t.world_m)),
@@ -309,6 +315,7 @@ impl DataEngine {
                 completed_subtasks: (0..k).map(subtask_text).collect(),
                 remaining_subtasks: (k + 1..labels.subtask_count()).map(subtask_text).collect(),
                 checklist,
+                checklist_done,
                 next_landmark,
                 subtask_progress: progress,
                 turn_executed_rad: (c.kind == AnchorKind::PostTurn).then_some(c.turn_rad).flatten(),
@@ -551,6 +558,52 @@ impl DataEngine {
 }
 
 /// Whether a checklist item names a turn rather than a landmark.
+/// How many leading items of a subtask's `checklist` are done at `step`, from the executed turns:
+/// the turn items, in order, are matched to the executed turn runs overlapping the subtask's
+/// `segment` (steps) whose sense they name (left, right, around; a bare "turn" takes any), and
+/// every item up to the last turn item whose run has ended by `step` is done (the checklist is in
+/// route order, so the landmarks before an executed turn were passed). With no executed turn item
+/// nothing is counted done: a pre-turn anchor does not report the turn it is about to make, and a
+/// post-turn anchor reports the one it made (paper: turn boundaries from the measured rotations).
+fn executed_checklist_items(checklist: &[String], turns: &[TurnRun], segment: (usize, usize), step: usize) -> usize {
+    let runs: Vec<&TurnRun> = turns
+        .iter()
+        .filter(|r| r.end_step > segment.0 && r.start_step < segment.1)
+        .filter(|r| Turn::from_heading_change(r.rotation_rad) != Turn::Straight)
+        .collect();
+    let (mut next, mut done) = (0, 0);
+    for (j, item) in checklist.iter().enumerate() {
+        let words: Vec<String> = nu(item)
+            .split(|c: char| !c.is_alphanumeric())
+            .map(str::to_owned)
+            .collect();
+        let has = |w: &str| words.iter().any(|x| x == w);
+        let fits = |r: &TurnRun| {
+            if has("around") {
+                Turn::from_heading_change(r.rotation_rad) == Turn::Around
+            } else if has("left") {
+                r.rotation_rad > 0.0
+            } else if has("right") {
+                r.rotation_rad < 0.0
+            } else {
+                true
+            }
+        };
+        if !names_turn_word(item) {
+            continue;
+        }
+        while next < runs.len() && !fits(runs[next]) {
+            next += 1;
+        }
+        let Some(run) = runs.get(next) else { break };
+        if run.end_step <= step {
+            done = j + 1;
+        }
+        next += 1;
+    }
+    done
+}
+
 fn names_turn_word(t: &str) -> bool {
     nu(t)
         .split(|c: char| !c.is_alphanumeric())
@@ -659,5 +712,59 @@ impl<'r> FrameCache<'r> {
     fn take(&mut self, step: usize) -> Result<Observation> {
         self.get(step)?;
         Ok(self.frames.remove(&step).expect("just rendered"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(start_step: usize, end_step: usize, deg: f32) -> TurnRun {
+        TurnRun {
+            start_step,
+            end_step,
+            rotation_rad: deg.to_radians(),
+        }
+    }
+
+    fn items(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn checklist_items_are_done_once_their_turn_has_been_executed() {
+        // "exit the bedroom, turn around, enter the kitchen": the about-turn runs over steps 10-22
+        let c = items(&["exit the bedroom", "turn around", "enter the kitchen"]);
+        let turns = [run(10, 22, 178.0)];
+        let done = |step| executed_checklist_items(&c, &turns, (0, 50), step);
+        assert_eq!((done(5), done(10), done(21)), (0, 0, 0), "not yet turned");
+        assert_eq!((done(22), done(40)), (2, 2), "turned: the exit before it is passed too");
+        // a 40° right swing matches "bear right", the 95° one "turn right"
+        let c = items(&["bear right", "turn right", "enter the bathroom"]);
+        let turns = [run(5, 7, -40.0), run(20, 26, -95.0)];
+        let done = |step| executed_checklist_items(&c, &turns, (0, 50), step);
+        assert_eq!((done(4), done(7), done(20), done(26)), (0, 1, 1, 2));
+        // without the swing, "bear right" takes the big turn and "turn right" has none left
+        let done = |step| executed_checklist_items(&c, &turns[1..], (0, 50), step);
+        assert_eq!((done(20), done(26)), (0, 1));
+        // a turn of the other sense, a turn outside the subtask, a 10° wobble: nothing done
+        let c = items(&["turn left", "sofa"]);
+        for (turns, seg) in [
+            ([run(3, 6, -90.0)], (0, 50)),
+            ([run(3, 6, 90.0)], (10, 50)),
+            ([run(13, 14, 10.0)], (10, 50)),
+        ] {
+            assert_eq!(executed_checklist_items(&c, &turns, seg, 40), 0, "{turns:?} {seg:?}");
+        }
+        // an about-turn item wants at least 150°; a bare "turn" takes any sense
+        let turns = [run(3, 6, 90.0)];
+        assert_eq!(
+            executed_checklist_items(&items(&["turn around"]), &turns, (0, 50), 40),
+            0
+        );
+        assert_eq!(
+            executed_checklist_items(&items(&["turn", "door"]), &turns, (0, 50), 40),
+            1
+        );
     }
 }

@@ -181,12 +181,7 @@ pub fn verbal_facts(record: &AnchorRecord, remembered: &[String]) -> VerbalFacts
     let mut subtasks = f.completed_subtasks.clone();
     subtasks.push(record.subtask.clone());
     subtasks.extend(f.remaining_subtasks.iter().cloned());
-    // Checklist items before the next landmark are done; without one in this checklist, all are.
-    let split = f
-        .next_landmark
-        .as_ref()
-        .and_then(|l| f.checklist.iter().position(|c| nu(c) == nu(l)))
-        .unwrap_or(f.checklist.len());
+    let split = f.checklist_done.min(f.checklist.len());
     VerbalFacts {
         motion: record.motion_since_previous.unwrap_or(MotionSummary {
             distance_m: 0.0,

@@ -35,6 +35,7 @@ fn facts() -> AnchorFacts {
         completed_subtasks: vec![],
         remaining_subtasks: vec![],
         checklist: vec!["sofa".into(), "door".into()],
+        checklist_done: 0,
         next_landmark: Some("door".into()),
         subtask_progress: 0.5,
         turn_executed_rad: None,

@@ -580,3 +580,44 @@ fn exported_pngs_of_renders_are_the_png_crates_files() {
     }
     assert!(n >= 10, "only {n} frames");
 }
+
+/// A turn the checklist reports done has been executed: every done item naming left or right has
+/// an executed turn of that sense (at least 20°, the instruction writer's smallest) ending by the
+/// anchor, and a pre-turn anchor never reports its own upcoming turn done unless an earlier turn of
+/// that sense ended (the verbalizer's "Done so far" must not contradict the TURN label).
+#[test]
+fn done_checklist_turns_were_executed() {
+    let mut checked = 0;
+    for r in shared_replays() {
+        let runs = AnchorSelector::turn_runs(&r.poses, &r.actions);
+        for a in &r.anchors {
+            let f = &a.facts;
+            assert!(f.checklist_done <= f.checklist.len());
+            if f.subtask_progress >= 1.0 {
+                assert_eq!(f.checklist_done, f.checklist.len());
+                continue;
+            }
+            for item in &f.checklist[..f.checklist_done] {
+                let words: Vec<&str> = item.split(' ').collect();
+                let sense = if words.contains(&"left") {
+                    1.0
+                } else if words.contains(&"right") {
+                    -1.0
+                } else {
+                    continue;
+                };
+                checked += 1;
+                assert!(
+                    runs.iter()
+                        .any(|t| t.end_step <= a.step && t.rotation_rad * sense >= 20f32.to_radians()),
+                    "{} anchor {} ({:?}): {item:?} done without an executed turn; runs {runs:?}",
+                    a.episode_id,
+                    a.index,
+                    a.kind
+                );
+            }
+        }
+    }
+    // the episodes must exercise the rule
+    assert!(checked >= 1, "no done turn item in the shared replays");
+}

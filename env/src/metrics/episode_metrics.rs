@@ -13,7 +13,8 @@ use crate::error::{EnvError, Result};
 pub struct EpisodeMetrics {
     /// Navigation error: geodesic distance to the goal at the end.
     pub ne_m: f64,
-    /// Oracle success: the geodesic distance was below the success distance at some position.
+    /// Oracle success: the geodesic distance was below the success distance at some position
+    /// after an action.
     pub os: bool,
     /// Success: STOP was called and the final geodesic distance is below the success distance
     /// (strict `<`; a timeout is a failure even inside it).
@@ -34,7 +35,7 @@ pub struct EpisodeMetrics {
     pub decisions: u32,
     /// Geodesic distance to the goal at reset (SPL's `d0`).
     pub d0_m: f64,
-    /// Oracle navigation error: the smallest geodesic distance to the goal along the path.
+    /// Oracle navigation error: the smallest geodesic distance to the goal after an action.
     pub oracle_ne_m: f64,
     /// Whether the episode ended by STOP.
     pub stop_called: bool,
@@ -57,8 +58,11 @@ fn f64x3(p: &[f32; 3]) -> [f64; 3] {
 /// non-finite or negative geodesic value (naming the step index — an unreachable goal is an
 /// episode-generation error, not a metric).
 ///
-/// Conventions: positions are appended to the nDTW path only when they differ from the previous
-/// one (VLN-CE), DTW uses euclidean distance, and SPL is 1 when success, `d0 = 0` and `TL = 0`
+/// Conventions (VLN-CE's `habitat_extensions/measures.py`): oracle success, oracle navigation
+/// error and the nDTW path use the positions after each action, not the reset position (VLN-CE
+/// measures nothing at reset: a first FORWARD leaves the start out of the path, a first turn keeps
+/// it as the position after the turn); positions are appended to the nDTW path only when they
+/// differ from the previous one; DTW uses euclidean distance; and SPL is 1 when success, `d0 = 0` and `TL = 0`
 /// (the limit of `d0 / max(d0, TL)` for an optimal zero-length path; habitat would divide 0 by 0).
 ///
 /// ```
@@ -118,10 +122,14 @@ pub fn episode_metrics(
         }
         geo.push(f64::from(g));
     }
+    // VLN-CE's oracle measures and its nDTW path update after every action and measure nothing at
+    // reset, so the reset position counts only through the positions equal to it (after a turn or a
+    // blocked step); a trace with no action keeps it so the values stay finite.
+    let measured = if pos.len() > 1 { 1 } else { 0 };
     let d0 = geo[0];
     let ne = *geo.last().expect("non-empty");
-    let oracle_ne = geo.iter().copied().fold(f64::INFINITY, f64::min);
-    let os = geo.iter().any(|&g| g < sd);
+    let oracle_ne = geo[measured..].iter().copied().fold(f64::INFINITY, f64::min);
+    let os = geo[measured..].iter().any(|&g| g < sd);
     let success = trace.stop_called && ne < sd;
 
     let tl: f64 = pos.windows(2).map(|w| euclidean(&f64x3(&w[0]), &f64x3(&w[1]))).sum();
@@ -133,7 +141,7 @@ pub fn episode_metrics(
 
     let mut path: Vec<[f64; 3]> = Vec::with_capacity(pos.len());
     let mut last: Option<[f32; 3]> = None;
-    for p in pos {
+    for p in &pos[measured..] {
         if last != Some(*p) {
             path.push(f64x3(p));
             last = Some(*p);

@@ -10,7 +10,8 @@ pub struct EpisodeTrace<'a> {
     pub stop_called: bool,
     /// Number of primitive steps the simulator reported as collisions.
     pub collisions: u32,
-    /// Number of high-level policy decisions (VLM calls); 0 for primitive-action policies.
+    /// Number of policy decisions (VLM calls for a grounded policy; one per primitive step for a
+    /// primitive-action policy, which decides every action).
     pub decisions: u32,
     /// The dense ground-truth trajectory (`_gt.json.gz` `locations`, world frame) nDTW compares to.
     pub reference_locations_m: &'a [[f32; 3]],

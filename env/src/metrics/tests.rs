@@ -110,7 +110,9 @@ fn spl_uses_geodesic_d0_and_euclidean_path() {
 fn identical_path_ndtw_is_one_and_turns_do_not_count() {
     let reference = straight_reference();
     // follow the reference exactly, with turns (repeated positions) sprinkled in
+    // (a first turn keeps the start in the path, as the position after it)
     let mut w = Walker::new([0.0; 3]);
+    w.turn(1);
     for _ in 0..8 {
         w.forward(5, [1.0, 0.0, 0.0]).turn(2);
     }
@@ -132,7 +134,14 @@ fn identical_path_ndtw_is_one_and_turns_do_not_count() {
 #[test]
 fn ilharco_example_through_episode_metrics() {
     // r4r dtw.py doctest on unit-spaced points: DTW 3.0, nDTW = exp(-3 / (4 * 3.0)) = 0.7788
-    let pred = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
+    // (reset at the origin, then a turn there: the origin is the path's first point)
+    let pred = [
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [3.0, 0.0, 0.0],
+    ];
     let reference = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0], [3.0, 2.0, 0.0]];
     for mode in [NdtwMode::Exact, NdtwMode::FastDtw] {
         let cfg = MetricsConfig {
@@ -142,6 +151,36 @@ fn ilharco_example_through_episode_metrics() {
         let m = episode_metrics(&trace(&pred, false, &reference), &open_floor, &cfg).unwrap();
         assert!((m.ndtw - 0.778_800_783_071_404_9).abs() < 1e-9, "{mode:?}: {}", m.ndtw);
     }
+}
+
+#[test]
+fn the_reset_position_is_not_measured() {
+    // VLN-CE measures after each action only. Reset at x = 0, 2.5 m from a goal at x = -2.5, then
+    // FORWARD to x = 1 (3.5 m away) and STOP there: the path is [1] alone, so DTW against the
+    // reference [0, 1] is |1 - 0| + |1 - 1| = 1 and nDTW = exp(-1 / (2 * 3)); the start's 2.5 m is
+    // below the 3 m success distance, but no measured position is, so OS is false and the oracle
+    // error is 3.5 m
+    let goal_x = -2.5f32;
+    let geo = move |p: [f32; 3]| (p[0] - goal_x).abs();
+    let pos = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+    let m = episode_metrics(
+        &trace(&pos, true, &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+        &geo,
+        &MetricsConfig::default(),
+    )
+    .unwrap();
+    assert!((m.ndtw - (-1.0f64 / 6.0).exp()).abs() < 1e-12, "{}", m.ndtw);
+    assert!(!m.os && !m.success);
+    assert_eq!((m.oracle_ne_m, m.d0_m, m.ne_m), (3.5, 2.5, 3.5));
+    // a turn first keeps the start as the position after it: OS, and the path [0, 1]
+    let pos = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+    let m = episode_metrics(
+        &trace(&pos, true, &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+        &geo,
+        &MetricsConfig::default(),
+    )
+    .unwrap();
+    assert!(m.os && m.ndtw == 1.0 && m.oracle_ne_m == 2.5);
 }
 
 #[test]
