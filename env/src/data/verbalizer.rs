@@ -676,6 +676,14 @@ mod tests {
             assert_eq!(ev, want);
             think_stages(&parsed.think).unwrap_or_else(|e| panic!("{e}: {text}"));
             action_agrees(&parsed.think, &parsed.action).unwrap_or_else(|e| panic!("{e}: {text}"));
+            // P_stop: a finished instruction never reads as incomplete, and the mid-episode
+            // wording of open checklist items does (so a STOP that repeats it is penalized)
+            let incomplete = crate::gear::states_incomplete(&parsed.think);
+            if facts.all_complete {
+                assert!(!incomplete, "{text}");
+            } else if !facts.checklist_open.is_empty() {
+                assert!(incomplete, "{text}");
+            }
         }
     }
 

@@ -190,15 +190,7 @@ impl Anchor {
 
     /// The normalized x range `[x0, x1]` of the front panel (at mid-height).
     pub fn front_x(&self) -> [u16; 2] {
-        let layout = self.rig.layout();
-        let in_front = |x: u16| {
-            NormalizedPoint::new(i64::from(x), 500)
-                .map(|p| layout.pixel_from_normalized(p).panel == FRONT_PANEL)
-                .unwrap_or(false)
-        };
-        let x0 = (0..=COORD_MAX).find(|&x| in_front(x)).unwrap_or(0);
-        let x1 = (0..=COORD_MAX).rev().find(|&x| in_front(x)).unwrap_or(COORD_MAX);
-        [x0, x1]
+        front_x_of(self.rig.layout())
     }
 
     /// The reward-side view of this anchor.
@@ -423,4 +415,17 @@ impl Anchor {
             None => Ok(map),
         }
     }
+}
+
+/// The inclusive range `[x0, x1]` of normalized x whose pixel lies in panel [`FRONT_PANEL`] of
+/// `layout` (the whole range for a one-panel layout).
+pub fn front_x_of(layout: &gvln_sim::sensor::StitchedLayout) -> [u16; 2] {
+    let in_front = |x: u16| {
+        NormalizedPoint::new(i64::from(x), 500)
+            .map(|p| layout.pixel_from_normalized(p).panel == FRONT_PANEL.min(layout.panel_count() - 1))
+            .unwrap_or(false)
+    };
+    let x0 = (0..=COORD_MAX).find(|&x| in_front(x)).unwrap_or(0);
+    let x1 = (0..=COORD_MAX).rev().find(|&x| in_front(x)).unwrap_or(COORD_MAX);
+    [x0, x1]
 }

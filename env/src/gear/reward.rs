@@ -86,15 +86,19 @@ impl RewardBreakdown {
 }
 
 /// `Q_d`: the outer quarter of the front panel on the side of turn direction `d` (left quarter for a left
-/// turn, right quarter for a right turn; empty for `around`).
+/// turn, right quarter for a right turn; empty for `around`). `front_x` is the inclusive range of the
+/// normalized x that fall in the front panel; a quarter is the `⌊n / 4⌋` outermost of its `n` values,
+/// which on the stitched rigs are exactly the points whose pixel column lies in the panel's outer
+/// quarter of columns (tested against the layout). A quarter of the continuous range would take one
+/// value too many: the integer ends sit up to one unit inside the panel's real edges.
 pub fn in_outer_quarter(p: [u16; 2], front_x: [u16; 2], d: crate::protocol::TurnDirection) -> bool {
     use crate::protocol::TurnDirection;
-    let (x0, x1) = (f64::from(front_x[0]), f64::from(front_x[1]));
-    let quarter = (x1 - x0) / 4.0;
-    let x = f64::from(p[0]);
+    let (x0, x1) = (u32::from(front_x[0]), u32::from(front_x[1]));
+    let quarter = (x1.saturating_sub(x0) + 1) / 4;
+    let x = u32::from(p[0]);
     match d {
-        TurnDirection::Left => x >= x0 && x <= x0 + quarter,
-        TurnDirection::Right => x >= x1 - quarter && x <= x1,
+        TurnDirection::Left => x >= x0 && x < x0 + quarter,
+        TurnDirection::Right => x + quarter > x1 && x <= x1,
         TurnDirection::Around => false,
     }
 }
@@ -188,8 +192,14 @@ pub fn rho_cross(current: &str, previous: &str) -> f64 {
 }
 
 /// Phrases by which a reasoning states that navigation is incomplete (for P_stop), compared after ν.
-const INCOMPLETE_PHRASES: [&str; 8] = [
+/// The last four are the data engine's own mid-episode wording (its Progress Estimation stage), so
+/// a STOP that repeats the SFT data's "still remaining" is caught.
+const INCOMPLETE_PHRASES: [&str; 12] = [
     "not yet reached",
+    "not reached yet",
+    "still remaining",
+    "not yet done",
+    "is in progress",
     "have not reached",
     "haven't reached",
     "not reached the",

@@ -412,15 +412,38 @@ fn score(d: &Decision, a: &RewardAnchor) -> RewardBreakdown {
 
 #[test]
 fn outer_quarter_region() {
-    // Front panel [333, 666]: quarter width 83.25.
+    // Front panel [333, 666]: 334 values, quarters of 83 (333-415 and 584-666).
     assert!(in_outer_quarter([333, 0], FRONT, TurnDirection::Left));
-    assert!(in_outer_quarter([416, 0], FRONT, TurnDirection::Left));
-    assert!(!in_outer_quarter([417, 0], FRONT, TurnDirection::Left));
+    assert!(in_outer_quarter([415, 0], FRONT, TurnDirection::Left));
+    assert!(!in_outer_quarter([416, 0], FRONT, TurnDirection::Left));
     assert!(!in_outer_quarter([332, 0], FRONT, TurnDirection::Left));
-    assert!(in_outer_quarter([583, 0], FRONT, TurnDirection::Right));
-    assert!(!in_outer_quarter([582, 0], FRONT, TurnDirection::Right));
+    assert!(in_outer_quarter([584, 0], FRONT, TurnDirection::Right));
+    assert!(!in_outer_quarter([583, 0], FRONT, TurnDirection::Right));
     assert!(!in_outer_quarter([667, 0], FRONT, TurnDirection::Right));
     assert!(!in_outer_quarter([340, 0], FRONT, TurnDirection::Around));
+    // The groundingvln rig and a layout of other widths, against the pixels: a point is in Q_d
+    // exactly when its pixel column lies in the front panel's outer quarter of columns on that side.
+    let rig = gvln_sim::sensor::CameraRig::preset("groundingvln").unwrap();
+    let other = gvln_sim::sensor::StitchedLayout::new(&[200, 300, 200], 100).unwrap();
+    for layout in [rig.layout(), &other] {
+        let front_x = crate::gear::anchor::front_x_of(layout);
+        let w = layout.panel_width_px(1);
+        for x in 0..=1000u16 {
+            let px = layout.pixel_from_normalized(gvln_sim::sensor::NormalizedPoint::new(i64::from(x), 500).unwrap());
+            let front = px.panel == 1;
+            for (d, want) in [
+                (TurnDirection::Left, front && px.u_px < w / 4),
+                (TurnDirection::Right, front && px.u_px >= w - w / 4),
+            ] {
+                assert_eq!(
+                    in_outer_quarter([x, 500], front_x, d),
+                    want,
+                    "width {w}: x = {x} (column {} of the front panel), {d:?}",
+                    px.u_px
+                );
+            }
+        }
+    }
 }
 
 #[test]

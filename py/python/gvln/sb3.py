@@ -12,7 +12,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from gvln import _core
-from gvln.envs import _num_threads, _obs_views, _u64, _single_spaces, config_json
+from gvln.envs import _num_threads, _obs_views, _single_spaces, _u64, config_json
 
 #: Per-env methods of the Rust batch that ``env_method`` forwards with the env index.
 _PER_ENV_METHODS = ("ground_truth_actions", "episode_info", "episode_metrics")
