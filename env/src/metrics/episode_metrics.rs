@@ -76,12 +76,12 @@ fn f64x3(p: &[f32; 3]) -> [f64; 3] {
 ///     stop_called: true,
 ///     collisions: 0,
 ///     decisions: 1,
-///     reference_locations_m: &pos[..5],
+///     reference_locations_m: &pos[1..5],
 /// };
 /// let m = episode_metrics(&trace, &geodesic, &MetricsConfig::default()).unwrap();
 /// assert!(m.success && m.steps == 5);
 /// assert!((m.spl - 1.0).abs() < 1e-9); // d0 = 1.5 >= path 1.0
-/// assert_eq!(m.ndtw, 1.0); // the path is the reference
+/// assert_eq!(m.ndtw, 1.0); // the path (the positions after each action) is the reference
 /// ```
 pub fn episode_metrics(
     trace: &EpisodeTrace,
