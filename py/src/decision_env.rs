@@ -258,7 +258,8 @@ impl PyDecisionVecEnv {
     }
 
     /// GEAR score of env `i`'s last output (grounded only; None after a reset): the reward
-    /// breakdown's terms, `invalid_reason` (None, or a dict with `code` and `message`).
+    /// breakdown's terms, `invalid_reason` (None, or a dict with `code` and `message`),
+    /// `anchor_retained` (whether GEAR's retention rule keeps the state; None for malformed text).
     fn gear_info<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<Bound<'py, PyAny>>> {
         self.check_index(py, i)?;
         let Engine::Grounded(v) = &self.engine else {
@@ -362,6 +363,7 @@ impl PyDecisionVecEnv {
 pub(crate) fn gear_score_dict<'py>(py: Python<'py>, s: &gvln_env::rl::GearScore) -> PyResult<Bound<'py, PyAny>> {
     let d = to_py(py, &s.breakdown)?;
     d.set_item("invalid_reason", to_py(py, &s.invalid_reason)?)?;
+    d.set_item("anchor_retained", s.anchor_retained)?;
     Ok(d)
 }
 

@@ -83,7 +83,8 @@ def test_prompts_carry_the_earlier_views_as_context_images(live: _core.GearAncho
         assert np.array_equal(p["images"][-1], live.image(i))
         urls = [c for m in p["messages"] if isinstance(m["content"], list) for c in m["content"]]
         assert sum(c["type"] == "image_url" for c in urls) == len(p["images"]), "one image part per image"
-        if k > 0:
+        # (compared where the set holds decision k - 1 too: states GEAR does not retain are skipped)
+        if k > 0 and i > 0 and live.ids[i - 1] == f"{aid.rsplit('.d', 1)[0]}.d{k - 1}":
             assert np.array_equal(p["images"][-2], live.image(i - 1))
             seen += 1
     assert seen > 0, "some anchor has context"

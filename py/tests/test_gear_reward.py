@@ -60,20 +60,31 @@ def test_trl_shaped_call_returns_the_rust_numbers(live: _core.GearAnchorSet) -> 
 
 
 def test_reward_equals_the_grounded_env_step_reward(live: _core.GearAnchorSet) -> None:
-    # The anchors were taken along env 0's oracle path from seed 5: replaying that path in the env,
-    # its step reward for the gold text is the reward function's number at the same anchor.
+    # The anchors were taken along env 0's oracle path from seed 5 (the states GEAR retains, ids
+    # "env0.ep{episode}.d{decision}"): replaying that path in the env, its step reward for the gold
+    # text at each of those states is the reward function's number at the same anchor.
     env = gvln.GroundedEnv(env_id=0, **KW)
-    env.reset(seed=5)
+    _, info = env.reset(seed=5)
     rf = gvln.gear.RewardFunction(anchors=live)
-    for i, aid in enumerate(live.ids):
+    ids, j, k = live.ids, 0, 0
+    for _ in range(300):
+        if j == len(ids):
+            break
         gold = env.gold_text()
-        assert gold == live.gold_text(i)
-        (r_fn,) = rf(prompts=["p"], completions=[gold], anchor_id=[aid])
+        here = f"env0.ep{info['episode_id']}.d{k}"
         _, r_env, term, trunc, info = env.step(gold)
-        assert r_env == pytest.approx(r_fn, abs=1e-6)  # float32 step reward vs float64
-        assert info["gear"]["total"] == r_fn
+        k += 1
+        if here == ids[j]:
+            assert gold == live.gold_text(j)
+            (r_fn,) = rf(prompts=["p"], completions=[gold], anchor_id=[here])
+            assert r_env == pytest.approx(r_fn, abs=1e-6)  # float32 step reward vs float64
+            assert info["gear"]["total"] == r_fn
+            assert info["gear"]["anchor_retained"] is True
+            j += 1
         if term or trunc:
-            env.reset()  # as the anchor collection does
+            _, info = env.reset()  # as the anchor collection does
+            k = 0
+    assert j == len(ids), f"matched {j} of {len(ids)} anchors along the path"
 
 
 def test_real_trl_reward_call_shape_if_installed(live: _core.GearAnchorSet) -> None:

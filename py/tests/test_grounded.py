@@ -160,3 +160,20 @@ def test_the_gold_is_never_a_hallucination_a_copy_or_a_false_motion() -> None:
     assert _gold_run(oracle={"reach_m": 1.0}) == run
     # the evaluation policy's whole-view mode puts this episode's first MOVE on a side panel
     assert any(g["h_t"] for g in _gold_run(oracle={"front_panel_moves": False}))
+
+
+def test_anchor_retained_flags_the_states_gear_would_drop() -> None:
+    # GEAR trains on a target-bearing anchor only when its gold cell is valid with Q >= 0.80, so an
+    # exact copy of the gold earns R_goal = 2Q - 1 >= 0.6 exactly at the retained states (R_goal is
+    # 0 for a gold without a pixel goal, which is always retained)
+    run = _gold_run() + _gold_run(oracle={"front_panel_moves": False})
+    assert all(isinstance(g["anchor_retained"], bool) for g in run)
+    for g in run:
+        if g["anchor_retained"]:
+            assert g["r_goal"] >= 0.6 - 1e-6 or g["r_goal"] == 0.0, g
+        else:
+            assert g["r_goal"] < 0.6, g
+    env = gvln.GroundedEnv(**KW)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step("not the protocol")
+    assert info["gear"]["anchor_retained"] is None

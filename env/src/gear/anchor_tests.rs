@@ -160,7 +160,8 @@ fn from_live_and_instance_masks() {
         .unwrap();
     let i = obs.index(c, r);
     obs.instance[i] = 7;
-    let think = "I have not moved. I see the <obj>Blue Sofa|[500,500]</obj> and the <obj>blue sofa.|[500,500]</obj>. \
+    let think =
+        "I have not moved yet. I see the <obj>Blue Sofa|[500,500]</obj> and the <obj>blue sofa.|[500,500]</obj>. \
                  I will go to the <target>floor|[500,800]</target>.";
     let gold = Decision::new(
         "walk ahead",

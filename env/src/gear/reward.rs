@@ -19,7 +19,7 @@ pub struct RewardAnchor {
     pub teacher_labels: Vec<String>,
     /// The previous decision's reasoning, for ρ_cross (`None` at the first step).
     pub previous_reasoning: Option<String>,
-    /// The mechanically recorded recent motion (`None` at the first step: no P_motion check).
+    /// The mechanically recorded recent motion (`None` at the first step, checked as zero motion).
     pub recent_motion: Option<MotionSummary>,
     /// The front panel's normalized x range `[x0, x1]` (inclusive) of the stitched view.
     pub front_x: [u16; 2],
@@ -312,9 +312,18 @@ pub fn score_decision(
         0.0
     };
 
-    let p_motion = match &anchor.recent_motion {
-        Some(m) if motion_penalty_applies(&d.think, m, motion_tol) => cfg.motion_penalty,
-        _ => 0.0,
+    // Nothing executed yet is a recorded motion too: zero, which the first sentence must state
+    // ("I have not moved yet."); the paper makes no exception for the first decision.
+    let still = MotionSummary {
+        distance_m: 0.0,
+        heading_change_rad: 0.0,
+        collisions: 0,
+    };
+    let recent = anchor.recent_motion.as_ref().unwrap_or(&still);
+    let p_motion = if motion_penalty_applies(&d.think, recent, motion_tol) {
+        cfg.motion_penalty
+    } else {
+        0.0
     };
     let correct_stop = matches!((gold, pred), (Action::Stop, Action::Stop));
     let p_stop = if correct_stop && states_incomplete(&d.think) {

@@ -360,7 +360,12 @@ fn anchor(gold: Action) -> RewardAnchor {
         gold_subtask: "walk past the blue sofa".into(),
         teacher_labels: vec!["Blue Sofa".into()],
         previous_reasoning: None,
-        recent_motion: None,
+        // what the test decisions' first sentence states
+        recent_motion: Some(MotionSummary {
+            distance_m: 2.0,
+            heading_change_rad: 0.0,
+            collisions: 0,
+        }),
         front_x: FRONT,
     }
 }
@@ -682,6 +687,18 @@ fn gold_stop_and_penalties() {
         collisions: 0,
     });
     assert!(close(score(&ok, &gold).total, 1.0));
+    // The first decision has recorded no motion: only "I have not moved yet." is consistent with it.
+    gold.recent_motion = None;
+    let b = score(&ok, &gold);
+    assert!(close(b.total, 0.95) && b.p_motion == 0.05, "{b:?}");
+    let still = Decision::new(SUB, Action::Stop, "I have not moved yet. I have arrived.").unwrap();
+    let b = score(&still, &gold);
+    assert!(close(b.total, 1.0) && b.p_motion == 0.0, "{b:?}");
+    gold.recent_motion = Some(MotionSummary {
+        distance_m: 2.0,
+        heading_change_rad: 0.0,
+        collisions: 0,
+    });
     // The lower clip: incomplete STOP after wrong motion on a wrong action cannot go below −1.
     let bad_turn = decision(
         crate::protocol::Action::Turn {

@@ -929,7 +929,8 @@ fn pick<T, const N: usize>(v: usize, variants: [T; N]) -> T {
 /// back what was executed (a turn of ±180° is "turned around", whose sign the wrap decides).
 fn recall_sentence(m: Option<&ExecutedMotion>) -> String {
     match m {
-        None => "This is the first step; I have not moved yet.".into(),
+        // the grammar's own sentence for no motion: GEAR checks the first decision against zero motion
+        None => "I have not moved yet.".into(),
         Some(m) => {
             motion_sentence(&MotionSummary::from(m)).unwrap_or_else(|e| format!("I cannot tell how I moved ({e})."))
         }

@@ -585,6 +585,17 @@ fn json_coord(v: &JVal, place: &str) -> Result<u16, ProtocolError> {
                 place: place.to_owned(),
                 value: n.to_string(),
             }),
+            // a whole number beyond 64 bits reaches us as a float: it is out of range, whatever
+            // its spelling (18446744073709551616, 1e20)
+            (None, None)
+                if n.as_f64()
+                    .is_some_and(|f| f.fract() == 0.0 && f.abs() > f64::from(COORD_MAX)) =>
+            {
+                Err(ProtocolError::CoordinateOutOfRange {
+                    place: place.to_owned(),
+                    value: n.to_string(),
+                })
+            }
             (None, None) => Err(ProtocolError::BadPoint {
                 place: place.to_owned(),
                 reason: format!("coordinate {n} is not an integer"),

@@ -202,6 +202,14 @@ fn every_violation_has_its_own_reason() {
         (th("x", &mv("d", "\"1,2\"")), "wrong_type"),
         (th("x", &mv("d", "[1001, 0]")), "coordinate_out_of_range"),
         (th("x", &mv("d", "[-5, 0]")), "coordinate_out_of_range"),
+        // beyond 64 bits a whole number parses as a float: still out of range, not "not an integer"
+        (
+            th("x", &mv("d", "[18446744073709551616, 0]")),
+            "coordinate_out_of_range",
+        ),
+        (th("x", &mv("d", "[-1e20, 0]")), "coordinate_out_of_range"),
+        (th("x", &mv("d", "[5.5e3, 0]")), "coordinate_out_of_range"),
+        (th("x", &mv("d", "[2.5, 0]")), "bad_point"),
         (th("no tag", &mv("d", "[1, 2]")), "target_tag_count"),
         (
             th("<target>d|[1,2]</target><target>d|[1,2]</target>", &mv("d", "[1, 2]")),

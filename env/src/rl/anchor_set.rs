@@ -33,6 +33,10 @@ pub struct AnchorSet {
     tolerances: MotionTolerances,
 }
 
+/// How many decisions per requested anchor [`AnchorSet::from_live`] may pass before it gives up
+/// (about one state in five fails the retention rule).
+pub const MAX_LIVE_DECISIONS_PER_ANCHOR: usize = 20;
+
 impl AnchorSet {
     /// A set over `anchors` (ids must be unique).
     pub fn new(anchors: Vec<LiveAnchor>, gear: GearConfig, tolerances: MotionTolerances) -> Result<Self> {
@@ -53,9 +57,12 @@ impl AnchorSet {
 
     /// `count` anchors at live closed-loop states: `num_envs` grounded envs (ids `0..num_envs`,
     /// reset with `seed`) each follow the pixel oracle's gold decisions, and every decision state
-    /// they pass is an anchor (episodes restart when one ends). Anchors are ordered env by env,
-    /// decision by decision, so the set depends only on the arguments (runs on the current rayon
-    /// pool; the thread count changes nothing).
+    /// they pass that GEAR retains ([`LiveAnchor::retained`]: a target-bearing gold needs its cell
+    /// valid with Q ≥ 0.80, as for the data engine's GEAR set) is an anchor (episodes restart when
+    /// one ends). Anchors are ordered env by env, decision by decision, so the set depends only on
+    /// the arguments (runs on the current rayon pool; the thread count changes nothing). Errors if
+    /// an env passes [`MAX_LIVE_DECISIONS_PER_ANCHOR`] times its share of decisions without
+    /// collecting it.
     pub fn from_live(cfg: &GroundedEnvConfig, count: usize, num_envs: usize, seed: u64) -> Result<Self> {
         if count == 0 || num_envs == 0 {
             return Err(EnvError::Config {
@@ -87,10 +94,22 @@ impl AnchorSet {
                 }
                 env.reset(Some(seed), slot!())?;
                 let mut out = Vec::with_capacity(per_env);
+                let budget = per_env.saturating_mul(MAX_LIVE_DECISIONS_PER_ANCHOR);
+                let mut decisions = 0usize;
                 while out.len() < per_env {
+                    if decisions == budget {
+                        return Err(EnvError::Invalid(format!(
+                            "env {j}: only {} of {per_env} live states in {budget} decisions satisfy GEAR's retention rule (a target-bearing gold cell valid with Q >= {})",
+                            out.len(),
+                            cfg.gear.retain_q_min
+                        )));
+                    }
+                    decisions += 1;
                     let a = env.anchor_here()?.clone();
                     let text = a.gold.as_ref().expect("live anchors have a gold decision").to_text();
-                    out.push(a);
+                    if a.retained(&cfg.gear) {
+                        out.push(a);
+                    }
                     let r = env.step(&text, slot!())?;
                     if r.terminated || r.truncated {
                         env.reset(None, slot!())?;

@@ -308,6 +308,33 @@ fn group_advantages_match_hand_worked_values() {
         .contains("7"));
 }
 
+/// Live anchors follow GEAR's retention rule (paper: a target-bearing anchor only when its gold cell
+/// has V = 1 and Q ≥ 0.80), so an exact copy of a gold MOVE earns R_goal = 2Q − 1 ≥ 0.6 there.
+#[test]
+fn live_anchors_are_retained_ones() {
+    let cfg = grounded_cfg(500);
+    let set = AnchorSet::from_live(&cfg, 12, 1, 5).unwrap();
+    assert_eq!(set.len(), 12);
+    let mut moves = 0;
+    for (i, a) in set.anchors().iter().enumerate() {
+        assert!(a.retained(&cfg.gear), "{}", a.id);
+        if let Some(crate::protocol::Action::Move { target }) = a.gold.as_ref().map(|g| &g.action) {
+            moves += 1;
+            let cell = a.map.cell_at(target.point);
+            assert!(cell.valid && cell.q() >= 0.80, "{}: {cell:?}", a.id);
+            let gold = a.gold.as_ref().unwrap().to_text();
+            let s = set.score_groups(&[i], &[vec![gold.clone(), gold]]).unwrap();
+            assert!(
+                s.scores[0].breakdown.r_goal >= 0.6 - 1e-9,
+                "{}: {:?}",
+                a.id,
+                s.scores[0]
+            );
+        }
+    }
+    assert!(moves >= 1, "no gold MOVE among the live anchors");
+}
+
 #[test]
 fn anchor_set_survives_a_gear_set_round_trip() {
     let cfg = grounded_cfg(500);
@@ -318,18 +345,25 @@ fn anchor_set_survives_a_gear_set_round_trip() {
     assert_eq!(set.save(&dir).unwrap().anchors, 3);
     let back = AnchorSet::open(&dir, cfg.gear.clone(), cfg.motion_tolerances).unwrap();
     assert_eq!(back.len(), 3);
-    // Consecutive decisions of one episode (ids end in `.d{k}`): decision k's prompt shows the
-    // min(k, 3) earlier views, the last of them the previous anchor's own image (paired with the
-    // history turns); a new episode starts with none.
+    // Decisions of one episode (ids end in `.d{k}`): decision k's prompt shows the min(k, 3)
+    // earlier views, the last of them decision k − 1's own image (paired with the history turns;
+    // compared where the set holds that decision too: unretained states are skipped); a new
+    // episode starts with none.
+    let split = |id: &str| {
+        let (ep, k) = id.rsplit_once(".d").unwrap();
+        (ep.to_string(), k.parse::<usize>().unwrap())
+    };
     let mut with_context = 0;
     for (i, a) in set.anchors().iter().enumerate() {
-        let k: usize = a.id.rsplit(".d").next().unwrap().parse().unwrap();
+        let (ep, k) = split(&a.id);
         let n = k.min(3);
         assert_eq!(a.context_images().len(), n, "{}", a.id);
         assert_eq!(a.history.len(), n);
         if k > 0 {
-            assert_eq!(*a.context_images()[n - 1], set.anchors()[i - 1].anchor.obs.rgb);
             with_context += 1;
+            if i > 0 && split(&set.anchors()[i - 1].id) == (ep, k - 1) {
+                assert_eq!(*a.context_images()[n - 1], set.anchors()[i - 1].anchor.obs.rgb);
+            }
         }
         let images = a
             .messages()

@@ -217,6 +217,7 @@ impl GroundedEnv {
                         code: e.code().into(),
                         message: e.to_string(),
                     }),
+                    anchor_retained: None,
                 });
                 Ok(r)
             }
@@ -224,12 +225,14 @@ impl GroundedEnv {
                 let (cfg, tol) = (self.cfg.gear.clone(), self.cfg.motion_tolerances);
                 let here = self.anchor_here()?;
                 let breakdown = here.score_decision(&d, &cfg, &tol);
+                let retained = here.retained(&cfg);
                 let cmd = ExecutorCommand::from_action(&d.action)?;
                 let mut r = self.inner.step(cmd, out)?;
                 r.reward = breakdown.total as f32;
                 self.last_score = Some(GearScore {
                     breakdown,
                     invalid_reason: None,
+                    anchor_retained: Some(retained),
                 });
                 // this state's image joins the context only after its own prompt was built; the
                 // anchor of the state just left is dropped, so its frame is moved, not copied

@@ -28,6 +28,11 @@ pub struct GearScore {
     pub breakdown: RewardBreakdown,
     /// Set when the output failed the strict parser.
     pub invalid_reason: Option<InvalidReason>,
+    /// Whether GEAR would train on the anchor scored ([`LiveAnchor::retained`]); `None` when it
+    /// was not built (a malformed output in `gvln/Grounded-v0`, which does not build the state's
+    /// map). A closed loop reaches states the retention rule drops; mask their rewards to train as
+    /// the paper does.
+    pub anchor_retained: Option<bool>,
 }
 
 /// The category of every instance id of a scene (`[id]`, `None` for background / no object).
@@ -71,6 +76,16 @@ pub struct LiveAnchor {
 }
 
 impl LiveAnchor {
+    /// Whether GEAR would train on this anchor (paper: a target-bearing anchor is retained only when
+    /// its annotated cell has V = 1 and Q ≥ 0.80, `cfg.retain_q_min`): always for a gold action
+    /// without a pixel goal, else when the map was built and retains the gold target's cell.
+    pub fn retained(&self, cfg: &GearConfig) -> bool {
+        match self.anchor.gold_action.target() {
+            None => true,
+            Some(t) => self.map_note.is_none() && self.map.retains(t.point, cfg),
+        }
+    }
+
     /// Anchor `id` of a GEAR set on disk ([`GearSet`]): its stored observation, goal map and
     /// instance categories.
     pub fn from_gear_set(set: &GearSet, id: &str) -> Result<Self> {
@@ -215,6 +230,7 @@ impl LiveAnchor {
             Ok(d) => GearScore {
                 breakdown: self.score_decision(&d, cfg, tol),
                 invalid_reason: None,
+                anchor_retained: Some(self.retained(cfg)),
             },
             Err(e) => GearScore {
                 breakdown: crate::gear::score_output(text, &self.reward_anchor, &self.map, &|_, _| false, tol, cfg),
@@ -222,6 +238,7 @@ impl LiveAnchor {
                     code: e.code().into(),
                     message: e.to_string(),
                 }),
+                anchor_retained: Some(self.retained(cfg)),
             },
         }
     }

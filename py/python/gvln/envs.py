@@ -595,7 +595,9 @@ class GroundedEnv(_DecisionEnvBase):
     JSON object, the protocol of the system prompt). The env parses it strictly, scores it with
     GEAR at the live state (the anchor: current stitched RGB-D, true pose, reference route, the
     pixel oracle's gold decision) and executes it. The reward is the GEAR total R_t;
-    ``info["gear"]`` holds every term and ``invalid_reason``. A malformed output gets R_invalid =
+    ``info["gear"]`` holds every term, ``invalid_reason`` and ``anchor_retained``: False at a state
+    whose gold target cell GEAR's retention rule drops (V = 1, Q ≥ 0.80 in the paper; mask such
+    rewards to train on retained anchors only), None after a malformed output. A malformed output gets R_invalid =
     -1, moves nothing (one idle primitive step of the budget) and never raises.
     :meth:`prompt` gives the chat messages of the current decision, :meth:`gold_text` the oracle's
     answer. Keyword arguments: ``NavEnvConfig`` fields, ``executor``, ``gear`` (``GearConfig``),

@@ -213,8 +213,9 @@ class GearAnchors:
 
     Anchors come from exactly one of ``gear_set_dir`` (a GEAR set / data-engine export),
     ``anchors`` (a :class:`gvln._core.GearAnchorSet`) or ``live_anchors=K`` (K anchors at live
-    closed-loop states: grounded envs following the pixel oracle from ``seed``; keyword arguments
-    are their config, as for ``gvln/Grounded-v0``). Sub-env ``i`` holds anchor ``order[cursor + i]``
+    closed-loop states: grounded envs following the pixel oracle from ``seed``, keeping the states
+    GEAR retains, i.e. a target-bearing gold cell valid with Q ≥ 0.80 as in the paper; keyword
+    arguments are their config, as for ``gvln/Grounded-v0``). Sub-env ``i`` holds anchor ``order[cursor + i]``
     (cycling); ``reset(seed)`` shuffles the order with ``seed`` (None: file order) and returns the
     prompts; ``step(completions)`` scores them, advances the cursor by N and returns
     ``(rewards [N, G], breakdowns (N lists of G dicts), advantages [N, G])``.
