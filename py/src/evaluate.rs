@@ -16,6 +16,7 @@ use serde::Deserialize;
 use gvln_env::episode::{Episode, EpisodeSet, InstructionStyle};
 use gvln_env::eval::{episode_house_seed, EpisodeRecord, EvalConfig, EvalReport, Evaluator};
 use gvln_env::executor::{ExecutorConfig, PoseSource};
+use gvln_env::metrics::{MetricsConfig, NdtwMode};
 use gvln_env::policy::{
     BuiltinPolicy, DecisionInput, DecisionPolicy, DecisionPolicyFactory, DecisionReply, HttpPolicyFactory,
     PixelOracleFactory, Policy, PolicyFactory, StepInput,
@@ -431,6 +432,8 @@ struct EvalArgs {
     depth_noise: String,
     pose: String,
     episode_ids: Option<Vec<String>>,
+    /// `"exact"` (default) or `"fastdtw"` (VLN-CE's FastDTW, as `gvln eval --fastdtw`).
+    ndtw: String,
 }
 
 impl EvalArgs {
@@ -481,7 +484,21 @@ impl EvalArgs {
     }
 
     fn evaluator(&self) -> gvln_env::Result<Evaluator> {
+        let ndtw_mode = match self.ndtw.as_str() {
+            "exact" | "" => NdtwMode::Exact,
+            "fastdtw" => NdtwMode::FastDtw,
+            other => {
+                return Err(EnvError::Config {
+                    field: "ndtw".into(),
+                    reason: format!("unknown DTW {other:?}; expected \"exact\" or \"fastdtw\""),
+                })
+            }
+        };
         Evaluator::new(EvalConfig {
+            metrics: MetricsConfig {
+                ndtw_mode,
+                ..Default::default()
+            },
             agent: AgentConfig::preset(&self.task)?,
             rig: self.rig.clone(),
             depth_noise: DepthNoise::preset(&self.depth_noise)?,
@@ -625,7 +642,7 @@ fn records_to_py<'py>(py: Python<'py>, records: &[EpisodeRecord]) -> PyResult<Bo
 #[pyo3(signature = (policy = None, *, split = "val_unseen", episodes = 100, seed = 0, task = "r2r_ce", style = "r2r",
                     rig = "groundingvln", depth_noise = "none", num_threads = 0, policy_name = "shortest-path",
                     policy_kind = "primitive", pose = "gt", episode_ids = None, return_episodes = false,
-                    on_episode = None, with_messages = true))]
+                    on_episode = None, with_messages = true, ndtw = "exact"))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -645,6 +662,7 @@ pub fn evaluate<'py>(
     return_episodes: bool,
     on_episode: Option<Py<PyAny>>,
     with_messages: bool,
+    ndtw: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let config = |msg: String| err(py, Kind::Config, msg);
     let chosen = match policy {
@@ -702,6 +720,7 @@ pub fn evaluate<'py>(
         depth_noise: depth_noise.into(),
         pose: pose.into(),
         episode_ids,
+        ndtw: ndtw.into(),
     };
     let callback_error: ErrorSlot = Arc::new(Mutex::new(None));
     let on_group = |records: &[EpisodeRecord]| -> gvln_env::Result<()> {
@@ -790,6 +809,7 @@ pub fn episode_ids(
         depth_noise: String::new(),
         pose: String::new(),
         episode_ids: None,
+        ndtw: String::new(),
     };
     enter_engine(py, move || {
         Ok(args.episode_set()?.episodes.into_iter().map(|e| e.episode_id).collect())
@@ -861,6 +881,7 @@ pub fn pixel_oracle_replies(
         depth_noise: depth_noise.into(),
         pose: pose.into(),
         episode_ids,
+        ndtw: String::new(),
     };
     enter_engine(py, move || {
         let set = args.episode_set()?;

@@ -107,6 +107,26 @@ def test_evaluate_shortest_path_matches_cli(tmp_path: Path) -> None:
         assert s[k] == pytest.approx(ref[k]), k
 
 
+def test_evaluate_fastdtw_is_the_cli_flag_and_never_above_exact(tmp_path: Path) -> None:
+    # FastDTW only ever overestimates the DTW distance, so its nDTW is at most the exact one
+    kw: dict[str, Any] = {"episodes": 4, "rig": "r2r_ce", "seed": 3, "return_episodes": True}
+    exact, ex = gvln.evaluate("random", **kw)
+    fast, fa = gvln.evaluate("random", ndtw="fastdtw", **kw)
+    assert all(f["ndtw"] <= e["ndtw"] + 1e-12 for f, e in zip(fa, ex, strict=True))
+    assert fast["SR"] == exact["SR"] and fast["TL"] == exact["TL"]
+    with pytest.raises(gvln.ConfigError, match="ndtw"):
+        gvln.evaluate("random", episodes=1, ndtw="dtw")
+    cli = REPO / "target" / "release" / "gvln"
+    if not cli.exists():
+        cli = REPO / "target" / "debug" / "gvln"
+    if not cli.exists():
+        pytest.skip("gvln CLI not built")
+    out = tmp_path / "f.json"
+    args = ["eval", "--policy", "random", "--episodes", "4", "--rig", "r2r_ce", "--seed", "3"]
+    subprocess.run([str(cli), *args, "--fastdtw", "--quiet", "--json", str(out)], check=True, capture_output=True)
+    assert fast["nDTW"] == pytest.approx(json.loads(out.read_text())["nDTW"])
+
+
 def test_evaluate_python_policy() -> None:
     calls: list[dict[str, Any]] = []
 

@@ -84,6 +84,7 @@ _EVALUATE_KWARGS = frozenset(
         "return_episodes",
         "on_episode",
         "with_messages",
+        "ndtw",
     }
 )
 
@@ -119,7 +120,9 @@ def evaluate(policy: Any = "shortest-path", **kwargs: Any) -> Any:
     ``seed`` (0), ``task`` ("r2r_ce"), ``style`` ("r2r"), ``rig`` ("groundingvln"), ``depth_noise``
     ("none"), ``pose`` ("gt"), ``num_threads`` (0 = all), ``episode_ids`` (evaluate only these ids
     of the generated set: a shard), ``on_episode`` (called with each episode record dict as its
-    house finishes), ``return_episodes`` (return ``(summary, records)``, records in set order).
+    house finishes), ``return_episodes`` (return ``(summary, records)``, records in set order),
+    ``ndtw`` ("exact", the original definition, or "fastdtw", VLN-CE's default, as ``gvln eval
+    --fastdtw``).
     """
     unknown = sorted(set(kwargs) - _EVALUATE_KWARGS)
     if unknown:

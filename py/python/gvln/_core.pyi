@@ -112,6 +112,7 @@ def evaluate(
     return_episodes: bool = False,
     on_episode: Callable[[dict[str, Any]], Any] | None = None,
     with_messages: bool = True,
+    ndtw: str = "exact",
 ) -> Any: ...
 def summarize(records: list[dict[str, Any]], *, policy: str = "python", seconds: float = 0.0) -> dict[str, Any]: ...
 def episode_ids(
