@@ -557,7 +557,6 @@ impl DataEngine {
     }
 }
 
-/// Whether a checklist item names a turn rather than a landmark.
 /// How many leading items of a subtask's `checklist` are done at `step`, from the executed turns:
 /// the turn items, in order, are matched to the executed turn runs overlapping the subtask's
 /// `segment` (steps) whose sense they name (left, right, around; a bare "turn" takes any), and
@@ -604,6 +603,7 @@ fn executed_checklist_items(checklist: &[String], turns: &[TurnRun], segment: (u
     done
 }
 
+/// Whether a checklist item names a turn rather than a landmark.
 fn names_turn_word(t: &str) -> bool {
     nu(t)
         .split(|c: char| !c.is_alphanumeric())

@@ -192,14 +192,10 @@ pub fn rho_cross(current: &str, previous: &str) -> f64 {
 }
 
 /// Phrases by which a reasoning states that navigation is incomplete (for P_stop), compared after ν.
-/// The last four are the data engine's own mid-episode wording (its Progress Estimation stage), so
-/// a STOP that repeats the SFT data's "still remaining" is caught.
+/// The last four include the data engine's own mid-episode wording (its Progress Estimation stage),
+/// so a STOP that repeats the SFT data's "still remaining" is caught.
 const INCOMPLETE_PHRASES: [&str; 12] = [
     "not yet reached",
-    "not reached yet",
-    "still remaining",
-    "not yet done",
-    "is in progress",
     "have not reached",
     "haven't reached",
     "not reached the",
@@ -207,6 +203,10 @@ const INCOMPLETE_PHRASES: [&str; 12] = [
     "navigation is incomplete",
     "not finished",
     "continue to",
+    "not reached yet",
+    "still remaining",
+    "not yet done",
+    "is in progress",
 ];
 
 /// Whether `think` states that navigation is incomplete (the P_stop trigger for a correct STOP).
