@@ -432,8 +432,8 @@ struct EvalArgs {
     depth_noise: String,
     pose: String,
     episode_ids: Option<Vec<String>>,
-    /// `"exact"` (default) or `"fastdtw"` (VLN-CE's FastDTW, as `gvln eval --fastdtw`).
-    ndtw: String,
+    /// Exact DTW (the default) or VLN-CE's FastDTW (`gvln eval --fastdtw`).
+    ndtw: NdtwMode,
 }
 
 impl EvalArgs {
@@ -484,19 +484,9 @@ impl EvalArgs {
     }
 
     fn evaluator(&self) -> gvln_env::Result<Evaluator> {
-        let ndtw_mode = match self.ndtw.as_str() {
-            "exact" | "" => NdtwMode::Exact,
-            "fastdtw" => NdtwMode::FastDtw,
-            other => {
-                return Err(EnvError::Config {
-                    field: "ndtw".into(),
-                    reason: format!("unknown DTW {other:?}; expected \"exact\" or \"fastdtw\""),
-                })
-            }
-        };
         Evaluator::new(EvalConfig {
             metrics: MetricsConfig {
-                ndtw_mode,
+                ndtw_mode: self.ndtw,
                 ..Default::default()
             },
             agent: AgentConfig::preset(&self.task)?,
@@ -636,6 +626,18 @@ fn records_to_py<'py>(py: Python<'py>, records: &[EpisodeRecord]) -> PyResult<Bo
         .cast_into::<PyList>()?)
 }
 
+/// The `ndtw` keyword: `"exact"` or `"fastdtw"`.
+fn parse_ndtw(ndtw: &str) -> gvln_env::Result<NdtwMode> {
+    match ndtw {
+        "exact" => Ok(NdtwMode::Exact),
+        "fastdtw" => Ok(NdtwMode::FastDtw),
+        other => Err(EnvError::Config {
+            field: "ndtw".into(),
+            reason: format!("unknown DTW {other:?}; expected \"exact\" or \"fastdtw\""),
+        }),
+    }
+}
+
 /// Evaluate `policy` on the generated episodes of `split` and return the summary dict of
 /// `gvln eval --json` (plus the per-episode records when `return_episodes`).
 #[pyfunction]
@@ -720,7 +722,7 @@ pub fn evaluate<'py>(
         depth_noise: depth_noise.into(),
         pose: pose.into(),
         episode_ids,
-        ndtw: ndtw.into(),
+        ndtw: parse_ndtw(ndtw).map_err(|e| config(e.to_string()))?,
     };
     let callback_error: ErrorSlot = Arc::new(Mutex::new(None));
     let on_group = |records: &[EpisodeRecord]| -> gvln_env::Result<()> {
@@ -809,7 +811,7 @@ pub fn episode_ids(
         depth_noise: String::new(),
         pose: String::new(),
         episode_ids: None,
-        ndtw: String::new(),
+        ndtw: NdtwMode::Exact,
     };
     enter_engine(py, move || {
         Ok(args.episode_set()?.episodes.into_iter().map(|e| e.episode_id).collect())
@@ -881,7 +883,7 @@ pub fn pixel_oracle_replies(
         depth_noise: depth_noise.into(),
         pose: pose.into(),
         episode_ids,
-        ndtw: String::new(),
+        ndtw: NdtwMode::Exact,
     };
     enter_engine(py, move || {
         let set = args.episode_set()?;
@@ -894,4 +896,30 @@ pub fn pixel_oracle_replies(
         let log = factory.log.lock().unwrap_or_else(|p| p.into_inner()).clone();
         Ok(log)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ndtw_keyword_reaches_the_evaluators_metrics() {
+        let args = |ndtw| EvalArgs {
+            split: "val_unseen".into(),
+            episodes: 1,
+            seed: 0,
+            task: "r2r_ce".into(),
+            style: "r2r".into(),
+            rig: "r2r_ce".into(),
+            depth_noise: "none".into(),
+            pose: "gt".into(),
+            episode_ids: None,
+            ndtw,
+        };
+        for (name, mode) in [("exact", NdtwMode::Exact), ("fastdtw", NdtwMode::FastDtw)] {
+            let e = args(parse_ndtw(name).unwrap()).evaluator().unwrap();
+            assert_eq!(e.config().metrics.ndtw_mode, mode, "{name}");
+        }
+        assert!(parse_ndtw("dtw").unwrap_err().to_string().contains("ndtw"));
+    }
 }

@@ -87,14 +87,19 @@ def test_ppo_smoke_point_nav(tmp_path: Path) -> None:
     assert model.num_timesteps >= 2048
 
 
+def _cli() -> Path:
+    """The repository's built ``gvln`` binary (release, else debug); skips the test without one."""
+    for profile in ("release", "debug"):
+        cli = REPO / "target" / profile / "gvln"
+        if cli.exists():
+            return cli
+    pytest.skip("gvln CLI not built")
+
+
 def test_evaluate_shortest_path_matches_cli(tmp_path: Path) -> None:
     s = gvln.evaluate("shortest-path", episodes=4, rig="r2r_ce", seed=0)
     assert s["SR"] == 1.0 and s["episodes"] == 4
-    cli = REPO / "target" / "release" / "gvln"
-    if not cli.exists():
-        cli = REPO / "target" / "debug" / "gvln"
-    if not cli.exists():
-        pytest.skip("gvln CLI not built")
+    cli = _cli()
     out = tmp_path / "s.json"
     subprocess.run(
         [str(cli), "eval", "--episodes", "4", "--rig", "r2r_ce", "--quiet", "--json", str(out)],
@@ -116,11 +121,7 @@ def test_evaluate_fastdtw_is_the_cli_flag_and_never_above_exact(tmp_path: Path) 
     assert fast["SR"] == exact["SR"] and fast["TL"] == exact["TL"]
     with pytest.raises(gvln.ConfigError, match="ndtw"):
         gvln.evaluate("random", episodes=1, ndtw="dtw")
-    cli = REPO / "target" / "release" / "gvln"
-    if not cli.exists():
-        cli = REPO / "target" / "debug" / "gvln"
-    if not cli.exists():
-        pytest.skip("gvln CLI not built")
+    cli = _cli()
     out = tmp_path / "f.json"
     args = ["eval", "--policy", "random", "--episodes", "4", "--rig", "r2r_ce", "--seed", "3"]
     subprocess.run([str(cli), *args, "--fastdtw", "--quiet", "--json", str(out)], check=True, capture_output=True)

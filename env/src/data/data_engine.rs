@@ -572,6 +572,9 @@ fn executed_checklist_items(checklist: &[String], turns: &[TurnRun], segment: (u
         .collect();
     let (mut next, mut done) = (0, 0);
     for (j, item) in checklist.iter().enumerate() {
+        if !names_turn_word(item) {
+            continue;
+        }
         let words: Vec<String> = nu(item)
             .split(|c: char| !c.is_alphanumeric())
             .map(str::to_owned)
@@ -588,9 +591,6 @@ fn executed_checklist_items(checklist: &[String], turns: &[TurnRun], segment: (u
                 true
             }
         };
-        if !names_turn_word(item) {
-            continue;
-        }
         while next < runs.len() && !fits(runs[next]) {
             next += 1;
         }

@@ -183,11 +183,7 @@ pub fn verbal_facts(record: &AnchorRecord, remembered: &[String]) -> VerbalFacts
     subtasks.extend(f.remaining_subtasks.iter().cloned());
     let split = f.checklist_done.min(f.checklist.len());
     VerbalFacts {
-        motion: record.motion_since_previous.unwrap_or(MotionSummary {
-            distance_m: 0.0,
-            heading_change_rad: 0.0,
-            collisions: 0,
-        }),
+        motion: record.motion_since_previous.unwrap_or(MotionSummary::STILL),
         current_subtask: f.completed_subtasks.len(),
         subtasks,
         all_complete: matches!(record.action, Action::Stop),

@@ -418,11 +418,11 @@ impl Anchor {
 }
 
 /// The inclusive range `[x0, x1]` of normalized x whose pixel lies in panel [`FRONT_PANEL`] of
-/// `layout` (the whole range for a one-panel layout).
+/// `layout` (the whole range when it has no such panel).
 pub fn front_x_of(layout: &gvln_sim::sensor::StitchedLayout) -> [u16; 2] {
     let in_front = |x: u16| {
         NormalizedPoint::new(i64::from(x), 500)
-            .map(|p| layout.pixel_from_normalized(p).panel == FRONT_PANEL.min(layout.panel_count() - 1))
+            .map(|p| layout.pixel_from_normalized(p).panel == FRONT_PANEL)
             .unwrap_or(false)
     };
     let x0 = (0..=COORD_MAX).find(|&x| in_front(x)).unwrap_or(0);

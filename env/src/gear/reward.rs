@@ -314,12 +314,7 @@ pub fn score_decision(
 
     // Nothing executed yet is a recorded motion too: zero, which the first sentence must state
     // ("I have not moved yet."); the paper makes no exception for the first decision.
-    let still = MotionSummary {
-        distance_m: 0.0,
-        heading_change_rad: 0.0,
-        collisions: 0,
-    };
-    let recent = anchor.recent_motion.as_ref().unwrap_or(&still);
+    let recent = anchor.recent_motion.as_ref().unwrap_or(&MotionSummary::STILL);
     let p_motion = if motion_penalty_applies(&d.think, recent, motion_tol) {
         cfg.motion_penalty
     } else {

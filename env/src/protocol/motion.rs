@@ -51,6 +51,15 @@ pub struct MotionSummary {
     pub collisions: u32,
 }
 
+impl MotionSummary {
+    /// No motion: what a first decision has recorded ("I have not moved yet.").
+    pub const STILL: MotionSummary = MotionSummary {
+        distance_m: 0.0,
+        heading_change_rad: 0.0,
+        collisions: 0,
+    };
+}
+
 /// A claimed turn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TurnClaim {

@@ -226,11 +226,12 @@ impl LiveAnchor {
 
     /// Score one raw output (what [`crate::gear::score_output`] does, keeping the parse error).
     pub fn score(&self, text: &str, cfg: &GearConfig, tol: &MotionTolerances) -> GearScore {
+        let anchor_retained = Some(self.retained(cfg));
         match parse_decision(text) {
             Ok(d) => GearScore {
                 breakdown: self.score_decision(&d, cfg, tol),
                 invalid_reason: None,
-                anchor_retained: Some(self.retained(cfg)),
+                anchor_retained,
             },
             Err(e) => GearScore {
                 breakdown: crate::gear::score_output(text, &self.reward_anchor, &self.map, &|_, _| false, tol, cfg),
@@ -238,7 +239,7 @@ impl LiveAnchor {
                     code: e.code().into(),
                     message: e.to_string(),
                 }),
-                anchor_retained: Some(self.retained(cfg)),
+                anchor_retained,
             },
         }
     }
