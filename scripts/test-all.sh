@@ -16,7 +16,7 @@ cargo fmt --all -- --check
 step "lint (cargo clippy -D warnings)"
 cargo clippy --workspace --all-targets -- -D warnings
 
-step "tests (cargo test: every default member; the py crate is tested through pytest below)"
+step "tests (cargo test: every default member; the py crate is tested by scripts/test-python.sh below)"
 cargo test --no-fail-fast 2>&1 | tee target/cargo-test.log
 # cargo exits non-zero on failure above (pipefail); print the totals for the log reader
 grep -E '^test result:' target/cargo-test.log | awk '{p+=$4; f+=$6; i+=$8} END {printf "\nrust: %d passed, %d failed, %d skipped\n", p, f, i}'

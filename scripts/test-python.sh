@@ -20,6 +20,9 @@ PY="$VENV/bin/python"
 echo "== a textured GLB written by trimesh, imported and rendered by gvln (cargo test, now that trimesh is here)"
 GVLN_TEST_PYTHON="$PY" cargo test -q -p gvln-sim --test python_textured_mesh
 
+echo "== cargo test -p gvln-py --lib (the bindings' own Rust tests, linked against this venv's Python)"
+PYO3_PYTHON="$PY" cargo test -q -p gvln-py --lib
+
 echo "== pip install ./py (maturin, release build)"
 "$PY" -m pip install -q --force-reinstall --no-deps ./py
 
