@@ -97,14 +97,16 @@ fn main() {
 
     let bh = BoxHouse::load(&house).unwrap_or_else(|e| panic!("{house}: {e}"));
     let rb = &bh.robot;
-    let inertia = 0.5 * 20.0 * rb.radius * rb.radius;
+    // the peers' servo limits over the file's mass and the solid cylinder's inertia; the lift under the
+    // peers' cylinder is what the agent may step over
+    let inertia = 0.5 * rb.mass * rb.radius * rb.radius;
     let config = AgentConfig {
         radius_m: rb.radius,
         height_m: rb.height,
-        max_climb_m: 0.02,
+        max_climb_m: rb.z_clearance,
         allow_sliding: true,
-        max_linear_accel_m_s2: 500.0 / 20.0,
-        max_angular_accel_rad_s2: 50.0 / inertia,
+        max_linear_accel_m_s2: rb.max_force_n / rb.mass,
+        max_angular_accel_rad_s2: rb.max_yaw_torque_nm / inertia,
         physics_dt_s: rb.dt as f32,
         ..AgentConfig::rxr_ce()
     };

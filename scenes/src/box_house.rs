@@ -4,19 +4,29 @@
 use serde::Deserialize;
 
 use crate::error::{Result, SceneError};
-use crate::scene::{category, Material, Object, Part, Pattern, Rect, Scene, Shape};
+use crate::scene::{category, Material, Object, Part, Pattern, Rect, Scene, Shape, MAX_SCENE_MAGNITUDE};
 
 /// The whole peer file.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouse {
     /// Scene name.
     pub name: String,
     /// Generator seed of the peer script.
     pub seed: u64,
+    /// Units, as free text for the reader (the file is in metres, seconds and radians, except `yaw_deg`
+    /// and `hfov_deg`).
+    pub units: String,
+    /// Frame, as free text for the reader (z up, x east, y north, origin at the outer south-west corner).
+    pub frame: String,
     /// Footprint size (x, y), metres, with the origin at the outer south-west corner.
     pub footprint: [f32; 2],
+    /// Wall thickness the generator used, metres (the walls themselves are in `boxes`).
+    pub wall_thickness: f32,
     /// Wall height, metres.
     pub wall_height: f32,
+    /// Door width the generator used, metres (the openings are gaps between the wall boxes).
+    pub door_width: f32,
     /// Camera settings shared by the peers.
     pub camera: BoxHouseCamera,
     /// Robot and drive schedule.
@@ -29,6 +39,7 @@ pub struct BoxHouse {
 
 /// Camera settings of the peer benchmarks.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouseCamera {
     /// Eye height, metres.
     pub height: f32,
@@ -42,11 +53,27 @@ pub struct BoxHouseCamera {
 
 /// The peers' robot and drive schedule.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouseRobot {
+    /// Collision shape; only `cylinder` exists in the peer scripts.
+    pub shape: String,
     /// Cylinder radius, metres.
     pub radius: f32,
     /// Cylinder height, metres.
     pub height: f32,
+    /// Mass, kg (the peers' dynamics; gvln's physics bench derives its acceleration limits from it).
+    pub mass: f32,
+    /// Gap between the cylinder's bottom and the floor, metres.
+    pub z_clearance: f32,
+    /// Friction coefficient of the robot against the boxes (the peers' contacts; gvln's kinematic
+    /// agent slides along walls without friction).
+    pub contact_friction: f32,
+    /// Largest planar force of the peers' velocity servos, N.
+    #[serde(rename = "max_force_N")]
+    pub max_force_n: f32,
+    /// Largest yaw torque of the peers' velocity servo, N m.
+    #[serde(rename = "max_yaw_torque_Nm")]
+    pub max_yaw_torque_nm: f32,
     /// Start pose.
     pub start: BoxHouseStart,
     /// Physics step, seconds.
@@ -61,6 +88,7 @@ pub struct BoxHouseRobot {
 
 /// Start pose of the robot.
 #[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouseStart {
     /// x, metres.
     pub x: f32,
@@ -72,6 +100,7 @@ pub struct BoxHouseStart {
 
 /// One axis-aligned box.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouseBox {
     /// Box id in the file.
     pub id: u32,
@@ -87,6 +116,7 @@ pub struct BoxHouseBox {
 
 /// A camera eye pose.
 #[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxHouseCameraPose {
     /// x, metres.
     pub x: f32,
@@ -111,18 +141,23 @@ impl BoxHouse {
         // keys only the peer format has; text that is not JSON at all goes by the same keys, so a
         // truncated peer file is reported against the peer format
         const KEYS: [&str; 3] = ["boxes", "footprint", "camera_poses"];
+        // a file with our format's `format` tag is a scene file, whatever stray keys it has
         match serde_json::from_str::<serde_json::Value>(text) {
-            Ok(v) => KEYS.iter().any(|k| v.get(k).is_some()),
-            Err(_) => KEYS.iter().any(|k| text.contains(&format!("\"{k}\""))),
+            Ok(v) => v.get("format").is_none() && KEYS.iter().any(|k| v.get(k).is_some()),
+            Err(_) => !text.contains("\"format\"") && KEYS.iter().any(|k| text.contains(&format!("\"{k}\""))),
         }
     }
 
     /// Parse the peer file; errors name the field.
     pub fn from_json(text: &str) -> Result<BoxHouse> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let bh: BoxHouse = serde_path_to_error::deserialize(de).map_err(|e| SceneError::Parse {
+        let bh: BoxHouse = serde_path_to_error::deserialize(&mut *de).map_err(|e| SceneError::Parse {
             path: e.path().to_string(),
             message: e.inner().to_string(),
+        })?;
+        de.end().map_err(|e| SceneError::Parse {
+            path: ".".to_string(),
+            message: format!("trailing data after the JSON document: {e}"),
         })?;
         bh.validate()?;
         Ok(bh)
@@ -142,12 +177,6 @@ impl BoxHouse {
                 format!("must be finite and > 0, found {:?}", self.footprint),
             );
         }
-        if !(self.wall_height.is_finite() && self.wall_height > 0.0) {
-            return bad(
-                "wall_height".into(),
-                format!("must be finite and > 0, found {}", self.wall_height),
-            );
-        }
         let positive = |field: &str, v: f64| -> Result<()> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -155,6 +184,22 @@ impl BoxHouse {
                 bad(field.into(), format!("must be finite and > 0, found {v}"))
             }
         };
+        // sizes beyond the scene format's limit are a broken file (see MAX_SCENE_MAGNITUDE)
+        let length = |field: &str, v: f32| -> Result<()> {
+            if v.is_finite() && v > 0.0 && v <= MAX_SCENE_MAGNITUDE {
+                Ok(())
+            } else {
+                bad(
+                    field.into(),
+                    format!("must be finite, > 0 and <= {MAX_SCENE_MAGNITUDE} m, found {v}"),
+                )
+            }
+        };
+        length("footprint[0]", self.footprint[0])?;
+        length("footprint[1]", self.footprint[1])?;
+        length("wall_thickness", self.wall_thickness)?;
+        length("wall_height", self.wall_height)?;
+        length("door_width", self.door_width)?;
         let c = &self.camera;
         positive("camera.height", c.height.into())?;
         positive("camera.near", c.near.into())?;
@@ -171,8 +216,25 @@ impl BoxHouse {
             );
         }
         let r = &self.robot;
-        positive("robot.radius", r.radius.into())?;
-        positive("robot.height", r.height.into())?;
+        if r.shape != "cylinder" {
+            return bad(
+                "robot.shape".into(),
+                format!("{:?} is not supported (the peers' robot is a \"cylinder\")", r.shape),
+            );
+        }
+        length("robot.radius", r.radius)?;
+        length("robot.height", r.height)?;
+        positive("robot.mass", r.mass.into())?;
+        positive("robot.max_force_N", r.max_force_n.into())?;
+        positive("robot.max_yaw_torque_Nm", r.max_yaw_torque_nm.into())?;
+        for (field, v) in [
+            ("robot.z_clearance", r.z_clearance),
+            ("robot.contact_friction", r.contact_friction),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field.into(), format!("must be finite and >= 0, found {v}"));
+            }
+        }
         positive("robot.dt", r.dt)?;
         positive("robot.yaw_rate_period_s", r.yaw_rate_period_s)?;
         if !r.v.is_finite() {
@@ -208,10 +270,26 @@ impl BoxHouse {
             if !finite(&b.center) {
                 return bad(f("center"), format!("must be finite, found {:?}", b.center));
             }
-            if !(finite(&b.half_extents) && b.half_extents.iter().all(|&v| v > 0.0)) {
+            if !(finite(&b.half_extents) && b.half_extents.iter().all(|&v| v > 0.0 && v <= MAX_SCENE_MAGNITUDE)) {
                 return bad(
                     f("half_extents"),
-                    format!("must be finite and > 0, found {:?}", b.half_extents),
+                    format!(
+                        "must be finite, > 0 and <= {MAX_SCENE_MAGNITUDE} m, found {:?}",
+                        b.half_extents
+                    ),
+                );
+            }
+            // the footprint is the outer extent: every box lies inside it (1 mm for rounding)
+            const TOL_M: f32 = 1e-3;
+            if (0..2).any(|k| {
+                b.center[k] - b.half_extents[k] < -TOL_M || b.center[k] + b.half_extents[k] > self.footprint[k] + TOL_M
+            }) {
+                return bad(
+                    f("center"),
+                    format!(
+                        "the box {:?} +- {:?} reaches outside the footprint [0, {}] x [0, {}]",
+                        b.center, b.half_extents, self.footprint[0], self.footprint[1]
+                    ),
                 );
             }
             if !b.rgb.iter().all(|c| (0.0..=1.0).contains(c)) {
@@ -221,6 +299,27 @@ impl BoxHouse {
         for (i, p) in self.camera_poses.iter().enumerate() {
             if !finite(&[p.x, p.y, p.z, p.yaw_deg]) {
                 return bad(format!("camera_poses[{i}]"), format!("must be finite, found {p:?}"));
+            }
+            if p.yaw_deg.abs() > 360.0 {
+                return bad(
+                    format!("camera_poses[{i}].yaw_deg"),
+                    format!("must be within +-360 degrees, found {}", p.yaw_deg),
+                );
+            }
+            if !(p.z > 0.0 && p.z < self.wall_height) {
+                return bad(
+                    format!("camera_poses[{i}].z"),
+                    format!(
+                        "must be between the floor (0) and the ceiling ({} m), found {}",
+                        self.wall_height, p.z
+                    ),
+                );
+            }
+            if !(0.0..=self.footprint[0]).contains(&p.x) || !(0.0..=self.footprint[1]).contains(&p.y) {
+                return bad(
+                    format!("camera_poses[{i}]"),
+                    format!("({}, {}) lies outside the footprint", p.x, p.y),
+                );
             }
         }
         self.to_scene().validate()
@@ -294,9 +393,11 @@ mod tests {
 
     #[test]
     fn malformed_box_is_named() {
-        let text = r#"{"name":"x","seed":1,"footprint":[1,1],"wall_height":2.6,
+        let text = r#"{"name":"x","seed":1,"units":"m","frame":"z up","footprint":[1,1],"wall_thickness":0.1,
+            "wall_height":2.6,"door_width":0.9,
             "camera":{"height":1.25,"hfov_deg":90,"near":0.05,"far":20},
-            "robot":{"radius":0.18,"height":1.2,"start":{"x":0,"y":0,"yaw":0},"dt":0.0166,
+            "robot":{"shape":"cylinder","mass":20,"z_clearance":0.02,"contact_friction":0.1,"max_force_N":500,
+                     "max_yaw_torque_Nm":50,"radius":0.18,"height":1.2,"start":{"x":0,"y":0,"yaw":0},"dt":0.0166,
                      "v":0.5,"yaw_rate_period_s":2,"yaw_rates":[1]},
             "boxes":[{"id":0,"kind":"floor","center":[0,0],"half_extents":[1,1,1],"rgb":[0,0,0]}],
             "camera_poses":[]}"#;
@@ -311,9 +412,11 @@ mod tests {
     fn out_of_range_values_are_named() {
         let file = |boxes: &str, footprint: &str| {
             format!(
-                r#"{{"name":"x","seed":1,"footprint":{footprint},"wall_height":2.6,
+                r#"{{"name":"x","seed":1,"units":"m","frame":"z up","footprint":{footprint},
+                "wall_thickness":0.1,"wall_height":2.6,"door_width":0.9,
                 "camera":{{"height":1.25,"hfov_deg":90,"near":0.05,"far":20}},
-                "robot":{{"radius":0.18,"height":1.2,"start":{{"x":0,"y":0,"yaw":0}},"dt":0.0166,
+                "robot":{{"shape":"cylinder","mass":20,"z_clearance":0.02,"contact_friction":0.1,
+                         "max_force_N":500,"max_yaw_torque_Nm":50,"radius":0.18,"height":1.2,"start":{{"x":0,"y":0,"yaw":0}},"dt":0.0166,
                          "v":0.5,"yaw_rate_period_s":2,"yaw_rates":[1]}},
                 "boxes":[{boxes}],"camera_poses":[]}}"#
             )
@@ -324,6 +427,10 @@ mod tests {
             (good.replace("[0.5,0.5,0.5]", "[1.5,0.5,0.5]"), "boxes[0].rgb"),
             (good.replace("[1,1,0.05]", "[1,0,0.05]"), "boxes[0].half_extents"),
             (good.replace("[1,1,0.05]", "[1,1e39,0.05]"), "boxes[0].half_extents"),
+            // finite but beyond any building: f32 geometry at 1e30 m loses the floor
+            (good.replace("[1,1,0.05]", "[1,1,1e30]"), "boxes[0].half_extents"),
+            // the footprint is the outer extent
+            (good.replace("[1,1,-0.05]", "[1.5,1,-0.05]"), "boxes[0].center"),
             (good.replace("\"id\":0", "\"id\":65535"), "boxes[0].id"),
             (good.replace("floor", "sofa"), "boxes[0].kind"),
             (format!("{good},{good}"), "boxes[1].id"),
@@ -355,6 +462,33 @@ mod tests {
                 "robot.yaw_rate_period_s",
             ),
             ("\"yaw_rates\":[1]", "\"yaw_rates\":[]", "robot.yaw_rates"),
+            ("\"shape\":\"cylinder\"", "\"shape\":\"sphere\"", "robot.shape"),
+            ("\"mass\":20", "\"mass\":-20", "robot.mass"),
+            ("\"max_force_N\":500", "\"max_force_N\":0", "robot.max_force_N"),
+            (
+                "\"contact_friction\":0.1",
+                "\"contact_friction\":-0.1",
+                "robot.contact_friction",
+            ),
+            ("\"wall_thickness\":0.1", "\"wall_thickness\":-1", "wall_thickness"),
+            ("\"door_width\":0.9", "\"door_width\":0", "door_width"),
+            ("\"wall_height\":2.6", "\"wall_height\":1e30", "wall_height"),
+            ("\"footprint\":[2,2]", "\"footprint\":[1e30,2]", "footprint[0]"),
+            (
+                "\"camera_poses\":[]",
+                "\"camera_poses\":[{\"x\":1,\"y\":1,\"z\":-1,\"yaw_deg\":0}]",
+                "camera_poses[0].z",
+            ),
+            (
+                "\"camera_poses\":[]",
+                "\"camera_poses\":[{\"x\":1,\"y\":1,\"z\":1,\"yaw_deg\":1e30}]",
+                "camera_poses[0].yaw_deg",
+            ),
+            (
+                "\"camera_poses\":[]",
+                "\"camera_poses\":[{\"x\":5,\"y\":1,\"z\":1,\"yaw_deg\":0}]",
+                "camera_poses[0]",
+            ),
         ] {
             assert!(base.contains(from), "{from}");
             let err = BoxHouse::from_json(&base.replacen(from, to, 1))
@@ -365,5 +499,42 @@ mod tests {
         // a truncated peer file is reported against the peer format, not ours
         let cut = &file(good, "[2,2]")[..60];
         assert!(BoxHouse::looks_like(cut));
+    }
+
+    /// What the peer scripts read must be there and well-typed, and nothing else may be: a typo'd or
+    /// extra key, or a second document after the first, is an error, not ignored.
+    #[test]
+    fn unknown_keys_wrong_types_and_trailing_data_are_errors() {
+        let text = peer_file();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let with = |f: &dyn Fn(&mut serde_json::Value)| {
+            let mut w = v.clone();
+            f(&mut w);
+            BoxHouse::from_json(&w.to_string()).unwrap_err().to_string()
+        };
+        let err = with(&|w| w["wall_thickness"] = "x".into());
+        assert!(err.contains("`wall_thickness`"), "{err}");
+        let err = with(&|w| w["boxes"][3]["colour"] = 1.into());
+        assert!(err.contains("`boxes[3].colour`"), "{err}");
+        let err = with(&|w| w["robot"]["masss"] = 20.into());
+        assert!(err.contains("masss"), "{err}");
+        let err = with(&|w| {
+            w["robot"].as_object_mut().unwrap().remove("max_force_N");
+        });
+        assert!(err.contains("max_force_N"), "{err}");
+        for tail in ["garbage here", "{\"x\":1}"] {
+            let err = BoxHouse::from_json(&format!("{text}\n{tail}")).unwrap_err().to_string();
+            assert!(err.contains("trailing data"), "{tail}: {err}");
+        }
+    }
+
+    /// A scene file (it carries the `format` tag) with a stray peer key is still read as a scene, so
+    /// the stray key is what the error names.
+    #[test]
+    fn a_scene_file_with_a_boxes_key_is_not_taken_for_a_peer_file() {
+        let scene = r#"{"format":"gvln-scene","boxes":[]}"#;
+        assert!(!BoxHouse::looks_like(scene));
+        assert!(!BoxHouse::looks_like(&scene[..30]));
+        assert!(BoxHouse::looks_like(&peer_file()));
     }
 }

@@ -25,7 +25,7 @@ pub enum SceneError {
     #[error("unsupported scene format version {found} (this build reads version {expected})")]
     Version {
         /// Version found in the file.
-        found: u32,
+        found: u64,
         /// Version this build reads and writes.
         expected: u32,
     },

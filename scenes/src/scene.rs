@@ -409,16 +409,20 @@ impl Scene {
             if let Some(found) = v.get("version").and_then(|x| x.as_u64()) {
                 if found != SCENE_FORMAT_VERSION as u64 {
                     return Err(SceneError::Version {
-                        found: found as u32,
+                        found,
                         expected: SCENE_FORMAT_VERSION,
                     });
                 }
             }
         }
         let de = &mut serde_json::Deserializer::from_str(text);
-        let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| SceneError::Parse {
+        let scene: Scene = serde_path_to_error::deserialize(&mut *de).map_err(|e| SceneError::Parse {
             path: e.path().to_string(),
             message: e.inner().to_string(),
+        })?;
+        de.end().map_err(|e| SceneError::Parse {
+            path: ".".to_string(),
+            message: format!("trailing data after the JSON document: {e}"),
         })?;
         scene.validate()?;
         Ok(scene)
@@ -533,7 +537,7 @@ impl Scene {
         }
         if self.version != SCENE_FORMAT_VERSION {
             return Err(SceneError::Version {
-                found: self.version,
+                found: self.version.into(),
                 expected: SCENE_FORMAT_VERSION,
             });
         }
@@ -552,7 +556,14 @@ impl Scene {
                 return Err(SceneError::invalid(format!("rooms[{i}].rects"), "must not be empty"));
             }
             for (j, rect) in r.rects.iter().enumerate() {
-                check_rect(&format!("rooms[{i}].rects[{j}]"), rect)?;
+                let f = format!("rooms[{i}].rects[{j}]");
+                check_rect(&f, rect)?;
+                if !(in_rect(&self.bounds_m, rect.min_m) && in_rect(&self.bounds_m, rect.max_m)) {
+                    return Err(SceneError::invalid(
+                        f,
+                        format!("{:?}..{:?} lies outside bounds_m", rect.min_m, rect.max_m),
+                    ));
+                }
             }
         }
         let check_room = |field: String, id: Option<u32>| -> Result<()> {
@@ -563,11 +574,24 @@ impl Scene {
                 _ => Ok(()),
             }
         };
+        let mut door_ids = std::collections::HashSet::new();
         for (i, d) in self.doors.iter().enumerate() {
+            if !door_ids.insert(d.id) {
+                return Err(SceneError::invalid(
+                    format!("doors[{i}].id"),
+                    format!("duplicate door id {}", d.id),
+                ));
+            }
             for (k, r) in d.rooms.iter().enumerate() {
                 check_room(format!("doors[{i}].rooms[{k}]"), *r)?;
             }
             check_finite2(&format!("doors[{i}].center_m"), d.center_m)?;
+            if !in_rect(&self.bounds_m, d.center_m) {
+                return Err(SceneError::invalid(
+                    format!("doors[{i}].center_m"),
+                    format!("{:?} lies outside bounds_m", d.center_m),
+                ));
+            }
             check_pos(&format!("doors[{i}].width_m"), d.width_m)?;
         }
         for (i, m) in self.meshes.iter().enumerate() {
@@ -662,20 +686,37 @@ impl Scene {
     }
 }
 
+/// Largest magnitude of any coordinate, size or angle in a scene file. Beyond it f32 positions lose
+/// millimetres (at 10 km one ulp is about 1 mm) and the renderer's and grid's arithmetic breaks down, so a
+/// larger value is a broken file, not a big building.
+pub const MAX_SCENE_MAGNITUDE: f32 = 1.0e4;
+
 fn check_finite(field: &str, v: f32) -> Result<()> {
-    if v.is_finite() {
+    if v.is_finite() && v.abs() <= MAX_SCENE_MAGNITUDE {
         Ok(())
     } else {
-        Err(SceneError::invalid(field, format!("must be finite, found {v}")))
+        Err(SceneError::invalid(
+            field,
+            format!("must be finite and within +-{MAX_SCENE_MAGNITUDE}, found {v}"),
+        ))
     }
 }
 
 fn check_pos(field: &str, v: f32) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= MAX_SCENE_MAGNITUDE {
         Ok(())
     } else {
-        Err(SceneError::invalid(field, format!("must be finite and > 0, found {v}")))
+        Err(SceneError::invalid(
+            field,
+            format!("must be finite, > 0 and <= {MAX_SCENE_MAGNITUDE}, found {v}"),
+        ))
     }
+}
+
+/// Whether `p` lies in `r` grown by 1 mm (rounding of generated or hand-written coordinates).
+fn in_rect(r: &Rect, p: [f32; 2]) -> bool {
+    const TOL_M: f32 = 1e-3;
+    (0..2).all(|k| p[k] >= r.min_m[k] - TOL_M && p[k] <= r.max_m[k] + TOL_M)
 }
 
 fn check_finite2(field: &str, v: [f32; 2]) -> Result<()> {
@@ -767,6 +808,62 @@ mod tests {
         match Scene::from_json(&text) {
             Err(SceneError::Version { found: 7, expected: 1 }) => {}
             other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_version_beyond_32_bits_is_reported_as_found() {
+        let text = tiny().to_json().replace("\"version\": 1", "\"version\": 4294967297");
+        match Scene::from_json(&text) {
+            Err(SceneError::Version {
+                found: 4_294_967_297,
+                expected: 1,
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn trailing_data_after_the_document_is_an_error() {
+        let text = tiny().to_json();
+        for tail in ["garbage here", "{}", "1"] {
+            let err = Scene::from_json(&format!("{text}\n{tail}")).unwrap_err().to_string();
+            assert!(err.contains("trailing data"), "{tail}: {err}");
+        }
+        // whitespace after the document is not data
+        Scene::from_json(&format!("{text}\n\n")).unwrap();
+    }
+
+    /// Finite values far beyond any building (f32 geometry degrades) and rooms or doors outside the
+    /// scene's own bounds are errors naming the field.
+    #[test]
+    fn absurd_sizes_and_outlying_rooms_and_doors_are_named() {
+        let door = Door {
+            id: 4,
+            rooms: [Some(0), None],
+            center_m: [4.0, 1.5],
+            width_m: 0.9,
+            axis: WallAxis::Y,
+            open_plan: false,
+            storey: 0,
+        };
+        let mut ok = tiny();
+        ok.doors.push(door.clone());
+        Scene::from_json(&ok.to_json()).unwrap();
+        type Edit = Box<dyn Fn(&mut Scene)>;
+        let cases: Vec<(Edit, &str)> = vec![
+            (Box::new(|s| s.bounds_m.max_m[0] = 1e30), "bounds_m.max_m[0]"),
+            (Box::new(|s| s.wall_height_m = 2e4), "wall_height_m"),
+            (Box::new(|s| s.objects[0].yaw_rad = 1e30), "objects[0].yaw_rad"),
+            (Box::new(|s| s.rooms[0].rects[0].max_m[1] = 3.5), "rooms[0].rects[0]"),
+            (Box::new(|s| s.doors[0].center_m = [4.5, 1.5]), "doors[0].center_m"),
+            (Box::new(move |s| s.doors.push(door.clone())), "doors[1].id"),
+        ];
+        for (edit, field) in cases {
+            let mut s = ok.clone();
+            edit(&mut s);
+            let err = Scene::from_json(&s.to_json()).unwrap_err().to_string();
+            assert!(err.contains(&format!("`{field}`")), "{field}: {err}");
         }
     }
 

@@ -381,7 +381,10 @@ fn bad_files_are_clear_errors_never_panics() {
         assert!(e.contains(want), "{text:?}: {e}");
     }
     let e = obj_reason("mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-    assert!(e.contains("MTL"), "{e}");
+    assert!(
+        e.contains("MTL file") && e.contains("missing.mtl") && e.contains("not a readable file"),
+        "{e}"
+    );
     let e = obj_reason("v 0 0 0\nv 1 0 0\n");
     assert!(e.contains("no triangles"), "{e}");
     obj_reason("v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

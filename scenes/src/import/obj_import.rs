@@ -38,8 +38,11 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
         let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
         // tobj's own loader opens whatever `mtllib` names; a device such as /dev/zero would be
         // read without end, so only regular files are handed to it
+        // the MTL files asked for, so a failure can name them
+        let asked = std::cell::RefCell::new(Vec::<std::path::PathBuf>::new());
         let load_mtl = |mtl: &Path| {
             let full = base.join(mtl);
+            asked.borrow_mut().push(full.clone());
             if !full.is_file() {
                 return Err(tobj::LoadError::OpenFileFailed);
             }
@@ -52,7 +55,14 @@ pub fn import_obj(path: impl AsRef<Path>, options: &ImportOptions) -> Result<Sce
             .unwrap_or(false);
         let materials = match materials {
             Ok(m) => m,
-            Err(e) if names_mtl => return Err(err(format!("cannot load its MTL file: {e}"))),
+            Err(e) if names_mtl => {
+                let files: Vec<String> = asked.borrow().iter().map(|p| p.display().to_string()).collect();
+                let what = match e {
+                    tobj::LoadError::OpenFileFailed => "not a readable file".to_string(),
+                    e => e.to_string(),
+                };
+                return Err(err(format!("cannot load its MTL file {}: {what}", files.join(", "))));
+            }
             Err(_) => Vec::new(),
         };
         let mut textures: Vec<Option<MeshTexture>> = Vec::with_capacity(materials.len());

@@ -74,17 +74,21 @@ impl NavGrid {
             ));
         }
         // A hair of slack so a bound that is an exact multiple of the cell does not add a column.
-        let width = ((w_m / cfg.cell_m) - 1e-4).ceil().max(1.0) as usize;
-        let height = ((h_m / cfg.cell_m) - 1e-4).ceil().max(1.0) as usize;
-        if width.saturating_mul(height) > MAX_CELLS {
+        let (wf, hf) = (
+            ((w_m / cfg.cell_m) - 1e-4).ceil().max(1.0),
+            ((h_m / cfg.cell_m) - 1e-4).ceil().max(1.0),
+        );
+        // counted in f64: the product of two saturated casts would print as 2^64 - 1
+        if f64::from(wf) * f64::from(hf) > MAX_CELLS as f64 {
             return Err(SimError::config(
-                "cell_m",
+                "scene.bounds_m",
                 format!(
-                    "{} m gives a {width} x {height} grid, more than {MAX_CELLS} cells",
+                    "{w_m} x {h_m} m at `cell_m` {} m is a {wf} x {hf} grid, more than {MAX_CELLS} cells",
                     cfg.cell_m
                 ),
             ));
         }
+        let (width, height) = (wf as usize, hf as usize);
         let n = width * height;
         let mut grid = NavGrid {
             cfg: *cfg,
