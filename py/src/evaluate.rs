@@ -361,13 +361,10 @@ impl HttpSpec {
     fn factory(&self) -> gvln_env::Result<HttpPolicyFactory> {
         let mut client = HttpVlmClient::new(self.base_url.clone(), self.model.clone());
         if let Some(t) = self.timeout_s {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(EnvError::Config {
-                    field: "http.timeout_s".into(),
-                    reason: format!("{t} must be finite and > 0"),
-                });
-            }
-            client.timeout = std::time::Duration::from_secs_f64(t);
+            client.timeout = HttpVlmClient::timeout_from_secs(t).map_err(|reason| EnvError::Config {
+                field: "http.timeout_s".into(),
+                reason,
+            })?;
         }
         client.retries = self.retries.unwrap_or(client.retries);
         client.temperature = self.temperature.unwrap_or(client.temperature);

@@ -10,10 +10,13 @@
 //!   stages, the P_motion sentence, action agreement, no leak phrase;
 //! * every image path exists under `DIR` and decodes as a PNG (each file decoded once), all of one size
 //!   (every image is a stitched view of the one rig; another size is a replaced or resized file);
-//! * the format rows agree with `samples.jsonl` (same count, same response, same images);
+//! * the format rows agree with `samples.jsonl` (same count, same prompt and history, same response, same
+//!   images);
 //! * every episode has a STOP sample;
 //! * `gear_prompts.jsonl` rows name anchors of `gear/` and their images exist; every anchor's stored
-//!   arrays (observation, goal map, context images) load with their dtype and shape, masks 0 or 1.
+//!   arrays (observation, goal map, context images) load with their dtype and shape, masks 0 or 1, and its
+//!   record agrees with its map ([`GearSet::verify_record`]: gold point in range, gold cell, valid-cell
+//!   count); a `gear/` directory without `gear_prompts.jsonl` (or the reverse) is a failure.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -181,6 +184,25 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
             if s.images() != imgs {
                 report_push(file, Some(i), format!("the images differ from {SAMPLES_FILE} row {i}"));
             }
+            // the prompt and history turns (the response is compared above): an edited instruction or
+            // history in either file is a disagreement
+            let expected = s.messages();
+            let (ours, theirs) = (
+                &messages[..messages.len().saturating_sub(1)],
+                &expected[..expected.len().saturating_sub(1)],
+            );
+            if ours != theirs {
+                let k = ours
+                    .iter()
+                    .zip(theirs)
+                    .position(|(a, b)| a != b)
+                    .unwrap_or(ours.len().min(theirs.len()));
+                report_push(
+                    file,
+                    Some(i),
+                    format!("message {k} of the conversation differs from {SAMPLES_FILE} row {i}'s"),
+                );
+            }
         }
         for p in imgs {
             if leaves_dir(p) {
@@ -293,7 +315,9 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
 
     // GEAR prompts.
     let gpath = dir.join(GEAR_PROMPTS_FILE);
-    if gpath.exists() {
+    // a `gear/` directory without its prompts is a broken set, not "no GEAR set": audit it (the missing
+    // file is then reported)
+    if gpath.exists() || dir.join(GEAR_DIR).exists() {
         let set = GearSet::open(dir.join(GEAR_DIR));
         match (read_text(&gpath), set) {
             (Ok(text), Ok(set)) => {
@@ -356,7 +380,7 @@ pub fn audit_dir(dir: &Path) -> Result<AuditReport> {
                     .filter_map(|id| {
                         let load = set
                             .anchor(id)
-                            .and_then(|_| set.goal_map(id))
+                            .and_then(|_| set.verify_record(id))
                             .and_then(|_| set.context_images(id));
                         load.err().map(|e| format!("anchor {id:?}: {}", e.reason()))
                     })

@@ -224,6 +224,28 @@ impl EpisodeSet {
         if let Some(gt) = gt_path {
             let doc: FileGtDoc = read_json(gt)?;
             set.ground_truth = doc.into_iter().map(|(k, g)| (k, hf::gt_from_file(g))).collect();
+            // errors in the ground truth name the ground-truth file; an empty one (`{}`) must not read
+            // as "no ground truth" and silently score nDTW against the sparse reference paths
+            for (id, g) in &set.ground_truth {
+                g.validate(&format!("ground truth `{id}`"))
+                    .map_err(|e| io_err(gt, e.reason()))?;
+            }
+            if let Some((i, e)) = set
+                .episodes
+                .iter()
+                .enumerate()
+                .find(|(_, e)| !set.ground_truth.contains_key(&e.episode_id))
+            {
+                return Err(io_err(
+                    gt,
+                    format!(
+                        "has no entry for episodes[{i}] (`{}`) of {} (a `_gt` file covers every episode; \
+                         entries for other episodes are allowed)",
+                        e.episode_id,
+                        path.display()
+                    ),
+                ));
+            }
         }
         set.validate().map_err(|e| io_err(path, e.reason()))?;
         Ok(set)

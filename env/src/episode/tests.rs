@@ -496,16 +496,33 @@ fn ground_truth_files_cover_every_episode() {
     let mut partial = full.clone();
     partial.as_object_mut().unwrap().remove("ep-2");
     write_gz(&gt, &partial.to_string());
+    // the errors name the ground-truth file, where the fault is
+    let gt_name = gt.display().to_string();
     let m = EpisodeSet::load(&ep, Some(&gt)).unwrap_err().to_string();
-    assert!(m.contains("episodes[1] (`ep-2`) has no ground truth"), "{m}");
+    assert!(
+        m.contains("has no entry for episodes[1] (`ep-2`)") && m.contains(&gt_name),
+        "{m}"
+    );
+    // an empty file is not "no ground truth": it misses every episode
+    write_gz(&gt, "{}");
+    let m = EpisodeSet::load(&ep, Some(&gt)).unwrap_err().to_string();
+    assert!(
+        m.contains("has no entry for episodes[0] (`ep-1`)") && m.contains(&gt_name),
+        "{m}"
+    );
     let mut empty = full.clone();
     empty["ep-1"]["locations"] = serde_json::json!([]);
     write_gz(&gt, &empty.to_string());
     let m = EpisodeSet::load(&ep, Some(&gt)).unwrap_err().to_string();
     assert!(
-        m.contains("ground truth `ep-1`") && m.contains("`locations` is empty"),
+        m.contains("ground truth `ep-1`") && m.contains("`locations` is empty") && m.contains(&gt_name),
         "{m}"
     );
+    // entries for episodes the file does not hold are allowed (a subset of a split's episodes)
+    let mut extra = full.clone();
+    extra["ep-9"] = full["ep-1"].clone();
+    write_gz(&gt, &extra.to_string());
+    assert_eq!(EpisodeSet::load(&ep, Some(&gt)).unwrap().ground_truth.len(), 3);
     // no ground truth at all is still a valid set (nDTW then uses every episode's reference path)
     assert!(EpisodeSet::load(&ep, None).unwrap().ground_truth.is_empty());
 }

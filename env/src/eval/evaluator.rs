@@ -259,8 +259,10 @@ impl Evaluator {
         for (i, ep) in set.episodes.iter().enumerate() {
             let key = match (&self.cfg.scene_dir, episode_house_seed(ep)) {
                 (_, Ok(seed)) => SceneKey::House(seed),
-                (Some(_), Err(_)) => SceneKey::File(ep.scene_id.clone()),
-                (None, Err(e)) => return Err(e),
+                // an episode with a house_seed is on a generated house: a mismatching scene_id is an error
+                // even with a scene dir, not a mesh to load instead
+                (Some(_), Err(_)) if ep.house_seed.is_none() => SceneKey::File(ep.scene_id.clone()),
+                (_, Err(e)) => return Err(e),
             };
             by_house.entry(key).or_default().push(i);
         }
@@ -312,6 +314,14 @@ impl Evaluator {
     /// The context of a mesh scene `scene_id` of [`EvalConfig::scene_dir`], shifted by `-floor_z_m`.
     fn mesh_context(&self, scene_id: &str, floor_z_m: f32) -> Result<HouseContext> {
         let dir = self.cfg.scene_dir.as_ref().expect("only called with a scene dir");
+        // a scene id names a file inside the scene dir, never one elsewhere
+        let rel = std::path::Path::new(scene_id);
+        if rel.is_absolute() || rel.components().any(|c| !matches!(c, std::path::Component::Normal(_))) {
+            return Err(EnvError::Invalid(format!(
+                "scene `{scene_id}` must be a relative path inside the scene dir {} (no `..`, `.` or root)",
+                dir.display()
+            )));
+        }
         let direct = dir.join(scene_id);
         let path = if direct.is_file() {
             direct
@@ -725,13 +735,24 @@ enum SceneKey {
 
 /// The generated-house seed of an episode, from `house_seed` or its `scene_id`.
 pub fn episode_house_seed(ep: &Episode) -> Result<u64> {
-    // both given and different: which house is meant cannot be told
-    if let (Some(s), Some(from_id)) = (ep.house_seed, house_seed_of_scene_id(&ep.scene_id)) {
-        if s != from_id {
-            return Err(EnvError::Invalid(format!(
-                "episode {}: scene `{}` names house {from_id} but house_seed is {s}",
-                ep.episode_id, ep.scene_id
-            )));
+    // both given and different, or a house_seed beside a scene_id that names no generated house (a mesh,
+    // a typo): which scene is meant cannot be told
+    if let Some(s) = ep.house_seed {
+        match house_seed_of_scene_id(&ep.scene_id) {
+            Some(from_id) if from_id != s => {
+                return Err(EnvError::Invalid(format!(
+                    "episode {}: scene `{}` names house {from_id} but house_seed is {s}",
+                    ep.episode_id, ep.scene_id
+                )));
+            }
+            None => {
+                return Err(EnvError::Invalid(format!(
+                    "episode {}: house_seed is {s} but scene `{}` is not `gvln/house_{s}` (a generated house's \
+                     scene_id names its seed)",
+                    ep.episode_id, ep.scene_id
+                )));
+            }
+            Some(_) => {}
         }
     }
     ep.house_seed
@@ -812,6 +833,43 @@ mod tests {
         assert!(e.contains("not on the navigable grid"), "{e}");
         let e = run(&|ep| ep.scene_id = "gvln/house_0000001".into());
         assert!(e.contains("names house 1 but house_seed is"), "{e}");
+        // a scene id that names no generated house beside a house_seed: not silently the seed's house,
+        // and not a mesh to load from a scene dir either
+        for bad in ["gvln/house_xyz", "gvln/house_-5", "mp3d/abc/abc.glb"] {
+            let e = run(&|ep| ep.scene_id = bad.into());
+            assert!(
+                e.contains(&format!("but scene `{bad}` is not `gvln/house_")),
+                "{bad}: {e}"
+            );
+            let with_dir = Evaluator::new(EvalConfig {
+                scene_dir: Some(std::env::temp_dir()),
+                ..EvalConfig::default()
+            })
+            .unwrap();
+            let mut s = set.clone();
+            s.episodes[0].scene_id = bad.into();
+            let e = with_dir
+                .run(&s, &BuiltinPolicy::ShortestPath, None)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("is not `gvln/house_"), "{bad} with a scene dir: {e}");
+        }
+        // a mesh scene id may not leave the scene dir
+        let with_dir = Evaluator::new(EvalConfig {
+            scene_dir: Some(std::env::temp_dir()),
+            ..EvalConfig::default()
+        })
+        .unwrap();
+        for bad in ["../../mesh/ok.glb", "/etc/passwd", "./a.glb"] {
+            let mut s = set.clone();
+            s.episodes[0].scene_id = bad.into();
+            s.episodes[0].house_seed = None;
+            let e = with_dir
+                .run(&s, &BuiltinPolicy::ShortestPath, None)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("must be a relative path inside the scene dir"), "{bad}: {e}");
+        }
         let e = run(&|ep| ep.house_storeys = Some(2));
         assert!(e.contains("2 storey(s)") && e.contains("--storeys 2"), "{e}");
         assert_eq!(set.episodes[0].house_storeys, Some(1));

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use super::npy_array::{read_npy, NpyRead};
 use super::{Anchor, GearConfig, GoalMap, MAP_H, MAP_W};
-use crate::protocol::{Action, MotionSummary};
+use crate::protocol::{Action, MotionSummary, COORD_MAX};
 use crate::{EnvError, Result};
 
 /// The `format` string of `manifest.json`.
@@ -573,6 +573,49 @@ impl GearSet {
                 "gear set anchor `{id}`: context_images = {k} but files.context is {f:?}"
             ))),
         }
+    }
+
+    /// Checks that `id`'s record agrees with its stored goal map, as the writer derived it: the gold
+    /// target's coordinates are in [0, 1000]², `gold_cell` is present exactly for a target-bearing gold
+    /// action and equals that point's cell (row, column, `q_u8`, V, V^nav and the default retention rule),
+    /// and `valid_cells` counts the map's valid cells. `gvln data audit` runs it on every anchor; a
+    /// hand-edited record would otherwise score rewards against a map it does not describe.
+    pub fn verify_record(&self, id: &str) -> Result<()> {
+        let r = self.record(id)?;
+        let map = self.goal_map(id)?;
+        let bad = |what: String| Err(EnvError::Invalid(format!("gear set anchor `{id}`: {what}")));
+        let target = r.gold_action.target();
+        if let Some(t) = target {
+            if t.point.iter().any(|&c| c > COORD_MAX) {
+                return bad(format!("gold target point {:?} is outside [0, {COORD_MAX}]²", t.point));
+            }
+        }
+        let expected = target.map(|t| {
+            let (row, col) = GoalMap::cell_index(t.point);
+            let c = map.cell_at(t.point);
+            GoldCellRecord {
+                row,
+                col,
+                q_u8: c.q_u8,
+                valid: c.valid,
+                nav: c.nav,
+                retained: map.retains(t.point, &GearConfig::default()),
+            }
+        });
+        if r.gold_cell != expected {
+            return bad(format!(
+                "gold_cell {:?} does not match the gold action's cell in the stored map, {expected:?}",
+                r.gold_cell
+            ));
+        }
+        if r.valid_cells != map.valid_count() {
+            return bad(format!(
+                "valid_cells = {} but the stored map has {} valid cells",
+                r.valid_cells,
+                map.valid_count()
+            ));
+        }
+        Ok(())
     }
 
     /// The stored goal map of `id`.

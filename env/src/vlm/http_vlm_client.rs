@@ -8,6 +8,10 @@ use std::time::Duration;
 
 /// Longest wait between two attempts.
 const MAX_BACKOFF: Duration = Duration::from_secs(8);
+/// Shortest and longest per-attempt timeouts [`HttpVlmClient::validate`] accepts.
+pub const TIMEOUT_RANGE: std::ops::RangeInclusive<Duration> = Duration::from_millis(1)..=Duration::from_secs(86_400);
+/// Most retries [`HttpVlmClient::validate`] accepts (each may wait up to 8 s before it starts).
+pub const MAX_RETRIES: u32 = 100;
 /// How much of an error body is kept in messages, bytes.
 const BODY_PREFIX_BYTES: usize = 300;
 
@@ -78,14 +82,49 @@ impl HttpVlmClient {
                 "uses https, but the client is built without TLS: use http://",
             );
         }
-        if !self.endpoint.starts_with("http://") || self.endpoint.len() <= "http://".len() {
+        let Some(rest) = self.endpoint.strip_prefix("http://") else {
             return bad("endpoint", "must be an http:// URL such as http://127.0.0.1:8000");
+        };
+        // host and port are checked here: a bad port would otherwise surface as "connection refused"
+        let authority = rest.split(['/', '?', '#']).next().unwrap_or_default();
+        let host_port = authority.rsplit('@').next().unwrap_or_default();
+        let (host, port) = match host_port.strip_prefix('[') {
+            Some(v6) => match v6.split_once(']') {
+                Some((h, tail)) => (h, tail.strip_prefix(':')),
+                None => ("", None),
+            },
+            None => match host_port.rsplit_once(':') {
+                Some((h, p)) => (h, Some(p)),
+                None => (host_port, None),
+            },
+        };
+        if host.is_empty() {
+            return bad(
+                "endpoint",
+                "has no host: use an http:// URL such as http://127.0.0.1:8000",
+            );
+        }
+        if let Some(p) = port {
+            if !p.parse::<u16>().is_ok_and(|p| p > 0) {
+                return bad("endpoint", &format!("port {p:?} is not a number in 1..=65535"));
+            }
         }
         if self.model.trim().is_empty() {
             return bad("model", "is empty");
         }
-        if self.timeout.is_zero() {
-            return bad("timeout", "must be > 0");
+        if !TIMEOUT_RANGE.contains(&self.timeout) {
+            return bad(
+                "timeout",
+                &format!(
+                    "{:?} is outside {:?}..={:?}",
+                    self.timeout,
+                    TIMEOUT_RANGE.start(),
+                    TIMEOUT_RANGE.end()
+                ),
+            );
+        }
+        if self.retries > MAX_RETRIES {
+            return bad("retries", &format!("{} is more than {MAX_RETRIES}", self.retries));
         }
         if !self.temperature.is_finite() || self.temperature < 0.0 {
             return bad("temperature", "must be finite and >= 0");
@@ -94,6 +133,17 @@ impl HttpVlmClient {
             return bad("max_tokens", "must be > 0");
         }
         Ok(())
+    }
+
+    /// A timeout of `seconds`, checked against [`TIMEOUT_RANGE`] before it becomes a [`Duration`] (which
+    /// panics on NaN, infinity or overflow and rounds below a nanosecond to zero).
+    pub fn timeout_from_secs(seconds: f64) -> Result<Duration, String> {
+        let (lo, hi) = (TIMEOUT_RANGE.start().as_secs_f64(), TIMEOUT_RANGE.end().as_secs_f64());
+        if seconds.is_finite() && (lo..=hi).contains(&seconds) {
+            Ok(Duration::from_secs_f64(seconds))
+        } else {
+            Err(format!("{seconds} s is outside [{lo}, {hi}] s"))
+        }
     }
 
     /// The full URL posted to.

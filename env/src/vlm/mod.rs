@@ -3,7 +3,7 @@ mod http_vlm_client;
 mod vlm_client;
 mod vlm_error;
 
-pub use http_vlm_client::{HttpVlmClient, VlmReply};
+pub use http_vlm_client::{HttpVlmClient, VlmReply, MAX_RETRIES, TIMEOUT_RANGE};
 pub use vlm_client::VlmClient;
 pub use vlm_error::VlmError;
 

@@ -224,6 +224,11 @@ fn non_completion_bodies_and_bad_configs_are_errors() {
     for bad in [
         HttpVlmClient::new("https://x", "m"),
         HttpVlmClient::new("localhost:8000", "m"),
+        HttpVlmClient::new("http://127.0.0.1:99999", "m"),
+        HttpVlmClient::new("http://127.0.0.1:0", "m"),
+        HttpVlmClient::new("http://127.0.0.1:80a/v1", "m"),
+        HttpVlmClient::new("http://:8000", "m"),
+        HttpVlmClient::new("http://[::1", "m"),
         HttpVlmClient::new("http://x", " "),
         HttpVlmClient {
             max_tokens: 0,
@@ -237,10 +242,52 @@ fn non_completion_bodies_and_bad_configs_are_errors() {
             timeout: Duration::ZERO,
             ..HttpVlmClient::new("http://x", "m")
         },
+        HttpVlmClient {
+            timeout: Duration::from_nanos(999_999),
+            ..HttpVlmClient::new("http://x", "m")
+        },
+        HttpVlmClient {
+            timeout: Duration::from_secs(86_401),
+            ..HttpVlmClient::new("http://x", "m")
+        },
+        HttpVlmClient {
+            retries: u32::MAX,
+            ..HttpVlmClient::new("http://x", "m")
+        },
     ] {
         assert!(
             matches!(bad.complete(&messages()), Err(VlmError::Config { .. })),
             "{bad:?}"
         );
+    }
+}
+
+#[test]
+fn timeout_seconds_are_checked_before_they_become_a_duration() {
+    // Duration::from_secs_f64 panics on these and rounds the last to zero
+    for bad in [f64::NAN, f64::INFINITY, -1.0, 1e30, 1e-30, 0.0] {
+        let err = HttpVlmClient::timeout_from_secs(bad).unwrap_err();
+        assert!(err.contains("outside"), "{bad}: {err}");
+    }
+    assert_eq!(HttpVlmClient::timeout_from_secs(0.001), Ok(Duration::from_millis(1)));
+    assert_eq!(HttpVlmClient::timeout_from_secs(2.5), Ok(Duration::from_millis(2500)));
+    assert_eq!(
+        HttpVlmClient::timeout_from_secs(86_400.0),
+        Ok(Duration::from_secs(86_400))
+    );
+}
+
+#[test]
+fn well_formed_endpoints_pass_the_check() {
+    for ok in [
+        "http://127.0.0.1:8000",
+        "http://127.0.0.1:8000/v1",
+        "http://localhost",
+        "http://[::1]:8000/",
+        "http://user@host:65535",
+    ] {
+        HttpVlmClient::new(ok, "m")
+            .validate()
+            .unwrap_or_else(|e| panic!("{ok}: {e}"));
     }
 }
