@@ -167,6 +167,115 @@ fn bad_arguments_are_clear_errors() {
         (vec!["episodes", "--cross-floor-fraction", "0.7"], "--storeys 2"),
         (vec!["render", "--mesh-up", "z"], "mesh file"),
         (vec!["planners", "--plot-cases", "0"], "--plots"),
+        (
+            vec!["planners", "--plots", "p", "--plot-cases", "0,0"],
+            "lists case 0 twice",
+        ),
+        // flags of another mode are errors, not ignored
+        (vec!["eval", "--vlm-retries", "5"], "--policy http"),
+        (vec!["eval", "--vlm-timeout-s", "10"], "--policy http"),
+        (vec!["eval", "--scene-dir", "/tmp"], "--scene-dir resolves"),
+        (
+            vec![
+                "data",
+                "build",
+                "--format",
+                "sharegpt",
+                "--gear-anchors",
+                "5",
+                "--out",
+                "x",
+            ],
+            "--gear-anchors sizes the GEAR RL set",
+        ),
+        (
+            vec!["data", "build", "--gear-anchors", "0", "--out", "x"],
+            "empty GEAR RL set",
+        ),
+        // a timeout Duration cannot hold (it panicked) or rounds to zero, and unbounded retries
+        (
+            vec![
+                "eval",
+                "--policy",
+                "http",
+                "--endpoint",
+                "http://127.0.0.1:1",
+                "--model",
+                "m",
+                "--vlm-timeout-s",
+                "nan",
+            ],
+            "--vlm-timeout-s: NaN s is outside",
+        ),
+        (
+            vec![
+                "eval",
+                "--policy",
+                "http",
+                "--endpoint",
+                "http://127.0.0.1:1",
+                "--model",
+                "m",
+                "--vlm-timeout-s",
+                "1e30",
+            ],
+            "--vlm-timeout-s: 1000000000000000000000000000000 s is outside",
+        ),
+        (
+            vec![
+                "eval",
+                "--policy",
+                "http",
+                "--endpoint",
+                "http://127.0.0.1:1",
+                "--model",
+                "m",
+                "--vlm-timeout-s",
+                "1e-30",
+            ],
+            "--vlm-timeout-s",
+        ),
+        (
+            vec![
+                "eval",
+                "--policy",
+                "http",
+                "--endpoint",
+                "http://127.0.0.1:1",
+                "--model",
+                "m",
+                "--vlm-retries",
+                "1000000",
+            ],
+            "--vlm-retries 1000000 is more than 100",
+        ),
+        (
+            vec![
+                "eval",
+                "--policy",
+                "http",
+                "--endpoint",
+                "http://127.0.0.1:99999",
+                "--model",
+                "m",
+            ],
+            "port \"99999\"",
+        ),
+        // degree flags are named in degrees, not as the camera's radian fields
+        (
+            vec!["render", "--pitch-deg", "90"],
+            "--pitch-deg 90 must be in (-90, 90) degrees",
+        ),
+        (vec!["eval", "--rig-pitch-deg", "90"], "--rig-pitch-deg 90 must be in"),
+        (
+            vec!["render", "--width", "64", "--height", "64", "--hfov-deg", "0"],
+            "--hfov-deg 0 must be in (0, 180) degrees",
+        ),
+        (vec!["render", "--pose", "1,2,1e30"], "outside [-720, 720]"),
+        (
+            vec!["gear", "map", "--episode", "999999", "--out", "x"],
+            "--episode 999999 is out of range",
+        ),
         // negative values reach the value checks instead of clap's "unexpected argument"
         (
             vec!["render", "--rig", "vlm_ce", "--pitch-deg", "-30"],

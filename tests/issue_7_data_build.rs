@@ -414,6 +414,61 @@ fn corrupted_copies_fail_the_audit() {
         std::fs::write(&p, bytes).unwrap();
     });
     assert!(t.contains("gear: anchor") && t.contains("valid"), "{t}");
+    // the prompt is compared too: an instruction edited in samples.jsonl no longer matches the formats
+    let t = edit("instruction", &|d| {
+        let p = d.join("samples.jsonl");
+        let mut rows: Vec<serde_json::Value> = std::fs::read_to_string(&p)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        rows[0]["instruction"] = "Go somewhere.".into();
+        let out: String = rows.iter().map(|r| r.to_string() + "\n").collect();
+        std::fs::write(&p, out).unwrap();
+    });
+    assert!(
+        t.contains("of the conversation differs from samples.jsonl row 0"),
+        "{t}"
+    );
+    // a GEAR set whose prompts file is gone is still audited (its absence is the failure)
+    let t = edit("gear-prompts-missing", &|d| {
+        std::fs::remove_file(d.join("gear_prompts.jsonl")).unwrap()
+    });
+    assert!(t.contains("gear_prompts.jsonl"), "{t}");
+    // anchor records edited away from their stored maps: the first target-bearing record
+    let edit_record = |name: &str, f: &dyn Fn(&mut serde_json::Value)| -> String {
+        edit(name, &|d| {
+            let p = d.join("gear/anchors.jsonl");
+            let text = std::fs::read_to_string(&p).unwrap();
+            let mut rows: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+            let r = rows
+                .iter_mut()
+                .find(|r| !r["gold_cell"].is_null())
+                .expect("the fresh build has a target-bearing GEAR anchor");
+            f(r);
+            let out: Vec<String> = rows.iter().map(|r| r.to_string()).collect();
+            std::fs::write(&p, out.join("\n") + "\n").unwrap();
+        })
+    };
+    let t = edit_record("gear-point", &|r| {
+        r["gold_action"]["target"]["point"] = serde_json::json!([5000, 5000])
+    });
+    assert!(t.contains("gold target point [5000, 5000] is outside"), "{t}");
+    let t = edit_record("gear-cell-row", &|r| r["gold_cell"]["row"] = 9999.into());
+    assert!(t.contains("gold_cell") && t.contains("row: 9999"), "{t}");
+    let t = edit_record("gear-cell-q", &|r| {
+        let q = r["gold_cell"]["q_u8"].as_u64().unwrap();
+        r["gold_cell"]["q_u8"] = ((q + 1) % 256).into();
+    });
+    assert!(t.contains("does not match the gold action's cell"), "{t}");
+    let t = edit_record("gear-valid-cells", &|r| {
+        let n = r["valid_cells"].as_u64().unwrap();
+        r["valid_cells"] = (n + 1).into();
+    });
+    assert!(
+        t.contains(&"valid_cells = ".to_string()) && t.contains("valid cells"),
+        "{t}"
+    );
     let t = edit("empty", &|d| std::fs::write(d.join("samples.jsonl"), "").unwrap());
     assert!(t.contains("no samples"), "{t}");
 }

@@ -88,6 +88,15 @@ fn build(args: BuildArgs) -> Result<()> {
     let mut cfg = BuildConfig::new(split, args.episodes, args.seed);
     cfg.formats = ExportFormats::parse(&args.format)?;
     if let Some(n) = args.gear_anchors {
+        if !cfg.formats.gear {
+            bail!(
+                "--gear-anchors sizes the GEAR RL set, which --format {} does not export (add gear)",
+                args.format
+            );
+        }
+        if n == 0 {
+            bail!("--gear-anchors 0 asks for an empty GEAR RL set: leave gear out of --format instead");
+        }
         cfg.gear_rows = n;
     }
     let teacher: Option<Arc<dyn Teacher>> = match (&args.teacher_endpoint, &args.teacher_model) {

@@ -21,7 +21,8 @@ pub struct DriveArgs {
     /// House seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Primitive actions: F = forward, L = turn left, R = turn right, S = stop (ends the replay).
+    /// Primitive actions: F = forward, L = turn left, R = turn right, S = stop (ends the replay);
+    /// either case, optionally separated by spaces or commas.
     #[arg(long, default_value = "FFFFFFFFLLLLLLFFFFFFFFRRRRRRFFFFFFFF")]
     pub actions: String,
     /// Start pose `x,y,yaw_deg` (default: a navigable point drawn from the seed).
@@ -37,15 +38,16 @@ pub struct DriveArgs {
 
 /// Parse an action string.
 pub fn parse_actions(s: &str) -> Result<Vec<PrimitiveAction>> {
+    // errors give the character's position in the string as typed (separators count)
     s.chars()
-        .filter(|c| !c.is_whitespace() && *c != ',')
         .enumerate()
+        .filter(|(_, c)| !c.is_whitespace() && *c != ',')
         .map(|(i, c)| match c.to_ascii_uppercase() {
             'F' => Ok(PrimitiveAction::MoveForward),
             'L' => Ok(PrimitiveAction::TurnLeft),
             'R' => Ok(PrimitiveAction::TurnRight),
             'S' => Ok(PrimitiveAction::Stop),
-            other => bail!("action {i} is {other:?}; use F (forward), L (left), R (right), S (stop)"),
+            _ => bail!("--actions {s:?}: character {i} is {c:?}; use F (forward), L (left), R (right), S (stop)"),
         })
         .collect()
 }
@@ -123,6 +125,9 @@ mod tests {
         assert_eq!(a.len(), 5);
         assert_eq!(a[2], PrimitiveAction::TurnLeft);
         let e = parse_actions("FFX").unwrap_err().to_string();
-        assert!(e.contains("action 2") && e.contains('X'), "{e}");
+        assert!(e.contains("character 2 is 'X'"), "{e}");
+        // the position is the one typed, separators included, and the character is shown as typed
+        let e = parse_actions("F,F,x").unwrap_err().to_string();
+        assert!(e.contains("character 4 is 'x'"), "{e}");
     }
 }

@@ -13,13 +13,13 @@ use gvln_env::executor::{ExecutorConfig, PoseSource};
 use gvln_env::metrics::{MetricsConfig, NdtwMode};
 use gvln_env::policy::{BuiltinPolicy, HttpPolicyFactory, PixelOracleFactory};
 use gvln_env::task::{EpisodeGenConfig, EpisodeGenerator, Split};
-use gvln_env::vlm::HttpVlmClient;
+use gvln_env::vlm::{HttpVlmClient, MAX_RETRIES};
 use gvln_sim::robot::AgentConfig;
 use gvln_sim::sensor::DepthNoise;
 use gvln_sim::viz::{Marker, TopDownMap, TopDownMapConfig};
 
 use super::episodes::parse_style;
-use super::util::{check_writable, ensure_dir, write_file, ExitCode};
+use super::util::{check_deg, check_writable, ensure_dir, write_file, ExitCode};
 
 /// Arguments of `gvln eval`.
 #[derive(Args, Debug)]
@@ -51,12 +51,13 @@ pub struct EvalArgs {
     /// `--policy http`: the served model's name.
     #[arg(long)]
     pub model: Option<String>,
-    /// `--policy http`: per-request timeout, seconds.
-    #[arg(long, default_value_t = 120.0)]
-    pub vlm_timeout_s: f64,
-    /// `--policy http`: retries after a failed request (connection errors, 5xx, 429).
-    #[arg(long, default_value_t = 3)]
-    pub vlm_retries: u32,
+    /// `--policy http`: per-request timeout, seconds, in [0.001, 86400] [default: 120].
+    #[arg(long)]
+    pub vlm_timeout_s: Option<f64>,
+    /// `--policy http`: retries after a failed request (connection errors, 5xx, 429), at most 100
+    /// [default: 3].
+    #[arg(long)]
+    pub vlm_retries: Option<u32>,
     /// Seed for episode sampling and policy randomness.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -127,8 +128,15 @@ enum ChosenPolicy {
 
 fn parse_policy(args: &EvalArgs) -> Result<ChosenPolicy> {
     let name = args.policy.as_str();
-    if name != "http" && (args.endpoint.is_some() || args.model.is_some()) {
-        anyhow::bail!("--endpoint and --model are for --policy http, not --policy {name}");
+    if name != "http"
+        && (args.endpoint.is_some()
+            || args.model.is_some()
+            || args.vlm_timeout_s.is_some()
+            || args.vlm_retries.is_some())
+    {
+        anyhow::bail!(
+            "--endpoint, --model, --vlm-timeout-s and --vlm-retries are for --policy http, not --policy {name}"
+        );
     }
     if name == "pixel-oracle" {
         return Ok(ChosenPolicy::PixelOracle(PixelOracleFactory::default()));
@@ -138,8 +146,16 @@ fn parse_policy(args: &EvalArgs) -> Result<ChosenPolicy> {
             anyhow::bail!("--policy http needs --endpoint URL (an OpenAI-compatible server) and --model NAME");
         };
         let mut client = HttpVlmClient::new(endpoint.clone(), model.clone());
-        client.timeout = std::time::Duration::from_secs_f64(args.vlm_timeout_s);
-        client.retries = args.vlm_retries;
+        if let Some(t) = args.vlm_timeout_s {
+            client.timeout =
+                HttpVlmClient::timeout_from_secs(t).map_err(|e| anyhow::anyhow!("--vlm-timeout-s: {e}"))?;
+        }
+        if let Some(n) = args.vlm_retries {
+            if n > MAX_RETRIES {
+                bail!("--vlm-retries {n} is more than {MAX_RETRIES}");
+            }
+            client.retries = n;
+        }
         client.validate()?;
         return Ok(ChosenPolicy::Http(HttpPolicyFactory::new(
             std::sync::Arc::new(client),
@@ -176,6 +192,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     for dir in [&args.plots, &args.video].into_iter().flatten() {
         ensure_dir(dir)?;
+    }
+    if args.scene_dir.is_some() && args.episodes_file.is_none() {
+        bail!("--scene-dir resolves the scene_ids of an --episodes-file; generated episodes are on generated houses");
     }
     if args.cross_floor_fraction.is_some() && (args.storeys != 2 || args.episodes_file.is_some()) {
         bail!("--cross-floor-fraction applies to episodes generated on two-storey houses (--storeys 2, no --episodes-file)");
@@ -224,7 +243,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
             agent: agent.clone(),
             house: house.clone(),
             rig: args.rig.clone(),
-            rig_pitch_down_rad: args.rig_pitch_deg.map(f32::to_radians),
+            rig_pitch_down_rad: args
+                .rig_pitch_deg
+                .map(|p| check_deg("--rig-pitch-deg", p, -90.0, 90.0).map(f32::to_radians))
+                .transpose()?,
             depth_noise: *noise,
             metrics: MetricsConfig {
                 ndtw_mode: if args.fastdtw {

@@ -71,12 +71,19 @@ pub fn run(args: GearArgs) -> Result<()> {
 /// reference waypoints, as the oracle walks it.
 fn map(args: GearMapArgs) -> Result<()> {
     let split = Split::parse(&args.split)?;
-    ensure_dir(&args.out)?;
     let gen_cfg = EpisodeGenConfig::default();
-    let count = args
-        .episode
-        .checked_add(1)
-        .with_context(|| format!("--episode {} is out of range", args.episode))?;
+    let most = gen_cfg
+        .houses_in(split)
+        .saturating_mul(gen_cfg.episodes_per_house as u64);
+    if args.episode as u64 >= most {
+        bail!(
+            "--episode {} is out of range: split {split} holds at most {most} episodes (indices 0 to {})",
+            args.episode,
+            most - 1
+        );
+    }
+    let count = args.episode + 1;
+    ensure_dir(&args.out)?;
     let set = EpisodeGenerator::new(gen_cfg.clone())?.generate(split, count, InstructionStyle::R2r, args.seed)?;
     let ep = set.episodes.last().context("no episode")?;
     let mut ctx = HouseContext::build(

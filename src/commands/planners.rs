@@ -113,6 +113,13 @@ pub fn run(args: PlannersArgs) -> Result<()> {
         max_steps: args.max_steps,
         ..Default::default()
     };
+    if let Some((k, &dup)) = plot_cases
+        .iter()
+        .enumerate()
+        .find(|(k, c)| plot_cases[..*k].contains(c))
+    {
+        bail!("--plot-cases lists case {dup} twice (entry {k})");
+    }
     if let Some(&bad) = plot_cases.iter().find(|&&c| c >= n_cases && args.plots.is_some()) {
         bail!("--plot-cases {bad} is out of range: the run has {n_cases} cases (0..{n_cases})");
     }

@@ -15,7 +15,7 @@ use gvln_sim::sensor::observation_images::{depth_colormap, instance_colors, obse
 use gvln_sim::sensor::{CameraMount, CameraRig, DepthNoise, MountedCamera, Observation};
 
 use super::house::map_of;
-use super::util::{check_in_bounds, ensure_dir, parse_pose};
+use super::util::{check_deg, check_in_bounds, ensure_dir, parse_pose};
 
 /// Depth shown as the far end of the colour map, metres.
 const DEPTH_VIS_MAX_M: f32 = 8.0;
@@ -72,6 +72,12 @@ pub struct RenderArgs {
 }
 
 fn rig_of(args: &RenderArgs) -> Result<CameraRig> {
+    if let Some(p) = args.pitch_deg {
+        check_deg("--pitch-deg", p, -90.0, 90.0)?;
+    }
+    if let Some(h) = args.hfov_deg {
+        check_deg("--hfov-deg", h, 0.0, 180.0)?;
+    }
     if let (Some(w), Some(h), Some(hfov)) = (args.width, args.height, args.hfov_deg) {
         let spec = CameraSpec::from_hfov(w, h, hfov.to_radians(), 0.05, 20.0)?;
         let mount = CameraMount {

@@ -31,7 +31,20 @@ pub fn parse_pose(s: &str) -> Result<(f32, f32, f32)> {
             bail!("pose {s:?}: {p:?} is not finite");
         }
     }
+    // beyond a turn or two the f32 angle has lost its degrees: 1e30 is a typo, not a heading
+    if v[2].abs() > 720.0 {
+        bail!("pose {s:?}: yaw {} deg is outside [-720, 720]", v[2]);
+    }
     Ok((v[0], v[1], v[2].to_radians()))
+}
+
+/// Checks a camera angle given in degrees against an open interval, naming the flag (the camera's
+/// own check would name its internal radian field).
+pub fn check_deg(flag: &str, deg: f32, lo_deg: f32, hi_deg: f32) -> Result<f32> {
+    if !(deg.is_finite() && deg > lo_deg && deg < hi_deg) {
+        bail!("{flag} {deg} must be in ({lo_deg}, {hi_deg}) degrees");
+    }
+    Ok(deg)
 }
 
 /// Errors unless `(x, y)` lies inside the scene's bounds: outside the house every camera would
@@ -71,6 +84,9 @@ pub fn check_writable(path: &Path) -> Result<()> {
 
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        bail!("{} is a file, not a directory", dir.display());
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
 }
 
@@ -82,6 +98,27 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn degree_flags_are_checked_in_degrees() {
+        assert_eq!(check_deg("--pitch-deg", 35.0, -90.0, 90.0).unwrap(), 35.0);
+        for bad in [90.0, -90.0, f32::NAN, f32::INFINITY] {
+            let e = check_deg("--pitch-deg", bad, -90.0, 90.0).unwrap_err().to_string();
+            assert!(e.starts_with("--pitch-deg") && e.contains("(-90, 90) degrees"), "{e}");
+        }
+        let e = parse_pose("1,2,1e30").unwrap_err().to_string();
+        assert!(e.contains("outside [-720, 720]"), "{e}");
+        parse_pose("1,2,-720").unwrap();
+    }
+
+    #[test]
+    fn a_file_where_a_directory_goes_is_named_as_such() {
+        let f = std::env::temp_dir().join(format!("gvln-util-file-{}", std::process::id()));
+        std::fs::write(&f, b"x").unwrap();
+        let e = ensure_dir(&f).unwrap_err().to_string();
+        std::fs::remove_file(&f).unwrap();
+        assert!(e.contains("is a file, not a directory"), "{e}");
+    }
 
     #[test]
     fn pose_parsing() {
