@@ -91,6 +91,7 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
     let set = EpisodeGenerator::new(cfg)?.generate(split, args.count, style, args.seed)?;
     let secs = t0.elapsed().as_secs_f64();
     let (ep_path, gt_path) = set.save(dir, stem)?;
+    let gt_path = gt_path.context("generated episodes always have ground truth")?;
     let words: usize = set
         .episodes
         .iter()

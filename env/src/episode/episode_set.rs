@@ -140,9 +140,10 @@ impl EpisodeSet {
         Ok(())
     }
 
-    /// Writes `{dir}/{split}.json.gz` and `{dir}/{split}_gt.json.gz` in VLN-CE's format (Habitat
-    /// frame, see the [module docs](super)), creating `dir`. Validates first; every episode's
-    /// `split` must equal `split`. Returns the two paths.
+    /// Writes `{dir}/{split}.json.gz` and, when the set has ground truth, `{dir}/{split}_gt.json.gz` in
+    /// VLN-CE's format (Habitat frame, see the [module docs](super)), creating `dir`. Validates first; every
+    /// episode's `split` must equal `split`. Returns the episode file's path and the ground truth's, if
+    /// written (a set without ground truth removes a `_gt` file left by an earlier save).
     ///
     /// ```
     /// use gvln_env::episode::{Episode, EpisodeSet, Instruction, InstructionStyle, Vocabulary};
@@ -164,12 +165,13 @@ impl EpisodeSet {
     /// let mut set = EpisodeSet { episodes: vec![episode], ..Default::default() };
     /// set.tokenize(&Vocabulary::build(["Walk to the sofa."]));
     /// let dir = std::env::temp_dir().join(format!("gvln-doc-{}", std::process::id()));
-    /// set.save(&dir, "val_unseen").unwrap();
+    /// // no ground truth in this set, so no `_gt` file
+    /// assert!(set.save(&dir, "val_unseen").unwrap().1.is_none());
     /// let back = EpisodeSet::load_split(&dir, "val_unseen").unwrap();
     /// assert_eq!(back.episodes[0].start_position_m, [1.0, 2.0, 0.0]);
     /// # std::fs::remove_dir_all(&dir).unwrap();
     /// ```
-    pub fn save(&self, dir: &Path, split: &str) -> Result<(PathBuf, PathBuf)> {
+    pub fn save(&self, dir: &Path, split: &str) -> Result<(PathBuf, Option<PathBuf>)> {
         self.validate()?;
         if split.is_empty() || split.contains(['/', '\\']) {
             return Err(EnvError::Invalid(format!(
@@ -192,13 +194,21 @@ impl EpisodeSet {
             }),
         };
         write_json_gz(&ep_path, &doc)?;
+        // A set without ground truth writes no `_gt` file (an empty one would fail to load: it covers no
+        // episode), and a stale one from an earlier save is removed so it cannot pair with these episodes.
+        if self.ground_truth.is_empty() {
+            if gt_path.exists() {
+                std::fs::remove_file(&gt_path).map_err(|e| io_err(&gt_path, e))?;
+            }
+            return Ok((ep_path, None));
+        }
         let gt: FileGtDoc = self
             .ground_truth
             .iter()
             .map(|(k, g)| (k.clone(), hf::gt_to_file(g)))
             .collect();
         write_json_gz(&gt_path, &gt)?;
-        Ok((ep_path, gt_path))
+        Ok((ep_path, Some(gt_path)))
     }
 
     /// Reads an episode file (ours, VLN-CE R2R `VLN-CE-v1` or RxR `RxR-VLN-CE-v1`; gzipped or

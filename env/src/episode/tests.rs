@@ -226,7 +226,7 @@ fn round_trip_ours() {
     let dir = tmp_dir("roundtrip");
     let (ep, gt) = set.save(&dir, "val_unseen").unwrap();
     assert_eq!(ep, dir.join("val_unseen.json.gz"));
-    assert_eq!(gt, dir.join("val_unseen_gt.json.gz"));
+    assert_eq!(gt, Some(dir.join("val_unseen_gt.json.gz")));
     let back = EpisodeSet::load_split(&dir, "val_unseen").unwrap();
     assert_eq!(back.word_list, set.word_list);
     assert_eq!(back.ground_truth, set.ground_truth);
@@ -252,6 +252,7 @@ fn ground_truth_is_found_beside_the_episode_file() {
     assert!(!set.ground_truth.is_empty());
     let dir = tmp_dir("beside");
     let (ep, gt) = set.save(&dir, "val_unseen").unwrap();
+    let gt = gt.unwrap();
     let (back, found) = EpisodeSet::load_with_gt_beside(&ep).unwrap();
     assert_eq!(found.as_deref(), Some(gt.as_path()));
     assert_eq!(back.ground_truth, set.ground_truth);
@@ -315,7 +316,7 @@ fn written_file_is_habitat_frame_vlnce_schema() {
     assert_eq!(doc["episodes"][1]["instruction"]["language"], "en-IN");
     assert!(doc["episodes"][1].get("trajectory_id").is_none());
     assert_eq!(doc["instruction_vocab"]["word_list"][0], "<pad>");
-    let g = read_gz_json(&gt);
+    let g = read_gz_json(&gt.unwrap());
     assert_eq!(g["ep-1"]["locations"][1], serde_json::json!([1.25, 0.0, -2.0]));
     assert_eq!(g["ep-1"]["actions"], serde_json::json!([1, 0]));
 }
@@ -491,6 +492,7 @@ fn save_rejects_invalid_sets() {
 fn ground_truth_files_cover_every_episode() {
     let dir = tmp_dir("gt-cover");
     let (ep, gt) = sample_set().save(&dir, "val_unseen").unwrap();
+    let gt = gt.unwrap();
     assert_eq!(EpisodeSet::load(&ep, Some(&gt)).unwrap().ground_truth.len(), 2);
     let full = read_gz_json(&gt);
     let mut partial = full.clone();
@@ -525,4 +527,11 @@ fn ground_truth_files_cover_every_episode() {
     assert_eq!(EpisodeSet::load(&ep, Some(&gt)).unwrap().ground_truth.len(), 3);
     // no ground truth at all is still a valid set (nDTW then uses every episode's reference path)
     assert!(EpisodeSet::load(&ep, None).unwrap().ground_truth.is_empty());
+    // and saving one writes no `_gt` file, removing the stale one, so it loads back beside nothing
+    let mut bare = sample_set();
+    bare.ground_truth.clear();
+    assert_eq!(bare.save(&dir, "val_unseen").unwrap(), (ep.clone(), None));
+    assert!(!gt.exists());
+    let (back, found) = EpisodeSet::load_with_gt_beside(&ep).unwrap();
+    assert!(found.is_none() && back.ground_truth.is_empty() && back.episodes.len() == 2);
 }
