@@ -171,6 +171,9 @@ fn bad_arguments_are_clear_errors() {
             vec!["planners", "--plots", "p", "--plot-cases", "0,0"],
             "lists case 0 twice",
         ),
+        (vec!["planners", "--max-steps", "0"], "--max-steps"),
+        (vec!["planners", "--planners", ""], "--planners \"\" has an empty entry"),
+        (vec!["planners", "--planners", "astar,,oracle"], "has an empty entry"),
         // flags of another mode are errors, not ignored
         (vec!["eval", "--vlm-retries", "5"], "--policy http"),
         (vec!["eval", "--vlm-timeout-s", "10"], "--policy http"),

@@ -47,7 +47,7 @@ pub struct PlannersArgs {
     #[arg(long, default_value = "gt")]
     pub pose: String,
     /// Primitive-step budget per run.
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = 500, value_parser = crate::commands::parse_count, allow_negative_numbers = true)]
     pub max_steps: usize,
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = crate::commands::parse_threads)]
@@ -82,8 +82,11 @@ pub fn run(args: PlannersArgs) -> Result<()> {
     let planners: Vec<BuiltinPlanner> = args
         .planners
         .split(',')
-        .map(|s| BuiltinPlanner::parse(s.trim()))
-        .collect::<gvln_env::Result<_>>()?;
+        .map(|s| match s.trim() {
+            "" => bail!("--planners {:?} has an empty entry", args.planners),
+            name => Ok(BuiltinPlanner::parse(name)?),
+        })
+        .collect::<Result<_>>()?;
     let n_cases = args.houses.saturating_mul(args.pairs);
     let default_cases = (0..n_cases.min(4)).map(|c| c.to_string()).collect::<Vec<_>>().join(",");
     let plot_cases: Vec<usize> = args
