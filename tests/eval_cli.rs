@@ -115,6 +115,13 @@ fn eval_summary_and_episode_lines_are_consistent() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `gvln eval --policy http --endpoint URL --model m` and `extra`.
+fn http_eval(endpoint: &'static str, extra: &[&'static str]) -> Vec<&'static str> {
+    let mut args = vec!["eval", "--policy", "http", "--endpoint", endpoint, "--model", "m"];
+    args.extend_from_slice(extra);
+    args
+}
+
 #[test]
 fn bad_arguments_are_clear_errors() {
     for (args, needle) in [
@@ -197,73 +204,22 @@ fn bad_arguments_are_clear_errors() {
         ),
         // a timeout Duration cannot hold (it panicked) or rounds to zero, and unbounded retries
         (
-            vec![
-                "eval",
-                "--policy",
-                "http",
-                "--endpoint",
-                "http://127.0.0.1:1",
-                "--model",
-                "m",
-                "--vlm-timeout-s",
-                "nan",
-            ],
+            http_eval("http://127.0.0.1:1", &["--vlm-timeout-s", "nan"]),
             "--vlm-timeout-s: NaN s is outside",
         ),
         (
-            vec![
-                "eval",
-                "--policy",
-                "http",
-                "--endpoint",
-                "http://127.0.0.1:1",
-                "--model",
-                "m",
-                "--vlm-timeout-s",
-                "1e30",
-            ],
+            http_eval("http://127.0.0.1:1", &["--vlm-timeout-s", "1e30"]),
             "--vlm-timeout-s: 1000000000000000000000000000000 s is outside",
         ),
         (
-            vec![
-                "eval",
-                "--policy",
-                "http",
-                "--endpoint",
-                "http://127.0.0.1:1",
-                "--model",
-                "m",
-                "--vlm-timeout-s",
-                "1e-30",
-            ],
+            http_eval("http://127.0.0.1:1", &["--vlm-timeout-s", "1e-30"]),
             "--vlm-timeout-s",
         ),
         (
-            vec![
-                "eval",
-                "--policy",
-                "http",
-                "--endpoint",
-                "http://127.0.0.1:1",
-                "--model",
-                "m",
-                "--vlm-retries",
-                "1000000",
-            ],
+            http_eval("http://127.0.0.1:1", &["--vlm-retries", "1000000"]),
             "--vlm-retries 1000000 is more than 100",
         ),
-        (
-            vec![
-                "eval",
-                "--policy",
-                "http",
-                "--endpoint",
-                "http://127.0.0.1:99999",
-                "--model",
-                "m",
-            ],
-            "port \"99999\"",
-        ),
+        (http_eval("http://127.0.0.1:99999", &[]), "port \"99999\""),
         // degree flags are named in degrees, not as the camera's radian fields
         (
             vec!["render", "--pitch-deg", "90"],

@@ -236,6 +236,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
             gen.generate(split, args.episodes, parse_style(&args.style)?, args.seed)?
         }
     };
+    let rig_pitch_down_rad = args
+        .rig_pitch_deg
+        .map(|p| check_deg("--rig-pitch-deg", p, -90.0, 90.0).map(f32::to_radians))
+        .transpose()?;
     let pool = gvln_env::thread_pool(args.threads.unwrap_or(0))?;
     let mut reports: Vec<(String, EvalReport, Evaluator)> = Vec::new();
     for (i, (name, noise)) in conditions.iter().enumerate() {
@@ -243,10 +247,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             agent: agent.clone(),
             house: house.clone(),
             rig: args.rig.clone(),
-            rig_pitch_down_rad: args
-                .rig_pitch_deg
-                .map(|p| check_deg("--rig-pitch-deg", p, -90.0, 90.0).map(f32::to_radians))
-                .transpose()?,
+            rig_pitch_down_rad,
             depth_noise: *noise,
             metrics: MetricsConfig {
                 ndtw_mode: if args.fastdtw {

@@ -118,6 +118,23 @@ pub struct GoldCellRecord {
     pub retained: bool,
 }
 
+impl GoldCellRecord {
+    /// The record of gold point `point`'s cell in `map` (retention at the default [`GearConfig`]), as the
+    /// writer stores it and [`GearSet::verify_record`] expects it.
+    fn of(map: &GoalMap, point: [u16; 2]) -> GoldCellRecord {
+        let (row, col) = GoalMap::cell_index(point);
+        let c = map.cell_at(point);
+        GoldCellRecord {
+            row,
+            col,
+            q_u8: c.q_u8,
+            valid: c.valid,
+            nav: c.nav,
+            retained: map.retains(point, &GearConfig::default()),
+        }
+    }
+}
+
 /// One line of `anchors.jsonl`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -329,19 +346,7 @@ impl GearSetWriter {
             write_npy_concat(self.dir.join(c), context_rgb, &[context_rgb.len(), h, w, 3])?;
         }
 
-        let cfg = GearConfig::default();
-        let gold_cell = anchor.gold_action.target().map(|t| {
-            let (row, col) = GoalMap::cell_index(t.point);
-            let c = map.cell_at(t.point);
-            GoldCellRecord {
-                row,
-                col,
-                q_u8: c.q_u8,
-                valid: c.valid,
-                nav: c.nav,
-                retained: map.retains(t.point, &cfg),
-            }
-        });
+        let gold_cell = anchor.gold_action.target().map(|t| GoldCellRecord::of(map, t.point));
         let rig_name = CAMERA_RIG_PRESETS
             .iter()
             .find(|n| CameraRig::preset(n).is_ok_and(|r| r == anchor.rig))
@@ -590,18 +595,7 @@ impl GearSet {
                 return bad(format!("gold target point {:?} is outside [0, {COORD_MAX}]²", t.point));
             }
         }
-        let expected = target.map(|t| {
-            let (row, col) = GoalMap::cell_index(t.point);
-            let c = map.cell_at(t.point);
-            GoldCellRecord {
-                row,
-                col,
-                q_u8: c.q_u8,
-                valid: c.valid,
-                nav: c.nav,
-                retained: map.retains(t.point, &GearConfig::default()),
-            }
-        });
+        let expected = target.map(|t| GoldCellRecord::of(&map, t.point));
         if r.gold_cell != expected {
             return bad(format!(
                 "gold_cell {:?} does not match the gold action's cell in the stored map, {expected:?}",
